@@ -1,0 +1,30 @@
+# The wetsep library. Heavy headers are kept in few translation units (see docs/architecture.md):
+#   geometry/  the only place that includes assimp and CGAL (one .cpp each)
+#   io/        the only place (with render/) that includes VTK
+#   scene/     the only place that includes toml++
+# The physics core (core, neighbors, dem, solver) compiles fast and needs none of them.
+
+set(WETSEP_LIB_ROOT "${CMAKE_CURRENT_SOURCE_DIR}/..")
+
+file(GLOB WETSEP_GEOMETRY_SOURCES CONFIGURE_DEPENDS geometry/*.cpp)
+add_library(wetsep_geometry STATIC ${WETSEP_GEOMETRY_SOURCES})
+target_include_directories(wetsep_geometry PUBLIC ${WETSEP_LIB_ROOT})
+target_link_libraries(wetsep_geometry PUBLIC Eigen3::Eigen PRIVATE assimp::assimp CGAL::CGAL)
+
+file(GLOB WETSEP_IO_SOURCES CONFIGURE_DEPENDS io/*.cpp)
+add_library(wetsep_io STATIC ${WETSEP_IO_SOURCES})
+target_include_directories(wetsep_io PUBLIC ${WETSEP_LIB_ROOT})
+target_link_libraries(wetsep_io PUBLIC Eigen3::Eigen PRIVATE ${VTK_LIBRARIES})
+
+file(GLOB WETSEP_SCENE_SOURCES CONFIGURE_DEPENDS scene/*.cpp)
+add_library(wetsep_scene STATIC ${WETSEP_SCENE_SOURCES})
+target_include_directories(wetsep_scene PUBLIC ${WETSEP_LIB_ROOT})
+target_link_libraries(wetsep_scene PUBLIC Eigen3::Eigen PRIVATE tomlplusplus::tomlplusplus)
+
+file(GLOB WETSEP_CORE_SOURCES CONFIGURE_DEPENDS core/*.cpp neighbors/*.cpp dem/*.cpp solver/*.cpp
+     analysis/*.cpp)
+add_library(wetsep STATIC ${WETSEP_CORE_SOURCES})
+target_include_directories(wetsep PUBLIC ${WETSEP_LIB_ROOT})
+target_compile_definitions(wetsep PUBLIC WETSEP_VERSION="${PROJECT_VERSION}")
+target_link_libraries(wetsep PUBLIC wetsep_geometry wetsep_io wetsep_scene Eigen3::Eigen
+                                     OpenMP::OpenMP_CXX)

@@ -1,0 +1,174 @@
+// The pieces of a DEM contact, as pure functions of the pair state. This file is the model for
+// adding a contact law: each piece (normal elastic + damping, tangential, rolling) is a small struct
+// with static functions and no state; evaluate_contact() composes them and is the one function used
+// by particle-particle and particle-wall contacts alike (see solid_system.cpp).
+//
+// Conventions. n is the unit normal pointing from the partner (particle j or the wall) to particle
+// i; overlap delta = r_i + r_j - |x_i - x_j| > 0 (walls: r_i - distance). v_rel is the velocity of
+// i's contact point relative to the partner's, so the normal approach rate is
+// delta_dot = -v_rel . n. The force returned acts on i; the partner feels its negative.
+#pragma once
+
+#include <cmath>
+
+#include "wetsep/core/types.hpp"
+
+namespace wetsep {
+
+// Mixed material parameters of one pair of materials (computed once per pair at set-up).
+struct PairMaterial {
+  double e_star = 0.0;     // E* = [(1-nu1^2)/E1 + (1-nu2^2)/E2]^-1 (rigid wall: second term 0)
+  double g_star = 0.0;     // G* = [(2-nu1)/G1 + (2-nu2)/G2]^-1
+  double restitution = 1.0;
+  double friction = 0.0;          // Coulomb mu
+  double rolling_friction = 0.0;  // mu_r
+  double alpha_n = 0.0;  // normal damping constant of the chosen normal law (calibrated to e)
+  double beta_t = 0.0;   // tangential damping factor: eta_t = beta_t sqrt(m* k_t)
+  double k_linear = 0.0;          // linear law: normal spring, N/m
+  double kt_ratio = 2.0 / 7.0;    // linear law: k_t / k_n
+  bool clip_attractive = true;    // total normal force >= 0
+};
+
+// The state of one contact, as the caller sees it.
+struct ContactGeometry {
+  Vec3 n;               // unit normal (partner -> i)
+  double overlap;       // > 0
+  Vec3 v_rel;           // contact-point velocity of i relative to the partner
+  Vec3 omega_rel;       // omega_i - omega_partner (rolling resistance)
+  double r_eff;         // R* (wall: R_i)
+  double m_eff;         // m* (wall: m_i)
+};
+
+struct ContactResult {
+  Vec3 force = Vec3::Zero();           // on i, at the contact point
+  Vec3 rolling_torque = Vec3::Zero();  // on i (the partner feels its negative)
+  double fn = 0.0;                     // normal force magnitude after clipping
+};
+
+// ---------------------------------------------------------------------------------------------
+// Normal laws: elastic force, damping coefficient and the normal stiffness the tangential law
+// may use.
+struct NormalForce {
+  double elastic;   // N
+  double eta;       // N s/m, damping coefficient (force = eta * delta_dot)
+  double k;         // the law's stiffness constant (Hertz: k_n in N/m^1.5; linear: N/m)
+};
+
+// Hertz (1882) with Tsuji, Tanaka & Ishida (1992) damping:
+//   F_n = k_n delta^(3/2) + eta_n delta_dot,   k_n = (4/3) E* sqrt(R*),
+//   eta_n = alpha sqrt(m* k_n) delta^(1/4).
+// For this law the restitution coefficient depends on alpha only (not on the impact speed);
+// alpha is calibrated to the material's e by normal_damping_for_restitution() (damping.hpp), for
+// the clipped or unclipped force as chosen (Tsuji's closed form alpha(e) holds only unclipped).
+struct HertzTsuji {
+  static NormalForce force(const PairMaterial& p, double delta, double r_eff, double m_eff) {
+    const double kn = (4.0 / 3.0) * p.e_star * std::sqrt(r_eff);
+    const double sd = std::sqrt(delta);
+    return {kn * delta * sd, p.alpha_n * std::sqrt(m_eff * kn * sd), kn};
+  }
+  // Elastic energy stored at overlap delta: (2/5) k_n delta^(5/2).
+  static double energy(const PairMaterial& p, double delta, double r_eff) {
+    const double kn = (4.0 / 3.0) * p.e_star * std::sqrt(r_eff);
+    return 0.4 * kn * delta * delta * std::sqrt(delta);
+  }
+};
+
+// Linear spring-dashpot (Cundall & Strack 1979): F_n = k delta + eta delta_dot,
+// eta = alpha sqrt(m* k).
+struct LinearSpringDashpot {
+  static NormalForce force(const PairMaterial& p, double delta, double /*r_eff*/, double m_eff) {
+    return {p.k_linear * delta, p.alpha_n * std::sqrt(m_eff * p.k_linear), p.k_linear};
+  }
+  static double energy(const PairMaterial& p, double delta, double /*r_eff*/) {
+    return 0.5 * p.k_linear * delta * delta;
+  }
+};
+
+// ---------------------------------------------------------------------------------------------
+// Tangential laws: the stiffness of the tangential spring.
+
+// Mindlin & Deresiewicz (1953), no-slip stiffness k_t = 8 G* a with contact radius
+// a = sqrt(R* delta), as in LIGGGHTS/LAMMPS "mindlin".
+struct Mindlin {
+  static constexpr bool active = true;
+  static double stiffness(const PairMaterial& p, double delta, double r_eff, double /*k_normal*/) {
+    return 8.0 * p.g_star * std::sqrt(r_eff * delta);
+  }
+};
+// Linear tangential spring k_t = ratio * k_n (with the linear normal law).
+struct LinearTangential {
+  static constexpr bool active = true;
+  static double stiffness(const PairMaterial& p, double, double, double k_normal) {
+    return p.kt_ratio * k_normal;
+  }
+};
+// Frictionless.
+struct NoTangential {
+  static constexpr bool active = false;
+  static double stiffness(const PairMaterial&, double, double, double) { return 0.0; }
+};
+
+// ---------------------------------------------------------------------------------------------
+// Rolling resistance: constant directional torque (Ai, Chen, Rotter & Ooi 2011, model A),
+//   M_r = -mu_r R* F_n omega_roll / |omega_roll|, omega_roll = rolling part of omega_rel.
+// Below omega_reg the torque is scaled down linearly so it does not flip sign every step at rest.
+struct RollingConstantTorque {
+  static constexpr bool active = true;
+  static Vec3 torque(const PairMaterial& p, const ContactGeometry& g, double fn) {
+    const Vec3 w = g.omega_rel - g.omega_rel.dot(g.n) * g.n;
+    const double wn = w.norm();
+    constexpr double omega_reg = 1e-3;  // rad/s
+    if (wn == 0.0) return Vec3::Zero();
+    return (-p.rolling_friction * g.r_eff * fn / std::max(wn, omega_reg)) * w;
+  }
+};
+struct NoRolling {
+  static constexpr bool active = false;
+  static Vec3 torque(const PairMaterial&, const ContactGeometry&, double) { return Vec3::Zero(); }
+};
+
+// ---------------------------------------------------------------------------------------------
+// One contact: normal force, tangential spring with history and Coulomb limit, rolling torque.
+// `xi` is the tangential spring displacement kept per contact (the history). Each step it is
+// first rotated onto the current tangent plane, keeping its length, so that it stays consistent
+// when the contact plane turns (LAMMPS' granular "history" update), then incremented by v_t dt.
+// Written so that swapping i and j negates the force exactly (momentum is conserved to round-off
+// in gather loops, where each side computes the pair itself).
+template <class Normal, class Tangential, class Rolling>
+inline ContactResult evaluate_contact(const PairMaterial& p, const ContactGeometry& g, Vec3& xi,
+                                      double dt) {
+  ContactResult out;
+  const double vn = g.v_rel.dot(g.n);  // < 0 when approaching
+  const NormalForce nf = Normal::force(p, g.overlap, g.r_eff, g.m_eff);
+  double fn = nf.elastic - nf.eta * vn;
+  if (p.clip_attractive && fn < 0.0) fn = 0.0;
+  out.fn = fn;
+  out.force = fn * g.n;
+
+  if constexpr (Tangential::active) {
+    const Vec3 vt = g.v_rel - vn * g.n;
+    // Rotate the history onto the tangent plane, keeping its magnitude.
+    const double xi2 = xi.squaredNorm();
+    if (xi2 > 0.0) {
+      const Vec3 xp = xi - xi.dot(g.n) * g.n;
+      const double xp2 = xp.squaredNorm();
+      xi = xp2 > 0.0 ? Vec3(xp * std::sqrt(xi2 / xp2)) : Vec3(Vec3::Zero());
+    }
+    xi += vt * dt;
+    const double kt = Tangential::stiffness(p, g.overlap, g.r_eff, nf.k);
+    const double eta_t = p.beta_t * std::sqrt(g.m_eff * kt);
+    Vec3 ft = -kt * xi - eta_t * vt;
+    const double ft_max = p.friction * fn;
+    const double ft2 = ft.squaredNorm();
+    if (ft2 > ft_max * ft_max) {
+      // Sliding: Coulomb limit; the spring is set to what the limited force implies.
+      ft *= ft_max / std::sqrt(ft2);
+      xi = kt > 0.0 ? Vec3(-(ft + eta_t * vt) / kt) : Vec3(Vec3::Zero());
+    }
+    out.force += ft;
+  }
+  if constexpr (Rolling::active) out.rolling_torque = Rolling::torque(p, g, fn);
+  return out;
+}
+
+}  // namespace wetsep

@@ -1,0 +1,557 @@
+#include "wetsep/dem/solid_system.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "wetsep/core/error.hpp"
+#include "wetsep/dem/damping.hpp"
+#include "wetsep/geometry/closest_point.hpp"
+
+namespace wetsep {
+
+namespace {
+
+double now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+// Small fixed-capacity list of wall contacts of one particle with one wall.
+struct WallHit {
+  double d2;
+  int tri;
+  ClosestFeature feature;
+  Vec3 c;  // closest point, wall reference frame
+};
+constexpr int kMaxHits = 32;
+
+}  // namespace
+
+const std::vector<ContactModelInfo>& contact_model_registry() {
+  static const std::vector<ContactModelInfo> registry = {
+      {"normal", "hertz",
+       "Hertz (1882) elastic force with Tsuji et al. (1992) damping calibrated to the restitution"},
+      {"normal", "linear", "linear spring-dashpot (Cundall & Strack 1979), damping from restitution"},
+      {"tangential", "mindlin",
+       "Mindlin & Deresiewicz (1953) no-slip spring k_t = 8 G* a with history, Coulomb limit"},
+      {"tangential", "linear", "linear tangential spring k_t = ratio * k_n with history, Coulomb"},
+      {"tangential", "none", "frictionless"},
+      {"rolling", "none", "no rolling resistance"},
+      {"rolling", "constant_torque",
+       "constant directional torque mu_r R* F_n (Ai et al. 2011, model A)"},
+  };
+  return registry;
+}
+
+double SolidSystem::rayleigh_time(double radius, double density, double young, double poisson) {
+  const double g = young / (2.0 * (1.0 + poisson));
+  return kPi * radius * std::sqrt(density / g) / (0.1631 * poisson + 0.8766);
+}
+
+SolidSystem::SolidSystem(const ContactModel& model, const std::vector<Material>& materials,
+                         const std::vector<PairOverride>& pairs, const Vec3& gravity,
+                         const Box& domain)
+    : model_(model), gravity_(gravity), domain_(domain) {
+  n_mat_ = static_cast<int>(materials.size());
+  if (n_mat_ == 0) throw Error("DEM: no materials defined");
+  const NormalLaw law = model.normal == "linear" ? NormalLaw::linear : NormalLaw::hertz;
+  if (law == NormalLaw::linear && !(model.linear_stiffness > 0.0))
+    throw Error("DEM: the linear contact law needs contact.linear_stiffness > 0");
+  pair_.resize(n_mat_ * n_mat_);
+  for (int a = 0; a < n_mat_; ++a)
+    for (int b = 0; b < n_mat_; ++b) {
+      const Material& A = materials[a];
+      const Material& B = materials[b];
+      PairMaterial pm;
+      pm.e_star = 1.0 / ((1.0 - A.poisson_ratio * A.poisson_ratio) / A.young_modulus +
+                         (1.0 - B.poisson_ratio * B.poisson_ratio) / B.young_modulus);
+      const double ga = A.young_modulus / (2.0 * (1.0 + A.poisson_ratio));
+      const double gb = B.young_modulus / (2.0 * (1.0 + B.poisson_ratio));
+      pm.g_star = 1.0 / ((2.0 - A.poisson_ratio) / ga + (2.0 - B.poisson_ratio) / gb);
+      // Mixed restitution and friction: the common value, or the mean when the two differ,
+      // unless [[pairs]] sets them.
+      pm.restitution = 0.5 * (A.restitution + B.restitution);
+      pm.friction = 0.5 * (A.friction + B.friction);
+      pm.rolling_friction = 0.5 * (A.rolling_friction + B.rolling_friction);
+      for (const auto& o : pairs) {
+        if ((o.material_a == A.name && o.material_b == B.name) ||
+            (o.material_a == B.name && o.material_b == A.name)) {
+          if (o.restitution) pm.restitution = *o.restitution;
+          if (o.friction) pm.friction = *o.friction;
+          if (o.rolling_friction) pm.rolling_friction = *o.rolling_friction;
+        }
+      }
+      pm.clip_attractive = model.clip_attractive;
+      pm.k_linear = model.linear_stiffness;
+      pm.kt_ratio = model.tangential_stiffness_ratio;
+      // Reuse the calibration of an identical restitution (it costs a few ms each).
+      double alpha = -1.0;
+      for (int k = 0; k < a * n_mat_ + b; ++k)
+        if (pair_[k].restitution == pm.restitution) alpha = pair_[k].alpha_n;
+      pm.alpha_n =
+          alpha >= 0.0 ? alpha : normal_damping_for_restitution(pm.restitution, law, model.clip_attractive);
+      // Tangential dashpot as in LIGGGHTS: gamma_t = 2 sqrt(5/6) |beta| sqrt(m* k_t).
+      pm.beta_t = tsuji_alpha_closed_form(pm.restitution) * std::sqrt(2.0 / 3.0);
+      pair_[a * n_mat_ + b] = pm;
+    }
+
+  using F = void (SolidSystem::*)(double);
+  struct Entry {
+    const char *n, *t, *r;
+    F f;
+  };
+  // The contact-law dispatch table: one line per combination of pieces.
+  static const Entry table[] = {
+      {"hertz", "mindlin", "none", &SolidSystem::forces_impl<HertzTsuji, Mindlin, NoRolling>},
+      {"hertz", "mindlin", "constant_torque",
+       &SolidSystem::forces_impl<HertzTsuji, Mindlin, RollingConstantTorque>},
+      {"hertz", "linear", "none", &SolidSystem::forces_impl<HertzTsuji, LinearTangential, NoRolling>},
+      {"hertz", "linear", "constant_torque",
+       &SolidSystem::forces_impl<HertzTsuji, LinearTangential, RollingConstantTorque>},
+      {"hertz", "none", "none", &SolidSystem::forces_impl<HertzTsuji, NoTangential, NoRolling>},
+      {"hertz", "none", "constant_torque",
+       &SolidSystem::forces_impl<HertzTsuji, NoTangential, RollingConstantTorque>},
+      {"linear", "mindlin", "none",
+       &SolidSystem::forces_impl<LinearSpringDashpot, Mindlin, NoRolling>},
+      {"linear", "mindlin", "constant_torque",
+       &SolidSystem::forces_impl<LinearSpringDashpot, Mindlin, RollingConstantTorque>},
+      {"linear", "linear", "none",
+       &SolidSystem::forces_impl<LinearSpringDashpot, LinearTangential, NoRolling>},
+      {"linear", "linear", "constant_torque",
+       &SolidSystem::forces_impl<LinearSpringDashpot, LinearTangential, RollingConstantTorque>},
+      {"linear", "none", "none",
+       &SolidSystem::forces_impl<LinearSpringDashpot, NoTangential, NoRolling>},
+      {"linear", "none", "constant_torque",
+       &SolidSystem::forces_impl<LinearSpringDashpot, NoTangential, RollingConstantTorque>},
+  };
+  for (const auto& e : table)
+    if (model.normal == e.n && model.tangential == e.t && model.rolling == e.r) forces_ = e.f;
+  if (!forces_)
+    throw Error("DEM: unknown contact model combination normal='" + model.normal +
+                "', tangential='" + model.tangential + "', rolling='" + model.rolling + "'");
+}
+
+SolidSystem::~SolidSystem() = default;
+
+void SolidSystem::add_wall(std::unique_ptr<MeshWall> wall) {
+  walls_.push_back(std::move(wall));
+  wc_ref_.assign(p_.size() * walls_.size(), Vec3::Zero());
+  wc_budget_.assign(p_.size() * walls_.size(), -1.0);
+  wc_tris_.assign(p_.size() * walls_.size(), {});
+  wall_slots_.assign(p_.size() * walls_.size() * kWallSlots, WallSlot{});
+}
+
+void SolidSystem::set_max_diameter(double d) {
+  if (d <= max_d_ && grid_.dims()[0] > 0 && cutoff_ > 0.0) return;
+  max_d_ = d;
+  skin_ = 0.2 * d;
+  cutoff_ = d + skin_;
+  grid_.setup(domain_, cutoff_);
+  need_rebuild_ = true;
+}
+
+void SolidSystem::sync_sizes() {
+  const std::size_t n = p_.size(), nw = walls_.size();
+  wc_ref_.resize(n * nw, Vec3::Zero());
+  wc_budget_.resize(n * nw, -1.0);
+  wc_tris_.resize(n * nw);
+  wall_slots_.resize(n * nw * kWallSlots, WallSlot{});
+  need_rebuild_ = true;
+}
+
+double SolidSystem::max_displacement2() const {
+  const std::size_t n = std::min(p_.size(), x_at_build_.size());
+  double m = 0.0;
+  for (std::size_t i = 0; i < n; ++i) m = std::max(m, (p_.x[i] - x_at_build_[i]).squaredNorm());
+  return m;
+}
+
+void SolidSystem::rebuild_neighbors() {
+  const double t0 = now();
+  const int n = static_cast<int>(p_.size());
+  grid_.build(p_.x);
+  new_start_.assign(n + 1, 0);
+  new_j_.clear();
+  new_xi_.clear();
+  const double* r = p_.radius.data();
+  for (int i = 0; i < n; ++i) {
+    new_start_[i] = static_cast<int>(new_j_.size());
+    const Vec3 xi = p_.x[i];
+    grid_.for_each_near(xi, [&](int j) {
+      if (j == i) return;
+      const double reach = r[i] + r[j] + skin_;
+      if ((xi - p_.x[j]).squaredNorm() < reach * reach) new_j_.push_back(j);
+    });
+    std::sort(new_j_.begin() + new_start_[i], new_j_.end());
+    // Carry the contact history over (both lists are sorted by j).
+    new_xi_.resize(new_j_.size(), Vec3::Zero());
+    if (i + 1 < static_cast<int>(nbr_start_.size())) {
+      int a = nbr_start_[i];
+      const int a_end = nbr_start_[i + 1];
+      for (int b = new_start_[i]; b < static_cast<int>(new_j_.size()) && a < a_end; ++b) {
+        while (a < a_end && nbr_j_[a] < new_j_[b]) ++a;
+        if (a < a_end && nbr_j_[a] == new_j_[b]) new_xi_[b] = nbr_xi_[a];
+      }
+    }
+  }
+  new_start_[n] = static_cast<int>(new_j_.size());
+  nbr_start_.swap(new_start_);
+  nbr_j_.swap(new_j_);
+  nbr_xi_.swap(new_xi_);
+  x_at_build_ = p_.x;
+  need_rebuild_ = false;
+  ++timings_.neighbor_builds;
+  timings_.neighbor += now() - t0;
+}
+
+void SolidSystem::refresh_wall_cache(int i, int w) {
+  const std::size_t k = static_cast<std::size_t>(i) * walls_.size() + w;
+  const MeshWall& wall = *walls_[w];
+  const Vec3 q = wall.to_reference(p_.x[i]);
+  const double r = p_.radius[i];
+  const double reach = r + skin_;
+  wc_ref_[k] = q;
+  wc_tris_[k].clear();
+  const double d2 = wall.tree().squared_distance(q);
+  if (d2 > reach * reach) {
+    // Too far to touch anything until it has moved (relative to the wall) by d - r.
+    wc_budget_[k] = std::sqrt(d2) - r;
+  } else {
+    wall.tree().triangles_in_box(q - Vec3::Constant(reach), q + Vec3::Constant(reach),
+                                 wc_tris_[k]);
+    std::sort(wc_tris_[k].begin(), wc_tris_[k].end());
+    wc_budget_[k] = skin_;
+  }
+}
+
+template <class N, class T, class R>
+void SolidSystem::wall_contacts(int i, double dt, Vec3& f, Vec3& torque, int& count) {
+  const std::size_t nw = walls_.size();
+  const double r = p_.radius[i];
+  for (std::size_t w = 0; w < nw; ++w) {
+    const MeshWall& wall = *walls_[w];
+    const std::size_t k = static_cast<std::size_t>(i) * nw + w;
+    const Vec3 q = wall.to_reference(p_.x[i]);
+    const double budget = wc_budget_[k];
+    if (budget < 0.0 || (q - wc_ref_[k]).squaredNorm() >= budget * budget) {
+      refresh_wall_cache(i, static_cast<int>(w));
+#pragma omp atomic
+      ++timings_.wall_cache_refreshes;
+    }
+    WallSlot* slots = &wall_slots_[k * kWallSlots];
+    const auto& cand = wc_tris_[k];
+    if (cand.empty()) {
+      for (int s = 0; s < kWallSlots; ++s) slots[s].used = 0;
+      continue;
+    }
+    // Narrow phase: exact closest points on the candidate triangles.
+    WallHit hits[kMaxHits];
+    int nh = 0;
+    const TriMesh& mesh = wall.reference_mesh();
+    for (int t : cand) {
+      const auto& tri = mesh.triangles[t];
+      ClosestFeature feat;
+      const Vec3 c = closest_point_on_triangle(q, mesh.vertices[tri[0]], mesh.vertices[tri[1]],
+                                               mesh.vertices[tri[2]], feat);
+      const double d2 = (q - c).squaredNorm();
+      if (d2 < r * r && nh < kMaxHits) hits[nh++] = {d2, t, feat, c};
+    }
+    // One contact per surface patch. Closest first; a hit is dropped when its edge or vertex
+    // belongs to a triangle already accepted (a sphere across a shared edge or vertex), or when
+    // its point lies on or behind the plane of an accepted contact (flat or convex regions).
+    std::sort(hits, hits + nh, [](const WallHit& a, const WallHit& b) {
+      return a.d2 < b.d2 || (a.d2 == b.d2 && a.tri < b.tri);
+    });
+    int accepted[kWallSlots];
+    Vec3 acc_n[kWallSlots];
+    int na = 0;
+    const double tol = 1e-2 * r;
+    for (int h = 0; h < nh && na < kWallSlots; ++h) {
+      const WallHit& hit = hits[h];
+      const auto& tri = mesh.triangles[hit.tri];
+      bool keep = true;
+      for (int a = 0; a < na && keep; ++a) {
+        const WallHit& acc = hits[accepted[a]];
+        const auto& at = mesh.triangles[acc.tri];
+        auto in_acc = [&](int v) { return v == at[0] || v == at[1] || v == at[2]; };
+        if (hit.feature.kind == ClosestFeature::Kind::vertex) {
+          if (in_acc(tri[hit.feature.index])) keep = false;
+        } else if (hit.feature.kind == ClosestFeature::Kind::edge) {
+          const int e = hit.feature.index;
+          if (in_acc(tri[(e + 1) % 3]) && in_acc(tri[(e + 2) % 3])) keep = false;
+        }
+        if (keep && (hit.c - acc.c).dot(acc_n[a]) <= tol) keep = false;
+      }
+      if (!keep) continue;
+      const double d = std::sqrt(hit.d2);
+      acc_n[na] = d > 1e-12 * r ? Vec3((q - hit.c) / d) : mesh.normal(hit.tri);
+      accepted[na++] = h;
+    }
+    // Match the contacts with last step's history slots by their normal (same patch).
+    WallSlot next[kWallSlots];
+    bool taken[kWallSlots] = {};
+    for (int a = 0; a < na; ++a) {
+      int best = -1;
+      double best_dot = 0.5;
+      for (int s = 0; s < kWallSlots; ++s)
+        if (slots[s].used && !taken[s]) {
+          const double dd = slots[s].normal_ref.dot(acc_n[a]);
+          if (dd > best_dot) best_dot = dd, best = s;
+        }
+      next[a].normal_ref = acc_n[a];
+      next[a].used = 1;
+      next[a].xi = Vec3::Zero();
+      if (best >= 0) {
+        taken[best] = true;
+        next[a].xi = slots[best].xi;
+      }
+    }
+    const PairMaterial& pm = pair(p_.material[i], wall.material());
+    for (int a = 0; a < na; ++a) {
+      const WallHit& hit = hits[accepted[a]];
+      ContactGeometry g;
+      g.n = wall.direction_to_world(acc_n[a]);
+      g.overlap = r - std::sqrt(hit.d2);
+      const Vec3 cp = wall.to_world(hit.c);
+      g.v_rel = p_.v[i] - r * p_.omega[i].cross(g.n) - wall.velocity_at(cp);
+      g.omega_rel = p_.omega[i] - wall.angular_velocity();
+      g.r_eff = r;
+      g.m_eff = p_.mass[i];
+      const ContactResult res = evaluate_contact<N, T, R>(pm, g, next[a].xi, dt);
+      f += res.force;
+      const Vec3 ft = res.force - res.fn * g.n;
+      torque += (-r * g.n).cross(ft) + res.rolling_torque;
+      ++count;
+    }
+    for (int s = 0; s < kWallSlots; ++s) slots[s] = s < na ? next[s] : WallSlot{};
+  }
+}
+
+template <class N, class T, class R>
+void SolidSystem::forces_impl(double dt) {
+  const int n = static_cast<int>(p_.size());
+  const double t0 = now();
+  const Vec3* x = p_.x.data();
+  const Vec3* v = p_.v.data();
+  const Vec3* om = p_.omega.data();
+  const double* rad = p_.radius.data();
+  const double* mass = p_.mass.data();
+  const int* mat = p_.material.data();
+  const int* start = nbr_start_.data();
+  const int* nj = nbr_j_.data();
+  Vec3* hist = nbr_xi_.data();
+#pragma omp parallel for schedule(static) if (n > 200)
+  for (int i = 0; i < n; ++i) {
+    Vec3 f = mass[i] * gravity_;
+    Vec3 tq = Vec3::Zero();
+    int count = 0;
+    const Vec3 xi = x[i];
+    const double ri = rad[i];
+    for (int k = start[i]; k < start[i + 1]; ++k) {
+      const int j = nj[k];
+      const Vec3 d = xi - x[j];
+      const double rs = ri + rad[j];
+      const double dist2 = d.squaredNorm();
+      if (dist2 >= rs * rs) {
+        hist[k].setZero();
+        continue;
+      }
+      const double dist = std::sqrt(dist2);
+      ContactGeometry g;
+      g.n = d / dist;
+      g.overlap = rs - dist;
+      g.v_rel = (v[i] - v[j]) - (ri * om[i] + rad[j] * om[j]).cross(g.n);
+      g.omega_rel = om[i] - om[j];
+      g.r_eff = ri * rad[j] / rs;
+      g.m_eff = mass[i] * mass[j] / (mass[i] + mass[j]);
+      const ContactResult res = evaluate_contact<N, T, R>(pair(mat[i], mat[j]), g, hist[k], dt);
+      f += res.force;
+      const Vec3 ft = res.force - res.fn * g.n;
+      tq += (-ri * g.n).cross(ft) + res.rolling_torque;
+      ++count;
+    }
+    p_.force[i] = f;
+    p_.torque[i] = tq;
+    p_.contacts[i] = count;
+  }
+  const double t1 = now();
+  timings_.pair_contacts += t1 - t0;
+  if (walls_.empty()) return;
+#pragma omp parallel for schedule(static) if (n > 200)
+  for (int i = 0; i < n; ++i) {
+    Vec3 f = Vec3::Zero(), tq = Vec3::Zero();
+    int count = 0;
+    wall_contacts<N, T, R>(i, dt, f, tq, count);
+    p_.force[i] += f;
+    p_.torque[i] += tq;
+    p_.contacts[i] += count;
+  }
+  timings_.wall_contacts += now() - t1;
+}
+
+void SolidSystem::compute_forces(double dt) {
+  if (need_rebuild_ || nbr_start_.size() != p_.size() + 1) rebuild_neighbors();
+  (this->*forces_)(dt);
+}
+
+void SolidSystem::step(double dt, double time) {
+  const double t0 = now();
+  const int n = static_cast<int>(p_.size());
+  const double h = 0.5 * dt;
+#pragma omp parallel for schedule(static) if (n > 2000)
+  for (int i = 0; i < n; ++i) {
+    p_.v[i] += (h * p_.inv_mass[i]) * p_.force[i];
+    p_.omega[i] += (h * p_.inv_inertia[i]) * p_.torque[i];
+    p_.x[i] += dt * p_.v[i];
+  }
+  for (auto& w : walls_) w->set_time(time);
+  const double half_skin2 = 0.25 * skin_ * skin_;
+  if (need_rebuild_ || max_displacement2() > half_skin2) rebuild_neighbors();
+  timings_.integrate += now() - t0;
+  (this->*forces_)(dt);
+  const double t1 = now();
+#pragma omp parallel for schedule(static) if (n > 2000)
+  for (int i = 0; i < n; ++i) {
+    p_.v[i] += (h * p_.inv_mass[i]) * p_.force[i];
+    p_.omega[i] += (h * p_.inv_inertia[i]) * p_.torque[i];
+  }
+  timings_.integrate += now() - t1;
+}
+
+void SolidSystem::remove(const std::vector<char>& flag) {
+  const int n = static_cast<int>(p_.size());
+  std::vector<int> idx(n, -1);
+  int m = 0;
+  for (int i = 0; i < n; ++i)
+    if (!flag[i]) idx[i] = m++;
+  if (m == n) return;
+  // Neighbour lists: drop the removed, renumber the rest (order by j is preserved).
+  if (static_cast<int>(nbr_start_.size()) == n + 1) {
+    std::vector<int> s2(m + 1, 0), j2;
+    std::vector<Vec3> xi2;
+    j2.reserve(nbr_j_.size());
+    xi2.reserve(nbr_j_.size());
+    for (int i = 0; i < n; ++i) {
+      if (idx[i] < 0) continue;
+      s2[idx[i]] = static_cast<int>(j2.size());
+      for (int k = nbr_start_[i]; k < nbr_start_[i + 1]; ++k)
+        if (idx[nbr_j_[k]] >= 0) {
+          j2.push_back(idx[nbr_j_[k]]);
+          xi2.push_back(nbr_xi_[k]);
+        }
+    }
+    s2[m] = static_cast<int>(j2.size());
+    nbr_start_.swap(s2);
+    nbr_j_.swap(j2);
+    nbr_xi_.swap(xi2);
+    std::vector<Vec3> xb(m);
+    for (int i = 0; i < n; ++i)
+      if (idx[i] >= 0 && i < static_cast<int>(x_at_build_.size())) xb[idx[i]] = x_at_build_[i];
+    x_at_build_.swap(xb);
+  } else {
+    need_rebuild_ = true;
+  }
+  // Wall caches and slots, per particle blocks.
+  const std::size_t nw = walls_.size();
+  if (nw > 0) {
+    std::vector<Vec3> ref2(m * nw);
+    std::vector<double> bud2(m * nw);
+    std::vector<std::vector<int>> tris2(m * nw);
+    std::vector<WallSlot> slots2(m * nw * kWallSlots);
+    for (int i = 0; i < n; ++i) {
+      if (idx[i] < 0) continue;
+      for (std::size_t w = 0; w < nw; ++w) {
+        const std::size_t a = i * nw + w, b = idx[i] * nw + w;
+        ref2[b] = wc_ref_[a];
+        bud2[b] = wc_budget_[a];
+        tris2[b].swap(wc_tris_[a]);
+        for (int s = 0; s < kWallSlots; ++s) slots2[b * kWallSlots + s] = wall_slots_[a * kWallSlots + s];
+      }
+    }
+    wc_ref_.swap(ref2);
+    wc_budget_.swap(bud2);
+    wc_tris_.swap(tris2);
+    wall_slots_.swap(slots2);
+  }
+  p_.compact(idx, m);
+}
+
+double SolidSystem::kinetic_energy() const {
+  double e = 0.0;
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    e += 0.5 * p_.mass[i] * p_.v[i].squaredNorm() +
+         0.5 / p_.inv_inertia[i] * p_.omega[i].squaredNorm();
+  return e;
+}
+
+double SolidSystem::potential_energy() const {
+  double e = 0.0;
+  for (std::size_t i = 0; i < p_.size(); ++i) e -= p_.mass[i] * gravity_.dot(p_.x[i]);
+  return e;
+}
+
+double SolidSystem::elastic_energy() const {
+  const bool hertz = model_.normal != "linear";
+  auto energy = [&](const PairMaterial& pm, double delta, double r_eff) {
+    return hertz ? HertzTsuji::energy(pm, delta, r_eff)
+                 : LinearSpringDashpot::energy(pm, delta, r_eff);
+  };
+  double e = 0.0;
+  const int n = static_cast<int>(p_.size());
+  if (static_cast<int>(nbr_start_.size()) == n + 1) {
+    for (int i = 0; i < n; ++i)
+      for (int k = nbr_start_[i]; k < nbr_start_[i + 1]; ++k) {
+        const int j = nbr_j_[k];
+        if (j <= i) continue;
+        const double rs = p_.radius[i] + p_.radius[j];
+        const double dist = (p_.x[i] - p_.x[j]).norm();
+        if (dist < rs)
+          e += energy(pair(p_.material[i], p_.material[j]), rs - dist,
+                      p_.radius[i] * p_.radius[j] / rs);
+      }
+  }
+  // Wall contacts: the accepted patches are those with a used slot; their overlap from the
+  // closest point of the wall is recomputed here.
+  for (int i = 0; i < n; ++i)
+    for (std::size_t w = 0; w < walls_.size(); ++w) {
+      const MeshWall& wall = *walls_[w];
+      int used = 0;
+      for (int s = 0; s < kWallSlots; ++s) used += wall_slots_[(i * walls_.size() + w) * kWallSlots + s].used;
+      if (used == 0) continue;
+      const Vec3 q = wall.to_reference(p_.x[i]);
+      const double d = std::sqrt(wall.tree().squared_distance(q));
+      if (d < p_.radius[i])
+        e += used * energy(pair(p_.material[i], wall.material()), p_.radius[i] - d, p_.radius[i]);
+    }
+  return e;
+}
+
+std::vector<SolidSystem::PairHistory> SolidSystem::pair_history() const {
+  std::vector<PairHistory> h;
+  const int n = static_cast<int>(p_.size());
+  if (static_cast<int>(nbr_start_.size()) != n + 1) return h;
+  for (int i = 0; i < n; ++i)
+    for (int k = nbr_start_[i]; k < nbr_start_[i + 1]; ++k)
+      if (nbr_xi_[k].squaredNorm() > 0.0) h.push_back({p_.id[i], p_.id[nbr_j_[k]], nbr_xi_[k]});
+  return h;
+}
+
+void SolidSystem::set_pair_history(const std::vector<PairHistory>& h) {
+  rebuild_neighbors();
+  std::vector<std::pair<std::uint64_t, int>> by_id(p_.size());
+  for (std::size_t i = 0; i < p_.size(); ++i) by_id[i] = {p_.id[i], static_cast<int>(i)};
+  std::sort(by_id.begin(), by_id.end());
+  auto find = [&](std::uint64_t id) {
+    auto it = std::lower_bound(by_id.begin(), by_id.end(), std::make_pair(id, -1));
+    return it != by_id.end() && it->first == id ? it->second : -1;
+  };
+  for (const auto& e : h) {
+    const int i = find(e.id_i), j = find(e.id_j);
+    if (i < 0 || j < 0) continue;
+    for (int k = nbr_start_[i]; k < nbr_start_[i + 1]; ++k)
+      if (nbr_j_[k] == j) nbr_xi_[k] = e.xi;
+  }
+}
+
+}  // namespace wetsep

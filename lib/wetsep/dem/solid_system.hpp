@@ -1,0 +1,128 @@
+// The DEM system: spheres, their contacts with each other and with mesh walls, and the
+// time integration (velocity Verlet for translation and rotation, second order).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "wetsep/dem/contact.hpp"
+#include "wetsep/dem/particles.hpp"
+#include "wetsep/geometry/mesh_wall.hpp"
+#include "wetsep/neighbors/cell_grid.hpp"
+#include "wetsep/scene/scene.hpp"
+
+namespace wetsep {
+
+// Names of the contact pieces (the registry; see contact.hpp for the laws).
+struct ContactModelInfo {
+  const char* family;  // normal | tangential | rolling
+  const char* name;
+  const char* description;
+};
+const std::vector<ContactModelInfo>& contact_model_registry();
+
+// Per-phase timing of the DEM step (seconds of wall time, summed over the run).
+struct DemTimings {
+  double neighbor = 0.0, pair_contacts = 0.0, wall_contacts = 0.0, integrate = 0.0;
+  long long neighbor_builds = 0, wall_cache_refreshes = 0;
+};
+
+class SolidSystem {
+ public:
+  // Materials are the scene's; the wall material of wall w is walls[w].material().
+  SolidSystem(const ContactModel& model, const std::vector<Material>& materials,
+              const std::vector<PairOverride>& pairs, const Vec3& gravity, const Box& domain);
+  ~SolidSystem();
+
+  void add_wall(std::unique_ptr<MeshWall> wall);
+  // Prepare the grid and neighbour lists for particles up to `max_diameter`. Call once all
+  // walls are added and before the first step (and again if larger particles appear).
+  void set_max_diameter(double d);
+
+  SolidParticles& particles() { return p_; }
+  const SolidParticles& particles() const { return p_; }
+  const std::vector<std::unique_ptr<MeshWall>>& walls() const { return walls_; }
+  const PairMaterial& pair(int ma, int mb) const { return pair_[ma * n_mat_ + mb]; }
+
+  // Forces for the current state (call once at t = 0 before stepping; not after a restart, where
+  // the forces come from the checkpoint).
+  void compute_forces(double dt);
+  // One velocity-Verlet step of length dt; `time` is the time at the end of the step.
+  void step(double dt, double time);
+  // Particles whose flag is true are removed (arrays compacted, contact history kept for the rest).
+  void remove(const std::vector<char>& remove_flag);
+  // Mark the neighbour data stale (after insertion, removal or a restart).
+  void invalidate_neighbors() { need_rebuild_ = true; }
+
+  // Energies (diagnostics): kinetic (translation + rotation), gravitational potential (relative
+  // to z = 0 along -gravity), elastic energy stored in normal contacts (pairs once, walls).
+  double kinetic_energy() const;
+  double potential_energy() const;
+  double elastic_energy() const;
+
+  // Rayleigh time of the softest particle class (Li et al. 2005 form, see docs/models.md).
+  static double rayleigh_time(double radius, double density, double young, double poisson);
+
+  const DemTimings& timings() const { return timings_; }
+
+  // Contact history, for checkpoints: (id_i, id_j, xi) of particle pairs with non-zero history,
+  // and per particle and wall the history slots.
+  struct PairHistory {
+    std::uint64_t id_i, id_j;
+    Vec3 xi;
+  };
+  struct WallSlot {
+    Vec3 normal_ref = Vec3::Zero();  // contact normal in the wall's frame
+    Vec3 xi = Vec3::Zero();
+    int used = 0;
+  };
+  std::vector<PairHistory> pair_history() const;
+  void set_pair_history(const std::vector<PairHistory>& h);
+  static constexpr int kWallSlots = 6;  // contacts kept per particle and wall
+  std::vector<WallSlot>& wall_slots() { return wall_slots_; }
+  const std::vector<WallSlot>& wall_slots() const { return wall_slots_; }
+  // Resize per-particle side arrays after particles were appended.
+  void sync_sizes();
+
+ private:
+  template <class N, class T, class R>
+  void forces_impl(double dt);
+  template <class N, class T, class R>
+  void wall_contacts(int i, double dt, Vec3& f, Vec3& t, int& count);
+  void rebuild_neighbors();
+  void refresh_wall_cache(int i, int w);
+  double max_displacement2() const;
+
+  ContactModel model_;
+  Vec3 gravity_;
+  Box domain_;
+  int n_mat_ = 0;
+  std::vector<PairMaterial> pair_;
+  void (SolidSystem::*forces_)(double) = nullptr;
+
+  SolidParticles p_;
+  std::vector<std::unique_ptr<MeshWall>> walls_;
+
+  // Verlet neighbour list (full: each pair appears for both particles), CSR, sorted by j.
+  CellGrid grid_;
+  double skin_ = 0.0, cutoff_ = 0.0, max_d_ = 0.0;
+  bool need_rebuild_ = true;
+  std::vector<int> nbr_start_, nbr_j_;
+  std::vector<Vec3> nbr_xi_;
+  std::vector<Vec3> x_at_build_;
+  // scratch for rebuilds
+  std::vector<int> new_start_, new_j_;
+  std::vector<Vec3> new_xi_;
+
+  // Wall broad phase, per particle and wall: reference-frame position at the last refresh, the
+  // distance it may move before the next, and the candidate triangles.
+  std::vector<Vec3> wc_ref_;
+  std::vector<double> wc_budget_;
+  std::vector<std::vector<int>> wc_tris_;
+  std::vector<WallSlot> wall_slots_;  // [(i * walls + w) * kWallSlots + k]
+
+  DemTimings timings_;
+};
+
+}  // namespace wetsep

@@ -1,0 +1,69 @@
+#include "wetsep/geometry/mesh_wall.hpp"
+
+#include <Eigen/Geometry>
+
+namespace wetsep {
+
+MeshWall::MeshWall(std::string name, TriMesh reference_mesh, int material,
+                   const WallMotion& motion)
+    : name_(std::move(name)),
+      mesh_(std::move(reference_mesh)),
+      tree_(mesh_),
+      material_(material),
+      motion_(motion) {
+  set_time(0.0);
+}
+
+namespace {
+// Ramp of a rate from 0 to full over `ramp`: returns the fraction of full rate at t and the
+// integral of that fraction over [0, t].
+void ramp(double t, double ramp_time, double& fraction, double& integral) {
+  if (ramp_time > 0.0 && t < ramp_time) {
+    fraction = t / ramp_time;
+    integral = 0.5 * t * t / ramp_time;
+  } else {
+    fraction = 1.0;
+    integral = t - 0.5 * ramp_time;
+  }
+}
+}  // namespace
+
+void MeshWall::set_time(double t) {
+  double f = 0.0, integral = 0.0;
+  ramp(std::max(t, 0.0), motion_.ramp_time, f, integral);
+  switch (motion_.kind) {
+    case WallMotion::Kind::fixed:
+      rot_.setIdentity();
+      shift_.setZero();
+      omega_.setZero();
+      velocity_.setZero();
+      center_now_.setZero();
+      break;
+    case WallMotion::Kind::rotation: {
+      const Vec3 axis = motion_.axis.normalized();
+      rot_ = Eigen::AngleAxisd(motion_.omega * integral, axis).toRotationMatrix();
+      shift_ = motion_.center - rot_ * motion_.center;
+      omega_ = motion_.omega * f * axis;
+      velocity_.setZero();
+      center_now_ = motion_.center;
+      break;
+    }
+    case WallMotion::Kind::translation:
+      rot_.setIdentity();
+      shift_ = motion_.velocity * integral;
+      omega_.setZero();
+      velocity_ = motion_.velocity * f;
+      center_now_ = shift_;
+      break;
+  }
+}
+
+TriMesh MeshWall::world_mesh() const {
+  TriMesh m = mesh_;
+  for (auto& v : m.vertices) v = to_world(v);
+  return m;
+}
+
+Box MeshWall::world_bounds() const { return world_mesh().bounds(); }
+
+}  // namespace wetsep

@@ -1,0 +1,65 @@
+#include "wetsep/neighbors/cell_grid.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "wetsep/core/error.hpp"
+
+namespace wetsep {
+
+void CellGrid::setup(const Box& domain, double cell_size) {
+  if (!(cell_size > 0.0)) throw Error("cell grid: cell size must be positive");
+  const Vec3 extent = domain.size();
+  origin_ = domain.min;
+  // Cells no smaller than cell_size; when the domain is huge compared with the particles, larger
+  // cells keep the grid's memory bounded (a search stays correct, only slower).
+  constexpr double kMaxCells = 1 << 21;
+  double size = cell_size;
+  for (;;) {
+    double cells = 1.0;
+    for (int d = 0; d < 3; ++d) cells *= std::max(1.0, std::floor(std::max(extent[d], 0.0) / size));
+    if (cells <= kMaxCells) break;
+    size *= std::cbrt(cells / kMaxCells) * 1.01;
+  }
+  for (int d = 0; d < 3; ++d)
+    dims_[d] = std::max(1, static_cast<int>(std::floor(std::max(extent[d], 0.0) / size)));
+  const double cells = double(dims_[0]) * dims_[1] * dims_[2];
+  // Cells are at least cell_size wide: stretch them to cover the domain exactly.
+  cell_ = size;
+  for (int d = 0; d < 3; ++d) cell_ = std::max(cell_, extent[d] / dims_[d]);
+  inv_cell_ = 1.0 / cell_;
+  start_.assign(static_cast<std::size_t>(cells) + 1, 0);
+}
+
+std::array<int, 3> CellGrid::coords_of(const Vec3& p) const {
+  std::array<int, 3> c;
+  for (int d = 0; d < 3; ++d) {
+    const double f = (p[d] - origin_[d]) * inv_cell_;
+    c[d] = f <= 0.0 ? 0 : std::min(static_cast<int>(f), dims_[d] - 1);
+  }
+  return c;
+}
+
+int CellGrid::cell_of(const Vec3& p) const {
+  const auto c = coords_of(p);
+  return index(c[0], c[1], c[2]);
+}
+
+void CellGrid::build(const std::vector<Vec3>& points) {
+  const int n = static_cast<int>(points.size());
+  const int ncell = static_cast<int>(start_.size()) - 1;
+  cell_of_point_.resize(n);
+  std::fill(start_.begin(), start_.end(), 0);
+  for (int i = 0; i < n; ++i) {
+    const int c = cell_of(points[i]);
+    cell_of_point_[i] = c;
+    ++start_[c + 1];
+  }
+  for (int c = 0; c < ncell; ++c) start_[c + 1] += start_[c];
+  sorted_.resize(n);
+  // Stable placement: ascending point index inside each cell.
+  fill_.assign(start_.begin(), start_.end() - 1);
+  for (int i = 0; i < n; ++i) sorted_[fill_[cell_of_point_[i]]++] = i;
+}
+
+}  // namespace wetsep

@@ -1,0 +1,750 @@
+// Reading case files: TOML (toml++, included only here) checked against the schema (schema.cpp),
+// then turned into a Scene with the semantic checks that involve several keys.
+//
+// Two passes. validate() walks the whole document against the schema: unknown keys (with the
+// nearest valid key suggested), types, ranges, allowed values, required keys. read() then builds
+// the Scene, taking defaults from the schema, and checks what involves more than one key:
+// references to materials, duplicate names, mesh files, boxes, motion and insertion consistency.
+// Every error is an InputError with the file, line, column and dotted key of the offending node.
+#include "wetsep/scene/case_file.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <climits>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <string_view>
+
+#if __has_include(<toml++/toml.hpp>)
+#include <toml++/toml.hpp>
+#else
+#include <toml++/toml.h>
+#endif
+
+#include "wetsep/core/error.hpp"
+#include "wetsep/scene/schema.hpp"
+
+namespace wetsep {
+
+namespace {
+
+namespace fs = std::filesystem;
+using schema::Key;
+using schema::Type;
+
+std::string join_path(std::string_view base, std::string_view name) {
+  if (base.empty()) return std::string(name);
+  std::string s(base);
+  s += '.';
+  s += name;
+  return s;
+}
+
+std::string list(const std::vector<std::string>& items) {
+  std::string s;
+  for (std::size_t i = 0; i < items.size(); ++i) s += (i ? ", " : "") + items[i];
+  return s;
+}
+
+// "in [run]", "in [solids.class[0].insertion]", "at the top level".
+std::string in_table(const std::string& kpath) {
+  return kpath.empty() ? "at the top level" : "in [" + kpath + "]";
+}
+
+// "; did you mean 'end_time'?" when a candidate is close, else "; <what>: a, b, c".
+std::string suggestion(std::string_view word, const std::vector<std::string>& candidates,
+                       std::string_view what) {
+  if (auto near = schema::nearest(word, candidates)) return "; did you mean '" + *near + "'?";
+  if (candidates.empty()) return "";
+  return "; " + std::string(what) + ": " + list(candidates);
+}
+
+std::string fnv1a64_hex(std::string_view bytes) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (unsigned char c : bytes) {
+    h ^= c;
+    h *= 0x100000001b3ULL;
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+[[noreturn]] void raise(const std::string& file, const toml::source_region& src,
+                        const std::string& key, const std::string& message) {
+  throw InputError(file, static_cast<int>(src.begin.line), static_cast<int>(src.begin.column), key,
+                   message);
+}
+
+std::string found_type(const toml::node& n) {
+  switch (n.type()) {
+    case toml::node_type::table:
+      return "table";
+    case toml::node_type::array:
+      if (!n.as_array()->empty() && n.as_array()->is_array_of_tables()) return "array of tables";
+      return "array of " + std::to_string(n.as_array()->size()) +
+             (n.as_array()->size() == 1 ? " element" : " elements");
+    case toml::node_type::string:
+      return "string";
+    case toml::node_type::integer:
+      return "integer";
+    case toml::node_type::floating_point:
+      return "float";
+    case toml::node_type::boolean:
+      return "bool";
+    case toml::node_type::date:
+      return "date";
+    case toml::node_type::time:
+      return "time";
+    case toml::node_type::date_time:
+      return "date-time";
+    case toml::node_type::none:
+      break;
+  }
+  return "nothing";
+}
+
+double number(const toml::node& n) {
+  if (const auto* i = n.as_integer()) return static_cast<double>(i->get());
+  return n.as_floating_point()->get();
+}
+
+std::string format_value(double v, const Key& k) {
+  return schema::format_number(v, k.type == Type::floating);
+}
+
+std::string axis_name(int a) {
+  return a == 0 ? "x" : a == 1 ? "y" : "z";
+}
+
+// ------------------------------------------------------------------------------------------------
+// Pass 1: the document against the schema.
+
+class Validator {
+ public:
+  explicit Validator(const std::string& file) : file_(file) {}
+
+  void table(const toml::table& t, const std::string& spath, const std::string& kpath) const {
+    // Report problems in file order, whatever the order of the keys in toml++'s map.
+    std::vector<std::pair<const toml::key*, const toml::node*>> entries;
+    for (auto&& [k, v] : t) entries.emplace_back(&k, &v);
+    std::sort(entries.begin(), entries.end(), [](const auto& a, const auto& b) {
+      const auto& pa = a.first->source().begin;
+      const auto& pb = b.first->source().begin;
+      return pa.line != pb.line ? pa.line < pb.line : pa.column < pb.column;
+    });
+    for (const auto& [k, v] : entries) {
+      const std::string name(k->str());
+      const std::string child_kpath = join_path(kpath, name);
+      // A quoted key with a dot or brackets ("domain.min") must not match a nested path.
+      const Key* spec = name.find_first_of(".[]") == std::string::npos
+                            ? schema::find_key(join_path(spath, name))
+                            : nullptr;
+      if (!spec) {
+        std::vector<std::string> names;
+        for (const Key* c : schema::children(spath)) names.emplace_back(c->name());
+        raise(file_, k->source(), child_kpath,
+              "unknown key '" + name + "' " + in_table(kpath) +
+                  suggestion(name, names, "valid keys are"));
+      }
+      value(*v, *spec, child_kpath);
+    }
+    for (const Key* c : schema::children(spath)) {
+      if (!c->required || t.contains(c->name())) continue;
+      raise(file_, t.source(), join_path(kpath, c->name()),
+            std::string("missing required ") + (c->is_table() ? "table" : "key") + " '" +
+                std::string(c->name()) + "' " + in_table(kpath));
+    }
+  }
+
+ private:
+  [[noreturn]] void type_error(const toml::node& n, const Key& spec, const std::string& kpath,
+                               const std::string& hint = "") const {
+    std::string expected(schema::type_name(spec.type));
+    if (spec.type == Type::vec3) expected += " (array of 3 numbers)";
+    raise(file_, n.source(), kpath,
+          "wrong type: expected " + expected + ", found " + found_type(n) + hint);
+  }
+
+  void range(const toml::node& n, double v, const Key& spec, const std::string& kpath) const {
+    if (!std::isfinite(v))
+      raise(file_, n.source(), kpath, "must be a finite number, got " + format_value(v, spec));
+    if (!spec.in_range(v))
+      raise(file_, n.source(), kpath,
+            "out of range: " + spec.requirement_text() + ", got " + format_value(v, spec));
+  }
+
+  void value(const toml::node& n, const Key& spec, const std::string& kpath) const {
+    switch (spec.type) {
+      case Type::floating:
+        if (!n.is_number()) type_error(n, spec, kpath);
+        range(n, number(n), spec, kpath);
+        return;
+      case Type::integer:
+        if (!n.is_integer()) type_error(n, spec, kpath);
+        range(n, number(n), spec, kpath);
+        return;
+      case Type::string: {
+        if (!n.is_string()) type_error(n, spec, kpath);
+        const std::string& s = n.as_string()->get();
+        if (!spec.choices.empty() &&
+            std::find(spec.choices.begin(), spec.choices.end(), s) == spec.choices.end()) {
+          const auto near = schema::nearest(s, spec.choices);
+          raise(file_, n.source(), kpath,
+                "unknown value '" + s + "'; expected one of: " + list(spec.choices) +
+                    (near ? "; did you mean '" + *near + "'?" : ""));
+        }
+        const bool name_ok = !s.empty() && std::all_of(s.begin(), s.end(), [](char c) {
+          return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                 c == '_' || c == '-' || c == '.';
+        });
+        if ((spec.rule == schema::StringRule::non_empty && s.empty()) ||
+            (spec.rule == schema::StringRule::name && !name_ok))
+          raise(file_, n.source(), kpath, spec.requirement_text() + ", got '" + s + "'");
+        return;
+      }
+      case Type::boolean:
+        if (!n.is_boolean()) type_error(n, spec, kpath);
+        return;
+      case Type::vec3: {
+        const toml::array* a = n.as_array();
+        if (!a || a->size() != 3) type_error(n, spec, kpath);
+        for (std::size_t i = 0; i < 3; ++i) {
+          const toml::node& e = *a->get(i);
+          if (!e.is_number())
+            raise(file_, e.source(), kpath,
+                  "wrong type: expected vec3 (array of 3 numbers), element " +
+                      std::to_string(i + 1) + " is a " + found_type(e));
+          if (!std::isfinite(number(e)))
+            raise(file_, e.source(), kpath,
+                  "element " + std::to_string(i + 1) + " is not a finite number");
+        }
+        return;
+      }
+      case Type::string_pair: {
+        const toml::array* a = n.as_array();
+        if (!a || a->size() != 2 || !a->is_homogeneous(toml::node_type::string))
+          type_error(n, spec, kpath, a && a->size() == 2 ? " that are not both strings" : "");
+        return;
+      }
+      case Type::table:
+        if (!n.is_table())
+          type_error(n, spec, kpath,
+                     n.is_array() ? "; write [" + spec.path + "], not [[" + spec.path + "]]" : "");
+        table(*n.as_table(), spec.path, kpath);
+        return;
+      case Type::table_array: {
+        const toml::array* a = n.as_array();
+        if (!a || !(a->empty() || a->is_array_of_tables()))
+          type_error(n, spec, kpath,
+                     n.is_table() ? "; write each entry as [[" + spec.path + "]]" : "");
+        for (std::size_t i = 0; i < a->size(); ++i)
+          table(*a->get(i)->as_table(), spec.child_prefix(), kpath + "[" + std::to_string(i) + "]");
+        return;
+      }
+    }
+  }
+
+  const std::string& file_;
+};
+
+// ------------------------------------------------------------------------------------------------
+// Pass 2: typed reading. A Tbl is one table of the document (possibly absent: then every getter
+// returns the schema default) with its schema path and its key path for messages.
+
+struct Tbl {
+  const std::string* file = nullptr;
+  const toml::table* table = nullptr;
+  std::string spath;  // "solids.class[]"
+  std::string kpath;  // "solids.class[1]"
+
+  bool present() const { return table != nullptr; }
+  const toml::node* node(std::string_view name) const { return table ? table->get(name) : nullptr; }
+  bool has(std::string_view name) const { return node(name) != nullptr; }
+  std::string key(std::string_view name) const { return join_path(kpath, name); }
+  std::string in() const { return in_table(kpath); }
+  toml::source_region source() const { return table ? table->source() : toml::source_region{}; }
+
+  SourceRef where() const {
+    const auto src = source();
+    return SourceRef{*file, static_cast<int>(src.begin.line), static_cast<int>(src.begin.column),
+                     kpath};
+  }
+  SourceRef where(std::string_view name) const {
+    const toml::node* n = node(name);
+    const auto src = n ? n->source() : source();
+    return SourceRef{*file, static_cast<int>(src.begin.line), static_cast<int>(src.begin.column),
+                     key(name)};
+  }
+
+  // An error at the key `name` (at the table if the key is absent).
+  [[noreturn]] void fail(std::string_view name, const std::string& message) const {
+    const toml::node* n = node(name);
+    raise(*file, n ? n->source() : source(), key(name), message);
+  }
+  // An error about the table as a whole.
+  [[noreturn]] void fail_table(const std::string& message) const {
+    raise(*file, source(), kpath, message);
+  }
+  void reject(std::string_view name, const std::string& why) const {
+    if (has(name)) fail(name, "'" + std::string(name) + "' " + why);
+  }
+  void require(std::string_view name, const std::string& why) const {
+    if (!has(name)) fail(name, "missing key '" + std::string(name) + "' " + in() + ": " + why);
+  }
+
+  template <class T>
+  T default_of(std::string_view name) const {
+    const Key& k = schema::key(join_path(spath, name));
+    if (const T* v = std::get_if<T>(&k.default_value)) return *v;
+    throw std::logic_error("case-file schema key '" + k.path + "' has no default of this type");
+  }
+
+  std::optional<double> opt_f(std::string_view name) const {
+    const toml::node* n = node(name);
+    return n ? std::optional<double>(number(*n)) : std::nullopt;
+  }
+  double f(std::string_view name) const {
+    auto v = opt_f(name);
+    return v ? *v : default_of<double>(name);
+  }
+  std::int64_t i(std::string_view name) const {
+    const toml::node* n = node(name);
+    return n ? n->as_integer()->get() : default_of<std::int64_t>(name);
+  }
+  int i32(std::string_view name) const {
+    const std::int64_t v = i(name);
+    if (v > INT_MAX) fail(name, "out of range: at most " + std::to_string(INT_MAX));
+    return static_cast<int>(v);
+  }
+  std::string s(std::string_view name) const {
+    const toml::node* n = node(name);
+    return n ? n->as_string()->get() : default_of<std::string>(name);
+  }
+  bool b(std::string_view name) const {
+    const toml::node* n = node(name);
+    return n ? n->as_boolean()->get() : default_of<bool>(name);
+  }
+  std::optional<Vec3> opt_v3(std::string_view name) const {
+    const toml::node* n = node(name);
+    if (!n) return std::nullopt;
+    const toml::array& a = *n->as_array();
+    return Vec3(number(*a.get(0)), number(*a.get(1)), number(*a.get(2)));
+  }
+  Vec3 v3(std::string_view name) const {
+    if (auto v = opt_v3(name)) return *v;
+    const auto d = default_of<std::array<double, 3>>(name);
+    return Vec3(d[0], d[1], d[2]);
+  }
+
+  Tbl sub(std::string_view name) const {
+    const toml::table* t = table ? table->get_as<toml::table>(name) : nullptr;
+    return Tbl{file, t, join_path(spath, name), key(name)};
+  }
+  std::vector<Tbl> entries(std::string_view name) const {
+    std::vector<Tbl> out;
+    const toml::array* a = table ? table->get_as<toml::array>(name) : nullptr;
+    if (!a) return out;
+    for (std::size_t k = 0; k < a->size(); ++k)
+      out.push_back(Tbl{file, a->get(k)->as_table(), join_path(spath, name) + "[]",
+                        key(name) + "[" + std::to_string(k) + "]"});
+    return out;
+  }
+};
+
+// Names unique within their kind; the second definition is the error.
+class UniqueNames {
+ public:
+  explicit UniqueNames(std::string what) : what_(std::move(what)) {}
+  std::string add(const Tbl& t) {
+    std::string name = t.s("name");
+    const int line = t.where("name").line;
+    auto [it, inserted] = first_line_.emplace(name, line);
+    if (!inserted)
+      t.fail("name", "duplicate " + what_ + " name '" + name + "' (first defined on line " +
+                         std::to_string(it->second) + ")");
+    return name;
+  }
+
+ private:
+  std::string what_;
+  std::map<std::string, int> first_line_;
+};
+
+Box read_box(const Tbl& t) {
+  Box box{t.v3("min"), t.v3("max")};
+  for (int a = 0; a < 3; ++a)
+    if (!(box.min[a] < box.max[a]))
+      t.fail("max", "must be greater than min in every component; " + axis_name(a) + ": max " +
+                        schema::format_number(box.max[a]) + " <= min " +
+                        schema::format_number(box.min[a]));
+  return box;
+}
+
+class Reader {
+ public:
+  Reader(const std::string& file, const toml::table& root)
+      : file_(file), root_{&file_, &root, "", ""} {}
+  Reader(const Reader&) = delete;  // root_ points at file_
+  Reader& operator=(const Reader&) = delete;
+
+  Scene read() {
+    Validator(file_).table(*root_.table, "", "");
+    Scene s;
+    read_case(s);
+    read_run(s);
+    read_contact(s);
+    read_materials(s);
+    read_pairs(s);
+    read_classes(s);
+    read_walls(s);
+    read_removal(s);
+    read_output(s);
+    read_checkpoint(s);
+    return s;
+  }
+
+ private:
+  void check_material(const Tbl& t, std::string_view key, const std::string& name) const {
+    if (std::find(material_names_.begin(), material_names_.end(), name) != material_names_.end())
+      return;
+    t.fail(key, "undefined material '" + name + "'" +
+                    (material_names_.empty()
+                         ? std::string("; no [[materials]] are defined")
+                         : suggestion(name, material_names_, "defined materials are")));
+  }
+
+  void read_case(Scene& s) const {
+    const Tbl c = root_.sub("case");
+    s.name = c.has("name") ? c.s("name") : fs::path(file_).stem().string();
+    s.description = c.s("description");
+  }
+
+  void read_run(Scene& s) const {
+    const Tbl r = root_.sub("run");
+    RunSettings& run = s.run;
+    run.end_time = r.f("end_time");
+    run.time_step = r.opt_f("time_step");
+    if (run.time_step)
+      r.reject("rayleigh_fraction",
+               "is not used when time_step is given; give either time_step or "
+               "rayleigh_fraction");
+    run.rayleigh_fraction = r.f("rayleigh_fraction");
+    run.gravity = r.v3("gravity");
+    run.seed = static_cast<std::uint64_t>(r.i("seed"));
+    run.threads = r.i32("threads");
+    if (const Tbl d = r.sub("domain"); d.present()) run.domain = read_box(d);
+  }
+
+  void read_contact(Scene& s) const {
+    const Tbl c = root_.sub("contact");
+    ContactModel& m = s.contact;
+    m.normal = c.s("normal");
+    m.tangential = c.s("tangential");
+    m.rolling = c.s("rolling");
+    const bool linear = m.normal == "linear" || m.tangential == "linear";
+    if (linear)
+      c.require("linear_stiffness", "needed when normal or tangential is \"linear\"");
+    else
+      c.reject("linear_stiffness", "is only used when normal or tangential is \"linear\"");
+    if (linear) m.linear_stiffness = c.f("linear_stiffness");
+    if (m.tangential != "linear")
+      c.reject("tangential_stiffness_ratio", "is only used with tangential = \"linear\"");
+    m.tangential_stiffness_ratio = c.f("tangential_stiffness_ratio");
+    m.clip_attractive = c.b("clip_attractive");
+  }
+
+  void read_materials(Scene& s) {
+    UniqueNames names("material");
+    for (const Tbl& t : root_.entries("materials")) {
+      Material m;
+      m.name = names.add(t);
+      m.young_modulus = t.f("young_modulus");
+      m.poisson_ratio = t.f("poisson_ratio");
+      m.restitution = t.f("restitution");
+      m.friction = t.f("friction");
+      m.rolling_friction = t.f("rolling_friction");
+      m.where = t.where();
+      material_names_.push_back(m.name);
+      s.materials.push_back(std::move(m));
+    }
+  }
+
+  void read_pairs(Scene& s) const {
+    std::map<std::pair<std::string, std::string>, int> seen;
+    for (const Tbl& t : root_.entries("pairs")) {
+      PairOverride p;
+      const toml::array& names = *t.node("materials")->as_array();
+      p.material_a = names.get(0)->as_string()->get();
+      p.material_b = names.get(1)->as_string()->get();
+      check_material(t, "materials", p.material_a);
+      check_material(t, "materials", p.material_b);
+      auto ordered = std::minmax(p.material_a, p.material_b);
+      const int line = t.where("materials").line;
+      auto [it, inserted] = seen.emplace(std::make_pair(ordered.first, ordered.second), line);
+      if (!inserted)
+        t.fail("materials", "duplicate pair '" + p.material_a + "', '" + p.material_b +
+                                "' (first defined on line " + std::to_string(it->second) + ")");
+      p.restitution = t.opt_f("restitution");
+      p.friction = t.opt_f("friction");
+      p.rolling_friction = t.opt_f("rolling_friction");
+      if (!p.restitution && !p.friction && !p.rolling_friction)
+        t.fail_table("the pair overrides nothing; give restitution, friction or rolling_friction");
+      p.where = t.where();
+      s.pairs.push_back(std::move(p));
+    }
+  }
+
+  static SizeDistribution read_size(const Tbl& c, const std::string& name) {
+    SizeDistribution d;
+    const bool has_d = c.has("diameter"), has_s = c.has("size");
+    if (has_d && has_s) c.fail("size", "give either 'diameter' or a 'size' distribution, not both");
+    if (!has_d && !has_s)
+      c.fail_table("class '" + name + "' needs either 'diameter' or a 'size' distribution");
+    if (has_d) {
+      d.kind = SizeDistribution::Kind::fixed;
+      d.diameter = c.f("diameter");
+      return d;
+    }
+    const Tbl t = c.sub("size");
+    const std::string dist = t.s("distribution");
+    if (dist == "uniform") {
+      d.kind = SizeDistribution::Kind::uniform;
+      t.require("min", "distribution \"uniform\" needs min and max");
+      t.require("max", "distribution \"uniform\" needs min and max");
+      t.reject("mean", "is not used by distribution \"uniform\" (give min and max)");
+      t.reject("std", "is not used by distribution \"uniform\" (give min and max)");
+      d.min = t.f("min");
+      d.max = t.f("max");
+    } else {
+      d.kind =
+          dist == "normal" ? SizeDistribution::Kind::normal : SizeDistribution::Kind::lognormal;
+      t.require("mean", "distribution \"" + dist + "\" needs mean and std");
+      t.require("std", "distribution \"" + dist + "\" needs mean and std");
+      d.mean = t.f("mean");
+      d.std_dev = t.f("std");
+      d.min = t.has("min") ? t.f("min") : d.mean - 3.0 * d.std_dev;
+      d.max = t.has("max") ? t.f("max") : d.mean + 3.0 * d.std_dev;
+      if (!(d.min > 0.0))
+        t.fail("min", "the default lower truncation mean - 3 std = " +
+                          schema::format_number(d.min) + " is not positive; give min > 0");
+      if (d.mean < d.min || d.mean > d.max)
+        t.fail("mean", "mean " + schema::format_number(d.mean) + " lies outside [min, max] = [" +
+                           schema::format_number(d.min) + ", " + schema::format_number(d.max) +
+                           "]");
+    }
+    if (!(d.min < d.max))
+      t.fail("max", "must be greater than min (" + schema::format_number(d.max) +
+                        " <= " + schema::format_number(d.min) + ")");
+    return d;
+  }
+
+  static Insertion read_insertion(const Tbl& t, const SizeDistribution& size,
+                                  const std::optional<Box>& domain) {
+    Insertion in;
+    const Tbl region = t.sub("region");
+    in.region = read_box(region);
+    const std::string kind = t.has("kind") ? t.s("kind") : t.has("rate") ? "rate" : "at_start";
+    if (kind == "rate") {
+      in.kind = Insertion::Kind::rate;
+      t.require("rate", "rate insertion needs rate (particles per second)");
+      t.require("end", "rate insertion needs end (s)");
+      in.rate = t.f("rate");
+      in.start = t.f("start");
+      in.end = t.f("end");
+      if (!(in.end > in.start))
+        t.fail("end", "must be later than start (" + schema::format_number(in.end) +
+                          " <= " + schema::format_number(in.start) + ")");
+    } else {
+      in.kind = Insertion::Kind::at_start;
+      const std::string why = "is only used with rate insertion (give rate)";
+      t.reject("rate", why);
+      t.reject("start", why);
+      t.reject("end", why);
+    }
+    in.velocity = t.v3("velocity");
+    in.max_attempts = t.i32("max_attempts");
+
+    const Vec3 extent = in.region.size();
+    const double d = size.max_diameter();
+    for (int a = 0; a < 3; ++a)
+      if (extent[a] < d)
+        region.fail_table("the region is " + schema::format_number(extent[a]) + " m wide in " +
+                          axis_name(a) + ", less than the particle diameter " +
+                          schema::format_number(d) + " m");
+    if (domain && !(domain->contains(in.region.min) && domain->contains(in.region.max)))
+      region.fail_table("the insertion region is not inside run.domain");
+    return in;
+  }
+
+  void read_classes(Scene& s) const {
+    UniqueNames names("class");
+    for (const Tbl& t : root_.sub("solids").entries("class")) {
+      ParticleClass c;
+      c.name = names.add(t);
+      c.density = t.f("density");
+      c.size = read_size(t, c.name);
+      c.material = t.s("material");
+      check_material(t, "material", c.material);
+      c.count = t.i32("count");
+      c.insertion = read_insertion(t.sub("insertion"), c.size, s.run.domain);
+      c.where = t.where();
+      s.classes.push_back(std::move(c));
+    }
+  }
+
+  std::string resolve_mesh(const Tbl& t, const std::string& mesh) const {
+    fs::path p(mesh);
+    const fs::path dir = fs::path(file_).parent_path();
+    if (p.is_relative()) p = dir / p;
+    std::error_code ec;
+    fs::path abs = fs::absolute(p, ec);
+    if (ec) abs = p;
+    abs = abs.lexically_normal();
+    const auto st = fs::status(abs, ec);
+    if (ec || !fs::exists(st))
+      t.fail("mesh", "mesh file not found: " + abs.string() +
+                         (fs::path(mesh).is_relative()
+                              ? " (relative paths are resolved against the case file's directory)"
+                              : ""));
+    if (!fs::is_regular_file(st)) t.fail("mesh", "mesh path is not a file: " + abs.string());
+    return abs.string();
+  }
+
+  static WallMotion read_motion(const Tbl& t) {
+    WallMotion m;
+    const std::string type = t.s("type");
+    const std::string unused = "is not used by motion type \"" + type + "\"";
+    if (type == "fixed") {
+      m.kind = WallMotion::Kind::fixed;
+      for (const char* k : {"axis", "center", "omega", "rpm", "ramp_time", "velocity"})
+        t.reject(k, unused);
+      return m;
+    }
+    m.ramp_time = t.f("ramp_time");
+    if (type == "rotation") {
+      m.kind = WallMotion::Kind::rotation;
+      t.reject("velocity", unused);
+      t.require("axis", "a rotation needs an axis");
+      const Vec3 axis = t.v3("axis");
+      if (axis.norm() == 0.0) t.fail("axis", "the rotation axis must be non-zero");
+      m.axis = axis.normalized();
+      m.center = t.v3("center");
+      if (t.has("omega") && t.has("rpm"))
+        t.fail("rpm", "give either omega (rad/s) or rpm, not both");
+      if (!t.has("omega") && !t.has("rpm"))
+        t.fail("omega",
+               "missing key 'omega' " + t.in() + ": a rotation needs omega (rad/s) or rpm");
+      m.omega = t.has("omega") ? t.f("omega") : *t.opt_f("rpm") * 2.0 * kPi / 60.0;
+    } else {
+      m.kind = WallMotion::Kind::translation;
+      for (const char* k : {"axis", "center", "omega", "rpm"}) t.reject(k, unused);
+      t.require("velocity", "a translation needs a velocity");
+      m.velocity = t.v3("velocity");
+    }
+    return m;
+  }
+
+  void read_walls(Scene& s) const {
+    UniqueNames names("wall");
+    for (const Tbl& t : root_.entries("walls")) {
+      Wall w;
+      w.name = names.add(t);
+      w.mesh = t.s("mesh");
+      w.mesh_path = resolve_mesh(t, w.mesh);
+      w.mesh_where = t.where("mesh");
+      if (t.has("scale") && t.has("units"))
+        t.fail("units",
+               "'scale' and 'units' both given; units sets the scale (mm = 0.001), give one");
+      if (t.has("units")) {
+        const std::string u = t.s("units");
+        w.scale = u == "mm" ? 0.001 : u == "cm" ? 0.01 : u == "in" ? 0.0254 : 1.0;
+      } else {
+        w.scale = t.f("scale");
+      }
+      if (const Tbl r = t.sub("rotate_deg"); r.present()) {
+        const Vec3 axis = r.v3("axis");
+        if (axis.norm() == 0.0) r.fail("axis", "the rotation axis must be non-zero");
+        w.rotate_axis = axis.normalized();
+        w.rotate_angle = r.f("angle") * kPi / 180.0;
+      }
+      w.translate = t.v3("translate");
+      w.material = t.s("material");
+      check_material(t, "material", w.material);
+      w.output = t.b("output");
+      w.motion = read_motion(t.sub("motion"));
+      w.where = t.where();
+      s.walls.push_back(std::move(w));
+    }
+  }
+
+  void read_removal(Scene& s) const {
+    UniqueNames names("removal zone");
+    for (const Tbl& t : root_.entries("removal")) {
+      RemovalZone z;
+      z.name = names.add(t);
+      z.box = read_box(t.sub("box"));
+      z.where = t.where();
+      s.removal_zones.push_back(std::move(z));
+    }
+  }
+
+  void read_output(Scene& s) const {
+    const Tbl o = root_.sub("output");
+    s.output.directory = o.has("directory") ? o.s("directory") : "out/" + s.name;
+    s.output.interval = o.f("interval");
+    s.output.compression = o.s("compression");
+    s.output.walls = o.b("walls");
+  }
+
+  void read_checkpoint(Scene& s) const {
+    const Tbl c = root_.sub("checkpoint");
+    s.checkpoint.interval = c.f("interval");
+    s.checkpoint.keep = c.i32("keep");
+  }
+
+  std::string file_;
+  Tbl root_;
+  std::vector<std::string> material_names_;
+};
+
+}  // namespace
+
+Scene load_case_from_string(const std::string& text, const std::string& path) {
+  toml::table root;
+  try {
+    root = toml::parse(std::string_view(text), std::string_view(path));
+  } catch (const toml::parse_error& e) {
+    raise(path, e.source(), "", "TOML syntax error: " + std::string(e.description()));
+  }
+  Scene scene = Reader(path, root).read();
+  scene.source_path = path;
+  scene.checksum = fnv1a64_hex(text);
+  return scene;
+}
+
+Scene load_case(const std::string& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec))
+    throw InputError(path, 0, 0, "", "cannot read case file: is a directory");
+  std::ifstream in(path, std::ios::binary);
+  if (!in)
+    throw InputError(path, 0, 0, "", "cannot open case file: " + std::string(std::strerror(errno)));
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw InputError(path, 0, 0, "", "cannot read case file");
+  return load_case_from_string(text.str(), path);
+}
+
+std::string case_reference_markdown() {
+  return schema::reference_markdown();
+}
+
+}  // namespace wetsep

@@ -1,0 +1,156 @@
+// A case file turned into typed data. Built by load_case() (case_file.cpp), read by the solver.
+// Every field here has a key in the case-file schema (schema.cpp) with its documentation.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "wetsep/core/types.hpp"
+
+namespace wetsep {
+
+// Where a value came from in the case file, so later checks can name file:line:column and key.
+struct SourceRef {
+  std::string file;
+  int line = 0;
+  int column = 0;
+  std::string key;
+};
+
+struct Material {
+  std::string name;
+  double young_modulus = 1.0e7;  // Pa
+  double poisson_ratio = 0.3;
+  double restitution = 0.5;       // normal coefficient of restitution, 0 < e <= 1
+  double friction = 0.5;          // Coulomb sliding friction coefficient
+  double rolling_friction = 0.0;  // rolling resistance coefficient (dimensionless)
+  SourceRef where;
+};
+
+// Optional per-pair override of the mixed contact parameters.
+struct PairOverride {
+  std::string material_a, material_b;
+  std::optional<double> restitution, friction, rolling_friction;
+  SourceRef where;
+};
+
+struct SizeDistribution {
+  enum class Kind { fixed, uniform, normal, lognormal };
+  Kind kind = Kind::fixed;
+  double diameter = 0.0;        // fixed
+  double min = 0.0, max = 0.0;  // uniform range; truncation bounds for normal / lognormal
+  double mean = 0.0,
+         std_dev = 0.0;  // normal: of d; lognormal: of ln d is derived from mean/std of d
+
+  double min_diameter() const { return kind == Kind::fixed ? diameter : min; }
+  double max_diameter() const { return kind == Kind::fixed ? diameter : max; }
+};
+
+struct Insertion {
+  enum class Kind { at_start, rate };
+  Kind kind = Kind::at_start;
+  Box region;
+  double start = 0.0;            // s, rate insertion window
+  double end = 0.0;              // s
+  double rate = 0.0;             // particles per second (rate insertion)
+  Vec3 velocity = Vec3::Zero();  // initial velocity of inserted particles
+  int max_attempts = 1000;       // placement attempts per particle before giving up
+};
+
+struct ParticleClass {
+  std::string name;
+  double density = 0.0;  // kg/m^3
+  SizeDistribution size;
+  std::string material;  // name of a Material
+  int count = 0;
+  Insertion insertion;
+  SourceRef where;
+};
+
+struct WallMotion {
+  enum class Kind { fixed, rotation, translation };
+  Kind kind = Kind::fixed;
+  Vec3 axis = Vec3::UnitY();     // rotation axis (normalised by the parser)
+  Vec3 center = Vec3::Zero();    // a point on the axis
+  double omega = 0.0;            // rad/s, positive = right-handed about axis (rpm converted)
+  double ramp_time = 0.0;        // s, linear ramp of omega (or velocity) from 0
+  Vec3 velocity = Vec3::Zero();  // translation velocity, m/s
+};
+
+struct Wall {
+  std::string name;
+  std::string mesh;       // path as written in the case file
+  std::string mesh_path;  // resolved against the case file's directory; checked to exist
+  SourceRef mesh_where;   // the `mesh` key, for errors found when the mesh is read
+  double scale = 1.0;     // applied first (0.001 for millimetres; `units = "mm"` sets it)
+  Vec3 rotate_axis = Vec3::UnitZ();
+  double rotate_angle = 0.0;      // rad (the file gives degrees: `rotate_deg`)
+  Vec3 translate = Vec3::Zero();  // applied after scale and rotation
+  std::string material;
+  WallMotion motion;
+  bool output = true;
+  SourceRef where;
+};
+
+struct RemovalZone {
+  std::string name;
+  Box box;
+  SourceRef where;
+};
+
+struct ContactModel {
+  std::string normal = "hertz";                   // hertz | linear
+  std::string tangential = "mindlin";             // mindlin | linear | none
+  std::string rolling = "none";                   // none | constant_torque
+  double linear_stiffness = 0.0;                  // N/m, normal spring of the linear model
+  double tangential_stiffness_ratio = 2.0 / 7.0;  // k_t/k_n of the linear model
+  bool clip_attractive = true;  // total normal force >= 0; damping calibrated for it
+};
+
+struct RunSettings {
+  double end_time = 1.0;            // s
+  std::optional<double> time_step;  // s; default: rayleigh_fraction * Rayleigh time
+  double rayleigh_fraction = 0.2;
+  Vec3 gravity = Vec3(0.0, 0.0, -9.81);
+  std::uint64_t seed = 1;
+  int threads = 0;            // 0 = OpenMP default
+  std::optional<Box> domain;  // particles leaving it are removed; default: walls' box + margin
+};
+
+struct OutputSettings {
+  std::string directory;   // as given, relative to the working directory; default out/<case name>
+  double interval = 0.01;  // s
+  std::string compression = "lz4";  // none | lz4 | zlib
+  bool walls = true;
+};
+
+struct CheckpointSettings {
+  double interval = 0.0;  // s, 0 = only on SIGINT/SIGTERM and at the end
+  int keep = 2;           // how many interval checkpoints to keep
+};
+
+struct Scene {
+  std::string name;         // case name (file stem unless [case] name is given)
+  std::string description;  // [case] description, free text
+  std::string source_path;  // the case file
+  std::string checksum;     // FNV-1a 64 of the case file's bytes, hex
+  RunSettings run;
+  ContactModel contact;
+  std::vector<Material> materials;
+  std::vector<PairOverride> pairs;
+  std::vector<ParticleClass> classes;
+  std::vector<Wall> walls;
+  std::vector<RemovalZone> removal_zones;
+  OutputSettings output;
+  CheckpointSettings checkpoint;
+
+  int material_index(const std::string& name) const {
+    for (std::size_t i = 0; i < materials.size(); ++i)
+      if (materials[i].name == name) return static_cast<int>(i);
+    return -1;
+  }
+};
+
+}  // namespace wetsep

@@ -1,0 +1,618 @@
+// The case-file schema: every key of a case file, in documentation order. To add a key, add a row
+// here (the reader rejects keys that have no row), read it in case_file.cpp, and regenerate
+// docs/case_reference.md (the unit test unit_test_scene_case_file says how).
+#include "wetsep/scene/schema.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <stdexcept>
+
+namespace wetsep::schema {
+
+namespace {
+
+// Fluent rows: b.key("run.end_time", Type::floating, "...").req().gt(0).unit("s");
+class Builder {
+ public:
+  Builder& key(std::string path, Type type, std::string doc) {
+    Key k;
+    k.path = std::move(path);
+    k.type = type;
+    k.doc = std::move(doc);
+    keys_.push_back(std::move(k));
+    return *this;
+  }
+  Builder& req() {
+    return set([](Key& k) { k.required = true; });
+  }
+  Builder& def(Value v) {
+    return set([&](Key& k) { k.default_value = std::move(v); });
+  }
+  Builder& note(std::string s) {
+    return set([&](Key& k) { k.default_note = std::move(s); });
+  }
+  Builder& gt(double v) {
+    return set([&](Key& k) { k.lower = Bound{v, false}; });
+  }
+  Builder& ge(double v) {
+    return set([&](Key& k) { k.lower = Bound{v, true}; });
+  }
+  Builder& lt(double v) {
+    return set([&](Key& k) { k.upper = Bound{v, false}; });
+  }
+  Builder& le(double v) {
+    return set([&](Key& k) { k.upper = Bound{v, true}; });
+  }
+  Builder& one_of(std::vector<std::string> c) {
+    return set([&](Key& k) { k.choices = std::move(c); });
+  }
+  Builder& rule(StringRule r) {
+    return set([&](Key& k) { k.rule = r; });
+  }
+  Builder& unit(std::string u) {
+    return set([&](Key& k) { k.unit = std::move(u); });
+  }
+  Builder& notes(std::string n) {
+    return set([&](Key& k) { k.notes = std::move(n); });
+  }
+  std::vector<Key> take() { return std::move(keys_); }
+
+ private:
+  template <class Fn>
+  Builder& set(Fn&& f) {
+    f(keys_.back());
+    return *this;
+  }
+  std::vector<Key> keys_;
+};
+
+using V3 = std::array<double, 3>;
+constexpr Type F = Type::floating, I = Type::integer, S = Type::string, B = Type::boolean,
+               V = Type::vec3, P = Type::string_pair, T = Type::table, A = Type::table_array;
+
+std::vector<Key> build_schema() {
+  Builder b;
+  // ---------------------------------------------------------------- top level
+  b.key("case", T, "Name and description of the case.");
+  b.key("run", T, "Time span, time step, gravity, random seed, threads, domain.").req();
+  b.key("contact", T, "Choice of the DEM contact laws.");
+  b.key("materials", A, "Materials, referred to by name from classes, walls and pairs.");
+  b.key("pairs", A, "Per-pair overrides of the mixed contact parameters.");
+  b.key("solids", T, "Solid particles.");
+  b.key("walls", A, "Wall meshes, their placement and prescribed motion.");
+  b.key("removal", A, "Zones that remove the particles entering them.");
+  b.key("output", T, "What is written, where, and how often.");
+  b.key("checkpoint", T, "Restart checkpoints.");
+
+  // ---------------------------------------------------------------- [case]
+  b.key("case.name", S, "Case name: names the output directory and files.")
+      .rule(StringRule::name)
+      .note("the case file's stem");
+  b.key("case.description", S, "Free text describing the case.").def(std::string());
+
+  // ---------------------------------------------------------------- [run]
+  b.key("run.end_time", F, "Simulated time at which the run stops.").req().gt(0).unit("s");
+  b.key("run.time_step", F, "Fixed time step; give either this or `rayleigh_fraction`.")
+      .gt(0)
+      .unit("s")
+      .note("`rayleigh_fraction` x Rayleigh time");
+  b.key("run.rayleigh_fraction", F,
+        "Time step as a fraction of the Rayleigh time of the smallest particle (when "
+        "`time_step` is not given).")
+      .def(0.2)
+      .gt(0)
+      .le(1);
+  b.key("run.gravity", V, "Gravitational acceleration.").def(V3{0.0, 0.0, -9.81}).unit("m/s^2");
+  b.key("run.seed", I, "Seed of the random numbers (insertion positions, sampled diameters).")
+      .def(std::int64_t{1})
+      .ge(0);
+  b.key("run.threads", I,
+        "OpenMP threads; 0 = the OpenMP default (`OMP_NUM_THREADS` or all cores).")
+      .def(std::int64_t{0})
+      .ge(0);
+  b.key("run.domain", T, "Simulation box; particles leaving it are removed.")
+      .note("bounding box of the walls plus a margin")
+      .notes(
+          "The simulation box. Particles whose centre leaves it are removed. Insertion regions "
+          "must lie inside it.");
+  b.key("run.domain.min", V, "Lower corner.").req().unit("m");
+  b.key("run.domain.max", V, "Upper corner; greater than `min` in every component.")
+      .req()
+      .unit("m");
+
+  // ---------------------------------------------------------------- [contact]
+  b.key("contact.normal", S,
+        "Normal force law: Hertz (from `young_modulus`, `poisson_ratio`) or a linear spring.")
+      .def(std::string("hertz"))
+      .one_of({"hertz", "linear"});
+  b.key("contact.tangential", S,
+        "Tangential force law, limited by Coulomb friction; `none` = frictionless.")
+      .def(std::string("mindlin"))
+      .one_of({"mindlin", "linear", "none"});
+  b.key("contact.rolling", S,
+        "Rolling resistance: none, or a constant torque `rolling_friction` x R x F_n.")
+      .def(std::string("none"))
+      .one_of({"none", "constant_torque"});
+  b.key("contact.linear_stiffness", F,
+        "Normal spring stiffness k_n of the linear laws; required when `normal` or `tangential` "
+        "is `linear`, an error otherwise.")
+      .gt(0)
+      .unit("N/m")
+      .note("required with `linear`");
+  b.key("contact.tangential_stiffness_ratio", F,
+        "k_t / k_n of the linear tangential law (only with `tangential = \"linear\"`).")
+      .def(2.0 / 7.0)
+      .note("2/7")
+      .gt(0);
+  b.key("contact.clip_attractive", B,
+        "Clip the total normal force at zero (no attraction); the damping is calibrated for it.")
+      .def(true);
+
+  // ---------------------------------------------------------------- [[materials]]
+  b.key("materials[].name", S, "Material name, referred to by classes, walls and pairs.")
+      .req()
+      .rule(StringRule::name);
+  b.key("materials[].young_modulus", F, "Young's modulus.").def(1.0e7).gt(0).unit("Pa");
+  b.key("materials[].poisson_ratio", F, "Poisson's ratio.").def(0.3).ge(0).lt(0.5);
+  b.key("materials[].restitution", F, "Normal coefficient of restitution.").def(0.5).gt(0).le(1);
+  b.key("materials[].friction", F, "Coulomb sliding friction coefficient.").def(0.5).ge(0);
+  b.key("materials[].rolling_friction", F,
+        "Rolling resistance coefficient (with `contact.rolling = \"constant_torque\"`).")
+      .def(0.0)
+      .ge(0);
+
+  // ---------------------------------------------------------------- [[pairs]]
+  b.key("pairs[].materials", P,
+        "The two materials of the pair (any order; both may be the same material).")
+      .req();
+  b.key("pairs[].restitution", F, "Restitution of this pair, replacing the mixed value.")
+      .gt(0)
+      .le(1)
+      .note("mixed");
+  b.key("pairs[].friction", F, "Sliding friction of this pair, replacing the mixed value.")
+      .ge(0)
+      .note("mixed");
+  b.key("pairs[].rolling_friction", F, "Rolling friction of this pair, replacing the mixed value.")
+      .ge(0)
+      .note("mixed");
+
+  // ---------------------------------------------------------------- [solids]
+  b.key("solids.class", A, "Particle classes: density, size, material, count, insertion.");
+  b.key("solids.class[].name", S, "Class name, used in the output and statistics.")
+      .req()
+      .rule(StringRule::name);
+  b.key("solids.class[].density", F, "Solid density.").req().gt(0).unit("kg/m^3");
+  b.key("solids.class[].diameter", F,
+        "Diameter of every particle of the class; give this or `size`, not both.")
+      .gt(0)
+      .unit("m");
+  b.key("solids.class[].size", T, "Size distribution; give this or `diameter`, not both.")
+      .notes(
+          "Distribution of the particle diameter. `uniform`: uniform in [`min`, `max`] (both "
+          "required; `mean` and `std` are not used). `normal`: normal with `mean` and `std` (both "
+          "required), truncated to [`min`, `max`], by default mean -/+ 3 std (the lower bound must "
+          "be > 0). `lognormal`: ln d is normal such that d has the given `mean` and `std`, "
+          "truncated the same way.");
+  b.key("solids.class[].size.distribution", S, "Distribution of the diameter.")
+      .req()
+      .one_of({"uniform", "normal", "lognormal"});
+  b.key("solids.class[].size.min", F,
+        "Smallest diameter: the range of `uniform`, the truncation of `normal`/`lognormal`.")
+      .gt(0)
+      .unit("m")
+      .note("`mean` - 3 `std`");
+  b.key("solids.class[].size.max", F,
+        "Largest diameter: the range of `uniform`, the truncation of `normal`/`lognormal`.")
+      .gt(0)
+      .unit("m")
+      .note("`mean` + 3 `std`");
+  b.key("solids.class[].size.mean", F, "Mean diameter (`normal`, `lognormal`).").gt(0).unit("m");
+  b.key("solids.class[].size.std", F, "Standard deviation of the diameter (`normal`, `lognormal`).")
+      .gt(0)
+      .unit("m");
+  b.key("solids.class[].material", S, "Name of a `[[materials]]` entry.")
+      .req()
+      .rule(StringRule::non_empty);
+  b.key("solids.class[].count", I, "Number of particles of the class.").req().ge(0);
+  b.key("solids.class[].insertion", T, "Where and when the particles are inserted.")
+      .req()
+      .notes(
+          "`at_start` places all `count` particles at random in `region` at t = 0, without "
+          "overlaps. `rate` inserts `rate` particles per second from `start` until `end` (or "
+          "until `count` are in); `start`, `end` and `rate` are errors with `at_start`.");
+  b.key("solids.class[].insertion.kind", S,
+        "`at_start`: all particles at t = 0; `rate`: `rate` per second from `start` to `end`.")
+      .one_of({"at_start", "rate"})
+      .note("`rate` if `rate` is given, else `at_start`");
+  b.key("solids.class[].insertion.region", T,
+        "Box in which the particles are placed, each entirely inside it.")
+      .req()
+      .notes("Every side of the box must be at least the largest particle diameter.");
+  b.key("solids.class[].insertion.region.min", V, "Lower corner.").req().unit("m");
+  b.key("solids.class[].insertion.region.max", V,
+        "Upper corner; greater than `min` in every component.")
+      .req()
+      .unit("m");
+  b.key("solids.class[].insertion.rate", F, "Particles inserted per second (`rate`).")
+      .gt(0)
+      .unit("1/s");
+  b.key("solids.class[].insertion.start", F, "Start of rate insertion.").def(0.0).ge(0).unit("s");
+  b.key("solids.class[].insertion.end", F,
+        "End of rate insertion (required with `rate`); later than `start`.")
+      .gt(0)
+      .unit("s");
+  b.key("solids.class[].insertion.velocity", V, "Initial velocity of the inserted particles.")
+      .def(V3{0.0, 0.0, 0.0})
+      .unit("m/s");
+  b.key("solids.class[].insertion.max_attempts", I,
+        "Random placement attempts per particle before giving up.")
+      .def(std::int64_t{1000})
+      .ge(1);
+
+  // ---------------------------------------------------------------- [[walls]]
+  b.key("walls[].name", S, "Wall name, used in the output file names.")
+      .req()
+      .rule(StringRule::name);
+  b.key("walls[].mesh", S,
+        "Triangle mesh file (STL, OBJ, ...); a relative path is relative to the case file's "
+        "directory. Must exist.")
+      .req()
+      .rule(StringRule::non_empty);
+  b.key("walls[].scale", F,
+        "Factor applied to the mesh coordinates first (0.001 for a CAD export in millimetres); "
+        "not together with `units`.")
+      .def(1.0)
+      .gt(0);
+  b.key("walls[].units", S,
+        "Length unit of the mesh file, sets `scale` (mm = 0.001, cm = 0.01, in = 0.0254); not "
+        "together with `scale`.")
+      .one_of({"m", "mm", "cm", "in"})
+      .note("`m`");
+  b.key("walls[].rotate_deg", T, "Rotation applied after scaling: axis and angle in degrees.")
+      .note("no rotation");
+  b.key("walls[].rotate_deg.axis", V, "Rotation axis (non-zero; normalised by the reader).").req();
+  b.key("walls[].rotate_deg.angle", F, "Rotation angle, right-handed about `axis`.")
+      .req()
+      .unit("deg");
+  b.key("walls[].translate", V, "Translation applied after scaling and rotation.")
+      .def(V3{0.0, 0.0, 0.0})
+      .unit("m");
+  b.key("walls[].material", S, "Name of a `[[materials]]` entry.")
+      .req()
+      .rule(StringRule::non_empty);
+  b.key("walls[].output", B, "Write this wall to the output (if `output.walls` is true).")
+      .def(true);
+  b.key("walls[].motion", T, "Prescribed motion of the wall.")
+      .note("fixed")
+      .notes(
+          "Motion of the placed wall (after `scale`, `rotate_deg`, `translate`; `axis` and "
+          "`center` are in simulation coordinates). `fixed`: no other key. `rotation`: `axis` "
+          "(required), `center`, exactly one of `omega` or `rpm`, `ramp_time`. `translation`: "
+          "`velocity` (required), `ramp_time`. Keys that the chosen type does not use are "
+          "errors.");
+  b.key("walls[].motion.type", S, "Kind of motion.")
+      .def(std::string("fixed"))
+      .one_of({"fixed", "rotation", "translation"});
+  b.key("walls[].motion.axis", V,
+        "Rotation axis (`rotation`, required; non-zero, normalised by the reader).");
+  b.key("walls[].motion.center", V, "A point on the rotation axis (`rotation`).")
+      .def(V3{0.0, 0.0, 0.0})
+      .unit("m");
+  b.key("walls[].motion.omega", F,
+        "Angular velocity, right-handed about `axis` (`rotation`; this or `rpm`).")
+      .unit("rad/s");
+  b.key("walls[].motion.rpm", F,
+        "Revolutions per minute, right-handed about `axis` (`rotation`; this or `omega`).")
+      .unit("1/min");
+  b.key("walls[].motion.ramp_time", F,
+        "Time over which `omega` or `velocity` rises linearly from zero.")
+      .def(0.0)
+      .ge(0)
+      .unit("s");
+  b.key("walls[].motion.velocity", V, "Translation velocity (`translation`, required).")
+      .unit("m/s");
+
+  // ---------------------------------------------------------------- [[removal]]
+  b.key("removal[].name", S, "Zone name.").req().rule(StringRule::name);
+  b.key("removal[].box", T, "Particles whose centre enters this box are removed.").req();
+  b.key("removal[].box.min", V, "Lower corner.").req().unit("m");
+  b.key("removal[].box.max", V, "Upper corner; greater than `min` in every component.")
+      .req()
+      .unit("m");
+
+  // ---------------------------------------------------------------- [output]
+  b.key("output.directory", S,
+        "Output directory; a relative path is relative to the working directory wetsep runs in "
+        "(not to the case file).")
+      .rule(StringRule::non_empty)
+      .note("`out/<name>`");
+  b.key("output.interval", F, "Simulated time between output frames.").def(0.01).gt(0).unit("s");
+  b.key("output.compression", S, "Compression of the binary data in the VTK files.")
+      .def(std::string("lz4"))
+      .one_of({"none", "lz4", "zlib"});
+  b.key("output.walls", B, "Write the wall meshes (moving walls at every frame).").def(true);
+
+  // ---------------------------------------------------------------- [checkpoint]
+  b.key("checkpoint.interval", F,
+        "Simulated time between checkpoints; 0 = only at the end and on SIGINT/SIGTERM.")
+      .def(0.0)
+      .ge(0)
+      .unit("s");
+  b.key("checkpoint.keep", I, "Number of interval checkpoints kept; older ones are deleted.")
+      .def(std::int64_t{2})
+      .ge(1);
+  return b.take();
+}
+
+std::string join(const std::vector<std::string>& items, std::string_view sep) {
+  std::string s;
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    if (i) s += sep;
+    s += items[i];
+  }
+  return s;
+}
+
+std::string md_cell(std::string s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '|') out += '\\';
+    out += c;
+  }
+  return out;
+}
+
+// The TOML spelling of a table path: "[run]", "[[materials]]", "[solids.class[].insertion]".
+std::string table_heading(const Key& k) {
+  return k.type == Type::table_array ? "[[" + k.path + "]]" : "[" + k.path + "]";
+}
+
+}  // namespace
+
+std::string_view type_name(Type type) {
+  switch (type) {
+    case Type::floating:
+      return "float";
+    case Type::integer:
+      return "integer";
+    case Type::string:
+      return "string";
+    case Type::boolean:
+      return "bool";
+    case Type::vec3:
+      return "vec3";
+    case Type::string_pair:
+      return "array of 2 strings";
+    case Type::table:
+      return "table";
+    case Type::table_array:
+      return "array of tables";
+  }
+  return "?";
+}
+
+std::string_view Key::name() const {
+  std::string_view p = path;
+  auto dot = p.rfind('.');
+  return dot == std::string_view::npos ? p : p.substr(dot + 1);
+}
+
+std::string_view Key::parent() const {
+  std::string_view p = path;
+  auto dot = p.rfind('.');
+  return dot == std::string_view::npos ? std::string_view() : p.substr(0, dot);
+}
+
+std::string Key::child_prefix() const {
+  return type == Type::table_array ? path + "[]" : path;
+}
+
+bool Key::in_range(double v) const {
+  if (lower && (lower->inclusive ? v < lower->value : v <= lower->value)) return false;
+  if (upper && (upper->inclusive ? v > upper->value : v >= upper->value)) return false;
+  return true;
+}
+
+std::string Key::range_text() const {
+  // Bounds read as plain numbers ("(0, 1]"), whatever the key's type.
+  const bool as_float = false;
+  if (!choices.empty()) return join(choices, ", ");
+  if (lower && upper)
+    return std::string(lower->inclusive ? "[" : "(") + format_number(lower->value, as_float) +
+           ", " + format_number(upper->value, as_float) + (upper->inclusive ? "]" : ")");
+  if (lower)
+    return std::string(lower->inclusive ? ">= " : "> ") + format_number(lower->value, as_float);
+  if (upper)
+    return std::string(upper->inclusive ? "<= " : "< ") + format_number(upper->value, as_float);
+  switch (rule) {
+    case StringRule::any:
+      return "";
+    case StringRule::non_empty:
+      return "non-empty";
+    case StringRule::name:
+      return "non-empty; letters, digits, _ - .";
+  }
+  return "";
+}
+
+std::string Key::requirement_text() const {
+  if (!choices.empty()) return "must be one of: " + join(choices, ", ");
+  if (lower && upper) return "must be in " + range_text();
+  if (lower || upper) return "must be " + range_text();
+  if (rule == StringRule::non_empty) return "must not be empty";
+  if (rule == StringRule::name)
+    return "must be a non-empty name of letters, digits, '_', '-' and '.'";
+  return "";
+}
+
+std::string Key::default_text() const {
+  if (required) return "required";
+  if (!default_note.empty()) return default_note;
+  struct Visitor {
+    std::string operator()(std::monostate) const { return "—"; }
+    std::string operator()(double v) const { return "`" + format_number(v) + "`"; }
+    std::string operator()(std::int64_t v) const { return "`" + std::to_string(v) + "`"; }
+    std::string operator()(const std::string& v) const { return "`\"" + v + "\"`"; }
+    std::string operator()(bool v) const { return v ? "`true`" : "`false`"; }
+    std::string operator()(const std::array<double, 3>& v) const {
+      return "`[" + format_number(v[0]) + ", " + format_number(v[1]) + ", " + format_number(v[2]) +
+             "]`";
+    }
+  };
+  return std::visit(Visitor{}, default_value);
+}
+
+const std::vector<Key>& case_schema() {
+  static const std::vector<Key> keys = build_schema();
+  return keys;
+}
+
+const Key* find_key(std::string_view path) {
+  for (const Key& k : case_schema())
+    if (k.path == path) return &k;
+  return nullptr;
+}
+
+const Key& key(std::string_view path) {
+  const Key* k = find_key(path);
+  if (!k) throw std::logic_error("case-file schema has no key '" + std::string(path) + "'");
+  return *k;
+}
+
+std::vector<const Key*> children(std::string_view parent) {
+  std::vector<const Key*> out;
+  for (const Key& k : case_schema()) {
+    std::string_view p = k.path;
+    if (parent.empty() ? p.find('.') == std::string_view::npos
+                       : (p.size() > parent.size() + 1 && p.substr(0, parent.size()) == parent &&
+                          p[parent.size()] == '.' &&
+                          p.substr(parent.size() + 1).find('.') == std::string_view::npos))
+      out.push_back(&k);
+  }
+  return out;
+}
+
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diag = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0u : 1u)});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+std::optional<std::string> nearest(std::string_view word,
+                                   const std::vector<std::string>& candidates) {
+  std::optional<std::string> best;
+  std::size_t best_d = 0;
+  for (const std::string& c : candidates) {
+    const std::size_t d = edit_distance(word, c);
+    if (!best || d < best_d) {
+      best = c;
+      best_d = d;
+    }
+  }
+  // A likely typo: at most max(2, n/3) edits, and not a complete replacement of the word.
+  const std::size_t limit = std::max<std::size_t>(2, word.size() / 3);
+  if (best && best_d <= limit && best_d < word.size()) return best;
+  return std::nullopt;
+}
+
+std::string format_number(double v, bool as_float) {
+  char buf[64];
+  auto res = std::to_chars(buf, buf + sizeof buf, v);
+  std::string s(buf, res.ptr);
+  if (!std::isfinite(v)) return s;
+  // TOML spelling: "1e+07" -> "1.0e7", "2.5e-05" -> "2.5e-5".
+  std::string exponent;
+  if (auto e = s.find('e'); e != std::string::npos) {
+    std::string digits = s.substr(e + 2);
+    digits.erase(0, std::min(digits.find_first_not_of('0'), digits.size() - 1));
+    exponent = "e" + std::string(s[e + 1] == '-' ? "-" : "") + digits;
+    s.resize(e);
+  }
+  if (as_float && s.find('.') == std::string::npos) s += ".0";
+  return s + exponent;
+}
+
+std::string reference_markdown() {
+  std::string md;
+  md +=
+      "# Case file reference\n"
+      "\n"
+      "<!-- Generated from lib/wetsep/scene/schema.cpp by case_reference_markdown(); do not edit.\n"
+      "     unit_test_scene_case_file checks it; regenerate with\n"
+      "     WETSEP_UPDATE_DOCS=1 build/tests/unit_test_scene_case_file -->\n"
+      "\n"
+      "A case is a TOML file. Rules for every key:\n"
+      "\n"
+      "- SI units throughout (m, s, kg, Pa, N/m, rad/s); the unit column says which. Two keys are\n"
+      "  not SI for convenience and are converted on reading: `walls[].rotate_deg.angle` "
+      "(degrees)\n"
+      "  and `walls[].motion.rpm` (revolutions per minute). A mesh file may be in other units:\n"
+      "  `walls[].scale` or `walls[].units` converts it.\n"
+      "- Unknown keys are errors, and the nearest valid key is suggested. So are values of the\n"
+      "  wrong type (an integer is accepted where a float is expected, not the other way round),\n"
+      "  values out of range, and keys that the chosen options do not use.\n"
+      "- Every error names the file, line, column and the dotted key, e.g.\n"
+      "  `case.toml:12:1: 'run.end_tme': unknown key 'end_tme' in [run]; did you mean "
+      "'end_time'?`.\n"
+      "- `vec3` is an array of exactly 3 numbers, `[x, y, z]`.\n"
+      "- A table can be written as a `[header]` or inline (`region = { min = [...], max = [...] "
+      "}`).\n"
+      "  In the paths below, `[]` means \"in each entry of the array of tables\": "
+      "`solids.class[].insertion`\n"
+      "  is the `insertion` table of each `[[solids.class]]` entry.\n"
+      "- Relative paths: `walls[].mesh` is relative to the directory of the case file;\n"
+      "  `output.directory` is relative to the working directory wetsep runs in, as in most\n"
+      "  simulation codes.\n"
+      "- Names (case, materials, classes, walls, removal zones) are letters, digits, `_`, `-` and\n"
+      "  `.`, and unique within their kind. Classes and walls refer to materials by name.\n"
+      "- The case checksum (FNV-1a 64 of the file's bytes) is recorded with the output.\n"
+      "\n"
+      "Default `required`: the key must be given; `—`: optional, no value when absent.\n";
+
+  auto row_table = [&](const std::vector<const Key*>& keys) {
+    md += "\n| key | type | default | range / values | unit | meaning |\n";
+    md += "|---|---|---|---|---|---|\n";
+    for (const Key* k : keys) {
+      std::string range;
+      if (!k->choices.empty()) {
+        std::vector<std::string> quoted;
+        for (const std::string& c : k->choices) quoted.push_back("`" + c + "`");
+        range = join(quoted, ", ");
+      } else {
+        range = k->range_text();
+      }
+      md += "| `" + std::string(k->name()) + "` | " + std::string(type_name(k->type)) + " | " +
+            md_cell(k->default_text()) + " | " + md_cell(range) + " | " + md_cell(k->unit) + " | " +
+            md_cell(k->doc) + " |\n";
+    }
+  };
+
+  // Each table's section, followed by the sections of the tables inside it.
+  auto section = [&](const Key& k, auto&& self) -> void {
+    md += "\n## `" + table_heading(k) + "`\n\n";
+    md += k.notes.empty() ? k.doc : k.notes;
+    md += "\n";
+    if (k.required) md += "\nThis table is required.\n";
+    const auto keys = children(k.child_prefix());
+    if (!keys.empty()) row_table(keys);
+    for (const Key* c : keys)
+      if (c->is_table()) self(*c, self);
+  };
+  md += "\n## Top level\n";
+  row_table(children(""));
+  for (const Key* k : children(""))
+    if (k->is_table()) section(*k, section);
+  return md;
+}
+
+}  // namespace wetsep::schema

@@ -1,0 +1,133 @@
+#include "wetsep/solver/reports.hpp"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "wetsep/core/error.hpp"
+#include "wetsep/io/binary_archive.hpp"
+
+namespace wetsep {
+
+namespace {
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+void append(const std::string& path, const std::string& text) {
+  std::ofstream f(path, std::ios::app);
+  if (!f) throw Error("cannot write " + path);
+  f << text;
+  if (!f) throw Error("error while writing " + path);
+}
+}  // namespace
+
+void start_tables(const std::string& dir) {
+  std::filesystem::create_directories(dir);
+  io::write_file_atomically(dir + "/stats.csv", std::string());
+  io::write_file_atomically(dir + "/removed.csv", std::string("time,zone,class,count,class_total\n"));
+}
+
+void append_stats_row(const std::string& dir, double time, const std::vector<std::string>& classes,
+                      const std::vector<ClassStats>& stats, bool header) {
+  std::ostringstream o;
+  if (header) {
+    o << "time";
+    for (const auto& c : classes)
+      o << ',' << c << "_count," << c << "_mean_z," << c << "_min_z," << c << "_max_z," << c
+        << "_kinetic_energy," << c << "_removed";
+    o << '\n';
+  }
+  o << num(time);
+  for (const auto& s : stats)
+    o << ',' << s.count << ',' << num(s.mean_z) << ',' << num(s.min_z) << ',' << num(s.max_z)
+      << ',' << num(s.kinetic_energy) << ',' << s.removed;
+  o << '\n';
+  append(dir + "/stats.csv", o.str());
+}
+
+void append_removed_row(const std::string& dir, double time, const std::string& zone,
+                        const std::string& cls, long long count, long long total_of_class) {
+  append(dir + "/removed.csv", num(time) + "," + zone + "," + cls + "," + std::to_string(count) +
+                                   "," + std::to_string(total_of_class) + "\n");
+}
+
+void truncate_table_after(const std::string& path, double t) {
+  std::ifstream f(path);
+  if (!f) return;
+  std::string line, out;
+  bool first = true;
+  while (std::getline(f, line)) {
+    if (first) {
+      out += line + "\n";
+      first = false;
+      continue;
+    }
+    const double row_t = std::strtod(line.c_str(), nullptr);
+    if (row_t <= t * (1.0 + 1e-12) + 1e-300) out += line + "\n";
+  }
+  f.close();
+  io::write_file_atomically(path, out);
+}
+
+std::string json_escape(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    switch (c) {
+      case '"': o += "\\\""; break;
+      case '\\': o += "\\\\"; break;
+      case '\n': o += "\\n"; break;
+      case '\t': o += "\\t"; break;
+      default:
+        if (static_cast<unsigned char>(c) < 0x20) {
+          char buf[8];
+          std::snprintf(buf, sizeof buf, "\\u%04x", c);
+          o += buf;
+        } else {
+          o += c;
+        }
+    }
+  }
+  return o;
+}
+
+std::string run_json(const RunReport& r) {
+  auto q = [](const std::string& s) { return "\"" + json_escape(s) + "\""; };
+  std::ostringstream o;
+  o << "{\n";
+  o << "  \"program\": \"wetsep\",\n  \"version\": " << q(WETSEP_VERSION) << ",\n";
+  o << "  \"status\": " << q(r.status) << ",\n";
+  o << "  \"case\": " << q(r.case_name) << ",\n  \"case_file\": " << q(r.case_file) << ",\n";
+  o << "  \"case_checksum\": " << q(r.checksum) << ",\n";
+  o << "  \"models\": {";
+  for (std::size_t i = 0; i < r.models.size(); ++i)
+    o << (i ? ", " : "") << q(r.models[i].first) << ": " << q(r.models[i].second);
+  o << "},\n";
+  o << "  \"time_step\": " << num(r.time_step) << ",\n  \"time_step_reason\": "
+    << q(r.time_step_reason) << ",\n";
+  o << "  \"steps\": " << r.steps << ",\n  \"simulated_time\": " << num(r.end_time) << ",\n";
+  o << "  \"particles\": " << r.particles << ",\n  \"threads\": " << r.threads << ",\n";
+  o << "  \"classes\": [";
+  for (std::size_t i = 0; i < r.classes.size(); ++i)
+    o << (i ? ", " : "") << "{\"name\": " << q(r.classes[i].name)
+      << ", \"inserted\": " << r.classes[i].inserted << ", \"removed\": " << r.classes[i].removed
+      << "}";
+  o << "],\n";
+  const RunTimings& t = r.timings;
+  o << "  \"wall_time\": " << num(t.total) << ",\n  \"cpu_time\": " << num(t.cpu) << ",\n";
+  o << "  \"timing\": {\"setup\": " << num(t.setup) << ", \"neighbor_build\": " << num(t.dem.neighbor)
+    << ", \"dem_contacts\": " << num(t.dem.pair_contacts)
+    << ", \"wall_contacts\": " << num(t.dem.wall_contacts)
+    << ", \"integration\": " << num(t.dem.integrate) << ", \"insertion\": " << num(t.insertion)
+    << ", \"removal\": " << num(t.removal) << ", \"output\": " << num(t.output)
+    << ", \"neighbor_builds\": " << t.dem.neighbor_builds
+    << ", \"wall_cache_refreshes\": " << t.dem.wall_cache_refreshes << "},\n";
+  o << "  \"warnings\": [";
+  for (std::size_t i = 0; i < r.warnings.size(); ++i) o << (i ? ", " : "") << q(r.warnings[i]);
+  o << "]\n}\n";
+  return o.str();
+}
+
+}  // namespace wetsep

@@ -1,0 +1,49 @@
+// Plain-text results of a run: stats.csv (one row per output time), removed.csv (one row per
+// removal event and class), run.json (what ran, how, how long).
+#pragma once
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "wetsep/solver/simulation.hpp"
+
+namespace wetsep {
+
+struct ClassStats {
+  long long count = 0;
+  double mean_z = 0.0, min_z = 0.0, max_z = 0.0;
+  double kinetic_energy = 0.0;
+  long long removed = 0;
+};
+
+// Create empty stats.csv and removed.csv headers are written with the first row.
+void start_tables(const std::string& dir);
+void append_stats_row(const std::string& dir, double time, const std::vector<std::string>& classes,
+                      const std::vector<ClassStats>& stats, bool header);
+void append_removed_row(const std::string& dir, double time, const std::string& zone,
+                        const std::string& cls, long long count, long long total_of_class);
+// Keep the header and the rows with time <= t (restart); the file is rewritten atomically.
+void truncate_table_after(const std::string& path, double t);
+
+struct RunReport {
+  std::string status, case_name, case_file, checksum;
+  std::vector<std::pair<std::string, std::string>> models;
+  double time_step = 0.0;
+  std::string time_step_reason;
+  long long steps = 0;
+  double end_time = 0.0;
+  std::size_t particles = 0;
+  int threads = 1;
+  RunTimings timings;
+  std::vector<std::string> warnings;
+  struct Cls {
+    std::string name;
+    long long inserted, removed;
+  };
+  std::vector<Cls> classes;
+};
+std::string run_json(const RunReport& r);
+std::string json_escape(const std::string& s);
+
+}  // namespace wetsep

@@ -1,0 +1,115 @@
+// A Simulation owns everything of one run: the systems the scene needs (now the DEM), the walls,
+// insertion and removal, output, statistics and checkpoints. No global state: several
+// simulations may live in one process.
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "wetsep/core/log.hpp"
+#include "wetsep/dem/solid_system.hpp"
+#include "wetsep/scene/scene.hpp"
+
+namespace wetsep {
+
+namespace io {
+class VtkSeries;
+}
+
+struct Progress {
+  double time = 0.0, end_time = 0.0;
+  long long step = 0;
+  double steps_per_second = 0.0;  // wall-clock, since the start of this run
+  double eta_seconds = 0.0;
+  std::size_t particles = 0;
+};
+
+struct RunOptions {
+  int threads = 0;                          // 0: keep OpenMP's default
+  const std::atomic<bool>* stop = nullptr;  // set by a signal handler: checkpoint and return
+  std::function<void(const Progress&)> progress;  // called about every progress_interval s
+  double progress_interval = 1.0;
+  bool write_output = true;  // VTK frames, stats.csv, run.json
+  std::string output_directory;  // overrides the scene's
+  std::string restart_from;      // checkpoint file to continue from
+  double end_time_override = -1.0;
+};
+
+enum class RunStatus { finished, interrupted };
+
+// Per-phase timing of a run (seconds), also written to run.json.
+struct RunTimings {
+  double total = 0.0, cpu = 0.0, setup = 0.0, output = 0.0, insertion = 0.0, removal = 0.0;
+  DemTimings dem;
+};
+
+class Simulation {
+ public:
+  Simulation(Scene scene, Logger& log);
+  ~Simulation();
+
+  // Run to the end time (or until options.stop), writing output and checkpoints.
+  RunStatus run(const RunOptions& options);
+
+  // Lower-level control (tests, benchmarks): initialise, then advance step by step.
+  void initialize(const RunOptions& options);
+  void advance();  // one step: insertion, DEM step, removal, output and checkpoint if due
+  void finish();   // final output, run.json
+
+  double time() const { return time_; }
+  long long steps() const { return step_; }
+  double time_step() const { return dt_; }
+  const std::string& time_step_reason() const { return dt_reason_; }
+  const Scene& scene() const { return scene_; }
+  SolidSystem& solids() { return *solids_; }
+  const SolidSystem& solids() const { return *solids_; }
+  const RunTimings& timings() const { return timings_; }
+  const std::vector<long long>& removed_per_class() const { return removed_; }
+  std::string output_directory() const { return out_dir_; }
+
+  // Write a checkpoint of the complete state now (atomically); returns its path.
+  std::string write_checkpoint(const std::string& path = "");
+
+ private:
+  void build_walls();
+  void choose_time_step();
+  void insert_due(double t);
+  int insert_particles(int cls, int n);
+  void apply_removal();
+  void write_frame();
+  void write_stats_row();
+  void write_run_json(const std::string& status) const;
+  void read_checkpoint(const std::string& path);
+
+  Scene scene_;
+  Logger& log_;
+  std::unique_ptr<SolidSystem> solids_;
+  std::unique_ptr<io::VtkSeries> series_;
+  std::vector<std::unique_ptr<MeshWall>> wall_templates_;
+  Box domain_;
+  double dt_ = 0.0;
+  std::string dt_reason_;
+  double time_ = 0.0;
+  long long step_ = 0;
+  long long frame_ = 0;
+  double next_output_ = 0.0, next_checkpoint_ = 0.0;
+  std::uint64_t next_id_ = 0;
+  std::mt19937_64 rng_;
+  std::vector<long long> inserted_, removed_, removed_domain_;
+  std::vector<char> remove_flag_;
+  std::string out_dir_;
+  RunOptions options_;
+  RunTimings timings_;
+  std::vector<std::string> checkpoints_written_;
+  std::vector<std::string> wall_files_;  // fixed walls: written once, referenced every frame
+  bool initialized_ = false;
+  bool insertion_warned_ = false;
+  double wall_start_ = 0.0, cpu_start_ = 0.0;
+  long long step_at_start_ = 0;
+};
+
+}  // namespace wetsep

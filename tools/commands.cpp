@@ -1,0 +1,180 @@
+#include "commands.hpp"
+
+#include <omp.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "wetsep/core/error.hpp"
+#include "wetsep/scene/case_file.hpp"
+#include "wetsep/solver/simulation.hpp"
+
+namespace wetsep::cli {
+
+namespace {
+
+Logger make_logger(bool quiet) {
+  return Logger([quiet](LogLevel level, const std::string& msg) {
+    if (level == LogLevel::warning) {
+      std::cerr << "warning: " << msg << "\n";
+    } else if (level == LogLevel::info && !quiet) {
+      std::cout << msg << "\n";
+    }
+  });
+}
+
+std::string hms(double s) {
+  if (!(s >= 0.0) || s > 1e7) return "--:--";
+  const long t = static_cast<long>(s + 0.5);
+  char buf[32];
+  if (t >= 3600)
+    std::snprintf(buf, sizeof buf, "%ld:%02ld:%02ld", t / 3600, (t / 60) % 60, t % 60);
+  else
+    std::snprintf(buf, sizeof buf, "%ld:%02ld", t / 60, t % 60);
+  return buf;
+}
+
+double cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+}  // namespace
+
+int run_case(const RunArgs& args, const Common& common, const std::atomic<bool>* stop) {
+  Logger log = make_logger(common.quiet);
+  Scene scene = load_case(args.case_file);  // all input errors before anything is written
+  Simulation sim(std::move(scene), log);
+  RunOptions opt;
+  opt.threads = args.threads;
+  opt.stop = stop;
+  opt.output_directory = args.output;
+  opt.restart_from = args.restart;
+  opt.end_time_override = args.end_time;
+  const bool tty = isatty(fileno(stdout));
+  if (!common.quiet) {
+    opt.progress_interval = tty ? 0.5 : 10.0;
+    opt.progress = [tty](const Progress& p) {
+      char line[160];
+      std::snprintf(line, sizeof line,
+                    "t = %.4f of %.4f s | step %lld | %.0f steps/s | ETA %s | %zu particles",
+                    p.time, p.end_time, p.step, p.steps_per_second, hms(p.eta_seconds).c_str(),
+                    p.particles);
+      if (tty)
+        std::cout << "\r" << line << "   " << std::flush;
+      else
+        std::cout << line << "\n";
+    };
+  }
+  const RunStatus status = sim.run(opt);
+  if (tty && !common.quiet) std::cout << "\n";
+  const RunTimings& t = sim.timings();
+  if (!common.quiet) {
+    std::printf("%s: %lld steps, %.2f s simulated, %.1f s wall, %.1f s CPU; output in %s\n",
+                status == RunStatus::finished ? "finished" : "interrupted", sim.steps(),
+                sim.time(), t.total, t.cpu, sim.output_directory().c_str());
+  }
+  return status == RunStatus::finished ? 0 : 130;
+}
+
+int validate_case(const std::string& file, const Common& common) {
+  Logger log = make_logger(common.quiet);
+  Scene scene = load_case(file);
+  // Building the simulation checks what the reader cannot: meshes load, particles fit, the
+  // time step is stable. Nothing is written.
+  Simulation sim(std::move(scene), log);
+  std::cout << file << ": ok\n  " << sim.time_step_reason() << "\n";
+  for (const auto& c : sim.scene().classes)
+    std::cout << "  class " << c.name << ": " << c.count << " particles, density " << c.density
+              << " kg/m^3, material " << c.material << "\n";
+  for (const auto& w : sim.solids().walls()) {
+    const Box b = w->world_bounds();
+    std::cout << "  wall " << w->name() << ": " << w->reference_mesh().triangles.size()
+              << " triangles, box [" << b.min.transpose() << "] .. [" << b.max.transpose()
+              << "] m\n";
+  }
+  return 0;
+}
+
+int bench(const BenchArgs& args, const Common& common) {
+  const std::string file =
+      args.case_file.empty() ? std::string(WETSEP_CASES_DIR) + "/dry_drop.toml" : args.case_file;
+  std::printf("wetsep %s bench: %s (no output written)\n", WETSEP_VERSION, file.c_str());
+  std::printf("%-8s %-10s %-9s %-10s %-10s %-14s %-14s\n", "threads", "particles", "steps",
+              "wall_s", "cpu_s", "psteps/cpu_s", "psteps/wall_s");
+  double base_wall = 0.0;
+  for (int threads : args.threads) {
+    double best_wall = 1e300, best_cpu = 1e300, psteps = 0.0;
+    std::size_t particles = 0;
+    long long steps = 0;
+    for (int rep = 0; rep < std::max(args.repeat, 1); ++rep) {
+      Logger log = make_logger(true);
+      Simulation sim(load_case(file), log);
+      RunOptions opt;
+      opt.threads = threads;
+      opt.write_output = false;
+      opt.end_time_override = args.end_time;
+      sim.initialize(opt);
+      const double c0 = cpu_seconds();
+      const auto w0 = std::chrono::steady_clock::now();
+      double ps = 0.0;
+      while (sim.time() < sim.scene().run.end_time - 0.5 * sim.time_step()) {
+        sim.advance();
+        ps += static_cast<double>(sim.solids().particles().size());
+      }
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+      const double cpu = cpu_seconds() - c0;
+      if (cpu < best_cpu) {
+        best_cpu = cpu;
+        best_wall = wall;
+        psteps = ps;
+        particles = sim.solids().particles().size();
+        steps = sim.steps();
+      }
+      if (!common.quiet && rep == 0 && threads == args.threads.front()) {
+        const DemTimings& t = sim.solids().timings();
+        std::printf("# phases (wall s): neighbour %.2f (%lld builds), pair contacts %.2f, "
+                    "wall contacts %.2f (%lld cache refreshes), integration %.2f\n",
+                    t.neighbor, t.neighbor_builds, t.pair_contacts, t.wall_contacts,
+                    t.wall_cache_refreshes, t.integrate);
+      }
+    }
+    if (base_wall == 0.0) base_wall = best_wall;
+    std::printf("%-8d %-10zu %-9lld %-10.2f %-10.2f %-14.3e %-14.3e speed-up %.2f\n", threads,
+                particles, steps, best_wall, best_cpu, psteps / best_cpu, psteps / best_wall,
+                base_wall / best_wall);
+    std::fflush(stdout);
+  }
+  return 0;
+}
+
+int docs(const std::string& out, bool check) {
+  const std::string text = case_reference_markdown();
+  if (out.empty()) {
+    std::cout << text;
+    return 0;
+  }
+  if (check) {
+    std::ifstream f(out);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    if (ss.str() != text) {
+      std::cerr << out << " is out of date; regenerate it with: wetsep docs -o " << out << "\n";
+      return 1;
+    }
+    return 0;
+  }
+  std::ofstream f(out);
+  f << text;
+  if (!f) throw Error("cannot write " + out);
+  return 0;
+}
+
+}  // namespace wetsep::cli

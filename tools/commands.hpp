@@ -1,0 +1,29 @@
+#pragma once
+
+#include <atomic>
+#include <string>
+#include <vector>
+
+namespace wetsep::cli {
+
+struct Common {
+  bool quiet = false;
+};
+struct RunArgs {
+  std::string case_file, restart, output;
+  int threads = 0;
+  double end_time = -1.0;
+};
+struct BenchArgs {
+  std::string case_file;
+  std::vector<int> threads{1, 2};
+  double end_time = -1.0;
+  int repeat = 1;
+};
+
+int run_case(const RunArgs& args, const Common& common, const std::atomic<bool>* stop);
+int validate_case(const std::string& file, const Common& common);
+int bench(const BenchArgs& args, const Common& common);
+int docs(const std::string& out, bool check);
+
+}  // namespace wetsep::cli

@@ -1,0 +1,84 @@
+// The wetsep command line. The library throws; this file alone decides exit codes:
+//   0 success, 1 runtime failure, 2 bad input (case file, mesh, checkpoint), 130 interrupted
+//   (a checkpoint was written; continue with --restart).
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "commands.hpp"
+#include "wetsep/core/error.hpp"
+
+namespace {
+std::atomic<bool> g_stop{false};
+void on_signal(int) { g_stop.store(true); }
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"wetsep: wet (float-sink) separation of particles, SPH-DEM.\n"
+               "Case files are TOML; see docs/case_reference.md or `wetsep docs`."};
+  app.require_subcommand(0, 1);
+  app.set_version_flag("--version", std::string("wetsep ") + WETSEP_VERSION);
+  wetsep::cli::Common common;
+  app.add_flag("-q,--quiet", common.quiet, "Only warnings and errors");
+
+  wetsep::cli::RunArgs run;
+  auto* run_cmd = app.add_subcommand("run", "Run a case: VTK series, stats.csv, run.json, checkpoints");
+  run_cmd->add_option("case", run.case_file, "Case file (TOML)")->required();
+  run_cmd->add_option("--restart", run.restart, "Continue from this checkpoint file");
+  run_cmd->add_option("-o,--output", run.output, "Output directory (default: the case's)");
+  run_cmd->add_option("-t,--threads", run.threads, "OpenMP threads (default: all cores)");
+  run_cmd->add_option("--end-time", run.end_time, "Override the case's end time (s)");
+  run_cmd->add_flag("-q,--quiet", common.quiet, "Only warnings and errors");
+
+  std::string validate_case;
+  auto* val_cmd = app.add_subcommand("validate", "Check a case file (keys, values, meshes) without running it");
+  val_cmd->add_option("case", validate_case, "Case file (TOML)")->required();
+
+  wetsep::cli::BenchArgs bench;
+  auto* bench_cmd = app.add_subcommand(
+      "bench", "Throughput: particles, steps, wall and CPU time, particle-steps per CPU-second");
+  bench_cmd->add_option("case", bench.case_file, "Case file (default: cases/dry_drop.toml)");
+  bench_cmd->add_option("-t,--threads", bench.threads, "Thread counts to measure (e.g. 1 2)");
+  bench_cmd->add_option("--end-time", bench.end_time, "Simulated time per run (s)");
+  bench_cmd->add_option("--repeat", bench.repeat, "Runs per thread count (the best is kept)");
+
+  std::string docs_out;
+  bool docs_check = false;
+  auto* docs_cmd = app.add_subcommand("docs", "Print the case-file reference (Markdown)");
+  docs_cmd->add_option("-o,--output", docs_out, "Write it to this file instead");
+  docs_cmd->add_flag("--check", docs_check, "Exit 1 if the file given by -o differs");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  if (app.get_subcommands().empty()) {
+    std::cout << app.help();
+    return 0;
+  }
+
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  try {
+    if (*run_cmd) return wetsep::cli::run_case(run, common, &g_stop);
+    if (*val_cmd) return wetsep::cli::validate_case(validate_case, common);
+    if (*bench_cmd) return wetsep::cli::bench(bench, common);
+    if (*docs_cmd) return wetsep::cli::docs(docs_out, docs_check);
+  } catch (const wetsep::InputError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const wetsep::Error& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
