@@ -78,8 +78,8 @@ int run_case(const RunArgs& args, const Common& common, const std::atomic<bool>*
   const RunTimings& t = sim.timings();
   if (!common.quiet) {
     std::printf("%s: %lld steps, %.2f s simulated, %.1f s wall, %.1f s CPU; output in %s\n",
-                status == RunStatus::finished ? "finished" : "interrupted", sim.steps(),
-                sim.time(), t.total, t.cpu, sim.output_directory().c_str());
+                status == RunStatus::finished ? "finished" : "interrupted", sim.steps(), sim.time(),
+                t.total, t.cpu, sim.output_directory().c_str());
   }
   return status == RunStatus::finished ? 0 : 130;
 }
@@ -129,7 +129,8 @@ int bench(const BenchArgs& args, const Common& common) {
         sim.advance();
         ps += static_cast<double>(sim.solids().particles().size());
       }
-      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+      const double wall =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
       const double cpu = cpu_seconds() - c0;
       if (cpu < best_cpu) {
         best_cpu = cpu;
@@ -140,10 +141,11 @@ int bench(const BenchArgs& args, const Common& common) {
       }
       if (!common.quiet && rep == 0 && threads == args.threads.front()) {
         const DemTimings& t = sim.solids().timings();
-        std::printf("# phases (wall s): neighbour %.2f (%lld builds), pair contacts %.2f, "
-                    "wall contacts %.2f (%lld cache refreshes), integration %.2f\n",
-                    t.neighbor, t.neighbor_builds, t.pair_contacts, t.wall_contacts,
-                    t.wall_cache_refreshes, t.integrate);
+        std::printf(
+            "# phases (wall s): neighbour %.2f (%lld builds), pair contacts %.2f, "
+            "wall contacts %.2f (%lld cache refreshes), integration %.2f\n",
+            t.neighbor, t.neighbor_builds, t.pair_contacts, t.wall_contacts, t.wall_cache_refreshes,
+            t.integrate);
       }
     }
     if (base_wall == 0.0) base_wall = best_wall;

@@ -15,19 +15,23 @@
 
 namespace {
 std::atomic<bool> g_stop{false};
-void on_signal(int) { g_stop.store(true); }
+void on_signal(int) {
+  g_stop.store(true);
+}
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"wetsep: wet (float-sink) separation of particles, SPH-DEM.\n"
-               "Case files are TOML; see docs/case_reference.md or `wetsep docs`."};
+  CLI::App app{
+      "wetsep: wet (float-sink) separation of particles, SPH-DEM.\n"
+      "Case files are TOML; see docs/case_reference.md or `wetsep docs`."};
   app.require_subcommand(0, 1);
   app.set_version_flag("--version", std::string("wetsep ") + WETSEP_VERSION);
   wetsep::cli::Common common;
   app.add_flag("-q,--quiet", common.quiet, "Only warnings and errors");
 
   wetsep::cli::RunArgs run;
-  auto* run_cmd = app.add_subcommand("run", "Run a case: VTK series, stats.csv, run.json, checkpoints");
+  auto* run_cmd =
+      app.add_subcommand("run", "Run a case: VTK series, stats.csv, run.json, checkpoints");
   run_cmd->add_option("case", run.case_file, "Case file (TOML)")->required();
   run_cmd->add_option("--restart", run.restart, "Continue from this checkpoint file");
   run_cmd->add_option("-o,--output", run.output, "Output directory (default: the case's)");
@@ -36,7 +40,8 @@ int main(int argc, char** argv) {
   run_cmd->add_flag("-q,--quiet", common.quiet, "Only warnings and errors");
 
   std::string validate_case;
-  auto* val_cmd = app.add_subcommand("validate", "Check a case file (keys, values, meshes) without running it");
+  auto* val_cmd =
+      app.add_subcommand("validate", "Check a case file (keys, values, meshes) without running it");
   val_cmd->add_option("case", validate_case, "Case file (TOML)")->required();
 
   wetsep::cli::BenchArgs bench;

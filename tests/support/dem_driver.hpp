@@ -63,8 +63,8 @@ struct DemSetup {
 };
 
 inline std::unique_ptr<SolidSystem> make_system(const DemSetup& s) {
-  return std::make_unique<SolidSystem>(s.model, s.materials, std::vector<PairOverride>{},
-                                       s.gravity, s.domain);
+  return std::make_unique<SolidSystem>(s.model, s.materials, std::vector<PairOverride>{}, s.gravity,
+                                       s.domain);
 }
 
 inline void add_wall(SolidSystem& sys, TriMesh mesh, int material,

@@ -52,7 +52,9 @@ Impact run_impact(SolidSystem& sys, double dt, Overlap overlap, int max_steps = 
   return out;
 }
 
-double rel(double a, double b) { return std::abs(a - b) / std::abs(b); }
+double rel(double a, double b) {
+  return std::abs(a - b) / std::abs(b);
+}
 
 // Sphere (radius R, density rho, material 0) falling at speed v along -n onto the plane z = 0
 // (material 1), optionally with a tangential velocity along +x.
@@ -94,8 +96,9 @@ TEST(ChungOoi, Test1TwoSpheresElasticNormalImpact) {
     const double e_f = rel(im.max_force, hz.num(row, "F_max_N"));
     const double e_t = rel(im.contact_time, tc);
     const double e_v = rel(std::abs(im.v_out.x()), 0.5 * v);
-    std::printf("[chung-ooi 1 %s] delta_max err %.3e, F_max err %.3e, t_c err %.3e, rebound err %.3e\n",
-                name.c_str(), e_d, e_f, e_t, e_v);
+    std::printf(
+        "[chung-ooi 1 %s] delta_max err %.3e, F_max err %.3e, t_c err %.3e, rebound err %.3e\n",
+        name.c_str(), e_d, e_f, e_t, e_v);
     EXPECT_LT(e_d, 0.01);
     EXPECT_LT(e_f, 0.01);
     EXPECT_LT(e_t, 0.01);
@@ -113,7 +116,8 @@ TEST(ChungOoi, Test1TwoSpheresElasticNormalImpact) {
           if (im.loading[k].first >= d) {
             const auto& a = im.loading[k - 1];
             const auto& b = im.loading[k];
-            const double fi = a.second + (b.second - a.second) * (d - a.first) / (b.first - a.first);
+            const double fi =
+                a.second + (b.second - a.second) * (d - a.first) / (b.first - a.first);
             worst = std::max(worst, rel(fi, f));
             break;
           }
@@ -131,14 +135,15 @@ TEST(ChungOoi, Test2SphereRigidPlaneElasticNormalImpact) {
     const double R = hz.num(row, "R_m"), rho = hz.num(row, "rho_kg_m3");
     const double E = hz.num(row, "E_Pa"), nu = hz.num(row, "nu"), v = hz.num(row, "v_rel_m_s");
     const double tc = hz.num(row, "t_contact_s");
-    const Impact im = wall_impact(material("s", E, nu, 1.0), material("wall", kRigid, 0.3, 1.0),
-                                  R, rho, v, 0.0, tc / 1000.0);
+    const Impact im = wall_impact(material("s", E, nu, 1.0), material("wall", kRigid, 0.3, 1.0), R,
+                                  rho, v, 0.0, tc / 1000.0);
     const double e_d = rel(im.max_overlap, hz.num(row, "delta_max_m"));
     const double e_f = rel(im.max_force, hz.num(row, "F_max_N"));
     const double e_t = rel(im.contact_time, tc);
     const double e_v = rel(im.v_out.z(), v);
-    std::printf("[chung-ooi 2 %s] delta_max err %.3e, F_max err %.3e, t_c err %.3e, rebound err %.3e\n",
-                name.c_str(), e_d, e_f, e_t, e_v);
+    std::printf(
+        "[chung-ooi 2 %s] delta_max err %.3e, F_max err %.3e, t_c err %.3e, rebound err %.3e\n",
+        name.c_str(), e_d, e_f, e_t, e_v);
     EXPECT_LT(e_d, 0.01);
     EXPECT_LT(e_f, 0.01);
     EXPECT_LT(e_t, 0.01);
@@ -168,8 +173,7 @@ TEST(ChungOoi, Test3NormalImpactWithDampingReproducesRestitution) {
 
 TEST(ChungOoi, Test4ObliqueImpactTangentialRestitutionAndSpin) {
   // Al oxide sphere on a rigid plane, |v| = 3.9 m/s, e = 0.98, mu = 0.092.
-  const double R = 0.0025, rho = 4000.0, E = 3.8e11, nu = 0.23, speed = 3.9, e = 0.98,
-               mu = 0.092;
+  const double R = 0.0025, rho = 4000.0, E = 3.8e11, nu = 0.23, speed = 3.9, e = 0.98, mu = 0.092;
   const Table hz = read_table("hertz_impact_analytic.csv");
   const double tc = hz.num(hz.find("case", "T3_Al_oxide"), "t_contact_s");
   const Table dig = read_table("chung_ooi_2011_digitised.csv");
@@ -202,14 +206,16 @@ TEST(ChungOoi, Test4ObliqueImpactTangentialRestitutionAndSpin) {
     // Against the digitised DEM reference curves (Kratos uses 10 %; we allow 10 % + 0.02).
     const double et_d = digitised("test4_et", deg), w_d = digitised("test4_omega", deg);
     worst_digitised_et = std::max(worst_digitised_et, std::abs(et - et_d));
-    worst_digitised_w = std::max(worst_digitised_w, std::abs(std::abs(w) - std::abs(w_d)) / std::abs(w_d));
+    worst_digitised_w =
+        std::max(worst_digitised_w, std::abs(std::abs(w) - std::abs(w_d)) / std::abs(w_d));
     EXPECT_NEAR(et, et_d, 0.1 * et_d + 0.02) << deg << " deg";
     if (deg >= 10.0) {
       EXPECT_NEAR(std::abs(w), std::abs(w_d), 0.1 * std::abs(w_d) + 10.0) << deg;
     }
     EXPECT_GT(w, 0.0) << "the sphere must roll forward";
   }
-  std::printf("[chung-ooi 4] sliding regime (> %.1f deg) vs analytic: max rel err %.3e; vs digitised: "
-              "e_t max abs err %.3e, omega max rel err %.3e\n",
-              theta_slide, worst_analytic, worst_digitised_et, worst_digitised_w);
+  std::printf(
+      "[chung-ooi 4] sliding regime (> %.1f deg) vs analytic: max rel err %.3e; vs digitised: "
+      "e_t max abs err %.3e, omega max rel err %.3e\n",
+      theta_slide, worst_analytic, worst_digitised_et, worst_digitised_w);
 }

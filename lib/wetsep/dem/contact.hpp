@@ -1,7 +1,7 @@
 // The pieces of a DEM contact, as pure functions of the pair state. This file is the model for
-// adding a contact law: each piece (normal elastic + damping, tangential, rolling) is a small struct
-// with static functions and no state; evaluate_contact() composes them and is the one function used
-// by particle-particle and particle-wall contacts alike (see solid_system.cpp).
+// adding a contact law: each piece (normal elastic + damping, tangential, rolling) is a small
+// struct with static functions and no state; evaluate_contact() composes them and is the one
+// function used by particle-particle and particle-wall contacts alike (see solid_system.cpp).
 //
 // Conventions. n is the unit normal pointing from the partner (particle j or the wall) to particle
 // i; overlap delta = r_i + r_j - |x_i - x_j| > 0 (walls: r_i - distance). v_rel is the velocity of
@@ -17,26 +17,33 @@ namespace wetsep {
 
 // Mixed material parameters of one pair of materials (computed once per pair at set-up).
 struct PairMaterial {
-  double e_star = 0.0;     // E* = [(1-nu1^2)/E1 + (1-nu2^2)/E2]^-1 (rigid wall: second term 0)
-  double g_star = 0.0;     // G* = [(2-nu1)/G1 + (2-nu2)/G2]^-1
+  double e_star = 0.0;  // E* = [(1-nu1^2)/E1 + (1-nu2^2)/E2]^-1 (rigid wall: second term 0)
+  double g_star = 0.0;  // G* = [(2-nu1)/G1 + (2-nu2)/G2]^-1
   double restitution = 1.0;
   double friction = 0.0;          // Coulomb mu
   double rolling_friction = 0.0;  // mu_r
   double alpha_n = 0.0;  // normal damping constant of the chosen normal law (calibrated to e)
   double beta_t = 0.0;   // tangential damping factor: eta_t = beta_t sqrt(m* k_t)
-  double k_linear = 0.0;          // linear law: normal spring, N/m
-  double kt_ratio = 2.0 / 7.0;    // linear law: k_t / k_n
-  bool clip_attractive = true;    // total normal force >= 0
+  // Derived constants (set by finalize()): with the contact radius a = sqrt(R* delta),
+  // Hertz eta_n = cn_damp sqrt(m* a) and Mindlin eta_t = ct_damp sqrt(m* a).
+  double cn_damp = 0.0, ct_damp = 0.0;
+  void finalize() {
+    cn_damp = alpha_n * std::sqrt(4.0 / 3.0 * e_star);
+    ct_damp = beta_t * std::sqrt(8.0 * g_star);
+  }
+  double k_linear = 0.0;        // linear law: normal spring, N/m
+  double kt_ratio = 2.0 / 7.0;  // linear law: k_t / k_n
+  bool clip_attractive = true;  // total normal force >= 0
 };
 
 // The state of one contact, as the caller sees it.
 struct ContactGeometry {
-  Vec3 n;               // unit normal (partner -> i)
-  double overlap;       // > 0
-  Vec3 v_rel;           // contact-point velocity of i relative to the partner
-  Vec3 omega_rel;       // omega_i - omega_partner (rolling resistance)
-  double r_eff;         // R* (wall: R_i)
-  double m_eff;         // m* (wall: m_i)
+  Vec3 n;          // unit normal (partner -> i)
+  double overlap;  // > 0
+  Vec3 v_rel;      // contact-point velocity of i relative to the partner
+  Vec3 omega_rel;  // omega_i - omega_partner (rolling resistance)
+  double r_eff;    // R* (wall: R_i)
+  double m_eff;    // m* (wall: m_i)
 };
 
 struct ContactResult {
@@ -49,9 +56,11 @@ struct ContactResult {
 // Normal laws: elastic force, damping coefficient and the normal stiffness the tangential law
 // may use.
 struct NormalForce {
-  double elastic;   // N
-  double eta;       // N s/m, damping coefficient (force = eta * delta_dot)
-  double k;         // the law's stiffness constant (Hertz: k_n in N/m^1.5; linear: N/m)
+  double elastic;  // N
+  double eta;      // N s/m, damping coefficient (force = eta * delta_dot)
+  double k;        // the law's stiffness constant (Hertz: k_n in N/m^1.5; linear: N/m)
+  double a;        // contact radius sqrt(R* delta) (Hertz; 0 for the linear law)
+  double sqrt_ma;  // sqrt(m* a), shared by the normal and tangential dashpots (Hertz)
 };
 
 // Hertz (1882) with Tsuji, Tanaka & Ishida (1992) damping:
@@ -60,11 +69,13 @@ struct NormalForce {
 // For this law the restitution coefficient depends on alpha only (not on the impact speed);
 // alpha is calibrated to the material's e by normal_damping_for_restitution() (damping.hpp), for
 // the clipped or unclipped force as chosen (Tsuji's closed form alpha(e) holds only unclipped).
+// Written with the contact radius a = sqrt(R* delta): k_n delta^(3/2) = (4/3) E* a delta and
+// eta_n = alpha sqrt((4/3) E*) sqrt(m* a), which needs two square roots per contact.
 struct HertzTsuji {
   static NormalForce force(const PairMaterial& p, double delta, double r_eff, double m_eff) {
-    const double kn = (4.0 / 3.0) * p.e_star * std::sqrt(r_eff);
-    const double sd = std::sqrt(delta);
-    return {kn * delta * sd, p.alpha_n * std::sqrt(m_eff * kn * sd), kn};
+    const double a = std::sqrt(r_eff * delta);
+    const double sma = std::sqrt(m_eff * a);
+    return {(4.0 / 3.0) * p.e_star * a * delta, p.cn_damp * sma, 0.0, a, sma};
   }
   // Elastic energy stored at overlap delta: (2/5) k_n delta^(5/2).
   static double energy(const PairMaterial& p, double delta, double r_eff) {
@@ -77,7 +88,7 @@ struct HertzTsuji {
 // eta = alpha sqrt(m* k).
 struct LinearSpringDashpot {
   static NormalForce force(const PairMaterial& p, double delta, double /*r_eff*/, double m_eff) {
-    return {p.k_linear * delta, p.alpha_n * std::sqrt(m_eff * p.k_linear), p.k_linear};
+    return {p.k_linear * delta, p.alpha_n * std::sqrt(m_eff * p.k_linear), p.k_linear, 0.0, 0.0};
   }
   static double energy(const PairMaterial& p, double delta, double /*r_eff*/) {
     return 0.5 * p.k_linear * delta * delta;
@@ -85,27 +96,41 @@ struct LinearSpringDashpot {
 };
 
 // ---------------------------------------------------------------------------------------------
-// Tangential laws: the stiffness of the tangential spring.
+// Tangential laws: stiffness k_t and dashpot eta_t of the tangential spring.
+struct TangentialSpring {
+  double k, eta;
+};
 
 // Mindlin & Deresiewicz (1953), no-slip stiffness k_t = 8 G* a with contact radius
-// a = sqrt(R* delta), as in LIGGGHTS/LAMMPS "mindlin".
+// a = sqrt(R* delta), as in LIGGGHTS/LAMMPS "mindlin"; dashpot 2 sqrt(5/6) |beta| sqrt(m* k_t).
+// With the linear normal law a is computed here.
 struct Mindlin {
   static constexpr bool active = true;
-  static double stiffness(const PairMaterial& p, double delta, double r_eff, double /*k_normal*/) {
-    return 8.0 * p.g_star * std::sqrt(r_eff * delta);
+  static TangentialSpring spring(const PairMaterial& p, const NormalForce& nf, double delta,
+                                 double r_eff, double m_eff) {
+    if (nf.a > 0.0) return {8.0 * p.g_star * nf.a, p.ct_damp * nf.sqrt_ma};
+    const double a = std::sqrt(r_eff * delta);
+    return {8.0 * p.g_star * a, p.ct_damp * std::sqrt(m_eff * a)};
   }
 };
-// Linear tangential spring k_t = ratio * k_n (with the linear normal law).
+// Linear tangential spring k_t = ratio * k_n (with the linear normal law; with Hertz, k_n is
+// taken as the tangent stiffness 2 E* a).
 struct LinearTangential {
   static constexpr bool active = true;
-  static double stiffness(const PairMaterial& p, double, double, double k_normal) {
-    return p.kt_ratio * k_normal;
+  static TangentialSpring spring(const PairMaterial& p, const NormalForce& nf, double delta,
+                                 double r_eff, double m_eff) {
+    const double kn = nf.a > 0.0 ? 2.0 * p.e_star * nf.a
+                                 : (nf.k > 0.0 ? nf.k : 2.0 * p.e_star * std::sqrt(r_eff * delta));
+    const double kt = p.kt_ratio * kn;
+    return {kt, p.beta_t * std::sqrt(m_eff * kt)};
   }
 };
 // Frictionless.
 struct NoTangential {
   static constexpr bool active = false;
-  static double stiffness(const PairMaterial&, double, double, double) { return 0.0; }
+  static TangentialSpring spring(const PairMaterial&, const NormalForce&, double, double, double) {
+    return {0.0, 0.0};
+  }
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -135,8 +160,9 @@ struct NoRolling {
 // Written so that swapping i and j negates the force exactly (momentum is conserved to round-off
 // in gather loops, where each side computes the pair itself).
 template <class Normal, class Tangential, class Rolling>
-inline ContactResult evaluate_contact(const PairMaterial& p, const ContactGeometry& g, Vec3& xi,
-                                      double dt) {
+[[gnu::always_inline]] inline ContactResult evaluate_contact(const PairMaterial& p,
+                                                             const ContactGeometry& g, Vec3& xi,
+                                                             double dt) {
   ContactResult out;
   const double vn = g.v_rel.dot(g.n);  // < 0 when approaching
   const NormalForce nf = Normal::force(p, g.overlap, g.r_eff, g.m_eff);
@@ -155,8 +181,8 @@ inline ContactResult evaluate_contact(const PairMaterial& p, const ContactGeomet
       xi = xp2 > 0.0 ? Vec3(xp * std::sqrt(xi2 / xp2)) : Vec3(Vec3::Zero());
     }
     xi += vt * dt;
-    const double kt = Tangential::stiffness(p, g.overlap, g.r_eff, nf.k);
-    const double eta_t = p.beta_t * std::sqrt(g.m_eff * kt);
+    const TangentialSpring spring = Tangential::spring(p, nf, g.overlap, g.r_eff, g.m_eff);
+    const double kt = spring.k, eta_t = spring.eta;
     Vec3 ft = -kt * xi - eta_t * vt;
     const double ft_max = p.friction * fn;
     const double ft2 = ft.squaredNorm();

@@ -48,7 +48,8 @@ double restitution_for_damping(double alpha, NormalLaw law, bool clip) {
 }
 
 double normal_damping_for_restitution(double e, NormalLaw law, bool clip) {
-  if (!(e > 0.0 && e <= 1.0)) throw Error("restitution must be in (0, 1], got " + std::to_string(e));
+  if (!(e > 0.0 && e <= 1.0))
+    throw Error("restitution must be in (0, 1], got " + std::to_string(e));
   if (e == 1.0) return 0.0;
   double lo = 0.0, hi = 1.0;
   while (restitution_for_damping(hi, law, clip) > e) {

@@ -13,8 +13,7 @@ namespace wetsep {
 namespace {
 
 double now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
 // Small fixed-capacity list of wall contacts of one particle with one wall.
@@ -32,7 +31,8 @@ const std::vector<ContactModelInfo>& contact_model_registry() {
   static const std::vector<ContactModelInfo> registry = {
       {"normal", "hertz",
        "Hertz (1882) elastic force with Tsuji et al. (1992) damping calibrated to the restitution"},
-      {"normal", "linear", "linear spring-dashpot (Cundall & Strack 1979), damping from restitution"},
+      {"normal", "linear",
+       "linear spring-dashpot (Cundall & Strack 1979), damping from restitution"},
       {"tangential", "mindlin",
        "Mindlin & Deresiewicz (1953) no-slip spring k_t = 8 G* a with history, Coulomb limit"},
       {"tangential", "linear", "linear tangential spring k_t = ratio * k_n with history, Coulomb"},
@@ -89,10 +89,12 @@ SolidSystem::SolidSystem(const ContactModel& model, const std::vector<Material>&
       double alpha = -1.0;
       for (int k = 0; k < a * n_mat_ + b; ++k)
         if (pair_[k].restitution == pm.restitution) alpha = pair_[k].alpha_n;
-      pm.alpha_n =
-          alpha >= 0.0 ? alpha : normal_damping_for_restitution(pm.restitution, law, model.clip_attractive);
+      pm.alpha_n = alpha >= 0.0
+                       ? alpha
+                       : normal_damping_for_restitution(pm.restitution, law, model.clip_attractive);
       // Tangential dashpot as in LIGGGHTS: gamma_t = 2 sqrt(5/6) |beta| sqrt(m* k_t).
       pm.beta_t = tsuji_alpha_closed_form(pm.restitution) * std::sqrt(2.0 / 3.0);
+      pm.finalize();
       pair_[a * n_mat_ + b] = pm;
     }
 
@@ -106,7 +108,8 @@ SolidSystem::SolidSystem(const ContactModel& model, const std::vector<Material>&
       {"hertz", "mindlin", "none", &SolidSystem::forces_impl<HertzTsuji, Mindlin, NoRolling>},
       {"hertz", "mindlin", "constant_torque",
        &SolidSystem::forces_impl<HertzTsuji, Mindlin, RollingConstantTorque>},
-      {"hertz", "linear", "none", &SolidSystem::forces_impl<HertzTsuji, LinearTangential, NoRolling>},
+      {"hertz", "linear", "none",
+       &SolidSystem::forces_impl<HertzTsuji, LinearTangential, NoRolling>},
       {"hertz", "linear", "constant_torque",
        &SolidSystem::forces_impl<HertzTsuji, LinearTangential, RollingConstantTorque>},
       {"hertz", "none", "none", &SolidSystem::forces_impl<HertzTsuji, NoTangential, NoRolling>},
@@ -199,10 +202,27 @@ void SolidSystem::rebuild_neighbors() {
   nbr_start_.swap(new_start_);
   nbr_j_.swap(new_j_);
   nbr_xi_.swap(new_xi_);
+  compute_mirrors();
   x_at_build_ = p_.x;
   need_rebuild_ = false;
   ++timings_.neighbor_builds;
   timings_.neighbor += now() - t0;
+}
+
+void SolidSystem::compute_mirrors() {
+  const int n = static_cast<int>(nbr_start_.size()) - 1;
+  nbr_mirror_.assign(nbr_j_.size(), -1);
+  for (int i = 0; i < n; ++i)
+    for (int k = nbr_start_[i]; k < nbr_start_[i + 1]; ++k) {
+      const int j = nbr_j_[k];
+      const auto b = nbr_j_.begin() + nbr_start_[j], e = nbr_j_.begin() + nbr_start_[j + 1];
+      const auto it = std::lower_bound(b, e, i);
+      if (it == e || *it != i) throw Error("DEM: neighbour lists are not symmetric");
+      nbr_mirror_[k] = static_cast<int>(it - nbr_j_.begin());
+    }
+  slot_f_.resize(nbr_j_.size());
+  slot_t_.resize(nbr_j_.size());
+  slot_c_.resize(nbr_j_.size());
 }
 
 void SolidSystem::refresh_wall_cache(int i, int w) {
@@ -218,11 +238,62 @@ void SolidSystem::refresh_wall_cache(int i, int w) {
     // Too far to touch anything until it has moved (relative to the wall) by d - r.
     wc_budget_[k] = std::sqrt(d2) - r;
   } else {
-    wall.tree().triangles_in_box(q - Vec3::Constant(reach), q + Vec3::Constant(reach),
-                                 wc_tris_[k]);
+    wall.tree().triangles_in_box(q - Vec3::Constant(reach), q + Vec3::Constant(reach), wc_tris_[k]);
     std::sort(wc_tris_[k].begin(), wc_tris_[k].end());
     wc_budget_[k] = skin_;
   }
+}
+
+int SolidSystem::wall_patches(int i, std::size_t w, const Vec3& q, WallPatch* out) const {
+  const MeshWall& wall = *walls_[w];
+  const auto& cand = wc_tris_[static_cast<std::size_t>(i) * walls_.size() + w];
+  const double r = p_.radius[i];
+  // Narrow phase: exact closest points on the candidate triangles.
+  WallHit hits[kMaxHits];
+  int nh = 0;
+  const TriMesh& mesh = wall.reference_mesh();
+  for (int t : cand) {
+    const auto& tri = mesh.triangles[t];
+    ClosestFeature feat;
+    const Vec3 c = closest_point_on_triangle(q, mesh.vertices[tri[0]], mesh.vertices[tri[1]],
+                                             mesh.vertices[tri[2]], feat);
+    const double d2 = (q - c).squaredNorm();
+    if (d2 < r * r && nh < kMaxHits) hits[nh++] = {d2, t, feat, c};
+  }
+  if (nh == 0) return 0;
+  // One contact per surface patch. Closest first; a hit is dropped when its edge or vertex
+  // belongs to a triangle already accepted (a sphere across a shared edge or vertex), or when
+  // its point lies on or behind the plane of an accepted contact (flat or convex regions).
+  std::sort(hits, hits + nh, [](const WallHit& a, const WallHit& b) {
+    return a.d2 < b.d2 || (a.d2 == b.d2 && a.tri < b.tri);
+  });
+  int accepted[kWallSlots];
+  int na = 0;
+  const double tol = 1e-2 * r;
+  for (int h = 0; h < nh && na < kWallSlots; ++h) {
+    const WallHit& hit = hits[h];
+    const auto& tri = mesh.triangles[hit.tri];
+    bool keep = true;
+    for (int a = 0; a < na && keep; ++a) {
+      const WallHit& acc = hits[accepted[a]];
+      const auto& at = mesh.triangles[acc.tri];
+      auto in_acc = [&](int v) { return v == at[0] || v == at[1] || v == at[2]; };
+      if (hit.feature.kind == ClosestFeature::Kind::vertex) {
+        if (in_acc(tri[hit.feature.index])) keep = false;
+      } else if (hit.feature.kind == ClosestFeature::Kind::edge) {
+        const int e = hit.feature.index;
+        if (in_acc(tri[(e + 1) % 3]) && in_acc(tri[(e + 2) % 3])) keep = false;
+      }
+      if (keep && (hit.c - acc.c).dot(out[a].n_ref) <= tol) keep = false;
+    }
+    if (!keep) continue;
+    const double d = std::sqrt(hit.d2);
+    out[na].n_ref = d > 1e-12 * r ? Vec3((q - hit.c) / d) : mesh.normal(hit.tri);
+    out[na].c_ref = hit.c;
+    out[na].distance = d;
+    accepted[na++] = h;
+  }
+  return na;
 }
 
 template <class N, class T, class R>
@@ -242,52 +313,12 @@ void SolidSystem::wall_contacts(int i, double dt, Vec3& f, Vec3& torque, int& co
     WallSlot* slots = &wall_slots_[k * kWallSlots];
     const auto& cand = wc_tris_[k];
     if (cand.empty()) {
-      for (int s = 0; s < kWallSlots; ++s) slots[s].used = 0;
+      // Slots are kept packed: the used ones first.
+      for (int s = 0; s < kWallSlots && slots[s].used; ++s) slots[s].used = 0;
       continue;
     }
-    // Narrow phase: exact closest points on the candidate triangles.
-    WallHit hits[kMaxHits];
-    int nh = 0;
-    const TriMesh& mesh = wall.reference_mesh();
-    for (int t : cand) {
-      const auto& tri = mesh.triangles[t];
-      ClosestFeature feat;
-      const Vec3 c = closest_point_on_triangle(q, mesh.vertices[tri[0]], mesh.vertices[tri[1]],
-                                               mesh.vertices[tri[2]], feat);
-      const double d2 = (q - c).squaredNorm();
-      if (d2 < r * r && nh < kMaxHits) hits[nh++] = {d2, t, feat, c};
-    }
-    // One contact per surface patch. Closest first; a hit is dropped when its edge or vertex
-    // belongs to a triangle already accepted (a sphere across a shared edge or vertex), or when
-    // its point lies on or behind the plane of an accepted contact (flat or convex regions).
-    std::sort(hits, hits + nh, [](const WallHit& a, const WallHit& b) {
-      return a.d2 < b.d2 || (a.d2 == b.d2 && a.tri < b.tri);
-    });
-    int accepted[kWallSlots];
-    Vec3 acc_n[kWallSlots];
-    int na = 0;
-    const double tol = 1e-2 * r;
-    for (int h = 0; h < nh && na < kWallSlots; ++h) {
-      const WallHit& hit = hits[h];
-      const auto& tri = mesh.triangles[hit.tri];
-      bool keep = true;
-      for (int a = 0; a < na && keep; ++a) {
-        const WallHit& acc = hits[accepted[a]];
-        const auto& at = mesh.triangles[acc.tri];
-        auto in_acc = [&](int v) { return v == at[0] || v == at[1] || v == at[2]; };
-        if (hit.feature.kind == ClosestFeature::Kind::vertex) {
-          if (in_acc(tri[hit.feature.index])) keep = false;
-        } else if (hit.feature.kind == ClosestFeature::Kind::edge) {
-          const int e = hit.feature.index;
-          if (in_acc(tri[(e + 1) % 3]) && in_acc(tri[(e + 2) % 3])) keep = false;
-        }
-        if (keep && (hit.c - acc.c).dot(acc_n[a]) <= tol) keep = false;
-      }
-      if (!keep) continue;
-      const double d = std::sqrt(hit.d2);
-      acc_n[na] = d > 1e-12 * r ? Vec3((q - hit.c) / d) : mesh.normal(hit.tri);
-      accepted[na++] = h;
-    }
+    WallPatch patches[kWallSlots];
+    const int na = wall_patches(i, w, q, patches);
     // Match the contacts with last step's history slots by their normal (same patch).
     WallSlot next[kWallSlots];
     bool taken[kWallSlots] = {};
@@ -296,10 +327,10 @@ void SolidSystem::wall_contacts(int i, double dt, Vec3& f, Vec3& torque, int& co
       double best_dot = 0.5;
       for (int s = 0; s < kWallSlots; ++s)
         if (slots[s].used && !taken[s]) {
-          const double dd = slots[s].normal_ref.dot(acc_n[a]);
+          const double dd = slots[s].normal_ref.dot(patches[a].n_ref);
           if (dd > best_dot) best_dot = dd, best = s;
         }
-      next[a].normal_ref = acc_n[a];
+      next[a].normal_ref = patches[a].n_ref;
       next[a].used = 1;
       next[a].xi = Vec3::Zero();
       if (best >= 0) {
@@ -309,11 +340,10 @@ void SolidSystem::wall_contacts(int i, double dt, Vec3& f, Vec3& torque, int& co
     }
     const PairMaterial& pm = pair(p_.material[i], wall.material());
     for (int a = 0; a < na; ++a) {
-      const WallHit& hit = hits[accepted[a]];
       ContactGeometry g;
-      g.n = wall.direction_to_world(acc_n[a]);
-      g.overlap = r - std::sqrt(hit.d2);
-      const Vec3 cp = wall.to_world(hit.c);
+      g.n = wall.direction_to_world(patches[a].n_ref);
+      g.overlap = r - patches[a].distance;
+      const Vec3 cp = wall.to_world(patches[a].c_ref);
       g.v_rel = p_.v[i] - r * p_.omega[i].cross(g.n) - wall.velocity_at(cp);
       g.omega_rel = p_.omega[i] - wall.angular_velocity();
       g.r_eff = r;
@@ -341,34 +371,55 @@ void SolidSystem::forces_impl(double dt) {
   const int* start = nbr_start_.data();
   const int* nj = nbr_j_.data();
   Vec3* hist = nbr_xi_.data();
+  const int* mirror = nbr_mirror_.data();
+  Vec3* sf = slot_f_.data();
+  Vec3* st = slot_t_.data();
+  unsigned char* sc = slot_c_.data();
 #pragma omp parallel for schedule(static) if (n > 200)
   for (int i = 0; i < n; ++i) {
-    Vec3 f = mass[i] * gravity_;
-    Vec3 tq = Vec3::Zero();
-    int count = 0;
     const Vec3 xi = x[i];
     const double ri = rad[i];
     for (int k = start[i]; k < start[i + 1]; ++k) {
       const int j = nj[k];
+      if (j < i) continue;  // the owner (lower index) evaluates the pair
+      const int m = mirror[k];
       const Vec3 d = xi - x[j];
       const double rs = ri + rad[j];
       const double dist2 = d.squaredNorm();
       if (dist2 >= rs * rs) {
         hist[k].setZero();
+        sc[k] = sc[m] = 0;
         continue;
       }
-      const double dist = std::sqrt(dist2);
+      const double inv = 1.0 / std::sqrt(dist2);
+      const double dist = dist2 * inv;
       ContactGeometry g;
-      g.n = d / dist;
+      g.n = d * inv;
       g.overlap = rs - dist;
       g.v_rel = (v[i] - v[j]) - (ri * om[i] + rad[j] * om[j]).cross(g.n);
       g.omega_rel = om[i] - om[j];
       g.r_eff = ri * rad[j] / rs;
       g.m_eff = mass[i] * mass[j] / (mass[i] + mass[j]);
       const ContactResult res = evaluate_contact<N, T, R>(pair(mat[i], mat[j]), g, hist[k], dt);
-      f += res.force;
-      const Vec3 ft = res.force - res.fn * g.n;
-      tq += (-ri * g.n).cross(ft) + res.rolling_torque;
+      // Torques: i's contact point is at -r_i n, j's at +r_j n; both feel ft x n scaled by
+      // their radius. Rolling torques are opposite.
+      const Vec3 c = (res.force - res.fn * g.n).cross(g.n);
+      sf[k] = res.force;
+      sf[m] = -res.force;
+      st[k] = ri * c + res.rolling_torque;
+      st[m] = rad[j] * c - res.rolling_torque;
+      sc[k] = sc[m] = 1;
+    }
+  }
+#pragma omp parallel for schedule(static) if (n > 200)
+  for (int i = 0; i < n; ++i) {
+    Vec3 f = mass[i] * gravity_;
+    Vec3 tq = Vec3::Zero();
+    int count = 0;
+    for (int k = start[i]; k < start[i + 1]; ++k) {
+      if (!sc[k]) continue;
+      f += sf[k];
+      tq += st[k];
       ++count;
     }
     p_.force[i] = f;
@@ -445,6 +496,7 @@ void SolidSystem::remove(const std::vector<char>& flag) {
     nbr_start_.swap(s2);
     nbr_j_.swap(j2);
     nbr_xi_.swap(xi2);
+    compute_mirrors();
     std::vector<Vec3> xb(m);
     for (int i = 0; i < n; ++i)
       if (idx[i] >= 0 && i < static_cast<int>(x_at_build_.size())) xb[idx[i]] = x_at_build_[i];
@@ -466,7 +518,8 @@ void SolidSystem::remove(const std::vector<char>& flag) {
         ref2[b] = wc_ref_[a];
         bud2[b] = wc_budget_[a];
         tris2[b].swap(wc_tris_[a]);
-        for (int s = 0; s < kWallSlots; ++s) slots2[b * kWallSlots + s] = wall_slots_[a * kWallSlots + s];
+        for (int s = 0; s < kWallSlots; ++s)
+          slots2[b * kWallSlots + s] = wall_slots_[a * kWallSlots + s];
       }
     }
     wc_ref_.swap(ref2);
@@ -511,18 +564,14 @@ double SolidSystem::elastic_energy() const {
                       p_.radius[i] * p_.radius[j] / rs);
       }
   }
-  // Wall contacts: the accepted patches are those with a used slot; their overlap from the
-  // closest point of the wall is recomputed here.
+  // Wall contacts: the same patches the force sees.
   for (int i = 0; i < n; ++i)
     for (std::size_t w = 0; w < walls_.size(); ++w) {
-      const MeshWall& wall = *walls_[w];
-      int used = 0;
-      for (int s = 0; s < kWallSlots; ++s) used += wall_slots_[(i * walls_.size() + w) * kWallSlots + s].used;
-      if (used == 0) continue;
-      const Vec3 q = wall.to_reference(p_.x[i]);
-      const double d = std::sqrt(wall.tree().squared_distance(q));
-      if (d < p_.radius[i])
-        e += used * energy(pair(p_.material[i], wall.material()), p_.radius[i] - d, p_.radius[i]);
+      WallPatch patches[kWallSlots];
+      const int np = wall_patches(i, w, walls_[w]->to_reference(p_.x[i]), patches);
+      for (int a = 0; a < np; ++a)
+        e += energy(pair(p_.material[i], walls_[w]->material()), p_.radius[i] - patches[a].distance,
+                    p_.radius[i]);
     }
   return e;
 }

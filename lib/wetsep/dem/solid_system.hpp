@@ -90,6 +90,14 @@ class SolidSystem {
   void forces_impl(double dt);
   template <class N, class T, class R>
   void wall_contacts(int i, double dt, Vec3& f, Vec3& t, int& count);
+  // The contact patches of particle i with wall w (its position q in the wall's frame), at most
+  // kWallSlots, closest first. Uses the candidate cache, which must be fresh for q.
+  struct WallPatch {
+    Vec3 n_ref;  // unit normal from the wall to the sphere centre, wall frame
+    Vec3 c_ref;  // closest point, wall frame
+    double distance;
+  };
+  int wall_patches(int i, std::size_t w, const Vec3& q, WallPatch* out) const;
   void rebuild_neighbors();
   void refresh_wall_cache(int i, int w);
   double max_displacement2() const;
@@ -105,7 +113,15 @@ class SolidSystem {
   std::vector<std::unique_ptr<MeshWall>> walls_;
 
   // Verlet neighbour list (full: each pair appears for both particles), CSR, sorted by j.
+  // Each pair is evaluated once, by its owner (the lower index), which writes the force and
+  // torque of both sides into per-entry slots (its own and the mirror entry in the partner's
+  // list); a second pass sums each particle's slots in list order. No two threads write the same
+  // slot, no atomics, and the result does not depend on the number of threads.
   CellGrid grid_;
+  std::vector<int> nbr_mirror_;  // index of the same pair in the partner's list
+  std::vector<Vec3> slot_f_, slot_t_;
+  std::vector<unsigned char> slot_c_;  // 1 when the pair is in contact
+  void compute_mirrors();
   double skin_ = 0.0, cutoff_ = 0.0, max_d_ = 0.0;
   bool need_rebuild_ = true;
   std::vector<int> nbr_start_, nbr_j_;

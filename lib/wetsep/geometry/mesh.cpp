@@ -47,7 +47,7 @@ TriMesh read_mesh_file_merged(const std::string& path) {
       all.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
   }
   const Box b = all.bounds();
-  weld_vertices(all, 1e-9 * std::max((b.max - b.min).norm(), 1e-300));
+  weld_vertices(all, 1e-9 * (b.max - b.min).norm());
   return all;
 }
 
@@ -59,9 +59,14 @@ void transform_mesh(TriMesh& mesh, double scale, const Vec3& axis, double angle,
 
 void weld_vertices(TriMesh& mesh, double tolerance) {
   if (mesh.vertices.empty()) return;
-  const double cell = tolerance > 0 ? 2.0 * tolerance : 1e-300;
+  // Hash cells of twice the tolerance, but never so small that cell indices overflow; a zero
+  // tolerance merges exact duplicates only (they share a cell).
+  double scale = 1.0;
+  for (const auto& v : mesh.vertices) scale = std::max(scale, v.cwiseAbs().maxCoeff());
+  const double cell = std::max(2.0 * tolerance, 1e-9 * scale);
   auto key = [&](long long i, long long j, long long k) {
-    return static_cast<std::uint64_t>(i) * 73856093ULL ^ static_cast<std::uint64_t>(j) * 19349663ULL ^
+    return static_cast<std::uint64_t>(i) * 73856093ULL ^
+           static_cast<std::uint64_t>(j) * 19349663ULL ^
            static_cast<std::uint64_t>(k) * 83492791ULL;
   };
   std::unordered_multimap<std::uint64_t, int> grid;

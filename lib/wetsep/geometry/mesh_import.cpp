@@ -37,7 +37,8 @@ void collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent
     }
     if (!mesh.triangles.empty()) out.push_back(std::move(mesh));
   }
-  for (unsigned c = 0; c < node->mNumChildren; ++c) collect(scene, node->mChildren[c], transform, out);
+  for (unsigned c = 0; c < node->mNumChildren; ++c)
+    collect(scene, node->mChildren[c], transform, out);
 }
 
 }  // namespace
@@ -47,15 +48,21 @@ std::vector<TriMesh> read_mesh_file(const std::string& path) {
   Assimp::Importer importer;
   // Triangulate polygons, weld identical vertices (edges become shared by index), drop points and
   // lines. No normal generation: the wall contact uses geometry only.
-  const aiScene* scene = importer.ReadFile(
-      path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_SortByPType |
-                aiProcess_FindDegenerates);
+  const aiScene* scene =
+      importer.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                                  aiProcess_SortByPType | aiProcess_FindDegenerates);
   if (!scene || !scene->mRootNode) {
     throw InputError(path, 0, 0, "", std::string("cannot read mesh: ") + importer.GetErrorString());
   }
   std::vector<TriMesh> meshes;
   collect(scene, scene->mRootNode, aiMatrix4x4(), meshes);
   if (meshes.empty()) throw InputError(path, 0, 0, "", "the file holds no triangles");
+  // assimp's JoinIdenticalVertices also compares per-face normals (STL), so weld by position:
+  // shared edges and vertices must be shared by index.
+  for (auto& m : meshes) {
+    const Box b = m.bounds();
+    weld_vertices(m, 1e-9 * (b.max - b.min).norm());
+  }
   return meshes;
 }
 

@@ -19,7 +19,9 @@ using Primitive = CGAL::AABB_triangle_primitive<Kernel, Iterator>;
 using Traits = CGAL::AABB_traits<Kernel, Primitive>;
 using Tree = CGAL::AABB_tree<Traits>;
 
-Point to_point(const Vec3& v) { return Point(v.x(), v.y(), v.z()); }
+Point to_point(const Vec3& v) {
+  return Point(v.x(), v.y(), v.z());
+}
 }  // namespace
 
 struct MeshTree::Impl {

@@ -4,13 +4,13 @@
 
 namespace wetsep {
 
-MeshWall::MeshWall(std::string name, TriMesh reference_mesh, int material,
-                   const WallMotion& motion)
+MeshWall::MeshWall(std::string name, TriMesh reference_mesh, int material, const WallMotion& motion)
     : name_(std::move(name)),
       mesh_(std::move(reference_mesh)),
       tree_(mesh_),
       material_(material),
       motion_(motion) {
+  fixed_ = motion_.kind == WallMotion::Kind::fixed;
   set_time(0.0);
 }
 
@@ -64,6 +64,8 @@ TriMesh MeshWall::world_mesh() const {
   return m;
 }
 
-Box MeshWall::world_bounds() const { return world_mesh().bounds(); }
+Box MeshWall::world_bounds() const {
+  return world_mesh().bounds();
+}
 
 }  // namespace wetsep

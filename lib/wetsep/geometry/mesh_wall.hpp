@@ -18,9 +18,11 @@ class MeshWall {
   // Place the wall at simulation time t (transform, angular velocity, translation velocity).
   void set_time(double t);
 
-  Vec3 to_reference(const Vec3& world) const { return rot_.transpose() * (world - shift_); }
-  Vec3 to_world(const Vec3& ref) const { return rot_ * ref + shift_; }
-  Vec3 direction_to_world(const Vec3& ref) const { return rot_ * ref; }
+  Vec3 to_reference(const Vec3& world) const {
+    return fixed_ ? world : Vec3(rot_.transpose() * (world - shift_));
+  }
+  Vec3 to_world(const Vec3& ref) const { return fixed_ ? ref : Vec3(rot_ * ref + shift_); }
+  Vec3 direction_to_world(const Vec3& ref) const { return fixed_ ? ref : Vec3(rot_ * ref); }
   // Velocity of the wall's material point at world position p.
   Vec3 velocity_at(const Vec3& p) const { return velocity_ + omega_.cross(p - center_now_); }
   const Vec3& angular_velocity() const { return omega_; }
@@ -42,6 +44,7 @@ class MeshWall {
   MeshTree tree_;
   int material_;
   WallMotion motion_;
+  bool fixed_ = true;  // no motion: the frames coincide
   Mat3 rot_ = Mat3::Identity();
   Vec3 shift_ = Vec3::Zero();  // world = rot_ * ref + shift_
   Vec3 omega_ = Vec3::Zero();

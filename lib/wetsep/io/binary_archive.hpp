@@ -74,9 +74,7 @@ class BinaryReader {
   void need(std::size_t n) {
     if (pos_ + n > buf_.size()) fail();
   }
-  [[noreturn]] void fail() const {
-    throw Error(name_ + ": checkpoint is truncated or corrupt");
-  }
+  [[noreturn]] void fail() const { throw Error(name_ + ": checkpoint is truncated or corrupt"); }
   std::vector<char> buf_;
   std::string name_;
   std::size_t pos_ = 0;

@@ -24,7 +24,8 @@ void CellGrid::setup(const Box& domain, double cell_size) {
   for (int d = 0; d < 3; ++d)
     dims_[d] = std::max(1, static_cast<int>(std::floor(std::max(extent[d], 0.0) / size)));
   const double cells = double(dims_[0]) * dims_[1] * dims_[2];
-  // Cells are at least cell_size wide: stretch them to cover the domain exactly.
+  // Cubic cells at least cell_size wide, stretched so the grid covers the domain (it may reach
+  // past domain.max in the other directions).
   cell_ = size;
   for (int d = 0; d < 3; ++d) cell_ = std::max(cell_, extent[d] / dims_[d]);
   inv_cell_ = 1.0 / cell_;
@@ -35,7 +36,8 @@ std::array<int, 3> CellGrid::coords_of(const Vec3& p) const {
   std::array<int, 3> c;
   for (int d = 0; d < 3; ++d) {
     const double f = (p[d] - origin_[d]) * inv_cell_;
-    c[d] = f <= 0.0 ? 0 : std::min(static_cast<int>(f), dims_[d] - 1);
+    // Clamp in floating point before the cast (far-away or NaN points land in border cells).
+    c[d] = !(f > 0.0) ? 0 : (f >= dims_[d] - 1 ? dims_[d] - 1 : static_cast<int>(f));
   }
   return c;
 }

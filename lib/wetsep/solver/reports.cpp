@@ -27,7 +27,8 @@ void append(const std::string& path, const std::string& text) {
 void start_tables(const std::string& dir) {
   std::filesystem::create_directories(dir);
   io::write_file_atomically(dir + "/stats.csv", std::string());
-  io::write_file_atomically(dir + "/removed.csv", std::string("time,zone,class,count,class_total\n"));
+  io::write_file_atomically(dir + "/removed.csv",
+                            std::string("time,zone,class,count,class_total\n"));
 }
 
 void append_stats_row(const std::string& dir, double time, const std::vector<std::string>& classes,
@@ -42,8 +43,8 @@ void append_stats_row(const std::string& dir, double time, const std::vector<std
   }
   o << num(time);
   for (const auto& s : stats)
-    o << ',' << s.count << ',' << num(s.mean_z) << ',' << num(s.min_z) << ',' << num(s.max_z)
-      << ',' << num(s.kinetic_energy) << ',' << s.removed;
+    o << ',' << s.count << ',' << num(s.mean_z) << ',' << num(s.min_z) << ',' << num(s.max_z) << ','
+      << num(s.kinetic_energy) << ',' << s.removed;
   o << '\n';
   append(dir + "/stats.csv", o.str());
 }
@@ -76,10 +77,18 @@ std::string json_escape(const std::string& s) {
   std::string o;
   for (char c : s) {
     switch (c) {
-      case '"': o += "\\\""; break;
-      case '\\': o += "\\\\"; break;
-      case '\n': o += "\\n"; break;
-      case '\t': o += "\\t"; break;
+      case '"':
+        o += "\\\"";
+        break;
+      case '\\':
+        o += "\\\\";
+        break;
+      case '\n':
+        o += "\\n";
+        break;
+      case '\t':
+        o += "\\t";
+        break;
       default:
         if (static_cast<unsigned char>(c) < 0x20) {
           char buf[8];
@@ -105,8 +114,8 @@ std::string run_json(const RunReport& r) {
   for (std::size_t i = 0; i < r.models.size(); ++i)
     o << (i ? ", " : "") << q(r.models[i].first) << ": " << q(r.models[i].second);
   o << "},\n";
-  o << "  \"time_step\": " << num(r.time_step) << ",\n  \"time_step_reason\": "
-    << q(r.time_step_reason) << ",\n";
+  o << "  \"time_step\": " << num(r.time_step)
+    << ",\n  \"time_step_reason\": " << q(r.time_step_reason) << ",\n";
   o << "  \"steps\": " << r.steps << ",\n  \"simulated_time\": " << num(r.end_time) << ",\n";
   o << "  \"particles\": " << r.particles << ",\n  \"threads\": " << r.threads << ",\n";
   o << "  \"classes\": [";
@@ -117,7 +126,8 @@ std::string run_json(const RunReport& r) {
   o << "],\n";
   const RunTimings& t = r.timings;
   o << "  \"wall_time\": " << num(t.total) << ",\n  \"cpu_time\": " << num(t.cpu) << ",\n";
-  o << "  \"timing\": {\"setup\": " << num(t.setup) << ", \"neighbor_build\": " << num(t.dem.neighbor)
+  o << "  \"timing\": {\"setup\": " << num(t.setup)
+    << ", \"neighbor_build\": " << num(t.dem.neighbor)
     << ", \"dem_contacts\": " << num(t.dem.pair_contacts)
     << ", \"wall_contacts\": " << num(t.dem.wall_contacts)
     << ", \"integration\": " << num(t.dem.integrate) << ", \"insertion\": " << num(t.insertion)

@@ -22,8 +22,7 @@ namespace wetsep {
 namespace {
 
 double wall_now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 double cpu_now() {
   timespec ts{};
@@ -82,8 +81,7 @@ void Simulation::build_walls() {
     try {
       mesh = read_mesh_file_merged(w.mesh_path);
     } catch (const InputError& e) {
-      throw InputError(w.where.file, w.where.line, w.where.column, w.where.key + ".mesh",
-                       e.what());
+      throw InputError(w.where.file, w.where.line, w.where.column, w.where.key + ".mesh", e.what());
     }
     transform_mesh(mesh, w.scale, w.rotate_axis, w.rotate_angle, w.translate);
     mesh.name = w.name;
@@ -151,16 +149,15 @@ void Simulation::choose_time_step() {
       throw InputError(scene_.source_path, 0, 0, "run.time_step", msg.str());
     }
     if (dt_ > 0.35 * t_ray)
-      log_.warn("time_step " + std::to_string(dt_) + " s is " +
-                std::to_string(dt_ / t_ray) +
+      log_.warn("time_step " + std::to_string(dt_) + " s is " + std::to_string(dt_ / t_ray) +
                 " of the Rayleigh time: contacts in dense packings may be unstable (0.1-0.3 is "
                 "safe)");
     why << "time step " << dt_ << " s given in the case (" << dt_ / t_ray
         << " of the Rayleigh time " << t_ray << " s of class '" << which << "')";
   } else {
     dt_ = scene_.run.rayleigh_fraction * t_ray;
-    why << "time step " << dt_ << " s = " << scene_.run.rayleigh_fraction
-        << " x Rayleigh time " << t_ray << " s of class '" << which << "'";
+    why << "time step " << dt_ << " s = " << scene_.run.rayleigh_fraction << " x Rayleigh time "
+        << t_ray << " s of class '" << which << "'";
   }
   dt_reason_ = why.str();
 }
@@ -266,15 +263,16 @@ void Simulation::insert_due(double t) {
       target = k.count;
     } else if (t >= k.insertion.start) {
       const double window = std::min(t, k.insertion.end) - k.insertion.start;
-      target = std::min<long long>(k.count, static_cast<long long>(std::floor(k.insertion.rate * window)) + 1);
+      target = std::min<long long>(
+          k.count, static_cast<long long>(std::floor(k.insertion.rate * window)) + 1);
     }
     const long long missing = target - inserted_[c];
     if (missing <= 0) continue;
     const int placed = insert_particles(static_cast<int>(c), static_cast<int>(missing));
     if (placed < missing) {
       if (k.insertion.kind == Insertion::Kind::at_start)
-        throw Error("class '" + k.name + "': placed only " + std::to_string(inserted_[c]) +
-                    " of " + std::to_string(k.count) +
+        throw Error("class '" + k.name + "': placed only " + std::to_string(inserted_[c]) + " of " +
+                    std::to_string(k.count) +
                     " particles without overlap in the insertion region; enlarge the region");
       if (!insertion_warned_) {
         log_.warn("class '" + k.name +
@@ -350,8 +348,7 @@ void Simulation::write_frame() {
     cnt.values.push_back(p.contacts[i]);
     ids.values.push_back(static_cast<int>(p.id[i]));
   }
-  d.point_arrays = {std::move(vel), std::move(omg), std::move(rad), std::move(den),
-                    std::move(frc)};
+  d.point_arrays = {std::move(vel), std::move(omg), std::move(rad), std::move(den), std::move(frc)};
   d.int_arrays = {std::move(cls), std::move(cnt), std::move(ids)};
   std::vector<std::string> names;
   for (const auto& c : scene_.classes) names.push_back(c.name);
@@ -368,7 +365,8 @@ void Simulation::write_frame() {
         const TriMesh m = walls[w]->world_mesh();
         io::PolyData wd;
         for (const auto& v : m.vertices) wd.points.insert(wd.points.end(), {v.x(), v.y(), v.z()});
-        for (const auto& t : m.triangles) wd.triangles.insert(wd.triangles.end(), {t[0], t[1], t[2]});
+        for (const auto& t : m.triangles)
+          wd.triangles.insert(wd.triangles.end(), {t[0], t[1], t[2]});
         series_->write_part(static_cast<int>(frame_), time_, part, wd);
         wall_files_[w] = series_->entries().back().file;
       } else {
@@ -394,8 +392,8 @@ void Simulation::write_stats_row() {
     c.mean_z += z;
     c.min_z = std::min(c.min_z, z);
     c.max_z = std::max(c.max_z, z);
-    c.kinetic_energy += 0.5 * p.mass[i] * p.v[i].squaredNorm() +
-                        0.5 / p.inv_inertia[i] * p.omega[i].squaredNorm();
+    c.kinetic_energy +=
+        0.5 * p.mass[i] * p.v[i].squaredNorm() + 0.5 / p.inv_inertia[i] * p.omega[i].squaredNorm();
   }
   for (std::size_t c = 0; c < nc; ++c) {
     if (s[c].count > 0) s[c].mean_z /= s[c].count;

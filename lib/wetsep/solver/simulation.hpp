@@ -29,11 +29,11 @@ struct Progress {
 };
 
 struct RunOptions {
-  int threads = 0;                          // 0: keep OpenMP's default
-  const std::atomic<bool>* stop = nullptr;  // set by a signal handler: checkpoint and return
+  int threads = 0;                                // 0: keep OpenMP's default
+  const std::atomic<bool>* stop = nullptr;        // set by a signal handler: checkpoint and return
   std::function<void(const Progress&)> progress;  // called about every progress_interval s
   double progress_interval = 1.0;
-  bool write_output = true;  // VTK frames, stats.csv, run.json
+  bool write_output = true;      // VTK frames, stats.csv, run.json
   std::string output_directory;  // overrides the scene's
   std::string restart_from;      // checkpoint file to continue from
   double end_time_override = -1.0;

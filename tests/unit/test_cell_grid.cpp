@@ -1,0 +1,252 @@
+// CellGrid against brute force: every pair closer than the cell size is found by for_each_near
+// (points outside the domain included, clamped into the border cells), sorted() is a permutation
+// in cell order, and a huge domain with tiny cells keeps the grid bounded and still correct.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <set>
+#include <utility>
+#include <vector>
+
+#include "wetsep/core/error.hpp"
+#include "wetsep/neighbors/cell_grid.hpp"
+
+using wetsep::Box;
+using wetsep::CellGrid;
+using wetsep::Vec3;
+
+namespace {
+
+using Pairs = std::set<std::pair<int, int>>;
+
+Pairs brute_force_pairs(const std::vector<Vec3>& pts, double r) {
+  Pairs out;
+  const double r2 = r * r;
+  for (int i = 0; i < static_cast<int>(pts.size()); ++i)
+    for (int j = i + 1; j < static_cast<int>(pts.size()); ++j)
+      if ((pts[i] - pts[j]).squaredNorm() < r2) out.insert({i, j});
+  return out;
+}
+
+// Pairs closer than r among the candidates for_each_near offers; also checks that no point is
+// offered twice for one query.
+Pairs grid_pairs(const CellGrid& grid, const std::vector<Vec3>& pts, double r) {
+  Pairs out;
+  const double r2 = r * r;
+  std::vector<int> seen(pts.size(), -1);
+  for (int i = 0; i < static_cast<int>(pts.size()); ++i) {
+    bool self = false;
+    grid.for_each_near(pts[i], [&](int j) {
+      EXPECT_GE(j, 0);
+      EXPECT_LT(j, static_cast<int>(pts.size()));
+      EXPECT_NE(seen[j], i) << "point " << j << " offered twice to " << i;
+      seen[j] = i;
+      if (j == i) self = true;
+      if (j > i && (pts[i] - pts[j]).squaredNorm() < r2) out.insert({i, j});
+    });
+    EXPECT_TRUE(self) << "point " << i << " is not among its own neighbours";
+  }
+  return out;
+}
+
+void check_sorted(const CellGrid& grid, const std::vector<Vec3>& pts) {
+  const auto& dims = grid.dims();
+  const int ncell = dims[0] * dims[1] * dims[2];
+  const auto& sorted = grid.sorted();
+  ASSERT_EQ(sorted.size(), pts.size());
+  std::vector<int> perm(sorted);
+  std::sort(perm.begin(), perm.end());
+  for (int i = 0; i < static_cast<int>(perm.size()); ++i)
+    ASSERT_EQ(perm[i], i) << "not a permutation";
+  EXPECT_EQ(grid.cell_begin(0), 0);
+  EXPECT_EQ(grid.cell_end(ncell - 1), static_cast<int>(pts.size()));
+  for (int c = 0; c < ncell; ++c) {
+    ASSERT_LE(grid.cell_begin(c), grid.cell_end(c));
+    if (c + 1 < ncell) {
+      ASSERT_EQ(grid.cell_end(c), grid.cell_begin(c + 1));
+    }
+    for (int s = grid.cell_begin(c); s < grid.cell_end(c); ++s) {
+      EXPECT_EQ(grid.cell_of(pts[sorted[s]]), c);
+      if (s > grid.cell_begin(c)) {
+        EXPECT_LT(sorted[s - 1], sorted[s]) << "cell " << c;
+      }
+    }
+  }
+}
+
+std::vector<Vec3> random_points(std::mt19937_64& rng, const Box& region, int n) {
+  std::vector<Vec3> pts;
+  pts.reserve(n);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int i = 0; i < n; ++i)
+    pts.push_back(region.min + Vec3(u(rng), u(rng), u(rng)).cwiseProduct(region.size()));
+  return pts;
+}
+
+}  // namespace
+
+TEST(CellGrid, NearPairsMatchBruteForceWithPointsOutsideTheDomain) {
+  std::mt19937_64 rng(1);
+  const Box domain{Vec3(-1.0, 0.0, -2.0), Vec3(1.0, 0.5, 3.0)};  // not a cube
+  for (double h : {0.07, 0.2, 0.33, 0.6}) {
+    SCOPED_TRACE(h);
+    // Inside, and up to one domain size outside on every side (clamped to the border cells).
+    std::vector<Vec3> pts = random_points(rng, domain, 1500);
+    const Box wide{domain.min - domain.size(), domain.max + domain.size()};
+    const auto outside = random_points(rng, wide, 600);
+    pts.insert(pts.end(), outside.begin(), outside.end());
+    // A cluster straddling a corner of the domain, where outside points crowd the border cells.
+    const auto cluster = random_points(
+        rng, Box{domain.max - Vec3::Constant(h), domain.max + Vec3::Constant(h)}, 300);
+    pts.insert(pts.end(), cluster.begin(), cluster.end());
+    // Exactly on the domain's faces and corners.
+    pts.push_back(domain.min);
+    pts.push_back(domain.max);
+    pts.push_back(Vec3(domain.max.x(), domain.min.y(), 0.0));
+
+    CellGrid grid;
+    grid.setup(domain, h);
+    EXPECT_GE(grid.cell_size(), h);
+    for (int d = 0; d < 3; ++d) {
+      EXPECT_GE(grid.dims()[d], 1);
+      EXPECT_GE(grid.dims()[d] * grid.cell_size(), domain.size()[d] * (1 - 1e-12));
+    }
+    grid.build(pts);
+    const Pairs expected = brute_force_pairs(pts, h);
+    EXPECT_GT(expected.size(), 0u);
+    EXPECT_EQ(grid_pairs(grid, pts, h), expected);
+    // All pairs within the actual cell size too (the grid may widen the cells).
+    EXPECT_EQ(grid_pairs(grid, pts, grid.cell_size()), brute_force_pairs(pts, grid.cell_size()));
+    check_sorted(grid, pts);
+    // Points outside land in the border cells. The cells are cubes, so in some directions the
+    // grid reaches beyond domain.max: there the border is the grid's end, not the domain's.
+    const auto top = grid.coords_of(domain.max);
+    for (const Vec3& p : outside) {
+      const auto c = grid.coords_of(p);
+      for (int d = 0; d < 3; ++d) {
+        ASSERT_GE(c[d], 0);
+        ASSERT_LT(c[d], grid.dims()[d]);
+        if (p[d] < domain.min[d]) {
+          EXPECT_EQ(c[d], 0);
+        }
+        if (p[d] > domain.max[d]) {
+          EXPECT_GE(c[d], top[d]);
+        }
+        if (p[d] >= domain.min[d] + grid.dims()[d] * grid.cell_size()) {
+          EXPECT_EQ(c[d], grid.dims()[d] - 1);
+        }
+      }
+    }
+  }
+}
+
+TEST(CellGrid, SortedIsAPermutationAscendingWithinEachCellAcrossRebuilds) {
+  std::mt19937_64 rng(2);
+  const Box domain{Vec3::Zero(), Vec3(1.0, 1.0, 1.0)};
+  CellGrid grid;
+  grid.setup(domain, 0.1);
+  EXPECT_EQ(grid.dims()[0], 10);
+  EXPECT_EQ(grid.dims()[1], 10);
+  EXPECT_EQ(grid.dims()[2], 10);
+  // Rebuilding with more, then fewer, then no points (scratch buffers are reused).
+  for (int n : {500, 3000, 17, 0, 1, 800}) {
+    SCOPED_TRACE(n);
+    auto pts = random_points(rng, Box{Vec3::Constant(-0.2), Vec3::Constant(1.2)}, n);
+    // Many points in one cell so that the within-cell order matters.
+    for (int i = 0; i < n / 4; ++i) pts[rng() % pts.size()] = Vec3(0.55, 0.55, 0.55);
+    grid.build(pts);
+    check_sorted(grid, pts);
+    EXPECT_EQ(grid_pairs(grid, pts, 0.1), brute_force_pairs(pts, 0.1));
+  }
+}
+
+TEST(CellGrid, CellOfMatchesCoordsOf) {
+  CellGrid grid;
+  grid.setup(Box{Vec3(-1, -2, -3), Vec3(1, 2, 3)}, 0.5);
+  const auto d = grid.dims();
+  EXPECT_EQ(d[0], 4);
+  EXPECT_EQ(d[1], 8);
+  EXPECT_EQ(d[2], 12);
+  std::mt19937_64 rng(3);
+  for (const Vec3& p : random_points(rng, Box{Vec3(-2, -3, -4), Vec3(2, 3, 4)}, 500)) {
+    const auto c = grid.coords_of(p);
+    EXPECT_EQ(grid.cell_of(p), grid.index(c[0], c[1], c[2]));
+    for (int k = 0; k < 3; ++k) {
+      const double lo = -1.0 - k + (c[k]) * 0.5;  // origin -1, -2, -3; cell 0.5
+      if (c[k] > 0) {
+        EXPECT_GE(p[k], lo - 1e-12);
+      }
+      if (c[k] < d[k] - 1) {
+        EXPECT_LT(p[k], lo + 0.5 + 1e-12);
+      }
+    }
+  }
+  EXPECT_THROW(grid.setup(Box{Vec3::Zero(), Vec3::Ones()}, 0.0), wetsep::Error);
+  EXPECT_THROW(grid.setup(Box{Vec3::Zero(), Vec3::Ones()}, -1.0), wetsep::Error);
+  EXPECT_THROW(grid.setup(Box{Vec3::Zero(), Vec3::Ones()}, std::nan("")), wetsep::Error);
+}
+
+TEST(CellGrid, HugeDomainWithTinyCellsStaysBoundedAndFindsAllPairs) {
+  const double h = 1e-3;
+  for (const Box& domain : {Box{Vec3::Constant(-1e3), Vec3::Constant(1e3)},
+                            Box{Vec3(0, 0, 0), Vec3(1e6, 1e-3, 1e-3)},     // long and thin
+                            Box{Vec3(0, 0, 0), Vec3(50.0, 50.0, 0.0)}}) {  // flat
+    SCOPED_TRACE(domain.max.transpose());
+    CellGrid grid;
+    grid.setup(domain, h);
+    const auto& d = grid.dims();
+    const double cells = double(d[0]) * d[1] * d[2];
+    EXPECT_LE(cells, double(1 << 21));
+    EXPECT_GE(grid.cell_size(), h);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_GE(d[k], 1);
+      EXPECT_GE(d[k] * grid.cell_size(), domain.size()[k] * (1 - 1e-12));
+    }
+    // Particles in a small cluster (dense enough for close pairs) and a few scattered ones.
+    std::mt19937_64 rng(4);
+    const Vec3 c = domain.min + 0.37 * domain.size();
+    auto pts = random_points(rng, Box{c - Vec3::Constant(0.01), c + Vec3::Constant(0.01)}, 2000);
+    const auto scattered = random_points(rng, domain, 300);
+    pts.insert(pts.end(), scattered.begin(), scattered.end());
+    grid.build(pts);
+    const Pairs expected = brute_force_pairs(pts, h);
+    EXPECT_GT(expected.size(), 0u);
+    EXPECT_EQ(grid_pairs(grid, pts, h), expected);
+    check_sorted(grid, pts);
+  }
+}
+
+TEST(CellGrid, PointsFarOutsideAreClampedIntoTheBorderCells) {
+  // "Points outside are clamped to the border cells, so no point is ever lost by the search":
+  // also points so far out that (p - origin) / cell does not fit an int (a particle that escaped).
+  CellGrid grid;
+  const Box domain{Vec3::Zero(), Vec3::Ones()};
+  grid.setup(domain, 0.1);
+  const std::vector<Vec3> far = {Vec3(1e12, 0.5, 0.5), Vec3(0.5, -1e12, 0.5), Vec3(0.5, 0.5, 3e9),
+                                 Vec3(1e300, 1e300, -1e300)};
+  for (const Vec3& p : far) {
+    SCOPED_TRACE(p.transpose());
+    const auto c = grid.coords_of(p);
+    for (int k = 0; k < 3; ++k) {
+      ASSERT_GE(c[k], 0);
+      ASSERT_LT(c[k], grid.dims()[k]);
+      if (p[k] > 1.0) {
+        EXPECT_EQ(c[k], grid.dims()[k] - 1);
+      }
+      if (p[k] < 0.0) {
+        EXPECT_EQ(c[k], 0);
+      }
+    }
+  }
+  // Only reached when the coordinates above are in range (else build would write out of bounds).
+  std::vector<Vec3> pts = far;
+  pts.push_back(Vec3(0.5, 0.5, 0.5));
+  grid.build(pts);
+  check_sorted(grid, pts);
+  int found = 0;
+  grid.for_each_near(Vec3(2e12, 0.5, 0.5), [&](int j) { found += j == 0; });
+  EXPECT_EQ(found, 1);
+}
