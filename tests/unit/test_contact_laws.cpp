@@ -1,0 +1,152 @@
+// Contact-law pieces on their own: damping calibration against the Tsuji table, exact
+// antisymmetry of a pair, the Coulomb limit, the tangential history following a turning contact
+// plane, and the elastic force as minus the derivative of the elastic energy.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "support/reference.hpp"
+#include "wetsep/core/error.hpp"
+#include "wetsep/dem/contact.hpp"
+#include "wetsep/dem/damping.hpp"
+
+using namespace wetsep;
+
+TEST(Damping, RestitutionOfTsujiDampingMatchesReferenceTable) {
+  const test::Table t = test::read_table("tsuji_damping_alpha_vs_e.csv");
+  ASSERT_GT(t.rows.size(), 5u);
+  double worst = 0.0;
+  for (std::size_t r = 0; r < t.rows.size(); ++r) {
+    const double alpha = t.num(r, "alpha");
+    const double e_free = restitution_for_damping(alpha, NormalLaw::hertz, false);
+    const double e_clip = restitution_for_damping(alpha, NormalLaw::hertz, true);
+    worst = std::max({worst, std::abs(e_free - t.num(r, "e_noclamp")),
+                      std::abs(e_clip - t.num(r, "e_clamp"))});
+    EXPECT_NEAR(e_free, t.num(r, "e_noclamp"), 2e-4) << "alpha " << alpha;
+    EXPECT_NEAR(e_clip, t.num(r, "e_clamp"), 2e-4) << "alpha " << alpha;
+  }
+  std::printf("[damping] e(alpha) vs tsuji_damping_alpha_vs_e.csv: max abs err %.2e\n", worst);
+}
+
+TEST(Damping, CalibrationInvertsRestitutionAndMatchesClosedFormUnclipped) {
+  for (double e : {0.1, 0.3, 0.5, 0.7, 0.9, 0.99}) {
+    for (bool clip : {false, true})
+      for (NormalLaw law : {NormalLaw::hertz, NormalLaw::linear}) {
+        const double a = normal_damping_for_restitution(e, law, clip);
+        EXPECT_NEAR(restitution_for_damping(a, law, clip), e, 1e-6);
+      }
+    // Unclipped Hertz: the closed form of Tsuji's constant.
+    EXPECT_NEAR(normal_damping_for_restitution(e, NormalLaw::hertz, false),
+                tsuji_alpha_closed_form(e), 2e-3 * tsuji_alpha_closed_form(e) + 1e-4);
+  }
+  // Clipping the attractive force raises e, so more damping is needed for the same e.
+  EXPECT_GT(normal_damping_for_restitution(0.5, NormalLaw::hertz, true),
+            normal_damping_for_restitution(0.5, NormalLaw::hertz, false));
+  EXPECT_EQ(normal_damping_for_restitution(1.0, NormalLaw::hertz, true), 0.0);
+  EXPECT_THROW(normal_damping_for_restitution(0.0, NormalLaw::hertz, true), Error);
+  EXPECT_THROW(normal_damping_for_restitution(1.2, NormalLaw::hertz, true), Error);
+}
+
+namespace {
+PairMaterial steel_like(double mu) {
+  PairMaterial p;
+  p.e_star = 1e9;
+  p.g_star = 4e8;
+  p.friction = mu;
+  p.alpha_n = 0.4;
+  p.beta_t = 0.3;
+  p.finalize();
+  return p;
+}
+ContactGeometry geometry(const Vec3& n, double overlap, const Vec3& v_rel) {
+  ContactGeometry g;
+  g.n = n;
+  g.overlap = overlap;
+  g.v_rel = v_rel;
+  g.omega_rel = Vec3(0.3, -2.0, 1.0);
+  g.r_eff = 1e-3;
+  g.m_eff = 2e-5;
+  return g;
+}
+}  // namespace
+
+TEST(ContactLaw, SwappingThePairNegatesTheForceExactly) {
+  const PairMaterial p = steel_like(0.4);
+  const Vec3 n = Vec3(0.3, -0.5, 0.8).normalized();
+  Vec3 xi_ij(1e-7, 2e-7, -1e-7), xi_ji = -xi_ij;
+  for (int step = 0; step < 50; ++step) {
+    const Vec3 v(0.01 * std::sin(step), -0.02, 0.005 * step);
+    const ContactGeometry gij = geometry(n, 1e-6 * (1 + step % 7), v);
+    ContactGeometry gji = gij;
+    gji.n = -n;
+    gji.v_rel = -v;
+    gji.omega_rel = -gij.omega_rel;
+    const auto a = evaluate_contact<HertzTsuji, Mindlin, RollingConstantTorque>(p, gij, xi_ij, 1e-6);
+    const auto b = evaluate_contact<HertzTsuji, Mindlin, RollingConstantTorque>(p, gji, xi_ji, 1e-6);
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_EQ(a.force[c], -b.force[c]);
+      EXPECT_EQ(xi_ij[c], -xi_ji[c]);
+      EXPECT_EQ(a.rolling_torque[c], -b.rolling_torque[c]);
+    }
+  }
+}
+
+TEST(ContactLaw, CoulombLimitHoldsWhileSliding) {
+  const double mu = 0.3;
+  const PairMaterial p = steel_like(mu);
+  const Vec3 n = Vec3::UnitZ();
+  Vec3 xi = Vec3::Zero();
+  bool slid = false;
+  for (int step = 0; step < 2000; ++step) {
+    const ContactGeometry g = geometry(n, 2e-6, Vec3(0.05, 0.0, 0.0));
+    const auto r = evaluate_contact<HertzTsuji, Mindlin, NoRolling>(p, g, xi, 1e-6);
+    const Vec3 ft = r.force - r.fn * n;
+    EXPECT_LE(ft.norm(), mu * r.fn * (1 + 1e-12));
+    EXPECT_LT(ft.x(), 0.0) << "friction opposes the sliding";
+    if (ft.norm() > 0.999 * mu * r.fn) slid = true;
+  }
+  EXPECT_TRUE(slid) << "the test must reach the sliding regime";
+}
+
+TEST(ContactLaw, TangentialHistoryFollowsTheTurningContactPlane) {
+  // A stuck contact whose normal turns: the spring stays in the tangent plane with its length.
+  const PairMaterial p = steel_like(10.0);
+  Vec3 xi(2e-7, 0.0, 0.0);
+  for (int step = 1; step <= 100; ++step) {
+    const double a = 0.01 * step;
+    const Vec3 n(std::sin(a), 0.0, std::cos(a));
+    const ContactGeometry g = geometry(n, 2e-6, Vec3::Zero());
+    evaluate_contact<HertzTsuji, Mindlin, NoRolling>(p, g, xi, 1e-6);
+    EXPECT_NEAR(xi.dot(n), 0.0, 1e-20);
+    EXPECT_NEAR(xi.norm(), 2e-7, 1e-18);
+  }
+}
+
+TEST(ContactLaw, HertzElasticForceIsMinusEnergyDerivative) {
+  const PairMaterial p = steel_like(0.0);
+  for (double d : {1e-7, 1e-6, 5e-6}) {
+    const double h = 1e-4 * d;
+    const double dE = (HertzTsuji::energy(p, d + h, 1e-3) - HertzTsuji::energy(p, d - h, 1e-3)) / (2 * h);
+    EXPECT_NEAR(HertzTsuji::force(p, d, 1e-3, 1e-5).elastic, dE, 1e-6 * dE);
+    PairMaterial lin = p;
+    lin.k_linear = 1e4;
+    const double dL = (LinearSpringDashpot::energy(lin, d + h, 0) - LinearSpringDashpot::energy(lin, d - h, 0)) / (2 * h);
+    EXPECT_NEAR(LinearSpringDashpot::force(lin, d, 0, 1e-5).elastic, dL, 1e-6 * dL);
+  }
+}
+
+TEST(ContactLaw, ClippedNormalForceIsNeverAttractive) {
+  PairMaterial p = steel_like(0.0);
+  p.alpha_n = 2.0;
+  p.finalize();
+  Vec3 xi = Vec3::Zero();
+  // Fast separation at small overlap: the dashpot would pull.
+  const auto r = evaluate_contact<HertzTsuji, NoTangential, NoRolling>(
+      p, geometry(Vec3::UnitZ(), 1e-9, Vec3(0, 0, 1.0)), xi, 1e-6);
+  EXPECT_EQ(r.fn, 0.0);
+  p.clip_attractive = false;
+  const auto u = evaluate_contact<HertzTsuji, NoTangential, NoRolling>(
+      p, geometry(Vec3::UnitZ(), 1e-9, Vec3(0, 0, 1.0)), xi, 1e-6);
+  EXPECT_LT(u.fn, 0.0);
+}
