@@ -432,6 +432,7 @@ class Reader {
     RunSettings& run = s.run;
     run.end_time = r.f("end_time");
     run.time_step = r.opt_f("time_step");
+    if (run.time_step) run.time_step_where = r.where("time_step");
     if (run.time_step)
       r.reject("rayleigh_fraction",
                "is not used when time_step is given; give either time_step or "

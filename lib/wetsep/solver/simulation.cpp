@@ -146,7 +146,9 @@ void Simulation::choose_time_step() {
       std::ostringstream msg;
       msg << "time_step " << dt_ << " s is above the stable limit: the Rayleigh time of class '"
           << which << "' is " << t_ray << " s (use at most 0.3 of it, or leave time_step out)";
-      throw InputError(scene_.source_path, 0, 0, "run.time_step", msg.str());
+      const SourceRef& at = scene_.run.time_step_where;
+      throw InputError(at.file.empty() ? scene_.source_path : at.file, at.line, at.column,
+                       "run.time_step", msg.str());
     }
     if (dt_ > 0.35 * t_ray)
       log_.warn("time_step " + std::to_string(dt_) + " s is " + std::to_string(dt_ / t_ray) +

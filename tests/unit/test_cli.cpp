@@ -1,0 +1,163 @@
+// The command line: exit codes, error messages that name file:line:column and key, nothing
+// written on bad input, interruption leaves a checkpoint and a readable series, restart works.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "wetsep/io/vtk_series.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int code;
+  std::string out;
+};
+
+Result run(const std::string& args) {
+  const std::string cmd = std::string(WETSEP_CLI) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, p)) out += buf;
+  const int status = pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("wetsep_cli_" + name + "_" + std::to_string(getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+// A small valid case writing into `out`.
+std::string small_case(const fs::path& out, int count = 20, double end = 0.02) {
+  std::ostringstream s;
+  s << "[run]\nend_time = " << end << "\n\n"
+    << "[[materials]]\nname = \"m\"\n\n"
+    << "[[solids.class]]\nname = \"a\"\ndensity = 1000.0\ndiameter = 0.004\nmaterial = \"m\"\n"
+    << "count = " << count << "\n"
+    << "insertion = { region = { min = [0.005, 0.005, 0.05], max = [0.095, 0.035, 0.1] } }\n\n"
+    << "[[walls]]\nname = \"tank\"\nmesh = \"" << WETSEP_SOURCE_DIR << "/geometry/tank.stl\"\n"
+    << "material = \"m\"\n\n"
+    << "[output]\ndirectory = \"" << out.string() << "\"\ninterval = 0.005\n";
+  return s.str();
+}
+
+void write(const fs::path& p, const std::string& text) {
+  std::ofstream f(p);
+  f << text;
+}
+
+}  // namespace
+
+TEST(Cli, VersionAndHelp) {
+  const Result v = run("--version");
+  EXPECT_EQ(v.code, 0);
+  EXPECT_EQ(v.out.rfind("wetsep ", 0), 0u) << v.out;
+  const Result h = run("--help");
+  EXPECT_EQ(h.code, 0);
+  for (const char* sub : {"run", "validate", "bench", "docs"})
+    EXPECT_NE(h.out.find(sub), std::string::npos) << sub;
+  EXPECT_EQ(run("no-such-command").code, 2);
+}
+
+TEST(Cli, BadInputExitsWithTwoNamingFileLineKeyAndWritesNothing) {
+  const fs::path dir = temp_dir("bad");
+  const fs::path out = dir / "out";
+  struct Bad {
+    std::string name, text, expect;
+  } cases[] = {
+      {"unknown_key", small_case(out) + "\n[checkpoint]\nintervall = 0.1\n",
+       "'checkpoint.intervall'"},
+      {"wrong_type", [&] {
+         std::string t = small_case(out);
+         t.replace(t.find("density = 1000.0"), 16, "density = \"heavy\"");
+         return t;
+       }(),
+       "solids.class[0].density"},
+      {"missing_mesh", [&] {
+         std::string t = small_case(out);
+         t.replace(t.find("tank.stl"), 8, "nope.stl");
+         return t;
+       }(),
+       "walls[0].mesh"},
+      {"unstable_dt", [&] {
+         std::string t = small_case(out);
+         t.replace(t.find("end_time"), 8, "time_step = 1e-3\nend_time");
+         return t;
+       }(),
+       "run.time_step"},
+  };
+  for (const auto& c : cases) {
+    const fs::path f = dir / (c.name + ".toml");
+    write(f, c.text);
+    for (const char* cmd : {"run", "validate"}) {
+      const Result r = run(std::string(cmd) + " " + f.string());
+      EXPECT_EQ(r.code, 2) << c.name << ": " << r.out;
+      EXPECT_NE(r.out.find(f.string() + ":"), std::string::npos) << c.name << ": " << r.out;
+      EXPECT_NE(r.out.find(c.expect), std::string::npos) << c.name << ": " << r.out;
+      EXPECT_FALSE(fs::exists(out)) << c.name << ": nothing may be written";
+    }
+  }
+  // The unknown key suggests the right one, with the line of the key.
+  const Result r = run("validate " + (dir / "unknown_key.toml").string());
+  EXPECT_NE(r.out.find("did you mean 'interval'"), std::string::npos) << r.out;
+  const int line = 1 + static_cast<int>(std::count(cases[0].text.begin(), cases[0].text.end(), '\n')) - 1;
+  EXPECT_NE(r.out.find(":" + std::to_string(line) + ":"), std::string::npos) << r.out;
+  fs::remove_all(dir);
+}
+
+TEST(Cli, RunWritesSeriesAndRestartContinues) {
+  const fs::path dir = temp_dir("run");
+  const fs::path out = dir / "out";
+  write(dir / "c.toml", small_case(out, 20, 0.02) + "\n[checkpoint]\ninterval = 0.01\n");
+  const Result r = run("run --quiet " + (dir / "c.toml").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto entries = wetsep::io::read_pvd((out / "c.pvd").string());
+  EXPECT_GE(entries.size(), 5u);
+  EXPECT_TRUE(fs::exists(out / "stats.csv"));
+  EXPECT_TRUE(fs::exists(out / "run.json"));
+  std::string ckpt;
+  for (const auto& e : fs::directory_iterator(out / "checkpoints"))
+    if (ckpt.empty() || e.path().string() < ckpt) ckpt = e.path().string();
+  ASSERT_FALSE(ckpt.empty());
+  const Result rr = run("run --quiet " + (dir / "c.toml").string() + " --restart " + ckpt);
+  EXPECT_EQ(rr.code, 0) << rr.out;
+  EXPECT_GE(wetsep::io::read_pvd((out / "c.pvd").string()).size(), entries.size());
+  // A damaged checkpoint is refused with exit code 1 and a message naming it.
+  write(dir / "bad.ckpt", "garbage");
+  const Result bad = run("run --quiet " + (dir / "c.toml").string() + " --restart " + (dir / "bad.ckpt").string());
+  EXPECT_NE(bad.code, 0);
+  EXPECT_NE(bad.out.find("bad.ckpt"), std::string::npos) << bad.out;
+  fs::remove_all(dir);
+}
+
+TEST(Cli, InterruptWritesCheckpointAndLeavesReadableSeries) {
+  const fs::path dir = temp_dir("int");
+  const fs::path out = dir / "out";
+  write(dir / "c.toml", small_case(out, 200, 50.0));
+  const std::string script = "( " + std::string(WETSEP_CLI) + " run --quiet " + (dir / "c.toml").string() +
+                             " > " + (dir / "log").string() + " 2>&1 & pid=$!; sleep 2; kill -INT $pid; wait $pid; echo $? > " +
+                             (dir / "rc").string() + " )";
+  ASSERT_EQ(std::system(script.c_str()), 0);
+  std::ifstream rcf(dir / "rc");
+  int rc = -1;
+  rcf >> rc;
+  EXPECT_EQ(rc, 130);
+  ASSERT_TRUE(fs::exists(out / "checkpoints"));
+  EXPECT_FALSE(fs::is_empty(out / "checkpoints"));
+  EXPECT_GE(wetsep::io::read_pvd((out / "c.pvd").string()).size(), 1u);
+  std::ifstream json(out / "run.json");
+  std::stringstream js;
+  js << json.rdbuf();
+  EXPECT_NE(js.str().find("\"interrupted\""), std::string::npos);
+  fs::remove_all(dir);
+}
