@@ -24,6 +24,8 @@ endif()
 if(WETSEP_NATIVE AND CMAKE_BUILD_TYPE STREQUAL "Release")
   add_compile_options(-march=native)
 endif()
+# sqrt() need not set errno: lets the compiler drop the branch around every square root.
+add_compile_options(-fno-math-errno)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED)

@@ -41,8 +41,8 @@ Scene small_case(int per_class, double end_time, double checkpoint_interval) {
 }
 
 fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() /
-                     ("wetsep_regression_" + name + "_" + std::to_string(::getpid()));
+  const fs::path d =
+      fs::temp_directory_path() / ("wetsep_regression_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(d);
   fs::create_directories(d);
   return d;
@@ -141,7 +141,8 @@ TEST(DryDrop, ShippedCaseSettlesInTheTankAndOutputReadsBack) {
       if (e.time > last_t) last_t = e.time, last = e.file;
     }
   EXPECT_EQ(solids_frames, 61);
-  EXPECT_NEAR(last_t, 0.6, 0.5 * sim.time_step()) << "frames are written at the step nearest each output time";
+  EXPECT_NEAR(last_t, 0.6, 0.5 * sim.time_step())
+      << "frames are written at the step nearest each output time";
   const io::ReadBack back = io::read_vtp((dir / last).string());
   ASSERT_EQ(back.points.size(), 3 * p.size());
   for (std::size_t i = 0; i < p.size(); ++i)

@@ -28,7 +28,8 @@ std::string feed_case(const fs::path& out, std::uint64_t seed) {
        "start = 0.0, end = 0.1 }\n\n"
     << "[[walls]]\nname = \"tank\"\nmesh = \"" << WETSEP_SOURCE_DIR << "/geometry/tank.stl\"\n"
     << "material = \"m\"\n\n"
-    << "[[removal]]\nname = \"drain\"\nbox = { min = [-0.01, -0.01, -0.01], max = [0.11, 0.05, 0.06] }\n\n"
+    << "[[removal]]\nname = \"drain\"\nbox = { min = [-0.01, -0.01, -0.01], max = [0.11, 0.05, "
+       "0.06] }\n\n"
     << "[output]\ndirectory = \"" << out.string() << "\"\ninterval = 0.01\n";
   return s.str();
 }
@@ -38,7 +39,8 @@ TEST(InsertionRemoval, RateWindowAndRemovalCountsPerClass) {
   const fs::path out = fs::temp_directory_path() / ("wetsep_feed_" + std::to_string(getpid()));
   fs::remove_all(out);
   Logger log;
-  Simulation sim(load_case_from_string(feed_case(out, 3), (out.parent_path() / "feed.toml").string()), log);
+  Simulation sim(
+      load_case_from_string(feed_case(out, 3), (out.parent_path() / "feed.toml").string()), log);
   RunOptions opt;
   opt.end_time_override = 0.05;
   sim.initialize(opt);
@@ -84,7 +86,9 @@ TEST(InsertionRemoval, PlacementIsSeededAndNonOverlapping) {
   Logger log;
   auto positions = [&](std::uint64_t seed) {
     const fs::path out = fs::temp_directory_path() / "wetsep_feed_unused";
-    Simulation sim(load_case_from_string(feed_case(out, seed), (out.parent_path() / "feed.toml").string()), log);
+    Simulation sim(
+        load_case_from_string(feed_case(out, seed), (out.parent_path() / "feed.toml").string()),
+        log);
     RunOptions opt;
     opt.write_output = false;
     opt.end_time_override = 0.1;

@@ -31,7 +31,8 @@ Result run(const std::string& args) {
 }
 
 fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("wetsep_cli_" + name + "_" + std::to_string(getpid()));
+  const fs::path d =
+      fs::temp_directory_path() / ("wetsep_cli_" + name + "_" + std::to_string(getpid()));
   fs::remove_all(d);
   fs::create_directories(d);
   return d;
@@ -77,19 +78,22 @@ TEST(Cli, BadInputExitsWithTwoNamingFileLineKeyAndWritesNothing) {
   } cases[] = {
       {"unknown_key", small_case(out) + "\n[checkpoint]\nintervall = 0.1\n",
        "'checkpoint.intervall'"},
-      {"wrong_type", [&] {
+      {"wrong_type",
+       [&] {
          std::string t = small_case(out);
          t.replace(t.find("density = 1000.0"), 16, "density = \"heavy\"");
          return t;
        }(),
        "solids.class[0].density"},
-      {"missing_mesh", [&] {
+      {"missing_mesh",
+       [&] {
          std::string t = small_case(out);
          t.replace(t.find("tank.stl"), 8, "nope.stl");
          return t;
        }(),
        "walls[0].mesh"},
-      {"unstable_dt", [&] {
+      {"unstable_dt",
+       [&] {
          std::string t = small_case(out);
          t.replace(t.find("end_time"), 8, "time_step = 1e-3\nend_time");
          return t;
@@ -110,7 +114,8 @@ TEST(Cli, BadInputExitsWithTwoNamingFileLineKeyAndWritesNothing) {
   // The unknown key suggests the right one, with the line of the key.
   const Result r = run("validate " + (dir / "unknown_key.toml").string());
   EXPECT_NE(r.out.find("did you mean 'interval'"), std::string::npos) << r.out;
-  const int line = 1 + static_cast<int>(std::count(cases[0].text.begin(), cases[0].text.end(), '\n')) - 1;
+  const int line =
+      1 + static_cast<int>(std::count(cases[0].text.begin(), cases[0].text.end(), '\n')) - 1;
   EXPECT_NE(r.out.find(":" + std::to_string(line) + ":"), std::string::npos) << r.out;
   fs::remove_all(dir);
 }
@@ -134,7 +139,8 @@ TEST(Cli, RunWritesSeriesAndRestartContinues) {
   EXPECT_GE(wetsep::io::read_pvd((out / "c.pvd").string()).size(), entries.size());
   // A damaged checkpoint is refused with exit code 1 and a message naming it.
   write(dir / "bad.ckpt", "garbage");
-  const Result bad = run("run --quiet " + (dir / "c.toml").string() + " --restart " + (dir / "bad.ckpt").string());
+  const Result bad =
+      run("run --quiet " + (dir / "c.toml").string() + " --restart " + (dir / "bad.ckpt").string());
   EXPECT_NE(bad.code, 0);
   EXPECT_NE(bad.out.find("bad.ckpt"), std::string::npos) << bad.out;
   fs::remove_all(dir);
@@ -144,8 +150,9 @@ TEST(Cli, InterruptWritesCheckpointAndLeavesReadableSeries) {
   const fs::path dir = temp_dir("int");
   const fs::path out = dir / "out";
   write(dir / "c.toml", small_case(out, 200, 50.0));
-  const std::string script = "( " + std::string(WETSEP_CLI) + " run --quiet " + (dir / "c.toml").string() +
-                             " > " + (dir / "log").string() + " 2>&1 & pid=$!; sleep 2; kill -INT $pid; wait $pid; echo $? > " +
+  const std::string script = "( " + std::string(WETSEP_CLI) + " run --quiet " +
+                             (dir / "c.toml").string() + " > " + (dir / "log").string() +
+                             " 2>&1 & pid=$!; sleep 2; kill -INT $pid; wait $pid; echo $? > " +
                              (dir / "rc").string() + " )";
   ASSERT_EQ(std::system(script.c_str()), 0);
   std::ifstream rcf(dir / "rc");

@@ -21,8 +21,8 @@ TEST(Damping, RestitutionOfTsujiDampingMatchesReferenceTable) {
     const double alpha = t.num(r, "alpha");
     const double e_free = restitution_for_damping(alpha, NormalLaw::hertz, false);
     const double e_clip = restitution_for_damping(alpha, NormalLaw::hertz, true);
-    worst = std::max({worst, std::abs(e_free - t.num(r, "e_noclamp")),
-                      std::abs(e_clip - t.num(r, "e_clamp"))});
+    worst = std::max(
+        {worst, std::abs(e_free - t.num(r, "e_noclamp")), std::abs(e_clip - t.num(r, "e_clamp"))});
     EXPECT_NEAR(e_free, t.num(r, "e_noclamp"), 2e-4) << "alpha " << alpha;
     EXPECT_NEAR(e_clip, t.num(r, "e_clamp"), 2e-4) << "alpha " << alpha;
   }
@@ -82,8 +82,10 @@ TEST(ContactLaw, SwappingThePairNegatesTheForceExactly) {
     gji.n = -n;
     gji.v_rel = -v;
     gji.omega_rel = -gij.omega_rel;
-    const auto a = evaluate_contact<HertzTsuji, Mindlin, RollingConstantTorque>(p, gij, xi_ij, 1e-6);
-    const auto b = evaluate_contact<HertzTsuji, Mindlin, RollingConstantTorque>(p, gji, xi_ji, 1e-6);
+    const auto a =
+        evaluate_contact<HertzTsuji, Mindlin, RollingConstantTorque>(p, gij, xi_ij, 1e-6);
+    const auto b =
+        evaluate_contact<HertzTsuji, Mindlin, RollingConstantTorque>(p, gji, xi_ji, 1e-6);
     for (int c = 0; c < 3; ++c) {
       EXPECT_EQ(a.force[c], -b.force[c]);
       EXPECT_EQ(xi_ij[c], -xi_ji[c]);
@@ -127,11 +129,14 @@ TEST(ContactLaw, HertzElasticForceIsMinusEnergyDerivative) {
   const PairMaterial p = steel_like(0.0);
   for (double d : {1e-7, 1e-6, 5e-6}) {
     const double h = 1e-4 * d;
-    const double dE = (HertzTsuji::energy(p, d + h, 1e-3) - HertzTsuji::energy(p, d - h, 1e-3)) / (2 * h);
+    const double dE =
+        (HertzTsuji::energy(p, d + h, 1e-3) - HertzTsuji::energy(p, d - h, 1e-3)) / (2 * h);
     EXPECT_NEAR(HertzTsuji::force(p, d, 1e-3, 1e-5).elastic, dE, 1e-6 * dE);
     PairMaterial lin = p;
     lin.k_linear = 1e4;
-    const double dL = (LinearSpringDashpot::energy(lin, d + h, 0) - LinearSpringDashpot::energy(lin, d - h, 0)) / (2 * h);
+    const double dL =
+        (LinearSpringDashpot::energy(lin, d + h, 0) - LinearSpringDashpot::energy(lin, d - h, 0)) /
+        (2 * h);
     EXPECT_NEAR(LinearSpringDashpot::force(lin, d, 0, 1e-5).elastic, dL, 1e-6 * dL);
   }
 }

@@ -209,6 +209,77 @@ void SolidSystem::rebuild_neighbors() {
   timings_.neighbor += now() - t0;
 }
 
+void SolidSystem::sort_by_cell() {
+  const int n = static_cast<int>(p_.size());
+  if (n < 2) return;
+  if (need_rebuild_ || static_cast<int>(nbr_start_.size()) != n + 1) rebuild_neighbors();
+  grid_.build(p_.x);
+  const std::vector<int>& perm = grid_.sorted();  // perm[new] = old
+  std::vector<int> new_index(n);
+  bool identity = true;
+  for (int k = 0; k < n; ++k) {
+    new_index[perm[k]] = k;
+    identity = identity && perm[k] == k;
+  }
+  if (identity) return;
+  // Neighbour lists in the new numbering, sorted by j again.
+  std::vector<int> s2(n + 1, 0), j2;
+  std::vector<Vec3> xi2;
+  j2.reserve(nbr_j_.size());
+  xi2.reserve(nbr_j_.size());
+  std::vector<std::pair<int, Vec3>> seg;
+  for (int i = 0; i < n; ++i) {
+    const int o = perm[i];
+    s2[i] = static_cast<int>(j2.size());
+    seg.clear();
+    for (int k = nbr_start_[o]; k < nbr_start_[o + 1]; ++k)
+      seg.emplace_back(new_index[nbr_j_[k]], nbr_xi_[k]);
+    std::sort(seg.begin(), seg.end(),
+              [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (const auto& e : seg) {
+      j2.push_back(e.first);
+      xi2.push_back(e.second);
+    }
+  }
+  s2[n] = static_cast<int>(j2.size());
+  nbr_start_.swap(s2);
+  nbr_j_.swap(j2);
+  nbr_xi_.swap(xi2);
+  compute_mirrors();
+  // The history lives with the pair's owner (the lower index): move it where ownership changed
+  // (xi_ji = -xi_ij exactly).
+  for (int i = 0; i < n; ++i)
+    for (int k = nbr_start_[i]; k < nbr_start_[i + 1]; ++k)
+      if (nbr_j_[k] < i && nbr_xi_[k].squaredNorm() > 0.0) {
+        nbr_xi_[nbr_mirror_[k]] = -nbr_xi_[k];
+        nbr_xi_[k].setZero();
+      }
+  std::vector<Vec3> xb(n);
+  for (int i = 0; i < n; ++i) xb[new_index[i]] = x_at_build_[i];
+  x_at_build_.swap(xb);
+  const std::size_t nw = walls_.size();
+  if (nw > 0) {
+    std::vector<Vec3> ref2(n * nw);
+    std::vector<double> bud2(n * nw);
+    std::vector<std::vector<int>> tris2(n * nw);
+    std::vector<WallSlot> slots2(n * nw * kWallSlots);
+    for (int i = 0; i < n; ++i)
+      for (std::size_t w = 0; w < nw; ++w) {
+        const std::size_t a = i * nw + w, b = new_index[i] * nw + w;
+        ref2[b] = wc_ref_[a];
+        bud2[b] = wc_budget_[a];
+        tris2[b].swap(wc_tris_[a]);
+        for (int s = 0; s < kWallSlots; ++s)
+          slots2[b * kWallSlots + s] = wall_slots_[a * kWallSlots + s];
+      }
+    wc_ref_.swap(ref2);
+    wc_budget_.swap(bud2);
+    wc_tris_.swap(tris2);
+    wall_slots_.swap(slots2);
+  }
+  p_.compact(new_index, n);
+}
+
 void SolidSystem::compute_mirrors() {
   const int n = static_cast<int>(nbr_start_.size()) - 1;
   nbr_mirror_.assign(nbr_j_.size(), -1);
@@ -221,8 +292,9 @@ void SolidSystem::compute_mirrors() {
       nbr_mirror_[k] = static_cast<int>(it - nbr_j_.begin());
     }
   slot_f_.resize(nbr_j_.size());
-  slot_t_.resize(nbr_j_.size());
   slot_c_.resize(nbr_j_.size());
+  slot_m_.resize(nbr_j_.size(), Vec3::Zero());
+  slot_on_.resize(nbr_j_.size());
 }
 
 void SolidSystem::refresh_wall_cache(int i, int w) {
@@ -238,8 +310,20 @@ void SolidSystem::refresh_wall_cache(int i, int w) {
     // Too far to touch anything until it has moved (relative to the wall) by d - r.
     wc_budget_[k] = std::sqrt(d2) - r;
   } else {
-    wall.tree().triangles_in_box(q - Vec3::Constant(reach), q + Vec3::Constant(reach), wc_tris_[k]);
-    std::sort(wc_tris_[k].begin(), wc_tris_[k].end());
+    auto& tris = wc_tris_[k];
+    wall.tree().triangles_in_box(q - Vec3::Constant(reach), q + Vec3::Constant(reach), tris);
+    // Keep only the triangles really within reach (the box query returns a superset).
+    const TriMesh& mesh = wall.reference_mesh();
+    std::size_t kept = 0;
+    for (int t : tris) {
+      const auto& tri = mesh.triangles[t];
+      ClosestFeature feat;
+      const Vec3 c = closest_point_on_triangle(q, mesh.vertices[tri[0]], mesh.vertices[tri[1]],
+                                               mesh.vertices[tri[2]], feat);
+      if ((q - c).squaredNorm() < reach * reach) tris[kept++] = t;
+    }
+    tris.resize(kept);
+    std::sort(tris.begin(), tris.end());
     wc_budget_[k] = skin_;
   }
 }
@@ -252,7 +336,12 @@ int SolidSystem::wall_patches(int i, std::size_t w, const Vec3& q, WallPatch* ou
   WallHit hits[kMaxHits];
   int nh = 0;
   const TriMesh& mesh = wall.reference_mesh();
+  const Vec3* pn = wall.plane_normals().data();
+  const double* pd = wall.plane_offsets().data();
   for (int t : cand) {
+    // A triangle whose plane is at least r away cannot touch the sphere.
+    const double sd = pn[t].dot(q) - pd[t];
+    if (sd * sd >= r * r) continue;
     const auto& tri = mesh.triangles[t];
     ClosestFeature feat;
     const Vec3 c = closest_point_on_triangle(q, mesh.vertices[tri[0]], mesh.vertices[tri[1]],
@@ -264,9 +353,11 @@ int SolidSystem::wall_patches(int i, std::size_t w, const Vec3& q, WallPatch* ou
   // One contact per surface patch. Closest first; a hit is dropped when its edge or vertex
   // belongs to a triangle already accepted (a sphere across a shared edge or vertex), or when
   // its point lies on or behind the plane of an accepted contact (flat or convex regions).
-  std::sort(hits, hits + nh, [](const WallHit& a, const WallHit& b) {
-    return a.d2 < b.d2 || (a.d2 == b.d2 && a.tri < b.tri);
-  });
+  for (int a = 1; a < nh; ++a)  // insertion sort: a handful of hits
+    for (int b = a; b > 0 && (hits[b].d2 < hits[b - 1].d2 ||
+                              (hits[b].d2 == hits[b - 1].d2 && hits[b].tri < hits[b - 1].tri));
+         --b)
+      std::swap(hits[b], hits[b - 1]);
   int accepted[kWallSlots];
   int na = 0;
   const double tol = 1e-2 * r;
@@ -354,7 +445,10 @@ void SolidSystem::wall_contacts(int i, double dt, Vec3& f, Vec3& torque, int& co
       torque += (-r * g.n).cross(ft) + res.rolling_torque;
       ++count;
     }
-    for (int s = 0; s < kWallSlots; ++s) slots[s] = s < na ? next[s] : WallSlot{};
+    int used_before = 0;
+    while (used_before < kWallSlots && slots[used_before].used) ++used_before;
+    for (int s = 0; s < na; ++s) slots[s] = next[s];
+    for (int s = na; s < used_before; ++s) slots[s].used = 0;
   }
 }
 
@@ -373,8 +467,9 @@ void SolidSystem::forces_impl(double dt) {
   Vec3* hist = nbr_xi_.data();
   const int* mirror = nbr_mirror_.data();
   Vec3* sf = slot_f_.data();
-  Vec3* st = slot_t_.data();
-  unsigned char* sc = slot_c_.data();
+  Vec3* sc = slot_c_.data();
+  Vec3* sm = slot_m_.data();
+  unsigned char* on = slot_on_.data();
 #pragma omp parallel for schedule(static) if (n > 200)
   for (int i = 0; i < n; ++i) {
     const Vec3 xi = x[i];
@@ -382,13 +477,12 @@ void SolidSystem::forces_impl(double dt) {
     for (int k = start[i]; k < start[i + 1]; ++k) {
       const int j = nj[k];
       if (j < i) continue;  // the owner (lower index) evaluates the pair
-      const int m = mirror[k];
       const Vec3 d = xi - x[j];
       const double rs = ri + rad[j];
       const double dist2 = d.squaredNorm();
       if (dist2 >= rs * rs) {
         hist[k].setZero();
-        sc[k] = sc[m] = 0;
+        on[k] = 0;
         continue;
       }
       const double inv = 1.0 / std::sqrt(dist2);
@@ -398,17 +492,17 @@ void SolidSystem::forces_impl(double dt) {
       g.overlap = rs - dist;
       g.v_rel = (v[i] - v[j]) - (ri * om[i] + rad[j] * om[j]).cross(g.n);
       g.omega_rel = om[i] - om[j];
-      g.r_eff = ri * rad[j] / rs;
-      g.m_eff = mass[i] * mass[j] / (mass[i] + mass[j]);
+      const double ms = mass[i] + mass[j];
+      const double inv_sums = 1.0 / (rs * ms);  // R* and m* from one division
+      g.r_eff = ri * rad[j] * ms * inv_sums;
+      g.m_eff = mass[i] * mass[j] * rs * inv_sums;
       const ContactResult res = evaluate_contact<N, T, R>(pair(mat[i], mat[j]), g, hist[k], dt);
-      // Torques: i's contact point is at -r_i n, j's at +r_j n; both feel ft x n scaled by
-      // their radius. Rolling torques are opposite.
-      const Vec3 c = (res.force - res.fn * g.n).cross(g.n);
+      // Torques: i's contact point is at -r_i n, j's at +r_j n; both feel r (ft x n).
+      // Rolling torques are opposite.
       sf[k] = res.force;
-      sf[m] = -res.force;
-      st[k] = ri * c + res.rolling_torque;
-      st[m] = rad[j] * c - res.rolling_torque;
-      sc[k] = sc[m] = 1;
+      sc[k] = (res.force - res.fn * g.n).cross(g.n);
+      if constexpr (R::active) sm[k] = res.rolling_torque;
+      on[k] = 1;
     }
   }
 #pragma omp parallel for schedule(static) if (n > 200)
@@ -416,10 +510,20 @@ void SolidSystem::forces_impl(double dt) {
     Vec3 f = mass[i] * gravity_;
     Vec3 tq = Vec3::Zero();
     int count = 0;
+    const double ri = rad[i];
     for (int k = start[i]; k < start[i + 1]; ++k) {
-      if (!sc[k]) continue;
-      f += sf[k];
-      tq += st[k];
+      const bool own = nj[k] > i;
+      const int o = own ? k : mirror[k];  // the owner's entry
+      if (!on[o]) continue;
+      if (own) {
+        f += sf[o];
+        tq += ri * sc[o];
+        if constexpr (R::active) tq += sm[o];
+      } else {
+        f -= sf[o];
+        tq += ri * sc[o];
+        if constexpr (R::active) tq -= sm[o];
+      }
       ++count;
     }
     p_.force[i] = f;
@@ -429,7 +533,8 @@ void SolidSystem::forces_impl(double dt) {
   const double t1 = now();
   timings_.pair_contacts += t1 - t0;
   if (walls_.empty()) return;
-#pragma omp parallel for schedule(static) if (n > 200)
+    // Only particles near a wall do work here: dynamic chunks balance the threads.
+#pragma omp parallel for schedule(dynamic, 32) if (n > 200)
   for (int i = 0; i < n; ++i) {
     Vec3 f = Vec3::Zero(), tq = Vec3::Zero();
     int count = 0;
@@ -450,19 +555,23 @@ void SolidSystem::step(double dt, double time) {
   const double t0 = now();
   const int n = static_cast<int>(p_.size());
   const double h = 0.5 * dt;
-#pragma omp parallel for schedule(static) if (n > 2000)
+  // First half kick and drift; the largest displacement since the last neighbour build decides
+  // whether the lists must be rebuilt (Verlet skin).
+  const bool have_build = x_at_build_.size() == p_.size();
+  double max_d2 = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : max_d2) if (n > 200)
   for (int i = 0; i < n; ++i) {
     p_.v[i] += (h * p_.inv_mass[i]) * p_.force[i];
     p_.omega[i] += (h * p_.inv_inertia[i]) * p_.torque[i];
     p_.x[i] += dt * p_.v[i];
+    if (have_build) max_d2 = std::max(max_d2, (p_.x[i] - x_at_build_[i]).squaredNorm());
   }
   for (auto& w : walls_) w->set_time(time);
-  const double half_skin2 = 0.25 * skin_ * skin_;
-  if (need_rebuild_ || max_displacement2() > half_skin2) rebuild_neighbors();
+  if (need_rebuild_ || !have_build || max_d2 > 0.25 * skin_ * skin_) rebuild_neighbors();
   timings_.integrate += now() - t0;
   (this->*forces_)(dt);
   const double t1 = now();
-#pragma omp parallel for schedule(static) if (n > 2000)
+#pragma omp parallel for schedule(static) if (n > 200)
   for (int i = 0; i < n; ++i) {
     p_.v[i] += (h * p_.inv_mass[i]) * p_.force[i];
     p_.omega[i] += (h * p_.inv_inertia[i]) * p_.torque[i];

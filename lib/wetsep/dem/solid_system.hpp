@@ -52,6 +52,10 @@ class SolidSystem {
   void step(double dt, double time);
   // Particles whose flag is true are removed (arrays compacted, contact history kept for the rest).
   void remove(const std::vector<char>& remove_flag);
+  // Renumber the particles in cell order (memory locality; neighbours then mostly share a
+  // thread's index range). Contact history and wall caches follow their particles. Call it on a
+  // fixed step schedule so that restarts reproduce the same order.
+  void sort_by_cell();
   // Mark the neighbour data stale (after insertion, removal or a restart).
   void invalidate_neighbors() { need_rebuild_ = true; }
 
@@ -113,14 +117,15 @@ class SolidSystem {
   std::vector<std::unique_ptr<MeshWall>> walls_;
 
   // Verlet neighbour list (full: each pair appears for both particles), CSR, sorted by j.
-  // Each pair is evaluated once, by its owner (the lower index), which writes the force and
-  // torque of both sides into per-entry slots (its own and the mirror entry in the partner's
-  // list); a second pass sums each particle's slots in list order. No two threads write the same
-  // slot, no atomics, and the result does not depend on the number of threads.
+  // Each pair is evaluated once, by its owner (the lower index), which writes the result into
+  // its own entry only; a second pass sums, for each particle in list order, its own entries and
+  // (negated) the owner's entry of the pairs it does not own, found through the mirror index.
+  // Threads write only their own particles' entries: no atomics, no false sharing, and the
+  // result does not depend on the number of threads.
   CellGrid grid_;
-  std::vector<int> nbr_mirror_;  // index of the same pair in the partner's list
-  std::vector<Vec3> slot_f_, slot_t_;
-  std::vector<unsigned char> slot_c_;  // 1 when the pair is in contact
+  std::vector<int> nbr_mirror_;                 // index of the same pair in the partner's list
+  std::vector<Vec3> slot_f_, slot_c_, slot_m_;  // force on owner, ft x n, rolling torque
+  std::vector<unsigned char> slot_on_;          // 1 when the pair is in contact
   void compute_mirrors();
   double skin_ = 0.0, cutoff_ = 0.0, max_d_ = 0.0;
   bool need_rebuild_ = true;

@@ -11,6 +11,16 @@ MeshWall::MeshWall(std::string name, TriMesh reference_mesh, int material, const
       material_(material),
       motion_(motion) {
   fixed_ = motion_.kind == WallMotion::Kind::fixed;
+  plane_n_.resize(mesh_.triangles.size());
+  plane_d_.resize(mesh_.triangles.size());
+  for (std::size_t t = 0; t < mesh_.triangles.size(); ++t) {
+    const auto& tri = mesh_.triangles[t];
+    const Vec3 n = (mesh_.vertices[tri[1]] - mesh_.vertices[tri[0]])
+                       .cross(mesh_.vertices[tri[2]] - mesh_.vertices[tri[0]]);
+    const double len = n.norm();
+    plane_n_[t] = len > 0.0 ? Vec3(n / len) : Vec3::Zero();
+    plane_d_[t] = plane_n_[t].dot(mesh_.vertices[tri[0]]);
+  }
   set_time(0.0);
 }
 

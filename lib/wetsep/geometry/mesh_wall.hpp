@@ -34,6 +34,9 @@ class MeshWall {
   int material() const { return material_; }
   const TriMesh& reference_mesh() const { return mesh_; }
   const MeshTree& tree() const { return tree_; }
+  // Unit normal and offset of each triangle's plane (reference frame): n . x = offset.
+  const std::vector<Vec3>& plane_normals() const { return plane_n_; }
+  const std::vector<double>& plane_offsets() const { return plane_d_; }
   TriMesh world_mesh() const;
   Box world_bounds() const;
   bool moving() const { return motion_.kind != WallMotion::Kind::fixed; }
@@ -42,6 +45,8 @@ class MeshWall {
   std::string name_;
   TriMesh mesh_;
   MeshTree tree_;
+  std::vector<Vec3> plane_n_;
+  std::vector<double> plane_d_;
   int material_;
   WallMotion motion_;
   bool fixed_ = true;  // no motion: the frames coincide

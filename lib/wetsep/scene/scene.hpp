@@ -112,7 +112,7 @@ struct ContactModel {
 struct RunSettings {
   double end_time = 1.0;            // s
   std::optional<double> time_step;  // s; default: rayleigh_fraction * Rayleigh time
-  SourceRef time_step_where;  // where time_step is written (for stability errors)
+  SourceRef time_step_where;        // where time_step is written (for stability errors)
   double rayleigh_fraction = 0.2;
   Vec3 gravity = Vec3(0.0, 0.0, -9.81);
   std::uint64_t seed = 1;

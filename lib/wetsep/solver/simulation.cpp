@@ -290,8 +290,16 @@ void Simulation::apply_removal() {
   const double t0 = wall_now();
   SolidParticles& p = solids_->particles();
   const std::size_t n = p.size();
-  remove_flag_.assign(n, 0);
   bool any = false;
+  for (std::size_t i = 0; i < n && !any; ++i) {
+    if (!domain_.contains(p.x[i])) any = true;
+    for (const auto& z : scene_.removal_zones) any = any || z.box.contains(p.x[i]);
+  }
+  if (!any) {
+    timings_.removal += wall_now() - t0;
+    return;
+  }
+  remove_flag_.assign(n, 0);
   std::vector<std::vector<long long>> per_zone(scene_.removal_zones.size() + 1,
                                                std::vector<long long>(scene_.classes.size(), 0));
   for (std::size_t i = 0; i < n; ++i) {
@@ -447,6 +455,9 @@ void Simulation::initialize(const RunOptions& options) {
 
 void Simulation::advance() {
   insert_due(time_);
+  // Renumber particles in cell order on a fixed schedule (a restart then reproduces the order).
+  constexpr long long kSortInterval = 500;
+  if (step_ % kSortInterval == 0) solids_->sort_by_cell();
   ++step_;
   time_ = step_ * dt_;
   solids_->step(dt_, time_);
