@@ -418,7 +418,10 @@ void Simulation::initialize(const RunOptions& options) {
   options_ = options;
   if (!options.output_directory.empty()) out_dir_ = options.output_directory;
   if (options.end_time_override > 0.0) scene_.run.end_time = options.end_time_override;
-  if (options.threads > 0) omp_set_num_threads(options.threads);
+  if (options.threads > 0)
+    omp_set_num_threads(options.threads);
+  else if (scene_.run.threads > 0)
+    omp_set_num_threads(scene_.run.threads);
   wall_start_ = wall_now();
   cpu_start_ = cpu_now();
   log_.info("case " + scene_.name + " (" + scene_.source_path + ")");
