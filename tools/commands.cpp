@@ -51,6 +51,7 @@ double cpu_seconds() {
 int run_case(const RunArgs& args, const Common& common, const std::atomic<bool>* stop) {
   Logger log = make_logger(common.quiet);
   Scene scene = load_case(args.case_file);  // all input errors before anything is written
+  if (args.end_time > 0.0) scene.run.end_time = args.end_time;
   Simulation sim(std::move(scene), log);
   RunOptions opt;
   opt.threads = args.threads;
@@ -90,6 +91,9 @@ int validate_case(const std::string& file, const Common& common) {
   // Building the simulation checks what the reader cannot: meshes load, particles fit, the
   // time step is stable. Nothing is written.
   Simulation sim(std::move(scene), log);
+  RunOptions opt;  // place the particles (a region too small is an error), write nothing
+  opt.write_output = false;
+  sim.initialize(opt);
   std::cout << file << ": ok\n  " << sim.time_step_reason() << "\n";
   for (const auto& c : sim.scene().classes)
     std::cout << "  class " << c.name << ": " << c.count << " particles, density " << c.density
@@ -116,7 +120,9 @@ int bench(const BenchArgs& args, const Common& common) {
     long long steps = 0;
     for (int rep = 0; rep < std::max(args.repeat, 1); ++rep) {
       Logger log = make_logger(true);
-      Simulation sim(load_case(file), log);
+      Scene scene = load_case(file);
+      if (args.end_time > 0.0) scene.run.end_time = args.end_time;
+      Simulation sim(std::move(scene), log);
       RunOptions opt;
       opt.threads = threads;
       opt.write_output = false;

@@ -68,8 +68,10 @@ int main(int argc, char** argv) {
     return 0;
   }
 
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  if (*run_cmd) {  // only `run` checkpoints and stops cleanly; the others keep the default
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+  }
   try {
     if (*run_cmd) return wetsep::cli::run_case(run, common, &g_stop);
     if (*val_cmd) return wetsep::cli::validate_case(validate_case, common);

@@ -123,7 +123,7 @@ TEST(Cli, BadInputExitsWithTwoNamingFileLineKeyAndWritesNothing) {
 TEST(Cli, RunWritesSeriesAndRestartContinues) {
   const fs::path dir = temp_dir("run");
   const fs::path out = dir / "out";
-  write(dir / "c.toml", small_case(out, 20, 0.02) + "\n[checkpoint]\ninterval = 0.01\n");
+  write(dir / "c.toml", small_case(out, 20, 0.02) + "\n[checkpoint]\ninterval = 0.01\nkeep = 1\n");
   const Result r = run("run --quiet " + (dir / "c.toml").string());
   ASSERT_EQ(r.code, 0) << r.out;
   const auto entries = wetsep::io::read_pvd((out / "c.pvd").string());
@@ -133,15 +133,17 @@ TEST(Cli, RunWritesSeriesAndRestartContinues) {
   std::string ckpt;
   for (const auto& e : fs::directory_iterator(out / "checkpoints"))
     if (ckpt.empty() || e.path().string() < ckpt) ckpt = e.path().string();
-  ASSERT_FALSE(ckpt.empty());
+  ASSERT_FALSE(ckpt.empty()) << "keep = 1 must leave the last checkpoint";
+  EXPECT_EQ(std::distance(fs::directory_iterator(out / "checkpoints"), fs::directory_iterator()),
+            1);
   const Result rr = run("run --quiet " + (dir / "c.toml").string() + " --restart " + ckpt);
   EXPECT_EQ(rr.code, 0) << rr.out;
   EXPECT_GE(wetsep::io::read_pvd((out / "c.pvd").string()).size(), entries.size());
-  // A damaged checkpoint is refused with exit code 1 and a message naming it.
+  // A damaged checkpoint is bad input: exit code 2 and a message naming it.
   write(dir / "bad.ckpt", "garbage");
   const Result bad =
       run("run --quiet " + (dir / "c.toml").string() + " --restart " + (dir / "bad.ckpt").string());
-  EXPECT_NE(bad.code, 0);
+  EXPECT_EQ(bad.code, 2) << bad.out;
   EXPECT_NE(bad.out.find("bad.ckpt"), std::string::npos) << bad.out;
   fs::remove_all(dir);
 }

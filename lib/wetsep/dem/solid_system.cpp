@@ -347,7 +347,15 @@ int SolidSystem::wall_patches(int i, std::size_t w, const Vec3& q, WallPatch* ou
     const Vec3 c = closest_point_on_triangle(q, mesh.vertices[tri[0]], mesh.vertices[tri[1]],
                                              mesh.vertices[tri[2]], feat);
     const double d2 = (q - c).squaredNorm();
-    if (d2 < r * r && nh < kMaxHits) hits[nh++] = {d2, t, feat, c};
+    if (d2 >= r * r) continue;
+    if (nh < kMaxHits) {
+      hits[nh++] = {d2, t, feat, c};
+    } else {  // keep the closest kMaxHits (a mesh much finer than the contact disc)
+      int far = 0;
+      for (int h = 1; h < nh; ++h)
+        if (hits[h].d2 > hits[far].d2) far = h;
+      if (d2 < hits[far].d2) hits[far] = {d2, t, feat, c};
+    }
   }
   if (nh == 0) return 0;
   // One contact per surface patch. Closest first; a hit is dropped when its edge or vertex
@@ -379,7 +387,13 @@ int SolidSystem::wall_patches(int i, std::size_t w, const Vec3& q, WallPatch* ou
     }
     if (!keep) continue;
     const double d = std::sqrt(hit.d2);
-    out[na].n_ref = d > 1e-12 * r ? Vec3((q - hit.c) / d) : mesh.normal(hit.tri);
+    const Vec3 nh_ref = d > 1e-12 * r ? Vec3((q - hit.c) / d) : mesh.normal(hit.tri);
+    // A finely meshed concave fillet: facets whose normals are within 30 degrees of an accepted
+    // contact belong to the same patch.
+    for (int a = 0; a < na && keep; ++a)
+      if (nh_ref.dot(out[a].n_ref) > 0.866) keep = false;
+    if (!keep) continue;
+    out[na].n_ref = nh_ref;
     out[na].c_ref = hit.c;
     out[na].distance = d;
     accepted[na++] = h;
@@ -611,6 +625,12 @@ void SolidSystem::remove(const std::vector<char>& flag) {
       if (idx[i] >= 0 && i < static_cast<int>(x_at_build_.size())) xb[idx[i]] = x_at_build_[i];
     x_at_build_.swap(xb);
   } else {
+    // Stale lists (indices from before): drop them and their history rather than carry it to
+    // the wrong pairs.
+    nbr_start_.clear();
+    nbr_j_.clear();
+    nbr_xi_.clear();
+    x_at_build_.clear();
     need_rebuild_ = true;
   }
   // Wall caches and slots, per particle blocks.

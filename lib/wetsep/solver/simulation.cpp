@@ -56,6 +56,7 @@ Simulation::Simulation(Scene scene, Logger& log) : scene_(std::move(scene)), log
   solids_->set_max_diameter(dmax);
   choose_time_step();
   inserted_.assign(scene_.classes.size(), 0);
+  retry_step_.assign(scene_.classes.size(), 0);
   removed_.assign(scene_.classes.size(), 0);
   removed_domain_.assign(scene_.classes.size(), 0);
   out_dir_ = scene_.output.directory;
@@ -248,6 +249,7 @@ int Simulation::insert_particles(int cls, int n) {
     }
     if (!ok) break;
     p.add(next_id_++, cls, mat, r, c.density, pos, c.insertion.velocity);
+    p.force.back() = p.mass.back() * scene_.run.gravity;  // for the first half kick
     hash.emplace(key(pos), static_cast<int>(p.size() - 1));
     ++placed;
   }
@@ -269,13 +271,17 @@ void Simulation::insert_due(double t) {
           k.count, static_cast<long long>(std::floor(k.insertion.rate * window)) + 1);
     }
     const long long missing = target - inserted_[c];
-    if (missing <= 0) continue;
+    if (missing <= 0 || step_ < retry_step_[c]) continue;
     const int placed = insert_particles(static_cast<int>(c), static_cast<int>(missing));
     if (placed < missing) {
       if (k.insertion.kind == Insertion::Kind::at_start)
-        throw Error("class '" + k.name + "': placed only " + std::to_string(inserted_[c]) + " of " +
-                    std::to_string(k.count) +
-                    " particles without overlap in the insertion region; enlarge the region");
+        throw InputError(k.where.file.empty() ? scene_.source_path : k.where.file, k.where.line,
+                         k.where.column, k.where.key.empty() ? "solids.class" : k.where.key,
+                         "placed only " + std::to_string(inserted_[c]) + " of " +
+                             std::to_string(k.count) + " particles of class '" + k.name +
+                             "' without overlap in the insertion region; enlarge the region");
+      // The region is full: try again later rather than every step.
+      retry_step_[c] = step_ + kInsertionRetrySteps;
       if (!insertion_warned_) {
         log_.warn("class '" + k.name +
                   "': the insertion region is full; insertion falls behind its rate");
@@ -438,12 +444,14 @@ void Simulation::initialize(const RunOptions& options) {
     log_.info("restarted from " + options.restart_from + " at t = " + std::to_string(time_) +
               " s, step " + std::to_string(step_));
   } else {
+    // Insert first: a region too small for its particles is an input error, reported before
+    // anything is written.
+    insert_due(0.0);
     if (options.write_output) {
       std::filesystem::create_directories(out_dir_);
       series_ = std::make_unique<io::VtkSeries>(out_dir_, scene_.name, comp);
       start_tables(out_dir_);
     }
-    insert_due(0.0);
     solids_->compute_forces(dt_);
     next_output_ = 0.0;
     next_checkpoint_ = scene_.checkpoint.interval > 0 ? scene_.checkpoint.interval : 1e300;
@@ -470,7 +478,7 @@ void Simulation::advance() {
     next_output_ = frame_ * scene_.output.interval;
   }
   if (time_ >= next_checkpoint_ - 0.5 * dt_) {
-    write_checkpoint();
+    if (options_.write_output) write_checkpoint();
     next_checkpoint_ += scene_.checkpoint.interval;
   }
 }
@@ -513,12 +521,14 @@ RunStatus Simulation::run(const RunOptions& options) {
       }
     }
   }
-  if (scene_.checkpoint.interval > 0.0 || true) write_checkpoint();
+  if (options_.write_output) write_checkpoint();  // the final state, restartable
   finish();
   return RunStatus::finished;
 }
 
 std::string Simulation::write_checkpoint(const std::string& path_in) {
+  if (path_in.empty() && last_checkpoint_step_ == step_ && !checkpoints_written_.empty())
+    return checkpoints_written_.back();  // this state is on disk already
   std::string path = path_in;
   if (path.empty()) {
     std::ostringstream name;
@@ -542,6 +552,7 @@ std::string Simulation::write_checkpoint(const std::string& path_in) {
   w.put_string(rng.str());
   w.put_vector(inserted_);
   w.put_vector(removed_);
+  w.put_vector(retry_step_);
   const SolidParticles& p = solids_->particles();
   w.put_vector(p.id);
   w.put_vector(p.cls);
@@ -569,6 +580,8 @@ std::string Simulation::write_checkpoint(const std::string& path_in) {
   w.put<std::uint64_t>(wall_files_.size());
   for (const auto& f : wall_files_) w.put_string(f);
   io::write_file_atomically(path, w.bytes());
+  last_checkpoint_step_ = step_;
+  if (!path_in.empty()) return path;
   // Keep the last `keep` interval checkpoints.
   checkpoints_written_.push_back(path);
   while (static_cast<int>(checkpoints_written_.size()) > std::max(scene_.checkpoint.keep, 1)) {
@@ -580,8 +593,18 @@ std::string Simulation::write_checkpoint(const std::string& path_in) {
 }
 
 void Simulation::read_checkpoint(const std::string& path) {
+  try {
+    read_checkpoint_unchecked(path);
+  } catch (const InputError&) {
+    throw;
+  } catch (const Error& e) {
+    throw InputError(path, 0, 0, "", e.what());
+  }
+}
+
+void Simulation::read_checkpoint_unchecked(const std::string& path) {
   io::BinaryReader r(io::read_file(path), path);
-  if (r.get<std::uint64_t>() != kCheckpointMagic) throw Error(path + ": not a wetsep checkpoint");
+  if (r.get<std::uint64_t>() != kCheckpointMagic) throw Error("not a wetsep checkpoint");
   const auto version = r.get<std::uint32_t>();
   if (version != kCheckpointVersion)
     throw Error(path + ": checkpoint format version " + std::to_string(version) +
@@ -605,6 +628,7 @@ void Simulation::read_checkpoint(const std::string& path) {
   rng >> rng_;
   inserted_ = r.get_vector<long long>();
   removed_ = r.get_vector<long long>();
+  retry_step_ = r.get_vector<long long>();
   if (inserted_.size() != scene_.classes.size())
     throw Error(path + ": checkpoint has a different number of particle classes than the case");
   SolidParticles& p = solids_->particles();
@@ -621,6 +645,17 @@ void Simulation::read_checkpoint(const std::string& path) {
   p.force = r.get_vector<Vec3>();
   p.torque = r.get_vector<Vec3>();
   p.contacts = r.get_vector<int>();
+  const std::size_t np = p.id.size();
+  if (p.cls.size() != np || p.material.size() != np || p.radius.size() != np ||
+      p.mass.size() != np || p.inv_mass.size() != np || p.inv_inertia.size() != np ||
+      p.x.size() != np || p.v.size() != np || p.omega.size() != np || p.force.size() != np ||
+      p.torque.size() != np || p.contacts.size() != np || retry_step_.size() != inserted_.size())
+    throw Error("inconsistent particle arrays (corrupt checkpoint)");
+  for (std::size_t i = 0; i < np; ++i)
+    if (p.cls[i] < 0 || p.cls[i] >= static_cast<int>(scene_.classes.size()) || p.material[i] < 0 ||
+        p.material[i] >= static_cast<int>(scene_.materials.size()))
+      throw Error("particle " + std::to_string(p.id[i]) +
+                  " refers to a class or material the case does not define");
   const auto history = r.get_vector<SolidSystem::PairHistory>();
   auto slots = r.get_vector<SolidSystem::WallSlot>();
   solids_->sync_sizes();

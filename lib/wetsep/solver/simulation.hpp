@@ -83,7 +83,9 @@ class Simulation {
   void write_frame();
   void write_stats_row();
   void write_run_json(const std::string& status) const;
-  void read_checkpoint(const std::string& path);
+  void read_checkpoint(const std::string& path);  // bad files: InputError naming the file
+  void read_checkpoint_unchecked(const std::string& path);
+  static constexpr long long kInsertionRetrySteps = 50;
 
   Scene scene_;
   Logger& log_;
@@ -100,6 +102,8 @@ class Simulation {
   std::uint64_t next_id_ = 0;
   std::mt19937_64 rng_;
   std::vector<long long> inserted_, removed_, removed_domain_;
+  std::vector<long long> retry_step_;  // per class: no insertion attempt before this step
+  long long last_checkpoint_step_ = -1;
   std::vector<char> remove_flag_;
   std::string out_dir_;
   RunOptions options_;
