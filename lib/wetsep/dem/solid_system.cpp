@@ -213,8 +213,27 @@ void SolidSystem::sort_by_cell() {
   const int n = static_cast<int>(p_.size());
   if (n < 2) return;
   if (need_rebuild_ || static_cast<int>(nbr_start_.size()) != n + 1) rebuild_neighbors();
-  grid_.build(p_.x);
-  const std::vector<int>& perm = grid_.sorted();  // perm[new] = old
+  // Order by cell with the longest extent of the particle cloud as the slowest coordinate: the
+  // threads' static index ranges are then slabs across that axis, which share the fewest
+  // neighbours (less data crossing between cores).
+  Box cloud{p_.x[0], p_.x[0]};
+  for (const Vec3& x : p_.x) {
+    cloud.min = cloud.min.cwiseMin(x);
+    cloud.max = cloud.max.cwiseMax(x);
+  }
+  int major = 0;
+  for (int d = 1; d < 3; ++d)
+    if (cloud.size()[d] > cloud.size()[major]) major = d;
+  const int mid = (major + 1) % 3, minor = (major + 2) % 3;
+  const auto& dims = grid_.dims();
+  std::vector<long long> key(n);
+  for (int i = 0; i < n; ++i) {
+    const auto c = grid_.coords_of(p_.x[i]);
+    key[i] = (static_cast<long long>(c[major]) * dims[mid] + c[mid]) * dims[minor] + c[minor];
+  }
+  std::vector<int> perm(n);  // perm[new] = old
+  for (int i = 0; i < n; ++i) perm[i] = i;
+  std::stable_sort(perm.begin(), perm.end(), [&](int a, int b) { return key[a] < key[b]; });
   std::vector<int> new_index(n);
   bool identity = true;
   for (int k = 0; k < n; ++k) {
@@ -547,8 +566,9 @@ void SolidSystem::forces_impl(double dt) {
   const double t1 = now();
   timings_.pair_contacts += t1 - t0;
   if (walls_.empty()) return;
-    // Only particles near a wall do work here: dynamic chunks balance the threads.
-#pragma omp parallel for schedule(dynamic, 32) if (n > 200)
+    // Static like the other particle loops: each particle stays with one thread in every phase
+    // (its data does not move between cores). The slabs of sort_by_cell() share the walls fairly.
+#pragma omp parallel for schedule(static) if (n > 200)
   for (int i = 0; i < n; ++i) {
     Vec3 f = Vec3::Zero(), tq = Vec3::Zero();
     int count = 0;
