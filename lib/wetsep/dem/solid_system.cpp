@@ -1,5 +1,7 @@
 #include "wetsep/dem/solid_system.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -98,7 +100,7 @@ SolidSystem::SolidSystem(const ContactModel& model, const std::vector<Material>&
       pair_[a * n_mat_ + b] = pm;
     }
 
-  using F = void (SolidSystem::*)(double);
+  using F = void (SolidSystem::*)(double, double);
   struct Entry {
     const char *n, *t, *r;
     F f;
@@ -273,6 +275,7 @@ void SolidSystem::sort_by_cell() {
         nbr_xi_[nbr_mirror_[k]] = -nbr_xi_[k];
         nbr_xi_[k].setZero();
       }
+  for (std::size_t k = 0; k < nbr_xi_.size(); ++k) slot_on_[k] = nbr_xi_[k].squaredNorm() > 0.0;
   std::vector<Vec3> xb(n);
   for (int i = 0; i < n; ++i) xb[new_index[i]] = x_at_build_[i];
   x_at_build_.swap(xb);
@@ -310,10 +313,18 @@ void SolidSystem::compute_mirrors() {
       if (it == e || *it != i) throw Error("DEM: neighbour lists are not symmetric");
       nbr_mirror_[k] = static_cast<int>(it - nbr_j_.begin());
     }
+  nbr_own_start_.resize(n);
+  for (int i = 0; i < n; ++i)
+    nbr_own_start_[i] = static_cast<int>(
+        std::upper_bound(nbr_j_.begin() + nbr_start_[i], nbr_j_.begin() + nbr_start_[i + 1], i) -
+        nbr_j_.begin());
+  // A new list starts with every pair "open"; on[] says which had a contact last evaluation.
+  slot_on_.assign(nbr_j_.size(), 0);
+  for (std::size_t k = 0; k < nbr_xi_.size(); ++k)
+    if (nbr_xi_[k].squaredNorm() > 0.0) slot_on_[k] = 1;
   slot_f_.resize(nbr_j_.size());
   slot_c_.resize(nbr_j_.size());
   slot_m_.resize(nbr_j_.size(), Vec3::Zero());
-  slot_on_.resize(nbr_j_.size());
 }
 
 void SolidSystem::refresh_wall_cache(int i, int w) {
@@ -486,7 +497,7 @@ void SolidSystem::wall_contacts(int i, double dt, Vec3& f, Vec3& torque, int& co
 }
 
 template <class N, class T, class R>
-void SolidSystem::forces_impl(double dt) {
+void SolidSystem::forces_impl(double dt, double kick) {
   const int n = static_cast<int>(p_.size());
   const double t0 = now();
   const Vec3* x = p_.x.data();
@@ -499,90 +510,108 @@ void SolidSystem::forces_impl(double dt) {
   const int* nj = nbr_j_.data();
   Vec3* hist = nbr_xi_.data();
   const int* mirror = nbr_mirror_.data();
+  const int* own_start = nbr_own_start_.data();
   Vec3* sf = slot_f_.data();
   Vec3* sc = slot_c_.data();
   Vec3* sm = slot_m_.data();
   unsigned char* on = slot_on_.data();
-#pragma omp parallel for schedule(static) if (n > 200)
-  for (int i = 0; i < n; ++i) {
-    const Vec3 xi = x[i];
-    const double ri = rad[i];
-    for (int k = start[i]; k < start[i + 1]; ++k) {
-      const int j = nj[k];
-      if (j < i) continue;  // the owner (lower index) evaluates the pair
-      const Vec3 d = xi - x[j];
-      const double rs = ri + rad[j];
-      const double dist2 = d.squaredNorm();
-      if (dist2 >= rs * rs) {
-        hist[k].setZero();
-        on[k] = 0;
-        continue;
+  const bool has_walls = !walls_.empty();
+  // The wall part is timed on every 16th evaluation, on thread 0 only, for its particles (a
+  // clock read per particle every step would cost more than it measures).
+  const bool sample = has_walls && (++force_calls_ % 16 == 0);
+  double t_pairs_done = t0, wall_sampled = 0.0;
+  // One parallel region: the pair loop, then (after its barrier) for each particle the sum of
+  // its entries, its wall contacts and the second half kick. Every particle stays with the
+  // same thread in every loop of the step (static schedule).
+#pragma omp parallel if (n > 200)
+  {
+#pragma omp for schedule(static)
+    for (int i = 0; i < n; ++i) {
+      const Vec3 xi = x[i];
+      const double ri = rad[i];
+      // The owner (lower index) evaluates the pair: entries with j > i, a suffix of the sorted
+      // list.
+      for (int k = own_start[i]; k < start[i + 1]; ++k) {
+        const int j = nj[k];
+        const Vec3 d = xi - x[j];
+        const double rs = ri + rad[j];
+        const double dist2 = d.squaredNorm();
+        if (dist2 >= rs * rs) {
+          if (on[k]) {  // the contact has just opened: its history ends
+            hist[k].setZero();
+            on[k] = 0;
+          }
+          continue;
+        }
+        const double inv = 1.0 / std::sqrt(dist2);
+        const double dist = dist2 * inv;
+        ContactGeometry g;
+        g.n = d * inv;
+        g.overlap = rs - dist;
+        g.v_rel = (v[i] - v[j]) - (ri * om[i] + rad[j] * om[j]).cross(g.n);
+        g.omega_rel = om[i] - om[j];
+        const double ms = mass[i] + mass[j];
+        const double inv_sums = 1.0 / (rs * ms);  // R* and m* from one division
+        g.r_eff = ri * rad[j] * ms * inv_sums;
+        g.m_eff = mass[i] * mass[j] * rs * inv_sums;
+        const ContactResult res = evaluate_contact<N, T, R>(pair(mat[i], mat[j]), g, hist[k], dt);
+        // Torques: i's contact point is at -r_i n, j's at +r_j n; both feel r (ft x n).
+        // Rolling torques are opposite.
+        sf[k] = res.force;
+        sc[k] = (res.force - res.fn * g.n).cross(g.n);
+        if constexpr (R::active) sm[k] = res.rolling_torque;
+        on[k] = 1;
       }
-      const double inv = 1.0 / std::sqrt(dist2);
-      const double dist = dist2 * inv;
-      ContactGeometry g;
-      g.n = d * inv;
-      g.overlap = rs - dist;
-      g.v_rel = (v[i] - v[j]) - (ri * om[i] + rad[j] * om[j]).cross(g.n);
-      g.omega_rel = om[i] - om[j];
-      const double ms = mass[i] + mass[j];
-      const double inv_sums = 1.0 / (rs * ms);  // R* and m* from one division
-      g.r_eff = ri * rad[j] * ms * inv_sums;
-      g.m_eff = mass[i] * mass[j] * rs * inv_sums;
-      const ContactResult res = evaluate_contact<N, T, R>(pair(mat[i], mat[j]), g, hist[k], dt);
-      // Torques: i's contact point is at -r_i n, j's at +r_j n; both feel r (ft x n).
-      // Rolling torques are opposite.
-      sf[k] = res.force;
-      sc[k] = (res.force - res.fn * g.n).cross(g.n);
-      if constexpr (R::active) sm[k] = res.rolling_torque;
-      on[k] = 1;
     }
-  }
-#pragma omp parallel for schedule(static) if (n > 200)
-  for (int i = 0; i < n; ++i) {
-    Vec3 f = mass[i] * gravity_;
-    Vec3 tq = Vec3::Zero();
-    int count = 0;
-    const double ri = rad[i];
-    for (int k = start[i]; k < start[i + 1]; ++k) {
-      const bool own = nj[k] > i;
-      const int o = own ? k : mirror[k];  // the owner's entry
-      if (!on[o]) continue;
-      if (own) {
-        f += sf[o];
-        tq += ri * sc[o];
-        if constexpr (R::active) tq += sm[o];
-      } else {
-        f -= sf[o];
-        tq += ri * sc[o];
-        if constexpr (R::active) tq -= sm[o];
+#pragma omp master
+    t_pairs_done = now();
+    double my_wall = 0.0;
+    const bool timing = sample && omp_get_thread_num() == 0;
+#pragma omp for schedule(static)
+    for (int i = 0; i < n; ++i) {
+      Vec3 f = mass[i] * gravity_;
+      Vec3 tq = Vec3::Zero();
+      int count = 0;
+      const double ri = rad[i];
+      for (int k = start[i]; k < start[i + 1]; ++k) {
+        const bool own = nj[k] > i;
+        const int o = own ? k : mirror[k];  // the owner's entry
+        if (!on[o]) continue;
+        if (own) {
+          f += sf[o];
+          tq += ri * sc[o];
+          if constexpr (R::active) tq += sm[o];
+        } else {
+          f -= sf[o];
+          tq += ri * sc[o];
+          if constexpr (R::active) tq -= sm[o];
+        }
+        ++count;
       }
-      ++count;
+      if (has_walls) {
+        const double tw = timing ? now() : 0.0;
+        wall_contacts<N, T, R>(i, dt, f, tq, count);
+        if (timing) my_wall += now() - tw;
+      }
+      p_.force[i] = f;
+      p_.torque[i] = tq;
+      p_.contacts[i] = count;
+      if (kick > 0.0) {
+        p_.v[i] += (kick * p_.inv_mass[i]) * f;
+        p_.omega[i] += (kick * p_.inv_inertia[i]) * tq;
+      }
     }
-    p_.force[i] = f;
-    p_.torque[i] = tq;
-    p_.contacts[i] = count;
+    if (timing) wall_sampled = my_wall;
   }
-  const double t1 = now();
-  timings_.pair_contacts += t1 - t0;
-  if (walls_.empty()) return;
-    // Static like the other particle loops: each particle stays with one thread in every phase
-    // (its data does not move between cores). The slabs of sort_by_cell() share the walls fairly.
-#pragma omp parallel for schedule(static) if (n > 200)
-  for (int i = 0; i < n; ++i) {
-    Vec3 f = Vec3::Zero(), tq = Vec3::Zero();
-    int count = 0;
-    wall_contacts<N, T, R>(i, dt, f, tq, count);
-    p_.force[i] += f;
-    p_.torque[i] += tq;
-    p_.contacts[i] += count;
-  }
-  timings_.wall_contacts += now() - t1;
+  const double t_end = now();
+  const double wall_est = std::min(16.0 * wall_sampled, t_end - t_pairs_done);
+  timings_.wall_contacts += wall_est;
+  timings_.pair_contacts += (t_end - t0) - wall_est;
 }
 
 void SolidSystem::compute_forces(double dt) {
   if (need_rebuild_ || nbr_start_.size() != p_.size() + 1) rebuild_neighbors();
-  (this->*forces_)(dt);
+  (this->*forces_)(dt, 0.0);
 }
 
 void SolidSystem::step(double dt, double time) {
@@ -603,14 +632,7 @@ void SolidSystem::step(double dt, double time) {
   for (auto& w : walls_) w->set_time(time);
   if (need_rebuild_ || !have_build || max_d2 > 0.25 * skin_ * skin_) rebuild_neighbors();
   timings_.integrate += now() - t0;
-  (this->*forces_)(dt);
-  const double t1 = now();
-#pragma omp parallel for schedule(static) if (n > 200)
-  for (int i = 0; i < n; ++i) {
-    p_.v[i] += (h * p_.inv_mass[i]) * p_.force[i];
-    p_.omega[i] += (h * p_.inv_inertia[i]) * p_.torque[i];
-  }
-  timings_.integrate += now() - t1;
+  (this->*forces_)(dt, h);  // forces, then the second half kick in the same pass
 }
 
 void SolidSystem::remove(const std::vector<char>& flag) {

@@ -91,7 +91,7 @@ class SolidSystem {
 
  private:
   template <class N, class T, class R>
-  void forces_impl(double dt);
+  void forces_impl(double dt, double kick);  // kick > 0: second half kick of that length
   template <class N, class T, class R>
   void wall_contacts(int i, double dt, Vec3& f, Vec3& t, int& count);
   // The contact patches of particle i with wall w (its position q in the wall's frame), at most
@@ -111,7 +111,8 @@ class SolidSystem {
   Box domain_;
   int n_mat_ = 0;
   std::vector<PairMaterial> pair_;
-  void (SolidSystem::*forces_)(double) = nullptr;
+  void (SolidSystem::*forces_)(double, double) = nullptr;
+  long long force_calls_ = 0;
 
   SolidParticles p_;
   std::vector<std::unique_ptr<MeshWall>> walls_;
@@ -124,6 +125,7 @@ class SolidSystem {
   // result does not depend on the number of threads.
   CellGrid grid_;
   std::vector<int> nbr_mirror_;                 // index of the same pair in the partner's list
+  std::vector<int> nbr_own_start_;              // first entry of i with j > i (the pairs i owns)
   std::vector<Vec3> slot_f_, slot_c_, slot_m_;  // force on owner, ft x n, rolling torque
   std::vector<unsigned char> slot_on_;          // 1 when the pair is in contact
   void compute_mirrors();
