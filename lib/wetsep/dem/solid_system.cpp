@@ -143,6 +143,7 @@ void SolidSystem::add_wall(std::unique_ptr<MeshWall> wall) {
   walls_.push_back(std::move(wall));
   wc_ref_.assign(p_.size() * walls_.size(), Vec3::Zero());
   wc_budget_.assign(p_.size() * walls_.size(), -1.0);
+  wc_gap_.assign(p_.size() * walls_.size(), -1.0);
   wc_tris_.assign(p_.size() * walls_.size(), {});
   wall_slots_.assign(p_.size() * walls_.size() * kWallSlots, WallSlot{});
 }
@@ -160,6 +161,7 @@ void SolidSystem::sync_sizes() {
   const std::size_t n = p_.size(), nw = walls_.size();
   wc_ref_.resize(n * nw, Vec3::Zero());
   wc_budget_.resize(n * nw, -1.0);
+  wc_gap_.resize(n * nw, -1.0);
   wc_tris_.resize(n * nw);
   wall_slots_.resize(n * nw * kWallSlots, WallSlot{});
   need_rebuild_ = true;
@@ -282,7 +284,7 @@ void SolidSystem::sort_by_cell() {
   const std::size_t nw = walls_.size();
   if (nw > 0) {
     std::vector<Vec3> ref2(n * nw);
-    std::vector<double> bud2(n * nw);
+    std::vector<double> bud2(n * nw), gap2(n * nw);
     std::vector<std::vector<int>> tris2(n * nw);
     std::vector<WallSlot> slots2(n * nw * kWallSlots);
     for (int i = 0; i < n; ++i)
@@ -290,12 +292,14 @@ void SolidSystem::sort_by_cell() {
         const std::size_t a = i * nw + w, b = new_index[i] * nw + w;
         ref2[b] = wc_ref_[a];
         bud2[b] = wc_budget_[a];
+        gap2[b] = wc_gap_[a];
         tris2[b].swap(wc_tris_[a]);
         for (int s = 0; s < kWallSlots; ++s)
           slots2[b * kWallSlots + s] = wall_slots_[a * kWallSlots + s];
       }
     wc_ref_.swap(ref2);
     wc_budget_.swap(bud2);
+    wc_gap_.swap(gap2);
     wc_tris_.swap(tris2);
     wall_slots_.swap(slots2);
   }
@@ -339,19 +343,27 @@ void SolidSystem::refresh_wall_cache(int i, int w) {
   if (d2 > reach * reach) {
     // Too far to touch anything until it has moved (relative to the wall) by d - r.
     wc_budget_[k] = std::sqrt(d2) - r;
+    wc_gap_[k] = wc_budget_[k];
   } else {
     auto& tris = wc_tris_[k];
     wall.tree().triangles_in_box(q - Vec3::Constant(reach), q + Vec3::Constant(reach), tris);
     // Keep only the triangles really within reach (the box query returns a superset).
     const TriMesh& mesh = wall.reference_mesh();
     std::size_t kept = 0;
+    double min_d2 = reach * reach;
     for (int t : tris) {
       const auto& tri = mesh.triangles[t];
       ClosestFeature feat;
       const Vec3 c = closest_point_on_triangle(q, mesh.vertices[tri[0]], mesh.vertices[tri[1]],
                                                mesh.vertices[tri[2]], feat);
-      if ((q - c).squaredNorm() < reach * reach) tris[kept++] = t;
+      const double dc2 = (q - c).squaredNorm();
+      if (dc2 < reach * reach) {
+        tris[kept++] = t;
+        min_d2 = std::min(min_d2, dc2);
+      }
     }
+    // No contact is possible before the particle has moved by this gap (negative: touching).
+    wc_gap_[k] = std::sqrt(min_d2) - r;
     tris.resize(kept);
     std::sort(tris.begin(), tris.end());
     wc_budget_[k] = skin_;
@@ -447,7 +459,8 @@ void SolidSystem::wall_contacts(int i, double dt, Vec3& f, Vec3& torque, int& co
     }
     WallSlot* slots = &wall_slots_[k * kWallSlots];
     const auto& cand = wc_tris_[k];
-    if (cand.empty()) {
+    const double gap = wc_gap_[k];
+    if (cand.empty() || (gap > 0.0 && (q - wc_ref_[k]).squaredNorm() < gap * gap)) {
       // Slots are kept packed: the used ones first.
       for (int s = 0; s < kWallSlots && slots[s].used; ++s) slots[s].used = 0;
       continue;
@@ -516,10 +529,10 @@ void SolidSystem::forces_impl(double dt, double kick) {
   Vec3* sm = slot_m_.data();
   unsigned char* on = slot_on_.data();
   const bool has_walls = !walls_.empty();
-  // The wall part is timed on every 16th evaluation, on thread 0 only, for its particles (a
-  // clock read per particle every step would cost more than it measures).
-  const bool sample = has_walls && (++force_calls_ % 16 == 0);
-  double t_pairs_done = t0, wall_sampled = 0.0;
+  // The wall part is timed on every kSample-th evaluation only (see below).
+  constexpr int kSample = 64;
+  const bool sample = has_walls && (++force_calls_ % kSample == 0);
+  double t_pairs_done = t0;
   // One parallel region: the pair loop, then (after its barrier) for each particle the sum of
   // its entries, its wall contacts and the second half kick. Every particle stays with the
   // same thread in every loop of the step (static schedule).
@@ -563,15 +576,14 @@ void SolidSystem::forces_impl(double dt, double kick) {
         on[k] = 1;
       }
     }
-#pragma omp master
-    t_pairs_done = now();
-    double my_wall = 0.0;
-    const bool timing = sample && omp_get_thread_num() == 0;
-#pragma omp for schedule(static)
-    for (int i = 0; i < n; ++i) {
-      Vec3 f = mass[i] * gravity_;
-      Vec3 tq = Vec3::Zero();
-      int count = 0;
+    // The sum of each particle's pair entries, then its wall contacts, then the second half
+    // kick. Usually one fused loop; on sampled evaluations (every 64th) the wall part runs as
+    // a loop of its own so that it can be timed. Both give the same numbers: the wall forces are
+    // summed apart and added to the pair sum in either case.
+    auto pair_sum = [&](int i, Vec3& f, Vec3& tq, int& count) {
+      f = mass[i] * gravity_;
+      tq.setZero();
+      count = 0;
       const double ri = rad[i];
       for (int k = start[i]; k < start[i + 1]; ++k) {
         const bool own = nj[k] > i;
@@ -588,10 +600,13 @@ void SolidSystem::forces_impl(double dt, double kick) {
         }
         ++count;
       }
+    };
+    auto walls_and_kick = [&](int i, Vec3 f, Vec3 tq, int count) {
       if (has_walls) {
-        const double tw = timing ? now() : 0.0;
-        wall_contacts<N, T, R>(i, dt, f, tq, count);
-        if (timing) my_wall += now() - tw;
+        Vec3 fw = Vec3::Zero(), tw = Vec3::Zero();
+        wall_contacts<N, T, R>(i, dt, fw, tw, count);
+        f += fw;
+        tq += tw;
       }
       p_.force[i] = f;
       p_.torque[i] = tq;
@@ -600,13 +615,28 @@ void SolidSystem::forces_impl(double dt, double kick) {
         p_.v[i] += (kick * p_.inv_mass[i]) * f;
         p_.omega[i] += (kick * p_.inv_inertia[i]) * tq;
       }
+    };
+    if (!sample) {
+#pragma omp for schedule(static)
+      for (int i = 0; i < n; ++i) {
+        Vec3 f, tq;
+        int count;
+        pair_sum(i, f, tq, count);
+        walls_and_kick(i, f, tq, count);
+      }
+    } else {
+#pragma omp for schedule(static)
+      for (int i = 0; i < n; ++i) pair_sum(i, p_.force[i], p_.torque[i], p_.contacts[i]);
+#pragma omp master
+      t_pairs_done = now();
+#pragma omp for schedule(static)
+      for (int i = 0; i < n; ++i) walls_and_kick(i, p_.force[i], p_.torque[i], p_.contacts[i]);
     }
-    if (timing) wall_sampled = my_wall;
   }
   const double t_end = now();
-  const double wall_est = std::min(16.0 * wall_sampled, t_end - t_pairs_done);
-  timings_.wall_contacts += wall_est;
-  timings_.pair_contacts += (t_end - t0) - wall_est;
+  force_time_ += t_end - t0;
+  if (sample) timings_.wall_contacts += kSample * (t_end - t_pairs_done);
+  timings_.pair_contacts = std::max(0.0, force_time_ - timings_.wall_contacts);
 }
 
 void SolidSystem::compute_forces(double dt) {
@@ -679,7 +709,7 @@ void SolidSystem::remove(const std::vector<char>& flag) {
   const std::size_t nw = walls_.size();
   if (nw > 0) {
     std::vector<Vec3> ref2(m * nw);
-    std::vector<double> bud2(m * nw);
+    std::vector<double> bud2(m * nw), gap2(m * nw);
     std::vector<std::vector<int>> tris2(m * nw);
     std::vector<WallSlot> slots2(m * nw * kWallSlots);
     for (int i = 0; i < n; ++i) {
@@ -688,6 +718,7 @@ void SolidSystem::remove(const std::vector<char>& flag) {
         const std::size_t a = i * nw + w, b = idx[i] * nw + w;
         ref2[b] = wc_ref_[a];
         bud2[b] = wc_budget_[a];
+        gap2[b] = wc_gap_[a];
         tris2[b].swap(wc_tris_[a]);
         for (int s = 0; s < kWallSlots; ++s)
           slots2[b * kWallSlots + s] = wall_slots_[a * kWallSlots + s];
@@ -695,6 +726,7 @@ void SolidSystem::remove(const std::vector<char>& flag) {
     }
     wc_ref_.swap(ref2);
     wc_budget_.swap(bud2);
+    wc_gap_.swap(gap2);
     wc_tris_.swap(tris2);
     wall_slots_.swap(slots2);
   }

@@ -113,6 +113,7 @@ class SolidSystem {
   std::vector<PairMaterial> pair_;
   void (SolidSystem::*forces_)(double, double) = nullptr;
   long long force_calls_ = 0;
+  double force_time_ = 0.0;  // wall time of all force evaluations
 
   SolidParticles p_;
   std::vector<std::unique_ptr<MeshWall>> walls_;
@@ -142,6 +143,7 @@ class SolidSystem {
   // distance it may move before the next, and the candidate triangles.
   std::vector<Vec3> wc_ref_;
   std::vector<double> wc_budget_;
+  std::vector<double> wc_gap_;  // distance to the nearest candidate minus the radius, at refresh
   std::vector<std::vector<int>> wc_tris_;
   std::vector<WallSlot> wall_slots_;  // [(i * walls + w) * kWallSlots + k]
 
