@@ -32,12 +32,13 @@ void replace(std::string& s, const std::string& from, const std::string& to) {
 
 // The shipped case with fewer particles and a shorter end time (same file location, so the
 // mesh path resolves the same way).
-Scene small_case(int per_class, double end_time, double checkpoint_interval) {
-  std::string text = read_text(kCase);
+Scene small_case(int per_class, double end_time, double checkpoint_interval,
+                 const std::string& file = kCase) {
+  std::string text = read_text(file);
   for (int k = 0; k < 2; ++k) replace(text, "count = 500", "count = " + std::to_string(per_class));
   replace(text, "end_time = 1.0", "end_time = " + std::to_string(end_time));
   replace(text, "interval = 0.25", "interval = " + std::to_string(checkpoint_interval));
-  return load_case_from_string(text, kCase);
+  return load_case_from_string(text, file);
 }
 
 fs::path temp_dir(const std::string& name) {
@@ -62,13 +63,18 @@ void expect_identical(const SolidParticles& a, const SolidParticles& b) {
 
 }  // namespace
 
-TEST(DryDrop, RestartContinuesBitIdentically) {
+// Every shipped dry case: a restart from the interval checkpoint continues bit for bit.
+class ShippedCase : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(ShippedCase, RestartContinuesBitIdentically) {
+  const std::string file = std::string(WETSEP_SOURCE_DIR) + "/cases/" + GetParam() + ".toml";
   Logger log;
-  const fs::path dir_a = temp_dir("restart_a"), dir_b = temp_dir("restart_b");
+  const fs::path dir_a = temp_dir("restart_a_" + GetParam()),
+                 dir_b = temp_dir("restart_b_" + GetParam());
   RunOptions opt;
   opt.threads = 1;
   opt.output_directory = dir_a.string();
-  Simulation a(small_case(100, 0.2, 0.1), log);
+  Simulation a(small_case(100, 0.2, 0.1, file), log);
   ASSERT_EQ(a.run(opt), RunStatus::finished);
   // The interval checkpoint at t = 0.1 s.
   std::string ckpt;
@@ -80,7 +86,7 @@ TEST(DryDrop, RestartContinuesBitIdentically) {
   RunOptions ropt = opt;
   ropt.output_directory = dir_b.string();
   ropt.restart_from = ckpt;
-  Simulation b(small_case(100, 0.2, 0.1), log);
+  Simulation b(small_case(100, 0.2, 0.1, file), log);
   ASSERT_EQ(b.run(ropt), RunStatus::finished);
   EXPECT_EQ(a.steps(), b.steps());
   EXPECT_GT(a.solids().particles().size(), 0u);
@@ -88,6 +94,8 @@ TEST(DryDrop, RestartContinuesBitIdentically) {
   fs::remove_all(dir_a);
   fs::remove_all(dir_b);
 }
+
+INSTANTIATE_TEST_SUITE_P(Cases, ShippedCase, ::testing::Values("dry_drop", "bench_box"));
 
 TEST(DryDrop, OneAndTwoThreadsGiveTheSameResult) {
   Logger log;
