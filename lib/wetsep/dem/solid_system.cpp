@@ -281,13 +281,18 @@ void SolidSystem::sort_by_cell() {
   std::vector<Vec3> xb(n);
   for (int i = 0; i < n; ++i) xb[new_index[i]] = x_at_build_[i];
   x_at_build_.swap(xb);
+  move_particle_data(new_index, n);
+}
+
+void SolidSystem::move_particle_data(const std::vector<int>& new_index, std::size_t n_new) {
   const std::size_t nw = walls_.size();
   if (nw > 0) {
-    std::vector<Vec3> ref2(n * nw);
-    std::vector<double> bud2(n * nw), gap2(n * nw);
-    std::vector<std::vector<int>> tris2(n * nw);
-    std::vector<WallSlot> slots2(n * nw * kWallSlots);
-    for (int i = 0; i < n; ++i)
+    std::vector<Vec3> ref2(n_new * nw);
+    std::vector<double> bud2(n_new * nw), gap2(n_new * nw);
+    std::vector<std::vector<int>> tris2(n_new * nw);
+    std::vector<WallSlot> slots2(n_new * nw * kWallSlots);
+    for (std::size_t i = 0; i < new_index.size(); ++i) {
+      if (new_index[i] < 0) continue;
       for (std::size_t w = 0; w < nw; ++w) {
         const std::size_t a = i * nw + w, b = new_index[i] * nw + w;
         ref2[b] = wc_ref_[a];
@@ -297,13 +302,14 @@ void SolidSystem::sort_by_cell() {
         for (int s = 0; s < kWallSlots; ++s)
           slots2[b * kWallSlots + s] = wall_slots_[a * kWallSlots + s];
       }
+    }
     wc_ref_.swap(ref2);
     wc_budget_.swap(bud2);
     wc_gap_.swap(gap2);
     wc_tris_.swap(tris2);
     wall_slots_.swap(slots2);
   }
-  p_.compact(new_index, n);
+  p_.compact(new_index, n_new);
 }
 
 void SolidSystem::compute_mirrors() {
@@ -706,31 +712,7 @@ void SolidSystem::remove(const std::vector<char>& flag) {
     need_rebuild_ = true;
   }
   // Wall caches and slots, per particle blocks.
-  const std::size_t nw = walls_.size();
-  if (nw > 0) {
-    std::vector<Vec3> ref2(m * nw);
-    std::vector<double> bud2(m * nw), gap2(m * nw);
-    std::vector<std::vector<int>> tris2(m * nw);
-    std::vector<WallSlot> slots2(m * nw * kWallSlots);
-    for (int i = 0; i < n; ++i) {
-      if (idx[i] < 0) continue;
-      for (std::size_t w = 0; w < nw; ++w) {
-        const std::size_t a = i * nw + w, b = idx[i] * nw + w;
-        ref2[b] = wc_ref_[a];
-        bud2[b] = wc_budget_[a];
-        gap2[b] = wc_gap_[a];
-        tris2[b].swap(wc_tris_[a]);
-        for (int s = 0; s < kWallSlots; ++s)
-          slots2[b * kWallSlots + s] = wall_slots_[a * kWallSlots + s];
-      }
-    }
-    wc_ref_.swap(ref2);
-    wc_budget_.swap(bud2);
-    wc_gap_.swap(gap2);
-    wc_tris_.swap(tris2);
-    wall_slots_.swap(slots2);
-  }
-  p_.compact(idx, m);
+  move_particle_data(idx, m);
 }
 
 double SolidSystem::kinetic_energy() const {

@@ -130,6 +130,8 @@ class SolidSystem {
   std::vector<Vec3> slot_f_, slot_c_, slot_m_;  // force on owner, ft x n, rolling torque
   std::vector<unsigned char> slot_on_;          // 1 when the pair is in contact
   void compute_mirrors();
+  // Move (or drop, new_index < 0) every particle's arrays, wall caches and wall slots.
+  void move_particle_data(const std::vector<int>& new_index, std::size_t n_new);
   double skin_ = 0.0, cutoff_ = 0.0, max_d_ = 0.0;
   bool need_rebuild_ = true;
   std::vector<int> nbr_start_, nbr_j_;
