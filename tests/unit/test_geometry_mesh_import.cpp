@@ -4,6 +4,7 @@
 // errors for missing and unreadable files.
 #include <gtest/gtest.h>
 #include <unistd.h>
+#include "support/meshes.hpp"
 
 #include <cmath>
 #include <cstdint>
@@ -32,21 +33,7 @@ namespace {
 // ---------------------------------------------------------------------------------------------
 // Shapes
 
-// Closed axis-aligned box [lo, hi], 12 triangles, normals outward.
-TriMesh box_mesh(const Vec3& lo, const Vec3& hi) {
-  TriMesh m;
-  m.name = "box";
-  for (int k = 0; k < 8; ++k)
-    m.vertices.emplace_back((k & 1) ? hi.x() : lo.x(), (k & 2) ? hi.y() : lo.y(),
-                            (k & 4) ? hi.z() : lo.z());
-  const int q[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
-                       {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
-  for (const auto& f : q) {
-    m.triangles.push_back({f[0], f[1], f[2]});
-    m.triangles.push_back({f[0], f[2], f[3]});
-  }
-  return m;
-}
+using wetsep::test::box_mesh;
 
 // Closed drum (cylinder with capped ends) about the z axis, `n` segments: 2n + 2 vertices,
 // 4n triangles, normals outward.
