@@ -149,9 +149,9 @@ int bench(const BenchArgs& args, const Common& common) {
         const DemTimings& t = sim.solids().timings();
         std::printf(
             "# phases (wall s): neighbour %.2f (%lld builds), pair contacts %.2f, "
-            "wall contacts %.2f (%lld cache refreshes), integration %.2f\n",
+            "wall contacts %.2f (%lld cache refreshes, %.2f s), integration %.2f\n",
             t.neighbor, t.neighbor_builds, t.pair_contacts, t.wall_contacts, t.wall_cache_refreshes,
-            t.integrate);
+            t.wall_cache_time, t.integrate);
       }
     }
     if (base_wall == 0.0) base_wall = best_wall;

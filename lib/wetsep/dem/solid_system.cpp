@@ -145,7 +145,8 @@ void SolidSystem::add_wall(std::unique_ptr<MeshWall> wall) {
   wc_budget_.assign(p_.size() * walls_.size(), -1.0);
   wc_gap_.assign(p_.size() * walls_.size(), -1.0);
   wc_tris_.assign(p_.size() * walls_.size(), {});
-  wall_slots_.assign(p_.size() * walls_.size() * kWallSlots, WallSlot{});
+  wall_slots_.assign(p_.size() * walls_.size() * kWallSlots,
+                     WallSlot{Vec3::Zero(), Vec3::Zero(), 0});
 }
 
 void SolidSystem::set_max_diameter(double d) {
@@ -163,7 +164,7 @@ void SolidSystem::sync_sizes() {
   wc_budget_.resize(n * nw, -1.0);
   wc_gap_.resize(n * nw, -1.0);
   wc_tris_.resize(n * nw);
-  wall_slots_.resize(n * nw * kWallSlots, WallSlot{});
+  wall_slots_.resize(n * nw * kWallSlots, WallSlot{Vec3::Zero(), Vec3::Zero(), 0});
   need_rebuild_ = true;
 }
 
@@ -459,9 +460,13 @@ void SolidSystem::wall_contacts(int i, double dt, Vec3& f, Vec3& torque, int& co
     const Vec3 q = wall.to_reference(p_.x[i]);
     const double budget = wc_budget_[k];
     if (budget < 0.0 || (q - wc_ref_[k]).squaredNorm() >= budget * budget) {
+      const double tr = now();
       refresh_wall_cache(i, static_cast<int>(w));
+      const double dtr = now() - tr;
 #pragma omp atomic
       ++timings_.wall_cache_refreshes;
+#pragma omp atomic
+      timings_.wall_cache_time += dtr;
     }
     WallSlot* slots = &wall_slots_[k * kWallSlots];
     const auto& cand = wc_tris_[k];

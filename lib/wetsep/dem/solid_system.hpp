@@ -26,6 +26,7 @@ const std::vector<ContactModelInfo>& contact_model_registry();
 struct DemTimings {
   double neighbor = 0.0, pair_contacts = 0.0, wall_contacts = 0.0, integrate = 0.0;
   long long neighbor_builds = 0, wall_cache_refreshes = 0;
+  double wall_cache_time = 0.0;  // part of wall_contacts spent in broad-phase refreshes
 };
 
 class SolidSystem {
@@ -76,10 +77,10 @@ class SolidSystem {
     std::uint64_t id_i, id_j;
     Vec3 xi;
   };
-  struct WallSlot {
-    Vec3 normal_ref = Vec3::Zero();  // contact normal in the wall's frame
-    Vec3 xi = Vec3::Zero();
-    int used = 0;
+  struct WallSlot {   // value-initialise (WallSlot{}) for an empty slot
+    Vec3 normal_ref;  // contact normal in the wall's frame
+    Vec3 xi;
+    int used;
   };
   std::vector<PairHistory> pair_history() const;
   void set_pair_history(const std::vector<PairHistory>& h);

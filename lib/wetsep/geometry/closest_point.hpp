@@ -10,8 +10,10 @@ namespace wetsep {
 // opposite vertex: edge 0 = bc, edge 1 = ca, edge 2 = ab; vertices 0 = a, 1 = b, 2 = c.
 struct ClosestFeature {
   enum class Kind { face, edge, vertex };
-  Kind kind = Kind::face;
-  int index = 0;  // edge or vertex number as above
+  // No default member values: closest_point_on_triangle() always sets both, and hot loops keep
+  // arrays of these uninitialised.
+  Kind kind;
+  int index;  // edge or vertex number as above
 };
 
 inline Vec3 closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c,

@@ -133,7 +133,8 @@ std::string run_json(const RunReport& r) {
     << ", \"integration\": " << num(t.dem.integrate) << ", \"insertion\": " << num(t.insertion)
     << ", \"removal\": " << num(t.removal) << ", \"output\": " << num(t.output)
     << ", \"neighbor_builds\": " << t.dem.neighbor_builds
-    << ", \"wall_cache_refreshes\": " << t.dem.wall_cache_refreshes << "},\n";
+    << ", \"wall_cache_refreshes\": " << t.dem.wall_cache_refreshes
+    << ", \"wall_cache_time\": " << num(t.dem.wall_cache_time) << "},\n";
   o << "  \"warnings\": [";
   for (std::size_t i = 0; i < r.warnings.size(); ++i) o << (i ? ", " : "") << q(r.warnings[i]);
   o << "]\n}\n";
