@@ -1,0 +1,70 @@
+// SPH smoothing kernels (3-D), as pure functions of the distance, and their registry.
+// Every kernel has compact support 2h, integrates to one and has an antisymmetric gradient
+// (tests/unit/test_sph_kernels.cpp). The gradient is returned as F(r) = (1/r) dW/dr, so that
+// grad W(r_vec) = r_vec F(|r_vec|) needs no division by r in the pair loop.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "wetsep/core/types.hpp"
+
+namespace wetsep::sph {
+
+// Wendland (1995) C2, in the normalisation of Dehnen & Aly (2012) for support 2h:
+//   W(q) = 21/(16 pi h^3) (1 - q/2)^4 (2q + 1),  q = r/h in [0, 2].
+// The default kernel: no pairing instability, smooth second derivative.
+struct WendlandC2 {
+  static double w(double r, double h) {
+    const double q = r / h;
+    if (q >= 2.0) return 0.0;
+    const double a = 1.0 - 0.5 * q;
+    const double a2 = a * a;
+    return 21.0 / (16.0 * kPi * h * h * h) * a2 * a2 * (2.0 * q + 1.0);
+  }
+  // (1/r) dW/dr = 21/(16 pi h^3) * (-5/h^2) (1 - q/2)^3, regular at r = 0.
+  static double f(double r, double h) {
+    const double q = r / h;
+    if (q >= 2.0) return 0.0;
+    const double a = 1.0 - 0.5 * q;
+    return -105.0 / (16.0 * kPi * h * h * h * h * h) * a * a * a;
+  }
+};
+
+// Cubic B-spline (Monaghan & Lattanzio 1985), support 2h:
+//   W = 1/(pi h^3) * { 1 - 3/2 q^2 + 3/4 q^3 (q < 1);  1/4 (2 - q)^3 (1 <= q < 2) }.
+struct CubicSpline {
+  static double w(double r, double h) {
+    const double q = r / h;
+    const double s = 1.0 / (kPi * h * h * h);
+    if (q < 1.0) return s * (1.0 - 1.5 * q * q + 0.75 * q * q * q);
+    if (q < 2.0) {
+      const double b = 2.0 - q;
+      return s * 0.25 * b * b * b;
+    }
+    return 0.0;
+  }
+  static double f(double r, double h) {
+    const double q = r / h;
+    const double s = 1.0 / (kPi * h * h * h * h * h);  // (1/r) d/dr = (1/(q h^2)) d/dq
+    if (q < 1.0) return s * (-3.0 + 2.25 * q);
+    if (q < 2.0) {
+      const double b = 2.0 - q;
+      return q > 0.0 ? s * (-0.75 * b * b / q) : 0.0;
+    }
+    return 0.0;
+  }
+};
+
+// The registry: one line per kernel.
+struct KernelInfo {
+  const char* name;
+  const char* description;
+  double (*w)(double r, double h);
+  double (*f)(double r, double h);
+  double support;  // in units of h
+};
+const std::vector<KernelInfo>& kernel_registry();
+const KernelInfo& kernel(const std::string& name);  // throws wetsep::Error listing the names
+
+}  // namespace wetsep::sph
