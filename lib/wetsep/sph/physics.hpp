@@ -1,0 +1,55 @@
+// Weakly compressible SPH pieces as pure functions (the paper's eq. 1-2): the Tait equation of
+// state, the sound speed from the largest expected velocity, and the pair terms of the
+// continuity equation (for the superficial density rho_bar = eps rho) and of the Morris et al.
+// (1997) viscous force. The fluid system's pair loop sums these; each is tested on its own.
+#pragma once
+
+#include <cmath>
+
+#include "wetsep/core/types.hpp"
+
+namespace wetsep::sph {
+
+// Tait (Batchelor 1967) equation of state, p = B ((rho/rho0)^gamma - 1), B = c0^2 rho0 / gamma.
+// The density it sees is the true density rho_bar / eps (the coupling supplies eps; eps = 1 for
+// a pure fluid).
+struct Tait {
+  double rho0 = 1000.0;  // kg/m^3, reference density
+  double c0 = 10.0;      // m/s, reference speed of sound
+  double gamma = 7.0;
+
+  double b() const { return c0 * c0 * rho0 / gamma; }
+  double pressure(double rho) const { return b() * (std::pow(rho / rho0, gamma) - 1.0); }
+  // Inverse, for hydrostatic initial states: rho(p) = rho0 (1 + p / B)^(1/gamma).
+  double density(double p) const { return rho0 * std::pow(1.0 + p / b(), 1.0 / gamma); }
+  // Local speed of sound c = sqrt(dp/drho).
+  double sound_speed(double rho) const { return c0 * std::pow(rho / rho0, 0.5 * (gamma - 1.0)); }
+};
+
+// Reference sound speed: `factor` (default 10, for density variations of ~1 %) times the largest
+// expected velocity; by default the free-fall velocity sqrt(2 g H) of the fluid height H.
+inline double sound_speed_for(double max_velocity, double factor = 10.0) {
+  return factor * max_velocity;
+}
+inline double free_fall_velocity(double g, double height) {
+  return std::sqrt(2.0 * g * height);
+}
+
+// Continuity (eq. 2, left): d rho_bar_a / dt += m_b u_ab . grad_a W_ab.
+inline double continuity_term(double m_b, const Vec3& u_ab, const Vec3& grad_w) {
+  return m_b * u_ab.dot(grad_w);
+}
+
+// Morris, Fox & Zhu (1997) laminar viscosity, as written in the paper's eq. 2:
+//   du_a/dt += m_b nu (rho_a + rho_b) / (rho_a rho_b) (r_ab . grad_a W_ab) / (r_ab^2 + delta^2)
+//   u_ab
+// with delta^2 = 0.01 h^2 keeping the term finite for close pairs, nu the kinematic viscosity
+// and rho the superficial densities.
+inline Vec3 morris_viscous_term(double m_b, double nu, double rho_a, double rho_b, const Vec3& r_ab,
+                                const Vec3& grad_w, const Vec3& u_ab, double h) {
+  const double s = m_b * nu * (rho_a + rho_b) / (rho_a * rho_b) * r_ab.dot(grad_w) /
+                   (r_ab.squaredNorm() + 0.01 * h * h);
+  return s * u_ab;
+}
+
+}  // namespace wetsep::sph
