@@ -219,3 +219,34 @@ TEST(ChungOoi, Test4ObliqueImpactTangentialRestitutionAndSpin) {
       "e_t max abs err %.3e, omega max rel err %.3e\n",
       theta_slide, worst_analytic, worst_digitised_et, worst_digitised_w);
 }
+
+TEST(ChungOoi, LinearSpringDashpotReproducesRestitutionAndContactTime) {
+  // The alternative normal law: a linear spring k with damping calibrated to e. Analytic
+  // elastic contact time pi sqrt(m*/k) (sphere on a rigid plane: m* = m).
+  const double R = 0.0025, rho = 4000.0, v = 1.0, k = 1e5;
+  const double m = rho * 4.0 / 3.0 * kPi * R * R * R;
+  const double tc = kPi * std::sqrt(m / k);
+  double worst = 0.0;
+  for (double e : {0.2, 0.5, 0.8, 1.0}) {
+    DemSetup s;
+    s.model.normal = "linear";
+    s.model.tangential = "none";
+    s.model.linear_stiffness = k;
+    s.materials = {material("s", 1e9, 0.3, e), material("wall", kRigid, 0.3, e)};
+    s.domain = {Vec3(-1, -1, -1), Vec3(1, 1, 1)};
+    auto sys = make_system(s);
+    add_wall(*sys, plate(0.5, 0.0, 2), 1);
+    sys->set_max_diameter(2 * R);
+    sys->particles().add(0, 0, 0, R, rho, Vec3(0, 0, R * (1 + 1e-9)), Vec3(0, 0, -v));
+    sys->sync_sizes();
+    const Impact im = run_impact(*sys, tc / 2000.0, [&] { return R - sys->particles().x[0].z(); });
+    const double out = im.v_out.z() / v;
+    worst = std::max(worst, std::abs(out - e) / e);
+    EXPECT_NEAR(out, e, 0.01 * e) << "e = " << e;
+    if (e == 1.0) {
+      EXPECT_NEAR(im.contact_time, tc, 0.01 * tc);
+      EXPECT_NEAR(im.max_overlap, v * std::sqrt(m / k), 0.01 * v * std::sqrt(m / k));
+    }
+  }
+  std::printf("[linear law] restitution e = 0.2..1.0: max relative error %.3e\n", worst);
+}
