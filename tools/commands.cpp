@@ -86,7 +86,8 @@ int run_case(const RunArgs& args, const Common& common, const std::atomic<bool>*
 }
 
 int validate_case(const std::string& file, const Common& common) {
-  Logger log = make_logger(common.quiet);
+  (void)common;
+  Logger log = make_logger(true);  // warnings only; the summary below says the rest
   Scene scene = load_case(file);
   // Building the simulation checks what the reader cannot: meshes load, particles fit, the
   // time step is stable. Nothing is written.
