@@ -555,36 +555,50 @@ void SolidSystem::forces_impl(double dt, double kick) {
       const double ri = rad[i];
       // The owner (lower index) evaluates the pair: entries with j > i, a suffix of the sorted
       // list.
-      for (int k = own_start[i]; k < start[i + 1]; ++k) {
-        const int j = nj[k];
-        const Vec3 d = xi - x[j];
-        const double rs = ri + rad[j];
-        const double dist2 = d.squaredNorm();
-        if (dist2 >= rs * rs) {
-          if (on[k]) {  // the contact has just opened: its history ends
-            hist[k].setZero();
-            on[k] = 0;
-          }
-          continue;
+      // In chunks of owned entries: first the contact test of each, without branches (a pair
+      // is in or out of contact unpredictably), then the contacts only, so that their
+      // evaluations follow one another and overlap in the processor.
+      constexpr int kChunk = 32;
+      for (int k0 = own_start[i]; k0 < start[i + 1]; k0 += kChunk) {
+        const int k_end = std::min(start[i + 1], k0 + kChunk);
+        int touching[kChunk];
+        double touching_d2[kChunk];
+        int nt = 0;
+        for (int k = k0; k < k_end; ++k) {
+          const int j = nj[k];
+          const double rs = ri + rad[j];
+          const double dist2 = (xi - x[j]).squaredNorm();
+          const bool c = dist2 < rs * rs;
+          touching[nt] = k;
+          touching_d2[nt] = dist2;  // the evaluation uses this very value (no second rounding)
+          nt += c;
+          if (!c) hist[k].setZero();  // an open pair has no history
+          on[k] = c;
         }
-        const double inv = 1.0 / std::sqrt(dist2);
-        const double dist = dist2 * inv;
-        ContactGeometry g;
-        g.n = d * inv;
-        g.overlap = rs - dist;
-        g.v_rel = (v[i] - v[j]) - (ri * om[i] + rad[j] * om[j]).cross(g.n);
-        g.omega_rel = om[i] - om[j];
-        const double ms = mass[i] + mass[j];
-        const double inv_sums = 1.0 / (rs * ms);  // R* and m* from one division
-        g.r_eff = ri * rad[j] * ms * inv_sums;
-        g.m_eff = mass[i] * mass[j] * rs * inv_sums;
-        const ContactResult res = evaluate_contact<N, T, R>(pair(mat[i], mat[j]), g, hist[k], dt);
-        // Torques: i's contact point is at -r_i n, j's at +r_j n; both feel r (ft x n).
-        // Rolling torques are opposite.
-        sf[k] = res.force;
-        sc[k] = (res.force - res.fn * g.n).cross(g.n);
-        if constexpr (R::active) sm[k] = res.rolling_torque;
-        on[k] = 1;
+        for (int a = 0; a < nt; ++a) {
+          const int k = touching[a];
+          const int j = nj[k];
+          const Vec3 d = xi - x[j];
+          const double rs = ri + rad[j];
+          const double dist2 = touching_d2[a];
+          const double inv = 1.0 / std::sqrt(dist2);
+          const double dist = dist2 * inv;
+          ContactGeometry g;
+          g.n = d * inv;
+          g.overlap = rs - dist;
+          g.v_rel = (v[i] - v[j]) - (ri * om[i] + rad[j] * om[j]).cross(g.n);
+          g.omega_rel = om[i] - om[j];
+          const double ms = mass[i] + mass[j];
+          const double inv_sums = 1.0 / (rs * ms);  // R* and m* from one division
+          g.r_eff = ri * rad[j] * ms * inv_sums;
+          g.m_eff = mass[i] * mass[j] * rs * inv_sums;
+          const ContactResult res = evaluate_contact<N, T, R>(pair(mat[i], mat[j]), g, hist[k], dt);
+          // Torques: i's contact point is at -r_i n, j's at +r_j n; both feel r (ft x n).
+          // Rolling torques are opposite.
+          sf[k] = res.force;
+          sc[k] = (res.force - res.fn * g.n).cross(g.n);
+          if constexpr (R::active) sm[k] = res.rolling_torque;
+        }
       }
     }
     // The sum of each particle's pair entries, then its wall contacts, then the second half
