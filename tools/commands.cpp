@@ -99,7 +99,8 @@ int validate_case(const std::string& file, const Common& common) {
   for (const auto& c : sim.scene().classes)
     std::cout << "  class " << c.name << ": " << c.count << " particles, density " << c.density
               << " kg/m^3, material " << c.material << "\n";
-  for (const auto& w : sim.solids().walls()) {
+  if (sim.has_fluid()) std::cout << "  fluid: " << sim.fluid_summary() << "\n";
+  for (const auto& w : sim.walls()) {
     const Box b = w->world_bounds();
     std::cout << "  wall " << w->name() << ": " << w->reference_mesh().triangles.size()
               << " triangles, box [" << b.min.transpose() << "] .. [" << b.max.transpose()

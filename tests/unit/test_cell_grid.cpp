@@ -250,3 +250,42 @@ TEST(CellGrid, PointsFarOutsideAreClampedIntoTheBorderCells) {
   grid.for_each_near(Vec3(2e12, 0.5, 0.5), [&](int j) { found += j == 0; });
   EXPECT_EQ(found, 1);
 }
+
+// Periodic axes: the pairs within r under the minimum-image convention, against brute force, for
+// periods of 2, 2.5 and 5 interaction radii (one, two and five cells along the axis), and
+// wrap() maps a point back into the period.
+TEST(CellGrid, PeriodicAxesFindEveryMinimumImagePair) {
+  std::mt19937 rng(7);
+  for (double period : {2.0, 2.5, 5.0}) {
+    const double r = 1.0;
+    const Box domain{Vec3(0, 0, 0), Vec3(period, 6.0, 3.0)};
+    CellGrid grid;
+    grid.setup(domain, r, {true, false, true});
+    std::uniform_real_distribution<double> ux(0.0, period), uy(0.0, 6.0), uz(0.0, 3.0);
+    std::vector<Vec3> pts;
+    for (int i = 0; i < 400; ++i) pts.emplace_back(ux(rng), uy(rng), uz(rng));
+    grid.build(pts);
+    Pairs brute, found;
+    for (int i = 0; i < 400; ++i)
+      for (int j = i + 1; j < 400; ++j)
+        if (grid.periodic_delta(pts[i] - pts[j]).norm() < r) brute.insert({i, j});
+    for (int i = 0; i < 400; ++i) {
+      std::vector<int> seen;
+      grid.for_each_near(pts[i], [&](int j) {
+        seen.push_back(j);
+        if (j > i && grid.periodic_delta(pts[i] - pts[j]).norm() < r) found.insert({i, j});
+      });
+      std::sort(seen.begin(), seen.end());
+      EXPECT_EQ(std::adjacent_find(seen.begin(), seen.end()), seen.end()) << "a point twice";
+    }
+    EXPECT_EQ(found, brute) << "period " << period;
+    EXPECT_GT(brute.size(), 100u);
+    const Vec3 w = grid.wrap(Vec3(period + 0.25, 1.0, -0.5));
+    EXPECT_NEAR(w.x(), 0.25, 1e-12);
+    EXPECT_NEAR(w.z(), 2.5, 1e-12);
+    EXPECT_EQ(w.y(), 1.0);
+  }
+  CellGrid g;
+  EXPECT_THROW(g.setup(Box{Vec3::Zero(), Vec3(1.5, 5, 5)}, 1.0, {true, false, false}),
+               wetsep::Error);
+}

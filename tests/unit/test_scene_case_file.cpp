@@ -276,8 +276,8 @@ TEST_F(CaseFile, UnknownKeySuggestsNearest) {
   expect_error(insert_after(kBase, 5, "\"domain.min\" = [0, 0, 0]"), 6, 1, "run.domain.min",
                "unknown key 'domain.min' in [run]");
   // Nothing close: the valid keys are listed.
-  expect_error(insert_after(kBase, 2, "[fluid]\ndensity = 1000.0"), 3, 2, "fluid",
-               "unknown key 'fluid' at the top level; valid keys are: case, run,");
+  expect_error(insert_after(kBase, 2, "[turbulence]\nmodel = \"les\""), 3, 2, "turbulence",
+               "unknown key 'turbulence' at the top level; valid keys are: case, run,");
 }
 
 TEST_F(CaseFile, WrongTypeNamesExpectedAndFound) {

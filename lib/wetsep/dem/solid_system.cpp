@@ -139,7 +139,7 @@ SolidSystem::SolidSystem(const ContactModel& model, const std::vector<Material>&
 
 SolidSystem::~SolidSystem() = default;
 
-void SolidSystem::add_wall(std::unique_ptr<MeshWall> wall) {
+void SolidSystem::add_wall(std::shared_ptr<MeshWall> wall) {
   walls_.push_back(std::move(wall));
   wc_ref_.assign(p_.size() * walls_.size(), Vec3::Zero());
   wc_budget_.assign(p_.size() * walls_.size(), -1.0);

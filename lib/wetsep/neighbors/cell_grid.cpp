@@ -7,8 +7,9 @@
 
 namespace wetsep {
 
-void CellGrid::setup(const Box& domain, double cell_size) {
+void CellGrid::setup(const Box& domain, double cell_size, std::array<bool, 3> periodic) {
   if (!(cell_size > 0.0)) throw Error("cell grid: cell size must be positive");
+  periodic_ = periodic;
   const Vec3 extent = domain.size();
   origin_ = domain.min;
   // Cells no smaller than cell_size; when the domain is huge compared with the particles, larger
@@ -26,16 +27,35 @@ void CellGrid::setup(const Box& domain, double cell_size) {
   const double cells = double(dims_[0]) * dims_[1] * dims_[2];
   // Cubic cells at least cell_size wide, stretched so the grid covers the domain (it may reach
   // past domain.max in the other directions).
-  cell_ = size;
-  for (int d = 0; d < 3; ++d) cell_ = std::max(cell_, extent[d] / dims_[d]);
-  inv_cell_ = 1.0 / cell_;
+  double cubic = size;
+  for (int d = 0; d < 3; ++d)
+    if (!periodic_[d]) cubic = std::max(cubic, extent[d] / dims_[d]);
+  cell_ = 1e300;
+  for (int d = 0; d < 3; ++d) {
+    double width = cubic;
+    period_[d] = inv_period_[d] = 0.0;
+    if (periodic_[d]) {
+      // The period is tiled exactly; at least two interaction radii, so that a pair is within
+      // reach through one image only.
+      if (extent[d] < 2.0 * cell_size * (1.0 - 1e-9))
+        throw Error("the periodic extent " + std::to_string(extent[d]) + " m along " +
+                    std::string(1, "xyz"[d]) + " must be at least twice the interaction radius (" +
+                    std::to_string(2 * cell_size) + " m)");
+      width = extent[d] / dims_[d];
+      period_[d] = extent[d];
+      inv_period_[d] = 1.0 / extent[d];
+    }
+    inv_width_[d] = 1.0 / width;
+    cell_ = std::min(cell_, width);
+  }
   start_.assign(static_cast<std::size_t>(cells) + 1, 0);
 }
 
 std::array<int, 3> CellGrid::coords_of(const Vec3& p) const {
   std::array<int, 3> c;
   for (int d = 0; d < 3; ++d) {
-    const double f = (p[d] - origin_[d]) * inv_cell_;
+    double f = (p[d] - origin_[d]) * inv_width_[d];
+    if (periodic_[d] && (f < 0.0 || f >= dims_[d])) f -= dims_[d] * std::floor(f / dims_[d]);
     // Clamp in floating point before the cast (far-away or NaN points land in border cells).
     c[d] = !(f > 0.0) ? 0 : (f >= dims_[d] - 1 ? dims_[d] - 1 : static_cast<int>(f));
   }

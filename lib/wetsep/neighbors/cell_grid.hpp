@@ -1,9 +1,15 @@
 // One uniform cell grid (cell-linked list built by counting sort), used by every pair loop:
-// solid-solid now, fluid-fluid and fluid-solid later. Cells are at least the interaction radius,
-// so all partners of a point lie in its own and the 26 surrounding cells.
+// solid-solid, fluid-fluid, fluid-wall and fluid-solid. Cells are at least the interaction radius,
+// so all partners of a point lie in its own and the 26 surrounding cells. Any axis may be
+// periodic: its cells then tile the domain exactly (at least 3 of them, so a neighbourhood never
+// holds one cell twice) and the search wraps around; pair loops take the minimum image of the
+// separation with periodic_delta(). A period must be at least twice the interaction radius, so
+// that no pair is within reach through two images.
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <vector>
 
 #include "wetsep/core/types.hpp"
@@ -14,7 +20,10 @@ class CellGrid {
  public:
   // Lay out cells of size >= `cell_size` over `domain` (points outside are clamped to the border
   // cells, so no point is ever lost by the search).
-  void setup(const Box& domain, double cell_size);
+  // Along a periodic axis the period is the domain's extent; it must be at least 2 cell_size
+  // (wetsep::Error otherwise).
+  void setup(const Box& domain, double cell_size,
+             std::array<bool, 3> periodic = {false, false, false});
 
   // Counting sort of the points into cells. After build(), cell_begin(c) .. cell_end(c) index
   // sorted(), which holds point indices in cell order (ascending index within a cell).
@@ -27,23 +36,68 @@ class CellGrid {
   int cell_begin(int c) const { return start_[c]; }
   int cell_end(int c) const { return start_[c + 1]; }
   const std::vector<int>& sorted() const { return sorted_; }
-  double cell_size() const { return cell_; }
+  double cell_size() const { return cell_; }  // the smallest cell width (>= the requested size)
+  const std::array<bool, 3>& periodic() const { return periodic_; }
+  bool any_periodic() const { return periodic_[0] || periodic_[1] || periodic_[2]; }
+  const Vec3& period() const { return period_; }
+
+  // Minimum image of a separation along the periodic axes.
+  Vec3 periodic_delta(Vec3 d) const {
+    for (int a = 0; a < 3; ++a)
+      if (periodic_[a]) d[a] -= period_[a] * std::nearbyint(d[a] * inv_period_[a]);
+    return d;
+  }
+  // Map a position back into the domain along the periodic axes.
+  Vec3 wrap(Vec3 p) const {
+    for (int a = 0; a < 3; ++a)
+      if (periodic_[a]) {
+        const double f = std::floor((p[a] - origin_[a]) * inv_period_[a]);
+        if (f != 0.0) p[a] -= f * period_[a];
+      }
+    return p;
+  }
 
   // Call f(j) for every point j in the 27 cells around point position p.
   template <class F>
   void for_each_near(const Vec3& p, F&& f) const {
-    const auto c = coords_of(p);
-    for (int k = std::max(c[2] - 1, 0); k <= std::min(c[2] + 1, dims_[2] - 1); ++k)
-      for (int j = std::max(c[1] - 1, 0); j <= std::min(c[1] + 1, dims_[1] - 1); ++j)
-        for (int i = std::max(c[0] - 1, 0); i <= std::min(c[0] + 1, dims_[0] - 1); ++i) {
-          const int cell = index(i, j, k);
-          for (int s = start_[cell]; s < start_[cell + 1]; ++s) f(sorted_[s]);
+    for_each_cell_near(coords_of(p), [&](int begin, int end) {
+      for (int s = begin; s < end; ++s) f(sorted_[s]);
+    });
+  }
+
+  // Call f(begin, end) with the range in sorted() of each of the (up to) 27 cells around the
+  // cell with coordinates c, wrapping along periodic axes.
+  template <class F>
+  void for_each_cell_near(const std::array<int, 3>& c, F&& f) const {
+    int lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+      if (periodic_[a] && dims_[a] >= 3) {
+        lo[a] = c[a] - 1, hi[a] = c[a] + 1;
+      } else if (periodic_[a]) {
+        lo[a] = 0, hi[a] = dims_[a] - 1;  // one or two cells: each once
+      } else {
+        lo[a] = std::max(c[a] - 1, 0), hi[a] = std::min(c[a] + 1, dims_[a] - 1);
+      }
+    }
+    for (int k = lo[2]; k <= hi[2]; ++k) {
+      const int kk = k < 0 ? k + dims_[2] : (k >= dims_[2] ? k - dims_[2] : k);
+      for (int j = lo[1]; j <= hi[1]; ++j) {
+        const int jj = j < 0 ? j + dims_[1] : (j >= dims_[1] ? j - dims_[1] : j);
+        for (int i = lo[0]; i <= hi[0]; ++i) {
+          const int ii = i < 0 ? i + dims_[0] : (i >= dims_[0] ? i - dims_[0] : i);
+          const int cell = index(ii, jj, kk);
+          f(start_[cell], start_[cell + 1]);
         }
+      }
+    }
   }
 
  private:
   Vec3 origin_ = Vec3::Zero();
-  double cell_ = 1.0, inv_cell_ = 1.0;
+  double cell_ = 1.0;
+  Vec3 inv_width_ = Vec3::Ones();  // 1 / cell width per axis
+  std::array<bool, 3> periodic_{false, false, false};
+  Vec3 period_ = Vec3::Zero(), inv_period_ = Vec3::Zero();
   std::array<int, 3> dims_{1, 1, 1};
   std::vector<int> start_;   // size cells + 1
   std::vector<int> sorted_;  // point indices in cell order

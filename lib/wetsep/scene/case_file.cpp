@@ -406,6 +406,7 @@ class Reader {
     read_classes(s);
     read_walls(s);
     read_removal(s);
+    read_fluid(s);
     read_output(s);
     read_checkpoint(s);
     return s;
@@ -442,6 +443,11 @@ class Reader {
     run.seed = static_cast<std::uint64_t>(r.i("seed"));
     run.threads = r.i32("threads");
     if (const Tbl d = r.sub("domain"); d.present()) run.domain = read_box(d);
+    const std::string per = r.s("periodic");
+    for (int a = 0; a < 3; ++a) run.periodic[a] = per.find("xyz"[a]) != std::string::npos;
+    run.periodic_where = r.where("periodic");
+    if (per != "none" && !run.domain)
+      r.fail("periodic", "periodic axes need [run.domain]: its extent is the period");
   }
 
   void read_contact(Scene& s) const {
@@ -677,8 +683,12 @@ class Reader {
         w.rotate_angle = r.f("angle") * kPi / 180.0;
       }
       w.translate = t.v3("translate");
-      w.material = t.s("material");
-      check_material(t, "material", w.material);
+      if (!s.classes.empty())
+        t.require("material", "walls need a material when the case has solid particles");
+      if (t.has("material")) {
+        w.material = t.s("material");
+        check_material(t, "material", w.material);
+      }
       w.output = t.b("output");
       w.motion = read_motion(t.sub("motion"));
       w.where = t.where();
@@ -695,6 +705,64 @@ class Reader {
       z.where = t.where();
       s.removal_zones.push_back(std::move(z));
     }
+  }
+
+  void read_fluid(Scene& s) const {
+    const Tbl t = root_.sub("fluid");
+    if (!t.present()) return;
+    FluidSettings f;
+    f.density = t.f("density");
+    f.viscosity = t.f("viscosity");
+    f.spacing = t.f("spacing");
+    f.smoothing_ratio = t.f("smoothing_ratio");
+    f.kernel = t.s("kernel");
+    f.gamma = t.f("gamma");
+    f.sound_speed = t.opt_f("sound_speed");
+    f.max_velocity = t.opt_f("max_velocity");
+    if (f.sound_speed) {
+      t.reject("max_velocity", "is not used when sound_speed is given; give one of them");
+      t.reject("sound_speed_factor", "is not used when sound_speed is given");
+    }
+    f.sound_speed_factor = t.f("sound_speed_factor");
+    f.time_step = t.opt_f("time_step");
+    if (f.time_step) {
+      f.time_step_where = t.where("time_step");
+      t.reject("time_step_factor", "is not used when time_step is given");
+    }
+    f.time_step_factor = t.f("time_step_factor");
+    f.density_diffusion = t.s("density_diffusion");
+    if (f.density_diffusion == "none")
+      t.reject("diffusion_delta", "is only used when density_diffusion is not \"none\"");
+    f.diffusion_delta = t.f("diffusion_delta");
+    f.artificial_viscosity = t.f("artificial_viscosity");
+    f.boundary = t.s("boundary");
+    f.boundary_layers = t.i32("boundary_layers");
+    f.output_boundary = t.b("output_boundary");
+    std::vector<std::string> wall_names;
+    for (const Wall& w : s.walls) wall_names.push_back(w.name);
+    for (const Tbl& e : t.entries("fill")) {
+      FluidFillRegion r;
+      const Tbl b = e.sub("box");
+      if (b.present() == e.has("wall"))
+        e.fail_table("give either 'box' or 'wall' " + e.in() + " (exactly one)");
+      if (b.present()) {
+        r.kind = FluidFillRegion::Kind::box;
+        r.box = read_box(b);
+      } else {
+        r.kind = FluidFillRegion::Kind::wall;
+        r.wall = e.s("wall");
+        if (std::find(wall_names.begin(), wall_names.end(), r.wall) == wall_names.end())
+          e.fail("wall",
+                 "no wall named '" + r.wall + "'" +
+                     (wall_names.empty() ? std::string("; no [[walls]] are defined")
+                                         : suggestion(r.wall, wall_names, "defined walls are")));
+      }
+      r.level = e.opt_f("level");
+      r.where = e.where();
+      f.fills.push_back(std::move(r));
+    }
+    f.where = t.where();
+    s.fluid = std::move(f);
   }
 
   void read_output(Scene& s) const {

@@ -2,6 +2,7 @@
 // Every field here has a key in the case-file schema (schema.cpp) with its documentation.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -109,6 +110,39 @@ struct ContactModel {
   bool clip_attractive = true;  // total normal force >= 0; damping calibrated for it
 };
 
+// Water as weakly compressible SPH ([fluid] and [[fluid.fill]] in the case file).
+struct FluidFillRegion {
+  enum class Kind { box, wall };
+  Kind kind = Kind::box;
+  Box box;                      // Kind::box
+  std::string wall;             // Kind::wall: fill the fluid side of this wall mesh
+  std::optional<double> level;  // water level (z); default: the top of the box / the wall
+  SourceRef where;
+};
+
+struct FluidSettings {
+  double density = 1000.0;       // kg/m^3, reference density rho0
+  double viscosity = 1e-3;       // Pa s, dynamic
+  double spacing = 0.0;          // m, lattice spacing dx
+  double smoothing_ratio = 1.7;  // h / dx
+  std::string kernel = "wendland_c2";
+  double gamma = 7.0;                  // Tait exponent
+  std::optional<double> sound_speed;   // m/s; default: factor x max_velocity
+  std::optional<double> max_velocity;  // m/s; default: free fall over the fluid height
+  double sound_speed_factor = 10.0;
+  std::optional<double> time_step;  // s; default: adaptive
+  SourceRef time_step_where;
+  double time_step_factor = 1.0;           // multiplies the adaptive step
+  std::string density_diffusion = "none";  // none | molteni_colagrossi | fourtakas
+  double diffusion_delta = 0.1;
+  double artificial_viscosity = 0.0;  // Monaghan alpha; 0 = off
+  std::string boundary = "adami";
+  int boundary_layers = 0;  // 0 = enough for the kernel support
+  bool output_boundary = false;
+  std::vector<FluidFillRegion> fills;
+  SourceRef where;
+};
+
 struct RunSettings {
   double end_time = 1.0;            // s
   std::optional<double> time_step;  // s; default: rayleigh_fraction * Rayleigh time
@@ -118,6 +152,8 @@ struct RunSettings {
   std::uint64_t seed = 1;
   int threads = 0;            // 0 = OpenMP default
   std::optional<Box> domain;  // particles leaving it are removed; default: walls' box + margin
+  std::array<bool, 3> periodic{false, false, false};  // periodic axes (need `domain`)
+  SourceRef periodic_where;
 };
 
 struct OutputSettings {
@@ -142,6 +178,7 @@ struct Scene {
   std::vector<Material> materials;
   std::vector<PairOverride> pairs;
   std::vector<ParticleClass> classes;
+  std::optional<FluidSettings> fluid;
   std::vector<Wall> walls;
   std::vector<RemovalZone> removal_zones;
   OutputSettings output;

@@ -80,6 +80,7 @@ std::vector<Key> build_schema() {
   b.key("materials", A, "Materials, referred to by name from classes, walls and pairs.");
   b.key("pairs", A, "Per-pair overrides of the mixed contact parameters.");
   b.key("solids", T, "Solid particles.");
+  b.key("fluid", T, "Water as weakly compressible SPH; a case without it has no fluid.");
   b.key("walls", A, "Wall meshes, their placement and prescribed motion.");
   b.key("removal", A, "Zones that remove the particles entering them.");
   b.key("output", T, "What is written, where, and how often.");
@@ -116,6 +117,11 @@ std::vector<Key> build_schema() {
       .notes(
           "The simulation box. Particles whose centre leaves it are removed. Insertion regions "
           "must lie inside it.");
+  b.key("run.periodic", S,
+        "Periodic axes of `domain` (fluid and solids leaving one side enter at the other); "
+        "each periodic extent must hold at least 3 interaction radii.")
+      .def(std::string("none"))
+      .one_of({"none", "x", "y", "z", "xy", "xz", "yz", "xyz"});
   b.key("run.domain.min", V, "Lower corner.").req().unit("m");
   b.key("run.domain.max", V, "Upper corner; greater than `min` in every component.")
       .req()
@@ -278,9 +284,10 @@ std::vector<Key> build_schema() {
   b.key("walls[].translate", V, "Translation applied after scaling and rotation.")
       .def(V3{0.0, 0.0, 0.0})
       .unit("m");
-  b.key("walls[].material", S, "Name of a `[[materials]]` entry.")
-      .req()
-      .rule(StringRule::non_empty);
+  b.key("walls[].material", S,
+        "Name of a `[[materials]]` entry; required when the case has solid particles.")
+      .rule(StringRule::non_empty)
+      .note("none (fluid-only cases)");
   b.key("walls[].output", B, "Write this wall to the output (if `output.walls` is true).")
       .def(true);
   b.key("walls[].motion", T, "Prescribed motion of the wall.")
@@ -312,6 +319,85 @@ std::vector<Key> build_schema() {
       .unit("s");
   b.key("walls[].motion.velocity", V, "Translation velocity (`translation`, required).")
       .unit("m/s");
+
+  // ---------------------------------------------------------------- [fluid]
+  b.key("fluid.density", F, "Reference density rho0 of the water.")
+      .def(1000.0)
+      .gt(0)
+      .unit("kg/m^3");
+  b.key("fluid.viscosity", F, "Dynamic viscosity (Morris et al. 1997 laminar viscosity).")
+      .def(1.0e-3)
+      .ge(0)
+      .unit("Pa s");
+  b.key("fluid.spacing", F, "Particle spacing dx of the fluid lattice and of the wall particles.")
+      .req()
+      .gt(0)
+      .unit("m");
+  b.key("fluid.smoothing_ratio", F,
+        "Smoothing length h as a multiple of `spacing` (support 2h; 1.7 gives ~160 neighbours "
+        "in 3-D, below ~1.5 the Wendland kernel lets particle noise grow).")
+      .def(1.7)
+      .ge(1.0)
+      .le(3.0);
+  b.key("fluid.kernel", S, "Smoothing kernel.")
+      .def(std::string("wendland_c2"))
+      .one_of({"wendland_c2", "cubic_spline"});
+  b.key("fluid.gamma", F, "Exponent of the Tait equation of state.").def(7.0).ge(1.0);
+  b.key("fluid.sound_speed", F, "Reference speed of sound c0.")
+      .gt(0)
+      .unit("m/s")
+      .note("`sound_speed_factor` x `max_velocity`");
+  b.key("fluid.max_velocity", F, "Largest velocity expected in the fluid (sets c0).")
+      .gt(0)
+      .unit("m/s")
+      .note("free-fall velocity sqrt(2 g H) over the fluid height H");
+  b.key("fluid.sound_speed_factor", F, "c0 / `max_velocity`; 10 keeps density variations ~1 %.")
+      .def(10.0)
+      .ge(1.0);
+  b.key("fluid.time_step", F,
+        "Fixed fluid time step; an error above the stable limit (CFL, viscous, force).")
+      .gt(0)
+      .unit("s")
+      .note("adaptive, from the CFL, viscous and force criteria");
+  b.key("fluid.time_step_factor", F, "Safety factor on the adaptive time step.")
+      .def(1.0)
+      .gt(0)
+      .le(1.0);
+  b.key("fluid.density_diffusion", S,
+        "delta-SPH density diffusion: none, Molteni & Colagrossi (2009) or Fourtakas et al. "
+        "(2019, hydrostatic part removed).")
+      .def(std::string("none"))
+      .one_of({"none", "molteni_colagrossi", "fourtakas"});
+  b.key("fluid.diffusion_delta", F, "Coefficient delta of the density diffusion.")
+      .def(0.1)
+      .ge(0)
+      .le(1.0);
+  b.key("fluid.artificial_viscosity", F,
+        "Monaghan artificial viscosity alpha; 0 = off (the Morris viscosity alone).")
+      .def(0.0)
+      .ge(0)
+      .le(1.0);
+  b.key("fluid.boundary", S,
+        "Wall boundary condition of the fluid: the generalised wall boundary of Adami, Hu & "
+        "Adams (2012), no-slip.")
+      .def(std::string("adami"))
+      .one_of({"adami"});
+  b.key("fluid.boundary_layers", I, "Layers of wall particles; 0 = enough for the kernel support.")
+      .def(std::int64_t{0})
+      .ge(0);
+  b.key("fluid.output_boundary", B, "Write the wall particles as a part `boundary`.").def(false);
+  b.key("fluid.fill", A, "Regions filled with water at rest (hydrostatic) at the start.").req();
+  b.key("fluid.fill[].box", T, "Fill this box (up to `level`); give `box` or `wall`.");
+  b.key("fluid.fill[].box.min", V, "Lower corner.").req().unit("m");
+  b.key("fluid.fill[].box.max", V, "Upper corner; greater than `min` in every component.")
+      .req()
+      .unit("m");
+  b.key("fluid.fill[].wall", S,
+        "Fill the inside (the side the normals point to) of this wall's mesh, within its "
+        "bounding box, up to `level`.");
+  b.key("fluid.fill[].level", F, "Water level (z of the free surface).")
+      .unit("m")
+      .note("the top of the box or wall");
 
   // ---------------------------------------------------------------- [[removal]]
   b.key("removal[].name", S, "Zone name.").req().rule(StringRule::name);

@@ -49,6 +49,21 @@ void append_stats_row(const std::string& dir, double time, const std::vector<std
   append(dir + "/stats.csv", o.str());
 }
 
+void append_fluid_row(const std::string& dir, double time, long long step, const FluidStats& s,
+                      bool header) {
+  std::ostringstream o;
+  if (header)
+    o << "time,step,fluid_particles,fluid_removed,kinetic_energy,max_speed,"
+         "max_density_deviation,time_step\n";
+  o << num(time) << ',' << step << ',' << s.particles << ',' << s.removed << ','
+    << num(s.kinetic_energy) << ',' << num(s.max_speed) << ',' << num(s.max_density_deviation)
+    << ',' << num(s.time_step) << '\n';
+  if (header)
+    io::write_file_atomically(dir + "/fluid.csv", o.str());
+  else
+    append(dir + "/fluid.csv", o.str());
+}
+
 void append_removed_row(const std::string& dir, double time, const std::string& zone,
                         const std::string& cls, long long count, long long total_of_class) {
   append(dir + "/removed.csv", num(time) + "," + zone + "," + cls + "," + std::to_string(count) +
@@ -118,6 +133,17 @@ std::string run_json(const RunReport& r) {
     << ",\n  \"time_step_reason\": " << q(r.time_step_reason) << ",\n";
   o << "  \"steps\": " << r.steps << ",\n  \"simulated_time\": " << num(r.end_time) << ",\n";
   o << "  \"particles\": " << r.particles << ",\n  \"threads\": " << r.threads << ",\n";
+  if (r.has_fluid)
+    o << "  \"fluid\": {\"particles\": " << r.fluid_particles
+      << ", \"wall_particles\": " << r.wall_particles << ", \"removed\": " << r.fluid_removed
+      << ", \"steps_bound_by\": {\"cfl\": " << r.timings.bound_cfl
+      << ", \"viscous\": " << r.timings.bound_viscous << ", \"force\": " << r.timings.bound_force
+      << ", \"fixed\": " << r.timings.bound_fixed
+      << "}, \"dem_substeps\": " << r.timings.dem_substeps
+      << ", \"timing\": {\"neighbours\": " << num(r.timings.fluid_neighbours)
+      << ", \"boundary\": " << num(r.timings.fluid_boundary)
+      << ", \"forces\": " << num(r.timings.fluid_forces)
+      << ", \"integration\": " << num(r.timings.fluid_integrate) << "}},\n";
   o << "  \"classes\": [";
   for (std::size_t i = 0; i < r.classes.size(); ++i)
     o << (i ? ", " : "") << "{\"name\": " << q(r.classes[i].name)

@@ -23,6 +23,15 @@ void append_stats_row(const std::string& dir, double time, const std::vector<std
                       const std::vector<ClassStats>& stats, bool header);
 void append_removed_row(const std::string& dir, double time, const std::string& zone,
                         const std::string& cls, long long count, long long total_of_class);
+struct FluidStats {
+  std::size_t particles = 0;
+  long long removed = 0;
+  double kinetic_energy = 0.0, max_speed = 0.0, max_density_deviation = 0.0, time_step = 0.0;
+};
+// fluid.csv: one row per output time.
+void append_fluid_row(const std::string& dir, double time, long long step, const FluidStats& s,
+                      bool header);
+
 // Keep the header and the rows with time <= t (restart); the file is rewritten atomically.
 void truncate_table_after(const std::string& path, double t);
 
@@ -34,6 +43,9 @@ struct RunReport {
   long long steps = 0;
   double end_time = 0.0;
   std::size_t particles = 0;
+  bool has_fluid = false;
+  std::size_t fluid_particles = 0, wall_particles = 0;
+  long long fluid_removed = 0;
   int threads = 1;
   RunTimings timings;
   std::vector<std::string> warnings;

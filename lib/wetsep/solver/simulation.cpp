@@ -13,9 +13,13 @@
 #include <unordered_map>
 
 #include "wetsep/core/error.hpp"
+#include "wetsep/geometry/wall_sampling.hpp"
 #include "wetsep/io/binary_archive.hpp"
 #include "wetsep/io/vtk_series.hpp"
 #include "wetsep/solver/reports.hpp"
+#include "wetsep/sph/fill.hpp"
+#include "wetsep/sph/fluid_system.hpp"
+#include "wetsep/sph/kernels.hpp"
 
 namespace wetsep {
 
@@ -31,7 +35,7 @@ double cpu_now() {
 }
 
 constexpr std::uint64_t kCheckpointMagic = 0x4b43504553544557ULL;  // "WETSEPCK"
-constexpr std::uint32_t kCheckpointVersion = 1;
+constexpr std::uint32_t kCheckpointVersion = 2;
 
 double max_diameter(const SizeDistribution& s) {
   return s.kind == SizeDistribution::Kind::fixed ? s.diameter : s.max;
@@ -44,17 +48,28 @@ double min_diameter(const SizeDistribution& s) {
 
 Simulation::Simulation(Scene scene, Logger& log) : scene_(std::move(scene)), log_(log) {
   const double t0 = wall_now();
-  if (scene_.classes.empty()) throw Error(scene_.source_path + ": the case defines no particles");
+  if (scene_.classes.empty() && !scene_.fluid)
+    throw Error(scene_.source_path + ": the case defines no particles and no fluid");
   rng_.seed(scene_.run.seed);
   build_walls();
-  solids_ = std::make_unique<SolidSystem>(scene_.contact, scene_.materials, scene_.pairs,
-                                          scene_.run.gravity, domain_);
-  for (auto& w : wall_templates_) solids_->add_wall(std::move(w));
-  wall_templates_.clear();
-  double dmax = 0.0;
-  for (const auto& c : scene_.classes) dmax = std::max(dmax, max_diameter(c.size));
-  solids_->set_max_diameter(dmax);
+  // Model only what the scene needs: solids if it has particle classes, fluid if it has [fluid].
+  if (!scene_.classes.empty()) {
+    if (scene_.run.periodic[0] || scene_.run.periodic[1] || scene_.run.periodic[2])
+      throw InputError(scene_.run.periodic_where.file.empty() ? scene_.source_path
+                                                              : scene_.run.periodic_where.file,
+                       scene_.run.periodic_where.line, scene_.run.periodic_where.column,
+                       "run.periodic",
+                       "periodic axes are available for the fluid only; a case with solid "
+                       "particles must use walls");
+    solids_ = std::make_unique<SolidSystem>(scene_.contact, scene_.materials, scene_.pairs,
+                                            scene_.run.gravity, domain_);
+    for (auto& w : walls_) solids_->add_wall(w);
+    double dmax = 0.0;
+    for (const auto& c : scene_.classes) dmax = std::max(dmax, max_diameter(c.size));
+    solids_->set_max_diameter(dmax);
+  }
   choose_time_step();
+  if (scene_.fluid) build_fluid();
   inserted_.assign(scene_.classes.size(), 0);
   retry_step_.assign(scene_.classes.size(), 0);
   removed_.assign(scene_.classes.size(), 0);
@@ -87,8 +102,9 @@ void Simulation::build_walls() {
     transform_mesh(mesh, w.scale, w.rotate_axis, w.rotate_angle, w.translate);
     mesh.name = w.name;
     const int mat = scene_.material_index(w.material);
-    if (mat < 0) throw Error("wall '" + w.name + "': unknown material '" + w.material + "'");
-    auto wall = std::make_unique<MeshWall>(w.name, std::move(mesh), mat, w.motion);
+    if (mat < 0 && !scene_.classes.empty())
+      throw Error("wall '" + w.name + "': unknown material '" + w.material + "'");
+    auto wall = std::make_shared<MeshWall>(w.name, std::move(mesh), mat, w.motion);
     Box b = wall->reference_mesh().bounds();
     if (w.motion.kind == WallMotion::Kind::rotation) {
       // Any orientation: the ball around the rotation centre that holds the mesh.
@@ -103,7 +119,7 @@ void Simulation::build_walls() {
       b.max = b.max.cwiseMax(b.max + d);
     }
     grow(b);
-    wall_templates_.push_back(std::move(wall));
+    walls_.push_back(std::move(wall));
   }
   for (const auto& c : scene_.classes) grow(c.insertion.region);
   if (scene_.run.domain) {
@@ -116,6 +132,7 @@ void Simulation::build_walls() {
 }
 
 void Simulation::choose_time_step() {
+  if (scene_.classes.empty()) return;  // a fluid-only scene: the fluid chooses its step
   // Rayleigh time of the smallest, lightest, stiffest particle class.
   double t_ray = 1e300;
   std::string which;
@@ -163,6 +180,199 @@ void Simulation::choose_time_step() {
         << t_ray << " s of class '" << which << "'";
   }
   dt_reason_ = why.str();
+  dem_dt_ = dt_;
+}
+
+void Simulation::build_fluid() {
+  const FluidSettings& f = *scene_.fluid;
+  const std::string& file = f.where.file.empty() ? scene_.source_path : f.where.file;
+  auto fail = [&](const SourceRef& at, const std::string& key, const std::string& msg) {
+    throw InputError(at.file.empty() ? file : at.file, at.line, at.column, key, msg);
+  };
+  const Vec3 g = scene_.run.gravity;
+  const double dx = f.spacing;
+  sph::FluidParams fp;
+  fp.dx = dx;
+  fp.h = f.smoothing_ratio * dx;
+  fp.viscosity = f.viscosity;
+  fp.kernel = f.kernel;
+  fp.eos.rho0 = f.density;
+  fp.eos.gamma = f.gamma;
+  fp.time_step_factor = f.time_step_factor;
+  fp.diffusion = f.density_diffusion == "molteni_colagrossi"
+                     ? sph::FluidParams::Diffusion::molteni_colagrossi
+                 : f.density_diffusion == "fourtakas" ? sph::FluidParams::Diffusion::fourtakas
+                                                      : sph::FluidParams::Diffusion::none;
+  fp.delta = f.diffusion_delta;
+  fp.alpha = f.artificial_viscosity;
+  const double support = sph::kernel(f.kernel).support * fp.h;
+
+  // Fill regions: lattice points, their level, on the fluid side of the walls.
+  std::vector<std::unique_ptr<SignedDistance>> sd;
+  for (const auto& w : walls_)
+    sd.push_back(std::make_unique<SignedDistance>(w->reference_mesh(), w->tree()));
+  struct Filled {
+    std::vector<Vec3> x;
+    double level;
+  };
+  std::vector<Filled> fills;
+  double zmin = 1e300, zmax = -1e300;
+  Vec3 lattice_origin = Vec3::Zero();
+  for (std::size_t k = 0; k < f.fills.size(); ++k) {
+    const FluidFillRegion& r = f.fills[k];
+    const std::string key = "fluid.fill[" + std::to_string(k) + "]";
+    Box box = r.box;
+    int wall = -1;
+    if (r.kind == FluidFillRegion::Kind::wall) {
+      for (std::size_t w = 0; w < walls_.size(); ++w)
+        if (scene_.walls[w].name == r.wall) wall = static_cast<int>(w);
+      box = walls_[wall]->world_bounds();
+    }
+    const double level = std::min(r.level.value_or(box.max.z()), box.max.z());
+    for (int a = 0; a < 3; ++a) {
+      const double extent = a == 2 ? level - box.min.z() : box.size()[a];
+      if (extent < 4.0 * dx && !scene_.run.periodic[a])
+        fail(r.where, key,
+             "the spacing " + std::to_string(dx) + " m is too coarse: the fill region is " +
+                 std::to_string(extent) + " m across along " + std::string(1, "xyz"[a]) +
+                 ", fewer than 4 particles; make fluid.spacing at most " +
+                 std::to_string(extent / 4.0) + " m");
+    }
+    const Vec3 origin = box.min + Vec3::Constant(0.5 * dx);
+    if (k == 0) lattice_origin = origin;
+    Filled fl;
+    fl.level = level;
+    long long outside = 0, total = 0;
+    Vec3 hi = box.max;
+    hi.z() = level;
+    for_each_lattice_point(origin, dx, box.min, hi - Vec3::Constant(0.5 * dx), [&](const Vec3& p) {
+      for (int a = 0; a < 3; ++a)
+        if (scene_.run.periodic[a] && (p[a] < domain_.min[a] || p[a] >= domain_.max[a])) return;
+      ++total;
+      // The nearest wall decides the side. Wall particles sit on the same lattice behind the
+      // wall, so keeping every lattice point in front of it leaves exactly one spacing between
+      // the water and the wall particles, wherever the wall cuts the lattice.
+      double best = 1e300, best_abs = 1e300;
+      for (std::size_t w = 0; w < walls_.size(); ++w) {
+        if (wall >= 0 && static_cast<int>(w) != wall) continue;
+        const double d = (*sd[w])(walls_[w]->to_reference(p));
+        if (std::abs(d) < best_abs) best_abs = std::abs(d), best = d;
+      }
+      if (!walls_.empty() && best < 0.0) {
+        ++outside;
+        return;
+      }
+
+      fl.x.push_back(p);
+      zmin = std::min(zmin, p.z() - 0.5 * dx);
+      zmax = std::max(zmax, level);
+    });
+    if (fl.x.empty() || (r.kind == FluidFillRegion::Kind::box && outside > total / 2))
+      fail(r.where, key,
+           "the fill region holds no fluid inside the walls (" + std::to_string(outside) + " of " +
+               std::to_string(total) +
+               " lattice points lie on the solid side of a wall); place it inside a container");
+    fills.push_back(std::move(fl));
+  }
+
+  // Speed of sound.
+  std::ostringstream log;
+  log << std::setprecision(4);
+  const double height = zmax > zmin ? zmax - zmin : 0.0;
+  if (f.sound_speed) {
+    fp.eos.c0 = *f.sound_speed;
+    log << "c0 = " << fp.eos.c0 << " m/s (given)";
+  } else {
+    double vmax = 0.0;
+    if (f.max_velocity) {
+      vmax = *f.max_velocity;
+      log << "c0 = " << f.sound_speed_factor * vmax << " m/s = " << f.sound_speed_factor
+          << " x max_velocity " << vmax << " m/s";
+    } else {
+      vmax = sph::free_fall_velocity(g.norm(), height);
+      if (!(vmax > 0.0))
+        fail(f.where, "fluid.max_velocity",
+             "no free-fall velocity to set the speed of sound from (no gravity or no fluid "
+             "height): give fluid.max_velocity or fluid.sound_speed");
+      log << "c0 = " << f.sound_speed_factor * vmax << " m/s = " << f.sound_speed_factor
+          << " x free-fall velocity sqrt(2 g H) = " << vmax << " m/s, H = " << height << " m";
+    }
+    fp.eos.c0 = sph::sound_speed_for(vmax, f.sound_speed_factor);
+  }
+  try {
+    fluid_ = std::make_unique<sph::FluidSystem>(fp, g, domain_, scene_.run.periodic);
+  } catch (const InputError&) {
+    throw;
+  } catch (const Error& e) {
+    fail(scene_.run.periodic_where, "run.periodic",
+         std::string(e.what()) + " (the fluid's kernel support 2h = " + std::to_string(support) +
+             " m)");
+  }
+  for (const Filled& fl : fills) {
+    const sph::Tait& eos = fp.eos;
+    std::vector<double> rho(fl.x.size()), mass(fl.x.size());
+    for (std::size_t i = 0; i < fl.x.size(); ++i) {
+      const double p = std::max(0.0, -g.z() * eos.rho0 * (fl.level - fl.x[i].z()));
+      rho[i] = eos.density(p);
+      mass[i] = rho[i] * dx * dx * dx;
+    }
+    fluid_->add_particles(fl.x, rho, mass);
+  }
+
+  // Wall particles: enough layers behind every wall for a full kernel support.
+  const int layers =
+      f.boundary_layers > 0 ? f.boundary_layers : static_cast<int>(std::ceil(support / dx - 1e-9));
+  // Clipped to the domain only along periodic axes (there the domain is the period).
+  Box clip{Vec3::Constant(-1e300), Vec3::Constant(1e300)};
+  for (int a = 0; a < 3; ++a)
+    if (scene_.run.periodic[a]) clip.min[a] = domain_.min[a], clip.max[a] = domain_.max[a];
+  for (std::size_t w = 0; w < walls_.size(); ++w) {
+    Box c = clip;
+    if (walls_[w]->moving()) c = Box{Vec3::Constant(-1e300), Vec3::Constant(1e300)};
+    const auto pts = sample_solid_side(walls_[w]->reference_mesh(), walls_[w]->tree(),
+                                       lattice_origin, dx, layers * dx, c);
+    fluid_->add_wall_particles(walls_[w], pts);
+  }
+  log << "; kernel " << f.kernel << ", dx = " << dx << " m, h = " << fp.h << " m ("
+      << f.smoothing_ratio << " dx); " << fluid_->particles().size() << " fluid and "
+      << fluid_->wall_particles().size() << " wall particles (" << layers << " layers, "
+      << f.boundary << " boundary); viscosity " << f.viscosity << " Pa s (Morris)"
+      << "; density diffusion " << f.density_diffusion;
+  if (fp.diffusion != sph::FluidParams::Diffusion::none) log << " (delta " << fp.delta << ")";
+  log << "; artificial viscosity "
+      << (fp.alpha > 0.0 ? "alpha " + std::to_string(fp.alpha) : std::string("off"));
+  fluid_summary_ = log.str();
+
+  // The stable step of the fluid at rest (gravity only); a forced step above it is an error.
+  const double nu = f.viscosity / f.density;
+  const sph::TimeStepLimits lim = sph::sph_time_step(fp.h, fp.eos.c0, 0.0, nu, g.norm());
+  if (f.time_step && *f.time_step > lim.dt)
+    fail(f.time_step_where, "fluid.time_step",
+         "time_step " + std::to_string(*f.time_step) + " s is above the stable limit " +
+             std::to_string(lim.dt) + " s (" + sph::binding_name(lim.binding) +
+             " criterion with c0 = " + std::to_string(fp.eos.c0) +
+             " m/s, h = " + std::to_string(fp.h) + " m); leave it out for the adaptive step");
+  dt_ = f.time_step.value_or(lim.dt);
+  std::ostringstream why;
+  why << std::setprecision(4) << "fluid time step "
+      << (f.time_step ? "fixed at " + std::to_string(*f.time_step) + " s"
+                      : "adaptive (CFL, viscous, force), initially " + std::to_string(lim.dt) +
+                            " s, bound by " + sph::binding_name(lim.binding));
+  if (solids_) why << "; DEM sub-cycles inside it: " << dt_reason_;
+  dt_reason_ = why.str();
+}
+
+void Simulation::collect_timings() {
+  timings_.total = wall_now() - wall_start_;
+  timings_.cpu = cpu_now() - cpu_start_;
+  if (solids_) timings_.dem = solids_->timings();
+  if (fluid_) {
+    const auto& t = fluid_->timings();
+    timings_.fluid_neighbours = t.neighbours;
+    timings_.fluid_boundary = t.boundary;
+    timings_.fluid_forces = t.forces;
+    timings_.fluid_integrate = t.integrate;
+  }
 }
 
 int Simulation::insert_particles(int cls, int n) {
@@ -259,6 +469,7 @@ int Simulation::insert_particles(int cls, int n) {
 }
 
 void Simulation::insert_due(double t) {
+  if (!solids_) return;
   const double t0 = wall_now();
   for (std::size_t c = 0; c < scene_.classes.size(); ++c) {
     const ParticleClass& k = scene_.classes[c];
@@ -293,6 +504,7 @@ void Simulation::insert_due(double t) {
 }
 
 void Simulation::apply_removal() {
+  if (!solids_) return;
   const double t0 = wall_now();
   SolidParticles& p = solids_->particles();
   const std::size_t n = p.size();
@@ -344,6 +556,63 @@ void Simulation::apply_removal() {
 
 void Simulation::write_frame() {
   const double t0 = wall_now();
+  if (solids_) write_solids_part();
+  if (fluid_) write_fluid_parts();
+  write_wall_parts();
+  series_->commit();
+  write_stats_row();
+  ++frame_;
+  timings_.output += wall_now() - t0;
+}
+
+void Simulation::write_fluid_parts() {
+  const sph::FluidParticles& f = fluid_->particles();
+  const std::size_t n = f.size();
+  io::PolyData d;
+  d.points.reserve(3 * n);
+  io::PointArray vel{"velocity", 3, {}}, prs{"pressure", 1, {}}, den{"density", 1, {}};
+  io::PointArray eps{"fluid_fraction", 1, {}};
+  io::IntArray ids{"id", 1, {}};
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int a = 0; a < 3; ++a) {
+      d.points.push_back(f.x[i][a]);
+      vel.values.push_back(f.v[i][a]);
+    }
+    prs.values.push_back(f.p[i]);
+    den.values.push_back(f.rho[i] / f.eps[i]);
+    eps.values.push_back(f.eps[i]);
+    ids.values.push_back(static_cast<int>(f.id[i]));
+  }
+  d.point_arrays = {std::move(vel), std::move(prs), std::move(den), std::move(eps)};
+  d.int_arrays = {std::move(ids)};
+  series_->write_part(static_cast<int>(frame_), time_, "fluid", d);
+  if (!scene_.fluid->output_boundary) return;
+  bool moving = false;
+  for (const auto& w : walls_) moving = moving || w->moving();
+  if (!moving && !boundary_file_.empty()) {
+    series_->add_entry({time_, "boundary", boundary_file_});
+    return;
+  }
+  const sph::WallParticles& w = fluid_->wall_particles();
+  io::PolyData b;
+  io::PointArray bp{"pressure", 1, {}}, bv{"velocity", 3, {}};
+  io::IntArray bw{"wall", 1, {}};
+  for (std::size_t i = 0; i < w.size(); ++i) {
+    for (int a = 0; a < 3; ++a) {
+      b.points.push_back(w.x[i][a]);
+      bv.values.push_back(w.v_wall[i][a]);
+    }
+    bp.values.push_back(w.p[i]);
+    bw.values.push_back(w.wall[i]);
+  }
+  // Fixed walls: written once (their pressure then is that of the first frame).
+  if (moving) b.point_arrays = {std::move(bp), std::move(bv)};
+  b.int_arrays = {std::move(bw)};
+  series_->write_part(static_cast<int>(frame_), time_, "boundary", b);
+  if (!moving) boundary_file_ = series_->entries().back().file;
+}
+
+void Simulation::write_solids_part() {
   const SolidParticles& p = solids_->particles();
   io::PolyData d;
   const std::size_t n = p.size();
@@ -370,9 +639,11 @@ void Simulation::write_frame() {
   for (const auto& c : scene_.classes) names.push_back(c.name);
   d.field_strings = {{"class_names", names}};
   series_->write_part(static_cast<int>(frame_), time_, "solids", d);
+}
 
+void Simulation::write_wall_parts() {
   if (scene_.output.walls) {
-    const auto& walls = solids_->walls();
+    const auto& walls = walls_;
     wall_files_.resize(walls.size());
     for (std::size_t w = 0; w < walls.size(); ++w) {
       if (!scene_.walls[w].output) continue;
@@ -390,13 +661,24 @@ void Simulation::write_frame() {
       }
     }
   }
-  series_->commit();
-  write_stats_row();
-  ++frame_;
-  timings_.output += wall_now() - t0;
 }
 
 void Simulation::write_stats_row() {
+  if (fluid_) {
+    const sph::FluidParticles& f = fluid_->particles();
+    double drho = 0.0;
+    for (std::size_t i = 0; i < f.size(); ++i)
+      drho = std::max(drho, std::abs(f.rho[i] / f.eps[i] / fluid_->params().eos.rho0 - 1.0));
+    FluidStats fs;
+    fs.particles = f.size();
+    fs.removed = fluid_->removed();
+    fs.kinetic_energy = fluid_->kinetic_energy();
+    fs.max_speed = fluid_->max_speed();
+    fs.max_density_deviation = drho;
+    fs.time_step = dt_;
+    append_fluid_row(out_dir_, time_, step_, fs, frame_ == 0);
+  }
+  if (!solids_) return;
   const SolidParticles& p = solids_->particles();
   const std::size_t nc = scene_.classes.size();
   std::vector<ClassStats> s(nc);
@@ -432,14 +714,22 @@ void Simulation::initialize(const RunOptions& options) {
   cpu_start_ = cpu_now();
   log_.info("case " + scene_.name + " (" + scene_.source_path + ")");
   log_.info(dt_reason_);
-  log_.info("contact model: normal " + scene_.contact.normal + ", tangential " +
-            scene_.contact.tangential + ", rolling " + scene_.contact.rolling);
+  if (solids_)
+    log_.info("contact model: normal " + scene_.contact.normal + ", tangential " +
+              scene_.contact.tangential + ", rolling " + scene_.contact.rolling);
+  else
+    log_.info("no solid particles: no DEM");
+  if (fluid_)
+    log_.info("fluid: " + fluid_summary_);
+  else
+    log_.info("no fluid: a dry scene");
   const io::Compression comp = io::compression_from_string(scene_.output.compression);
   if (!options.restart_from.empty()) {
     read_checkpoint(options.restart_from);  // creates series_ with the earlier entries
     if (options.write_output) {
       truncate_table_after(out_dir_ + "/stats.csv", time_);
       truncate_table_after(out_dir_ + "/removed.csv", time_);
+      if (fluid_) truncate_table_after(out_dir_ + "/fluid.csv", time_);
     }
     log_.info("restarted from " + options.restart_from + " at t = " + std::to_string(time_) +
               " s, step " + std::to_string(step_));
@@ -452,7 +742,9 @@ void Simulation::initialize(const RunOptions& options) {
       series_ = std::make_unique<io::VtkSeries>(out_dir_, scene_.name, comp);
       start_tables(out_dir_);
     }
-    solids_->compute_forces(dt_);
+    for (const auto& w : walls_) w->set_time(0.0);
+    if (solids_) solids_->compute_forces(dem_dt_);
+    if (fluid_) fluid_->compute(0.0);
     next_output_ = 0.0;
     next_checkpoint_ = scene_.checkpoint.interval > 0 ? scene_.checkpoint.interval : 1e300;
     if (options.write_output) {
@@ -468,10 +760,47 @@ void Simulation::advance() {
   insert_due(time_);
   // Renumber particles in cell order on a fixed schedule (a restart then reproduces the order).
   constexpr long long kSortInterval = 500;
-  if (step_ % kSortInterval == 0) solids_->sort_by_cell();
-  ++step_;
-  time_ = step_ * dt_;
-  solids_->step(dt_, time_);
+  if (solids_ && step_ % kSortInterval == 0) solids_->sort_by_cell();
+  if (!fluid_) {
+    ++step_;
+    time_ = step_ * dt_;
+    solids_->step(dt_, time_);
+  } else {
+    constexpr long long kFluidSortInterval = 50;
+    if (step_ % kFluidSortInterval == 0) fluid_->sort_by_cell();
+    const FluidSettings& f = *scene_.fluid;
+    if (f.time_step) {
+      dt_ = *f.time_step;
+      ++timings_.bound_fixed;
+    } else {
+      const sph::TimeStepLimits lim = fluid_->stable_time_step();
+      dt_ = lim.dt;
+      switch (lim.binding) {
+        case sph::TimeStepLimits::Binding::cfl:
+          ++timings_.bound_cfl;
+          break;
+        case sph::TimeStepLimits::Binding::viscous:
+          ++timings_.bound_viscous;
+          break;
+        case sph::TimeStepLimits::Binding::force:
+          ++timings_.bound_force;
+          break;
+      }
+    }
+    const double t_new = time_ + dt_;
+    if (solids_) {
+      // The DEM sub-cycles inside the fluid step with its own (smaller) step.
+      const long long n =
+          std::max<long long>(1, static_cast<long long>(std::ceil(dt_ / dem_dt_ - 1e-9)));
+      const double h = dt_ / n;
+      for (long long k = 1; k <= n; ++k) solids_->step(h, time_ + k * h);
+      timings_.dem_substeps += n;
+    }
+    for (const auto& w : walls_) w->set_time(t_new);
+    fluid_->step(dt_, t_new);
+    ++step_;
+    time_ = t_new;
+  }
   apply_removal();
   if (options_.write_output && time_ >= next_output_ - 0.5 * dt_) {
     write_frame();
@@ -484,9 +813,15 @@ void Simulation::advance() {
 }
 
 void Simulation::finish() {
-  timings_.total = wall_now() - wall_start_;
-  timings_.cpu = cpu_now() - cpu_start_;
-  timings_.dem = solids_->timings();
+  collect_timings();
+  if (fluid_) {
+    std::ostringstream m;
+    m << "fluid steps bound by: cfl " << timings_.bound_cfl << ", viscous "
+      << timings_.bound_viscous << ", force " << timings_.bound_force << ", fixed "
+      << timings_.bound_fixed
+      << "; fluid particles removed (left the domain): " << fluid_->removed();
+    log_.info(m.str());
+  }
   if (options_.write_output) write_run_json("finished");
 }
 
@@ -500,9 +835,7 @@ RunStatus Simulation::run(const RunOptions& options) {
     if (options.stop && options.stop->load()) {
       const std::string path = write_checkpoint();
       log_.info("stopped at t = " + std::to_string(time_) + " s; checkpoint " + path);
-      timings_.total = wall_now() - wall_start_;
-      timings_.cpu = cpu_now() - cpu_start_;
-      timings_.dem = solids_->timings();
+      collect_timings();
       if (options_.write_output) write_run_json("interrupted");
       return RunStatus::interrupted;
     }
@@ -516,7 +849,8 @@ RunStatus Simulation::run(const RunOptions& options) {
         pr.step = step_;
         pr.steps_per_second = (step_ - step_at_start_) / std::max(w - run_start, 1e-9);
         pr.eta_seconds = (end - time_) / dt_ / std::max(pr.steps_per_second, 1e-9);
-        pr.particles = solids_->particles().size();
+        pr.particles =
+            (solids_ ? solids_->particles().size() : 0) + (fluid_ ? fluid_->particles().size() : 0);
         options.progress(pr);
       }
     }
@@ -553,22 +887,47 @@ std::string Simulation::write_checkpoint(const std::string& path_in) {
   w.put_vector(inserted_);
   w.put_vector(removed_);
   w.put_vector(retry_step_);
-  const SolidParticles& p = solids_->particles();
-  w.put_vector(p.id);
-  w.put_vector(p.cls);
-  w.put_vector(p.material);
-  w.put_vector(p.radius);
-  w.put_vector(p.mass);
-  w.put_vector(p.inv_mass);
-  w.put_vector(p.inv_inertia);
-  w.put_vector(p.x);
-  w.put_vector(p.v);
-  w.put_vector(p.omega);
-  w.put_vector(p.force);
-  w.put_vector(p.torque);
-  w.put_vector(p.contacts);
-  w.put_vector(solids_->pair_history());
-  w.put_vector(solids_->wall_slots());
+  w.put<std::uint8_t>(solids_ ? 1 : 0);
+  if (solids_) {
+    const SolidParticles& p = solids_->particles();
+    w.put_vector(p.id);
+    w.put_vector(p.cls);
+    w.put_vector(p.material);
+    w.put_vector(p.radius);
+    w.put_vector(p.mass);
+    w.put_vector(p.inv_mass);
+    w.put_vector(p.inv_inertia);
+    w.put_vector(p.x);
+    w.put_vector(p.v);
+    w.put_vector(p.omega);
+    w.put_vector(p.force);
+    w.put_vector(p.torque);
+    w.put_vector(p.contacts);
+    w.put_vector(solids_->pair_history());
+    w.put_vector(solids_->wall_slots());
+  }
+  w.put<std::uint8_t>(fluid_ ? 1 : 0);
+  if (fluid_) {
+    const sph::FluidParticles& f = fluid_->particles();
+    w.put_vector(f.id);
+    w.put_vector(f.x);
+    w.put_vector(f.v);
+    w.put_vector(f.a);
+    w.put_vector(f.rho);
+    w.put_vector(f.drho);
+    w.put_vector(f.mass);
+    w.put_vector(f.eps);
+    w.put(fluid_->removed());
+    w.put(fluid_->next_id());
+    const auto d = fluid_->step_diagnostics();
+    w.put(d[0]);
+    w.put(d[1]);
+    w.put(d[2]);
+    w.put(timings_.bound_cfl);
+    w.put(timings_.bound_viscous);
+    w.put(timings_.bound_force);
+    w.put(timings_.bound_fixed);
+  }
   std::vector<io::SeriesEntry> entries;
   if (series_) entries = series_->entries();
   w.put<std::uint64_t>(entries.size());
@@ -618,7 +977,8 @@ void Simulation::read_checkpoint_unchecked(const std::string& path) {
   step_ = r.get<long long>();
   frame_ = r.get<long long>();
   const double dt = r.get<double>();
-  if (dt != dt_)
+  if (fluid_) dt_ = dt;
+  if (!fluid_ && dt != dt_)
     throw Error(path + ": checkpoint time step " + std::to_string(dt) +
                 " differs from the case's " + std::to_string(dt_));
   next_output_ = r.get<double>();
@@ -631,39 +991,72 @@ void Simulation::read_checkpoint_unchecked(const std::string& path) {
   retry_step_ = r.get_vector<long long>();
   if (inserted_.size() != scene_.classes.size())
     throw Error(path + ": checkpoint has a different number of particle classes than the case");
-  SolidParticles& p = solids_->particles();
-  p.id = r.get_vector<std::uint64_t>();
-  p.cls = r.get_vector<int>();
-  p.material = r.get_vector<int>();
-  p.radius = r.get_vector<double>();
-  p.mass = r.get_vector<double>();
-  p.inv_mass = r.get_vector<double>();
-  p.inv_inertia = r.get_vector<double>();
-  p.x = r.get_vector<Vec3>();
-  p.v = r.get_vector<Vec3>();
-  p.omega = r.get_vector<Vec3>();
-  p.force = r.get_vector<Vec3>();
-  p.torque = r.get_vector<Vec3>();
-  p.contacts = r.get_vector<int>();
-  const std::size_t np = p.id.size();
-  if (p.cls.size() != np || p.material.size() != np || p.radius.size() != np ||
-      p.mass.size() != np || p.inv_mass.size() != np || p.inv_inertia.size() != np ||
-      p.x.size() != np || p.v.size() != np || p.omega.size() != np || p.force.size() != np ||
-      p.torque.size() != np || p.contacts.size() != np || retry_step_.size() != inserted_.size())
-    throw Error("inconsistent particle arrays (corrupt checkpoint)");
-  for (std::size_t i = 0; i < np; ++i)
-    if (p.cls[i] < 0 || p.cls[i] >= static_cast<int>(scene_.classes.size()) || p.material[i] < 0 ||
-        p.material[i] >= static_cast<int>(scene_.materials.size()))
-      throw Error("particle " + std::to_string(p.id[i]) +
-                  " refers to a class or material the case does not define");
-  const auto history = r.get_vector<SolidSystem::PairHistory>();
-  auto slots = r.get_vector<SolidSystem::WallSlot>();
-  solids_->sync_sizes();
-  if (slots.size() != solids_->wall_slots().size())
-    throw Error(path + ": checkpoint has a different set of walls than the case");
-  solids_->wall_slots() = std::move(slots);
-  solids_->set_pair_history(history);
-  for (const auto& w : solids_->walls()) w->set_time(time_);
+  if ((r.get<std::uint8_t>() != 0) != (solids_ != nullptr))
+    throw Error(path + ": the checkpoint and the case differ in having solid particles");
+  if (solids_) {
+    SolidParticles& p = solids_->particles();
+    p.id = r.get_vector<std::uint64_t>();
+    p.cls = r.get_vector<int>();
+    p.material = r.get_vector<int>();
+    p.radius = r.get_vector<double>();
+    p.mass = r.get_vector<double>();
+    p.inv_mass = r.get_vector<double>();
+    p.inv_inertia = r.get_vector<double>();
+    p.x = r.get_vector<Vec3>();
+    p.v = r.get_vector<Vec3>();
+    p.omega = r.get_vector<Vec3>();
+    p.force = r.get_vector<Vec3>();
+    p.torque = r.get_vector<Vec3>();
+    p.contacts = r.get_vector<int>();
+    const std::size_t np = p.id.size();
+    if (p.cls.size() != np || p.material.size() != np || p.radius.size() != np ||
+        p.mass.size() != np || p.inv_mass.size() != np || p.inv_inertia.size() != np ||
+        p.x.size() != np || p.v.size() != np || p.omega.size() != np || p.force.size() != np ||
+        p.torque.size() != np || p.contacts.size() != np || retry_step_.size() != inserted_.size())
+      throw Error("inconsistent particle arrays (corrupt checkpoint)");
+    for (std::size_t i = 0; i < np; ++i)
+      if (p.cls[i] < 0 || p.cls[i] >= static_cast<int>(scene_.classes.size()) ||
+          p.material[i] < 0 || p.material[i] >= static_cast<int>(scene_.materials.size()))
+        throw Error("particle " + std::to_string(p.id[i]) +
+                    " refers to a class or material the case does not define");
+    const auto history = r.get_vector<SolidSystem::PairHistory>();
+    auto slots = r.get_vector<SolidSystem::WallSlot>();
+    solids_->sync_sizes();
+    if (slots.size() != solids_->wall_slots().size())
+      throw Error(path + ": checkpoint has a different set of walls than the case");
+    solids_->wall_slots() = std::move(slots);
+    solids_->set_pair_history(history);
+  }
+  if ((r.get<std::uint8_t>() != 0) != (fluid_ != nullptr))
+    throw Error(path + ": the checkpoint and the case differ in having a fluid");
+  if (fluid_) {
+    sph::FluidParticles& f = fluid_->particles();
+    f.id = r.get_vector<std::uint64_t>();
+    f.x = r.get_vector<Vec3>();
+    f.v = r.get_vector<Vec3>();
+    f.a = r.get_vector<Vec3>();
+    f.rho = r.get_vector<double>();
+    f.drho = r.get_vector<double>();
+    f.mass = r.get_vector<double>();
+    f.eps = r.get_vector<double>();
+    const std::size_t n = f.id.size();
+    if (f.x.size() != n || f.v.size() != n || f.a.size() != n || f.rho.size() != n ||
+        f.drho.size() != n || f.mass.size() != n || f.eps.size() != n)
+      throw Error("inconsistent fluid arrays (corrupt checkpoint)");
+    f.p.assign(n, 0.0);
+    fluid_->set_removed(r.get<long long>());
+    fluid_->set_next_id(r.get<std::uint64_t>());
+    std::array<double, 3> d;
+    for (double& v : d) v = r.get<double>();
+    fluid_->set_step_diagnostics(d);
+    timings_.bound_cfl = r.get<long long>();
+    timings_.bound_viscous = r.get<long long>();
+    timings_.bound_force = r.get<long long>();
+    timings_.bound_fixed = r.get<long long>();
+    for (const auto& w : walls_) w->set_time(time_);
+    fluid_->refresh_after_restart(time_);
+  }
+  for (const auto& w : walls_) w->set_time(time_);
   std::vector<io::SeriesEntry> entries(r.get<std::uint64_t>());
   for (auto& e : entries) {
     e.time = r.get<double>();
@@ -687,16 +1080,28 @@ void Simulation::write_run_json(const std::string& status) const {
   rep.case_name = scene_.name;
   rep.case_file = scene_.source_path;
   rep.checksum = scene_.checksum;
-  rep.models = {{"normal", scene_.contact.normal},
-                {"tangential", scene_.contact.tangential},
-                {"rolling", scene_.contact.rolling},
-                {"integrator", "velocity Verlet (translation and rotation)"},
-                {"fluid", "none (dry scene)"}};
+  if (solids_)
+    rep.models = {{"normal", scene_.contact.normal},
+                  {"tangential", scene_.contact.tangential},
+                  {"rolling", scene_.contact.rolling},
+                  {"integrator", "velocity Verlet (translation and rotation)"}};
+  else
+    rep.models = {{"solids", "none (fluid only)"}};
+  if (fluid_) {
+    rep.models.push_back({"fluid", "weakly compressible SPH: " + fluid_summary_});
+    rep.models.push_back({"fluid_integrator", "kick-drift-kick velocity Verlet, adaptive step"});
+    rep.fluid_particles = fluid_->particles().size();
+    rep.wall_particles = fluid_->wall_particles().size();
+    rep.fluid_removed = fluid_->removed();
+    rep.has_fluid = true;
+  } else {
+    rep.models.push_back({"fluid", "none (dry scene)"});
+  }
   rep.time_step = dt_;
   rep.time_step_reason = dt_reason_;
   rep.steps = step_;
   rep.end_time = time_;
-  rep.particles = solids_->particles().size();
+  rep.particles = solids_ ? solids_->particles().size() : 0;
   rep.timings = timings_;
   rep.warnings = log_.warnings();
   rep.threads = omp_get_max_threads();

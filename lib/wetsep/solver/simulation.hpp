@@ -19,6 +19,10 @@ namespace wetsep {
 namespace io {
 class VtkSeries;
 }
+namespace sph {
+class FluidSystem;
+struct FluidTimings;
+}  // namespace sph
 
 struct Progress {
   double time = 0.0, end_time = 0.0;
@@ -45,6 +49,10 @@ enum class RunStatus { finished, interrupted };
 struct RunTimings {
   double total = 0.0, cpu = 0.0, setup = 0.0, output = 0.0, insertion = 0.0, removal = 0.0;
   DemTimings dem;
+  double fluid_neighbours = 0.0, fluid_boundary = 0.0, fluid_forces = 0.0, fluid_integrate = 0.0;
+  long long dem_substeps = 0;
+  // How often each criterion bound the adaptive fluid time step.
+  long long bound_cfl = 0, bound_viscous = 0, bound_force = 0, bound_fixed = 0;
 };
 
 class Simulation {
@@ -65,8 +73,15 @@ class Simulation {
   double time_step() const { return dt_; }
   const std::string& time_step_reason() const { return dt_reason_; }
   const Scene& scene() const { return scene_; }
+  // The systems the scene needs: solids when it has particle classes, fluid when it has [fluid].
+  bool has_solids() const { return solids_ != nullptr; }
+  bool has_fluid() const { return fluid_ != nullptr; }
   SolidSystem& solids() { return *solids_; }
   const SolidSystem& solids() const { return *solids_; }
+  const std::vector<std::shared_ptr<MeshWall>>& walls() const { return walls_; }
+  const std::string& fluid_summary() const { return fluid_summary_; }
+  sph::FluidSystem& fluid() { return *fluid_; }
+  const sph::FluidSystem& fluid() const { return *fluid_; }
   const RunTimings& timings() const { return timings_; }
   const std::vector<long long>& removed_per_class() const { return removed_; }
   std::string output_directory() const { return out_dir_; }
@@ -76,11 +91,16 @@ class Simulation {
 
  private:
   void build_walls();
+  void build_fluid();
   void choose_time_step();
+  void collect_timings();
   void insert_due(double t);
   int insert_particles(int cls, int n);
   void apply_removal();
   void write_frame();
+  void write_solids_part();
+  void write_fluid_parts();
+  void write_wall_parts();
   void write_stats_row();
   void write_run_json(const std::string& status) const;
   void read_checkpoint(const std::string& path);  // bad files: InputError naming the file
@@ -90,8 +110,12 @@ class Simulation {
   Scene scene_;
   Logger& log_;
   std::unique_ptr<SolidSystem> solids_;
+  std::unique_ptr<sph::FluidSystem> fluid_;
+  std::vector<std::shared_ptr<MeshWall>> walls_;
+  std::string fluid_summary_;  // kernel, h, c0, ... for the log and run.json
+  std::string boundary_file_;  // fixed walls: the boundary part, written once
+  double dem_dt_ = 0.0;        // DEM step (sub-cycled inside the fluid step)
   std::unique_ptr<io::VtkSeries> series_;
-  std::vector<std::unique_ptr<MeshWall>> wall_templates_;
   Box domain_;
   double dt_ = 0.0;
   std::string dt_reason_;

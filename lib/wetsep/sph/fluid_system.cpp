@@ -1,0 +1,359 @@
+#include "wetsep/sph/fluid_system.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "wetsep/core/error.hpp"
+#include "wetsep/geometry/mesh_wall.hpp"
+#include "wetsep/sph/kernels.hpp"
+
+namespace wetsep::sph {
+
+namespace {
+
+double now() {
+  return omp_get_wtime();
+}
+
+template <class T>
+void permute(std::vector<T>& v, const std::vector<int>& perm, std::vector<T>& tmp) {
+  tmp.resize(v.size());
+  for (std::size_t i = 0; i < perm.size(); ++i) tmp[i] = v[perm[i]];
+  v.swap(tmp);
+}
+
+}  // namespace
+
+FluidSystem::FluidSystem(const FluidParams& params, const Vec3& gravity, const Box& domain,
+                         std::array<bool, 3> periodic)
+    : params_(params), g_(gravity), domain_(domain), periodic_(periodic) {
+  if (!(params_.dx > 0.0) || !(params_.h > 0.0))
+    throw Error("fluid: spacing and smoothing length must be positive");
+  const KernelInfo& k = kernel(params_.kernel);  // throws for unknown names, listing them
+  if (params_.kernel == "wendland_c2")
+    kernel_kind_ = 0;
+  else if (params_.kernel == "cubic_spline")
+    kernel_kind_ = 1;
+  else
+    throw Error("fluid: kernel '" + params_.kernel + "' has no pair loop");
+  (void)k;
+  grid_.setup(domain_, kernel(params_.kernel).support * params_.h, periodic_);
+  wall_grid_.setup(domain_, kernel(params_.kernel).support * params_.h, periodic_);
+}
+
+FluidSystem::~FluidSystem() = default;
+
+void FluidSystem::add_particles(const std::vector<Vec3>& x, const std::vector<double>& rho,
+                                const std::vector<double>& mass) {
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    p_.x.push_back(grid_.wrap(x[i]));
+    p_.v.push_back(Vec3::Zero());
+    p_.a.push_back(Vec3::Zero());
+    p_.rho.push_back(rho[i]);
+    p_.drho.push_back(0.0);
+    p_.p.push_back(params_.eos.pressure(rho[i]));
+    p_.mass.push_back(mass[i]);
+    p_.eps.push_back(1.0);
+    p_.id.push_back(next_id_++);
+  }
+}
+
+void FluidSystem::add_wall_particles(std::shared_ptr<const MeshWall> wall,
+                                     const std::vector<Vec3>& x_ref) {
+  const int index = static_cast<int>(walls_.size());
+  walls_.push_back(std::move(wall));
+  for (const Vec3& r : x_ref) {
+    w_.x_ref.push_back(r);
+    w_.x.push_back(walls_.back()->to_world(r));
+    w_.v_wall.push_back(Vec3::Zero());
+    w_.v_ghost.push_back(Vec3::Zero());
+    w_.p.push_back(0.0);
+    w_.rho.push_back(params_.eos.rho0);
+    w_.wall.push_back(index);
+  }
+  wall_grid_built_ = false;
+}
+
+void FluidSystem::update_walls(double /*t*/) {
+  const int nw = static_cast<int>(w_.size());
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < nw; ++i) {
+    const MeshWall& wall = *walls_[w_.wall[i]];
+    if (!wall.moving()) continue;
+    w_.x[i] = grid_.wrap(wall.to_world(w_.x_ref[i]));
+    w_.v_wall[i] = wall.velocity_at(w_.x[i]);
+  }
+}
+
+void FluidSystem::build_grid() {
+  grid_.build(p_.x);
+  bool moving = false;
+  for (const auto& w : walls_) moving = moving || w->moving();
+  if (moving || !wall_grid_built_) wall_grid_.build(w_.x);
+  wall_grid_built_ = true;
+}
+
+void FluidSystem::compute(double t) {
+  double t0 = now();
+  update_walls(t);
+  build_grid();
+  timings_.neighbours += now() - t0;
+  if (kernel_kind_ == 0)
+    compute_impl<WendlandC2>();
+  else
+    compute_impl<CubicSpline>();
+}
+
+template <class K>
+void FluidSystem::compute_impl() {
+  const int nf = static_cast<int>(p_.size());
+  const int nw = static_cast<int>(w_.size());
+  const double h = params_.h;
+  const double support2 = std::pow(kernel(params_.kernel).support * h, 2);
+  const double eta2 = 0.01 * h * h;
+  const Tait eos = params_.eos;
+  const double nu = params_.viscosity / eos.rho0;
+  const double vol0 = params_.dx * params_.dx * params_.dx;
+  const bool periodic = grid_.any_periodic();
+  const auto& sorted = grid_.sorted();
+  const auto& wsorted = wall_grid_.sorted();
+  const Vec3 g = g_;
+  double t0 = now();
+
+  // Equation of state at every fluid particle.
+#pragma omp parallel for schedule(static)
+  for (int a = 0; a < nf; ++a) p_.p[a] = eos.pressure(p_.rho[a] / p_.eps[a]);
+
+  // Wall particles: pressure and no-slip velocity from the fluid around them (Adami et al.).
+  wsum_.resize(nw);
+#pragma omp parallel for schedule(dynamic, 256)
+  for (int w = 0; w < nw; ++w) {
+    const Vec3 xw = w_.x[w];
+    double sw = 0.0, sp = 0.0;
+    Vec3 srho = Vec3::Zero(), su = Vec3::Zero();
+    grid_.for_each_cell_near(grid_.coords_of(xw), [&](int begin, int end) {
+      for (int s = begin; s < end; ++s) {
+        const int f = sorted[s];
+        Vec3 r = xw - p_.x[f];
+        if (periodic) r = grid_.periodic_delta(r);
+        const double r2 = r.squaredNorm();
+        if (r2 >= support2) continue;
+        const double wk = K::w(std::sqrt(r2), h);
+        sw += wk;
+        sp += p_.p[f] * wk;
+        srho += (p_.rho[f] / p_.eps[f] * wk) * r;
+        su += wk * p_.v[f];
+      }
+    });
+    wsum_[w] = sw;
+    if (sw > 0.0) {
+      const MeshWall& wall = *walls_[w_.wall[w]];
+      const Vec3 a_wall = wall.angular_velocity().cross(w_.v_wall[w]);  // centripetal
+      // Clipped at zero: above the free surface the hydrostatic extrapolation turns negative
+      // and would pull the water up the wall.
+      const double pw = std::max(0.0, (sp + (g - a_wall).dot(srho)) / sw);
+      w_.p[w] = pw;
+      w_.rho[w] = eos.density(std::max(pw, -0.99 * eos.b()));
+      w_.v_ghost[w] = 2.0 * w_.v_wall[w] - su / sw;
+    } else {
+      w_.p[w] = 0.0;
+      w_.rho[w] = eos.rho0;
+      w_.v_ghost[w] = w_.v_wall[w];
+    }
+  }
+  timings_.boundary += now() - t0;
+  t0 = now();
+
+  const auto diffusion = params_.diffusion;
+  const double diff_coef = 2.0 * params_.delta * h * eos.c0;
+  const double alpha_c = params_.alpha * eos.c0 * h;
+  const double b_eos = eos.b();
+  const double inv_gamma = 1.0 / eos.gamma;
+  double amax = 0.0, vmax = 0.0, cmax = 0.0;
+#pragma omp parallel for schedule(dynamic, 128) reduction(max : amax, vmax, cmax)
+  for (int a = 0; a < nf; ++a) {
+    const Vec3 xa = p_.x[a], va = p_.v[a];
+    const double rhoa = p_.rho[a], pa = p_.p[a];
+    const double pa_r2 = pa / (rhoa * rhoa);
+    double drho = 0.0;
+    Vec3 acc = Vec3::Zero();
+    const auto cell = grid_.coords_of(xa);
+    grid_.for_each_cell_near(cell, [&](int begin, int end) {
+      for (int s = begin; s < end; ++s) {
+        const int j = sorted[s];
+        if (j == a) continue;
+        Vec3 r = xa - p_.x[j];
+        if (periodic) r = grid_.periodic_delta(r);
+        const double r2 = r.squaredNorm();
+        if (r2 >= support2) continue;
+        const double dist = std::sqrt(r2);
+        const Vec3 gw = K::f(dist, h) * r;
+        const double rgw = r.dot(gw);
+        {
+          const double mb = p_.mass[j], rhob = p_.rho[j];
+          const Vec3 uab = va - p_.v[j];
+          drho += mb * uab.dot(gw);
+          acc -= (mb * (pa_r2 + p_.p[j] / (rhob * rhob))) * gw;
+          acc += (mb * nu * (rhoa + rhob) / (rhoa * rhob) * rgw / (r2 + eta2)) * uab;
+          if (alpha_c > 0.0) {
+            const double ur = uab.dot(r);
+            if (ur < 0.0) acc += (mb * alpha_c * ur / ((r2 + eta2) * 0.5 * (rhoa + rhob))) * gw;
+          }
+          if (diffusion != FluidParams::Diffusion::none) {
+            double d = rhob - rhoa;
+            if (diffusion == FluidParams::Diffusion::fourtakas) {
+              // Remove the hydrostatic density difference between b and a.
+              const double dp = eos.rho0 * g.dot(-r);
+              d -= eos.rho0 * (std::pow(1.0 + dp / b_eos, inv_gamma) - 1.0);
+            }
+            drho -= diff_coef * d * (rgw / (r2 + eta2)) * mb / rhob;
+          }
+        }
+      }
+    });
+    wall_grid_.for_each_cell_near(cell, [&](int begin, int end) {
+      for (int s = begin; s < end; ++s) {
+        const int w = wsorted[s];
+        Vec3 r = xa - w_.x[w];
+        if (periodic) r = grid_.periodic_delta(r);
+        const double r2 = r.squaredNorm();
+        if (r2 >= support2) continue;
+        const Vec3 gw = K::f(std::sqrt(r2), h) * r;
+        const double rgw = r.dot(gw);
+        {
+          const double rhob = w_.rho[w], mb = rhob * vol0;
+          drho += mb * (va - w_.v_wall[w]).dot(gw);
+          acc -= (mb * (pa_r2 + w_.p[w] / (rhob * rhob))) * gw;
+          const Vec3 uab = va - w_.v_ghost[w];
+          acc += (mb * nu * (rhoa + rhob) / (rhoa * rhob) * rgw / (r2 + eta2)) * uab;
+          if (alpha_c > 0.0) {
+            const double ur = (va - w_.v_wall[w]).dot(r);
+            if (ur < 0.0) acc += (mb * alpha_c * ur / ((r2 + eta2) * 0.5 * (rhoa + rhob))) * gw;
+          }
+        }
+      }
+    });
+    acc += g;
+    p_.a[a] = acc;
+    p_.drho[a] = drho;
+    amax = std::max(amax, acc.squaredNorm());
+    vmax = std::max(vmax, va.squaredNorm());
+    cmax = std::max(cmax, eos.sound_speed(rhoa / p_.eps[a]));
+  }
+  max_accel_ = std::sqrt(amax);
+  max_speed_ = std::sqrt(vmax);
+  max_sound_ = std::max(cmax, eos.c0);
+  timings_.forces += now() - t0;
+}
+
+TimeStepLimits FluidSystem::stable_time_step() const {
+  const double nu = params_.viscosity / params_.eos.rho0;
+  return sph_time_step(params_.h, max_sound_, max_speed_, nu, max_accel_, params_.time_step_factor);
+}
+
+void FluidSystem::step(double dt, double t_new) {
+  double t0 = now();
+  const int n = static_cast<int>(p_.size());
+  v_half_.resize(n);
+  rho_half_.resize(n);
+  const double hdt = 0.5 * dt;
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < n; ++i) {
+    const Vec3 vh = p_.v[i] + hdt * p_.a[i];
+    const double rh = p_.rho[i] + hdt * p_.drho[i];
+    v_half_[i] = vh;
+    rho_half_[i] = rh;
+    p_.x[i] = grid_.wrap(p_.x[i] + dt * vh);
+    // Predicted to t_new for the force evaluation.
+    p_.v[i] = vh + hdt * p_.a[i];
+    p_.rho[i] = rh + hdt * p_.drho[i];
+  }
+  timings_.integrate += now() - t0;
+  remove_escaped();
+  compute(t_new);
+  t0 = now();
+  const int m = static_cast<int>(p_.size());
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < m; ++i) {
+    p_.v[i] = v_half_[i] + hdt * p_.a[i];
+    p_.rho[i] = rho_half_[i] + hdt * p_.drho[i];
+  }
+  timings_.integrate += now() - t0;
+}
+
+void FluidSystem::remove_escaped() {
+  const std::size_t n = p_.size();
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    bool keep = std::isfinite(p_.x[i].squaredNorm()) && std::isfinite(p_.rho[i]) && p_.rho[i] > 0.0;
+    for (int d = 0; d < 3 && keep; ++d)
+      if (!periodic_[d] && (p_.x[i][d] < domain_.min[d] || p_.x[i][d] > domain_.max[d]))
+        keep = false;
+    if (!keep) continue;
+    if (k != i) {
+      p_.x[k] = p_.x[i];
+      p_.v[k] = p_.v[i];
+      p_.a[k] = p_.a[i];
+      p_.rho[k] = p_.rho[i];
+      p_.drho[k] = p_.drho[i];
+      p_.p[k] = p_.p[i];
+      p_.mass[k] = p_.mass[i];
+      p_.eps[k] = p_.eps[i];
+      p_.id[k] = p_.id[i];
+      v_half_[k] = v_half_[i];
+      rho_half_[k] = rho_half_[i];
+    }
+    ++k;
+  }
+  if (k == n) return;
+  removed_ += static_cast<long long>(n - k);
+  for (auto* v : {&p_.x, &p_.v, &p_.a}) v->resize(k);
+  for (auto* v : {&p_.rho, &p_.drho, &p_.p, &p_.mass, &p_.eps}) v->resize(k);
+  p_.id.resize(k);
+  v_half_.resize(k);
+  rho_half_.resize(k);
+}
+
+void FluidSystem::sort_by_cell() {
+  const int nf = static_cast<int>(p_.size());
+  if (nf == 0) return;
+  build_grid();
+  perm_.assign(grid_.sorted().begin(), grid_.sorted().end());
+  permute(p_.x, perm_, tmp_v3_);
+  permute(p_.v, perm_, tmp_v3_);
+  permute(p_.a, perm_, tmp_v3_);
+  permute(p_.rho, perm_, tmp_d_);
+  permute(p_.drho, perm_, tmp_d_);
+  permute(p_.p, perm_, tmp_d_);
+  permute(p_.mass, perm_, tmp_d_);
+  permute(p_.eps, perm_, tmp_d_);
+  permute(p_.id, perm_, tmp_u_);
+}
+
+void FluidSystem::refresh_after_restart(double t) {
+  const std::vector<Vec3> a = p_.a;
+  const std::vector<double> drho = p_.drho;
+  const auto d = step_diagnostics();
+  const FluidTimings keep = timings_;
+  compute(t);
+  p_.a = a;
+  p_.drho = drho;
+  set_step_diagnostics(d);
+  timings_ = keep;
+}
+
+double FluidSystem::kinetic_energy() const {
+  double e = 0.0;
+  for (std::size_t i = 0; i < p_.size(); ++i) e += 0.5 * p_.mass[i] * p_.v[i].squaredNorm();
+  return e;
+}
+
+double FluidSystem::max_speed() const {
+  double v = 0.0;
+  for (const auto& u : p_.v) v = std::max(v, u.squaredNorm());
+  return std::sqrt(v);
+}
+
+}  // namespace wetsep::sph

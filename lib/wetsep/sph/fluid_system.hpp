@@ -1,0 +1,148 @@
+// The fluid: weakly compressible SPH particles (structure of arrays), the wall particles that
+// give them their boundary, and the driver that owns the pair loops, the time integration and
+// OpenMP (the pair terms themselves are the pure functions of physics.hpp and kernels.hpp).
+//
+// Equations (the paper's eq. 2, written for the superficial density rho_bar = eps rho):
+//   d rho_bar_a/dt = sum_b m_b u_ab . grad_a W_ab                       (+ optional delta-SPH)
+//   d u_a/dt = -sum_b m_b (p_a/rho_bar_a^2 + p_b/rho_bar_b^2) grad_a W_ab + g
+//              + sum_b m_b nu (rho_bar_a + rho_bar_b)/(rho_bar_a rho_bar_b)
+//                      (r_ab . grad_a W_ab)/(r_ab^2 + 0.01 h^2) u_ab   (+ optional Monaghan AV)
+//   p_a = Tait(rho_bar_a / eps_a)
+// Walls: particles sampled behind the wall meshes; their pressure and velocity follow the
+// generalised wall boundary condition of Adami, Hu & Adams (2012), no-slip: at each wall particle
+// w, p_w = (sum_f p_f W_wf + (g - a_w) . sum_f rho_f r_wf W_wf) / sum_f W_wf and the velocity seen
+// by the viscous term is 2 v_wall - sum_f u_f W_wf / sum_f W_wf.
+// Time integration: kick-drift-kick velocity Verlet, second order, one force evaluation per step:
+//   u^{n+1/2} = u^n + dt/2 a^n, rho^{n+1/2} = rho^n + dt/2 D^n, x^{n+1} = x^n + dt u^{n+1/2},
+//   a^{n+1}, D^{n+1} evaluated at x^{n+1} with u, rho predicted to n+1 by the old derivatives,
+//   u^{n+1} = u^{n+1/2} + dt/2 a^{n+1}, rho^{n+1} = rho^{n+1/2} + dt/2 D^{n+1}.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "wetsep/core/types.hpp"
+#include "wetsep/neighbors/cell_grid.hpp"
+#include "wetsep/sph/physics.hpp"
+#include "wetsep/sph/time_step.hpp"
+
+namespace wetsep {
+class MeshWall;
+}
+
+namespace wetsep::sph {
+
+struct FluidParams {
+  double dx = 0.0;                     // lattice spacing
+  double h = 0.0;                      // smoothing length
+  double viscosity = 1e-3;             // dynamic, Pa s
+  std::string kernel = "wendland_c2";  // from the kernel registry
+  Tait eos;                            // rho0, c0, gamma
+  double time_step_factor = 1.0;
+  enum class Diffusion { none, molteni_colagrossi, fourtakas } diffusion = Diffusion::none;
+  double delta = 0.1;
+  double alpha = 0.0;  // Monaghan artificial viscosity
+};
+
+struct FluidParticles {
+  std::vector<Vec3> x, v, a;
+  std::vector<double> rho;   // superficial density rho_bar = eps rho
+  std::vector<double> drho;  // d rho_bar / dt
+  std::vector<double> p;     // pressure
+  std::vector<double> mass;
+  std::vector<double> eps;  // fluid fraction (1 without solids)
+  std::vector<std::uint64_t> id;
+  std::size_t size() const { return x.size(); }
+};
+
+struct WallParticles {
+  std::vector<Vec3> x_ref;    // in the wall's reference frame
+  std::vector<Vec3> x;        // world
+  std::vector<Vec3> v_wall;   // velocity of the wall there
+  std::vector<Vec3> v_ghost;  // velocity the viscous term sees (no-slip)
+  std::vector<double> p, rho;
+  std::vector<int> wall;  // index into the walls
+  std::size_t size() const { return x.size(); }
+};
+
+struct FluidTimings {
+  double neighbours = 0.0, boundary = 0.0, forces = 0.0, integrate = 0.0;
+};
+
+class FluidSystem {
+ public:
+  // `domain`: fluid particles leaving it are removed (counted); along `periodic` axes it is the
+  // period instead.
+  FluidSystem(const FluidParams& params, const Vec3& gravity, const Box& domain,
+              std::array<bool, 3> periodic);
+  ~FluidSystem();
+
+  void add_particles(const std::vector<Vec3>& x, const std::vector<double>& rho,
+                     const std::vector<double>& mass);
+  // Wall particles of `wall` (reference-frame positions); the wall must outlive the system.
+  void add_wall_particles(std::shared_ptr<const MeshWall> wall, const std::vector<Vec3>& x_ref);
+
+  // Evaluate densities' and velocities' derivatives at the current state (time t).
+  void compute(double t);
+  // One step of the integrator (derivatives must be current: compute() once before the first).
+  void step(double dt, double t_new);
+  // The adaptive step from the current state, with the binding criterion.
+  TimeStepLimits stable_time_step() const;
+
+  const FluidParams& params() const { return params_; }
+  FluidParticles& particles() { return p_; }
+  const FluidParticles& particles() const { return p_; }
+  const WallParticles& wall_particles() const { return w_; }
+  long long removed() const { return removed_; }
+  void set_removed(long long n) { removed_ = n; }
+  const FluidTimings& timings() const { return timings_; }
+  double kinetic_energy() const;
+  double max_speed() const;
+  // Renumber fluid particles in cell order (memory locality of the pair loop).
+  void sort_by_cell();
+  // What the adaptive step is computed from (max |a|, max |u|, max c), for exact restarts.
+  std::array<double, 3> step_diagnostics() const { return {max_accel_, max_speed_, max_sound_}; }
+  void set_step_diagnostics(const std::array<double, 3>& d) {
+    max_accel_ = d[0], max_speed_ = d[1], max_sound_ = d[2];
+  }
+  // After the particle arrays were replaced (restart): pressures, wall particles and the grid
+  // from the state, without touching the stored derivatives.
+  void refresh_after_restart(double t);
+  std::uint64_t next_id() const { return next_id_; }
+  void set_next_id(std::uint64_t n) { next_id_ = n; }
+
+ private:
+  template <class K>
+  void compute_impl();
+  void update_walls(double t);
+  void build_grid();
+  void remove_escaped();
+
+  FluidParams params_;
+  Vec3 g_;
+  Box domain_;
+  std::array<bool, 3> periodic_;
+  CellGrid grid_;       // fluid particles
+  CellGrid wall_grid_;  // wall particles (rebuilt only when a wall moves)
+  bool wall_grid_built_ = false;
+  FluidParticles p_;
+  WallParticles w_;
+  std::vector<std::shared_ptr<const MeshWall>> walls_;
+  std::vector<Vec3> v_half_;  // integrator scratch
+  std::vector<double> rho_half_;
+  std::vector<double> wsum_;  // wall particles: Shepard sum of the kernel
+  std::vector<int> perm_;
+  std::vector<Vec3> tmp_v3_;
+  std::vector<double> tmp_d_;
+  std::vector<std::uint64_t> tmp_u_;
+  double max_accel_ = 0.0, max_speed_ = 0.0, max_sound_ = 0.0;
+  long long removed_ = 0;
+  std::uint64_t next_id_ = 0;
+  int kernel_kind_ = 0;
+  FluidTimings timings_;
+};
+
+}  // namespace wetsep::sph
