@@ -11,9 +11,11 @@
 #include <iostream>
 #include <sstream>
 
+#include "wetsep/analysis/dam_break.hpp"
 #include "wetsep/core/error.hpp"
 #include "wetsep/scene/case_file.hpp"
 #include "wetsep/solver/simulation.hpp"
+#include "wetsep/sph/fluid_system.hpp"
 
 namespace wetsep::cli {
 
@@ -109,7 +111,73 @@ int validate_case(const std::string& file, const Common& common) {
   return 0;
 }
 
+namespace {
+
+std::string reference_file(const std::string& given, const std::string& name) {
+  if (!given.empty()) return given;
+  std::stringstream dirs(WETSEP_REFERENCE_DIRS);
+  for (std::string d; std::getline(dirs, d, '|');)
+    if (std::filesystem::exists(d + "/" + name)) return d + "/" + name;
+  throw Error("cannot find " + name + " (give it with --reference)");
+}
+
+// The Martin & Moyce dam break at several resolutions: fluid particles, steps, time, throughput
+// and the front's deviation from the experiment (T <= 3), raw and with the gate lag.
+int bench_dam_break(const BenchArgs& args, const Common& common) {
+  const std::string file = std::string(WETSEP_CASES_DIR) + "/validation/dam_break.toml";
+  const auto exp = analysis::read_martin_moyce(
+      reference_file(args.reference, "martin_moyce_1952.csv"), 2, "MM_T2");
+  const int threads = args.threads.empty() ? 0 : args.threads.front();
+  std::printf("wetsep %s bench --dam-break: %s, %d thread(s), Martin & Moyce n^2 = 2 to T = 3\n",
+              WETSEP_VERSION, file.c_str(), threads > 0 ? threads : omp_get_max_threads());
+  std::printf("%-6s %-9s %-9s %-7s %-9s %-9s %-13s %-13s %-9s %-9s %-9s\n", "a/dx", "fluid",
+              "walls", "steps", "wall_s", "cpu_s", "fsteps/cpu_s", "fsteps/wall_s", "mean_err",
+              "max_err", "lag_mean");
+  for (int n : args.resolutions) {
+    Scene scene = load_case(file);
+    const double a = scene.fluid->fills[0].box.max.x() - scene.fluid->fills[0].box.min.x();
+    const double dx = a / n;
+    // The slab stays 8 spacings thick (periodic in y).
+    scene.fluid->spacing = dx;
+    scene.run.domain->max.y() = scene.run.domain->min.y() + 8 * dx;
+    scene.fluid->fills[0].box.max.y() = scene.fluid->fills[0].box.min.y() + 8 * dx;
+    const double g = -scene.run.gravity.z();
+    const double t_end = 3.0 / std::sqrt(2.0 * g / a) + 1e-3;
+    Logger log = make_logger(true);
+    Simulation sim(std::move(scene), log);
+    RunOptions opt;
+    opt.threads = threads;
+    opt.write_output = false;
+    sim.initialize(opt);
+    analysis::FrontCurve front;
+    const double tscale = std::sqrt(2.0 * g / a);
+    front.add(0.0, analysis::surge_front(sim.fluid().particles().x, dx) / a);
+    const double c0 = cpu_seconds();
+    const auto w0 = std::chrono::steady_clock::now();
+    double ps = 0.0;
+    while (sim.time() < t_end) {
+      sim.advance();
+      ps += static_cast<double>(sim.fluid().particles().size());
+      front.add(sim.time() * tscale, analysis::surge_front(sim.fluid().particles().x, dx) / a);
+    }
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+    const double cpu = cpu_seconds() - c0;
+    const auto raw = analysis::front_deviation(front, exp, 3.0, 0.0);
+    const auto lag = analysis::front_deviation(front, exp, 3.0, 0.175);
+    std::printf("%-6d %-9zu %-9zu %-7lld %-9.2f %-9.2f %-13.3e %-13.3e %-9.4f %-9.4f %-9.4f\n", n,
+                sim.fluid().particles().size(), sim.fluid().wall_particles().size(), sim.steps(),
+                wall, cpu, ps / cpu, ps / wall, raw.mean, raw.max, lag.mean);
+    std::fflush(stdout);
+  }
+  (void)common;
+  return 0;
+}
+
+}  // namespace
+
 int bench(const BenchArgs& args, const Common& common) {
+  if (args.dam_break) return bench_dam_break(args, common);
   const std::string file =
       args.case_file.empty() ? std::string(WETSEP_CASES_DIR) + "/dry_drop.toml" : args.case_file;
   std::printf("wetsep %s bench: %s (no output written)\n", WETSEP_VERSION, file.c_str());
@@ -133,9 +201,13 @@ int bench(const BenchArgs& args, const Common& common) {
       const double c0 = cpu_seconds();
       const auto w0 = std::chrono::steady_clock::now();
       double ps = 0.0;
+      auto count = [&]() {
+        return (sim.has_solids() ? sim.solids().particles().size() : 0) +
+               (sim.has_fluid() ? sim.fluid().particles().size() : 0);
+      };
       while (sim.time() < sim.scene().run.end_time - 0.5 * sim.time_step()) {
         sim.advance();
-        ps += static_cast<double>(sim.solids().particles().size());
+        ps += static_cast<double>(count());
       }
       const double wall =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
@@ -144,10 +216,18 @@ int bench(const BenchArgs& args, const Common& common) {
         best_cpu = cpu;
         best_wall = wall;
         psteps = ps;
-        particles = sim.solids().particles().size();
+        particles = count();
         steps = sim.steps();
       }
-      if (!common.quiet && rep == 0 && threads == args.threads.front()) {
+      if (!common.quiet && rep == 0 && threads == args.threads.front() && sim.has_fluid()) {
+        const sph::FluidTimings& t = sim.fluid().timings();
+        std::printf(
+            "# fluid: %zu particles, %zu wall particles; phases (wall s): neighbours "
+            "%.2f, wall boundary %.2f, forces %.2f, integration %.2f\n",
+            sim.fluid().particles().size(), sim.fluid().wall_particles().size(), t.neighbours,
+            t.boundary, t.forces, t.integrate);
+      }
+      if (!common.quiet && rep == 0 && threads == args.threads.front() && sim.has_solids()) {
         const DemTimings& t = sim.solids().timings();
         std::printf(
             "# phases (wall s): neighbour %.2f (%lld builds), pair contacts %.2f, "

@@ -19,6 +19,9 @@ struct BenchArgs {
   std::vector<int> threads{1, 2};
   double end_time = -1.0;
   int repeat = 1;
+  bool dam_break = false;                    // the Martin & Moyce dam break at several resolutions
+  std::vector<int> resolutions{10, 20, 30};  // particles across the column width a
+  std::string reference;                     // martin_moyce_1952.csv (default: the shipped copies)
 };
 
 int run_case(const RunArgs& args, const Common& common, const std::atomic<bool>* stop);

@@ -51,6 +51,13 @@ int main(int argc, char** argv) {
   bench_cmd->add_option("-t,--threads", bench.threads, "Thread counts to measure (e.g. 1 2)");
   bench_cmd->add_option("--end-time", bench.end_time, "Simulated time per run (s)");
   bench_cmd->add_option("--repeat", bench.repeat, "Runs per thread count (the best is kept)");
+  bench_cmd->add_flag("--dam-break", bench.dam_break,
+                      "Speed against error: the Martin & Moyce dam break "
+                      "(cases/validation/dam_break.toml) at several resolutions");
+  bench_cmd->add_option("--resolutions", bench.resolutions,
+                        "Dam break: particles across the column width (default 10 20 30)");
+  bench_cmd->add_option("--reference", bench.reference,
+                        "Dam break: the Martin & Moyce CSV (default: the shipped reference data)");
 
   std::string docs_out;
   bool docs_check = false;

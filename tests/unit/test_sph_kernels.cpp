@@ -78,3 +78,36 @@ TEST(SphKernels, UnknownNameListsTheKnownOnes) {
     EXPECT_NE(std::string(e.what()).find("wendland_c2"), std::string::npos);
   }
 }
+
+// On a cubic lattice of spacing dx, the particles' kernel sum is a partition of unity,
+// sum_b dx^3 W(x - x_b) ~ 1, and the gradient sum vanishes, sum_b dx^3 grad W ~ 0, at any point
+// (lattice sites and points between them), for the smoothing ratios the fluid uses.
+TEST(SphKernels, PartitionOfUnityOnALattice) {
+  for (const auto& k : kernel_registry()) {
+    for (double ratio : {1.3, 1.7, 2.0}) {
+      const double dx = 1.0, h = ratio * dx;
+      const int n = static_cast<int>(std::ceil(k.support * h)) + 1;
+      double worst_sum = 0.0, worst_grad = 0.0;
+      for (const Vec3& x :
+           {Vec3(0, 0, 0), Vec3(0.5, 0, 0), Vec3(0.5, 0.5, 0.5), Vec3(0.25, 0.1, 0.4)}) {
+        double sum = 0.0;
+        Vec3 grad = Vec3::Zero();
+        for (int i = -n; i <= n; ++i)
+          for (int j = -n; j <= n; ++j)
+            for (int l = -n; l <= n; ++l) {
+              const Vec3 r = x - Vec3(i, j, l) * dx;
+              sum += k.w(r.norm(), h);
+              grad += k.f(r.norm(), h) * r;
+            }
+        worst_sum = std::max(worst_sum, std::abs(sum - 1.0));
+        worst_grad = std::max(worst_grad, grad.norm() * h);
+      }
+      std::printf(
+          "[kernel %s, h = %.1f dx] lattice sum |sum W dx^3 - 1| <= %.1e, |h sum grad W "
+          "dx^3| <= %.1e\n",
+          k.name, ratio, worst_sum, worst_grad);
+      EXPECT_LT(worst_sum, ratio < 1.5 ? 0.02 : 0.005) << k.name << " h/dx " << ratio;
+      EXPECT_LT(worst_grad, ratio < 1.5 ? 0.05 : 0.01) << k.name << " h/dx " << ratio;
+    }
+  }
+}

@@ -154,7 +154,14 @@ void SolidSystem::set_max_diameter(double d) {
   max_d_ = d;
   skin_ = 0.2 * d;
   cutoff_ = d + skin_;
-  grid_.setup(domain_, cutoff_);
+  grid_.setup(domain_, cutoff_, periodic_);
+  need_rebuild_ = true;
+}
+
+void SolidSystem::set_periodic(std::array<bool, 3> periodic) {
+  periodic_ = periodic;
+  any_periodic_ = periodic[0] || periodic[1] || periodic[2];
+  if (cutoff_ > 0.0) grid_.setup(domain_, cutoff_, periodic_);
   need_rebuild_ = true;
 }
 
@@ -189,7 +196,8 @@ void SolidSystem::rebuild_neighbors() {
     grid_.for_each_near(xi, [&](int j) {
       if (j == i) return;
       const double reach = r[i] + r[j] + skin_;
-      if ((xi - p_.x[j]).squaredNorm() < reach * reach) new_j_.push_back(j);
+      const Vec3 d = any_periodic_ ? grid_.periodic_delta(xi - p_.x[j]) : Vec3(xi - p_.x[j]);
+      if (d.squaredNorm() < reach * reach) new_j_.push_back(j);
     });
     std::sort(new_j_.begin() + new_start_[i], new_j_.end());
     // Carry the contact history over (both lists are sorted by j).
@@ -540,6 +548,7 @@ void SolidSystem::forces_impl(double dt, double kick) {
   Vec3* sm = slot_m_.data();
   unsigned char* on = slot_on_.data();
   const bool has_walls = !walls_.empty();
+  const bool periodic = any_periodic_;
   // The wall part is timed on every kSample-th evaluation only (see below).
   constexpr int kSample = 64;
   const bool sample = has_walls && (++force_calls_ % kSample == 0);
@@ -567,7 +576,8 @@ void SolidSystem::forces_impl(double dt, double kick) {
         for (int k = k0; k < k_end; ++k) {
           const int j = nj[k];
           const double rs = ri + rad[j];
-          const double dist2 = (xi - x[j]).squaredNorm();
+          const Vec3 dij = periodic ? grid_.periodic_delta(xi - x[j]) : Vec3(xi - x[j]);
+          const double dist2 = dij.squaredNorm();
           const bool c = dist2 < rs * rs;
           touching[nt] = k;
           touching_d2[nt] = dist2;  // the evaluation uses this very value (no second rounding)
@@ -578,7 +588,7 @@ void SolidSystem::forces_impl(double dt, double kick) {
         for (int a = 0; a < nt; ++a) {
           const int k = touching[a];
           const int j = nj[k];
-          const Vec3 d = xi - x[j];
+          const Vec3 d = periodic ? grid_.periodic_delta(xi - x[j]) : Vec3(xi - x[j]);
           const double rs = ri + rad[j];
           const double dist2 = touching_d2[a];
           const double inv = 1.0 / std::sqrt(dist2);
@@ -682,6 +692,7 @@ void SolidSystem::step(double dt, double time) {
     p_.v[i] += (h * p_.inv_mass[i]) * p_.force[i];
     p_.omega[i] += (h * p_.inv_inertia[i]) * p_.torque[i];
     p_.x[i] += dt * p_.v[i];
+    if (any_periodic_) p_.x[i] = grid_.wrap(p_.x[i]);
     if (have_build) max_d2 = std::max(max_d2, (p_.x[i] - x_at_build_[i]).squaredNorm());
   }
   for (auto& w : walls_) w->set_time(time);
@@ -762,7 +773,7 @@ double SolidSystem::elastic_energy() const {
         const int j = nbr_j_[k];
         if (j <= i) continue;
         const double rs = p_.radius[i] + p_.radius[j];
-        const double dist = (p_.x[i] - p_.x[j]).norm();
+        const double dist = grid_.periodic_delta(p_.x[i] - p_.x[j]).norm();
         if (dist < rs)
           e += energy(pair(p_.material[i], p_.material[j]), rs - dist,
                       p_.radius[i] * p_.radius[j] / rs);

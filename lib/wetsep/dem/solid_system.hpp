@@ -2,6 +2,7 @@
 // time integration (velocity Verlet for translation and rotation, second order).
 #pragma once
 
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
@@ -40,6 +41,11 @@ class SolidSystem {
   // Prepare the grid and neighbour lists for particles up to `max_diameter`. Call once all
   // walls are added and before the first step (and again if larger particles appear).
   void set_max_diameter(double d);
+  // Periodic axes of the domain (call before the first step): particles leaving one side enter
+  // at the other, and contacts act across the boundary (minimum image).
+  void set_periodic(std::array<bool, 3> periodic);
+  // A position mapped into the domain along the periodic axes.
+  Vec3 grid_wrap(const Vec3& x) const { return grid_.wrap(x); }
 
   SolidParticles& particles() { return p_; }
   const SolidParticles& particles() const { return p_; }
@@ -126,6 +132,8 @@ class SolidSystem {
   // Threads write only their own particles' entries: no atomics, no false sharing, and the
   // result does not depend on the number of threads.
   CellGrid grid_;
+  std::array<bool, 3> periodic_{false, false, false};
+  bool any_periodic_ = false;
   std::vector<int> nbr_mirror_;                 // index of the same pair in the partner's list
   std::vector<int> nbr_own_start_;              // first entry of i with j > i (the pairs i owns)
   std::vector<Vec3> slot_f_, slot_c_, slot_m_;  // force on owner, ft x n, rolling torque

@@ -54,19 +54,19 @@ Simulation::Simulation(Scene scene, Logger& log) : scene_(std::move(scene)), log
   build_walls();
   // Model only what the scene needs: solids if it has particle classes, fluid if it has [fluid].
   if (!scene_.classes.empty()) {
-    if (scene_.run.periodic[0] || scene_.run.periodic[1] || scene_.run.periodic[2])
-      throw InputError(scene_.run.periodic_where.file.empty() ? scene_.source_path
-                                                              : scene_.run.periodic_where.file,
-                       scene_.run.periodic_where.line, scene_.run.periodic_where.column,
-                       "run.periodic",
-                       "periodic axes are available for the fluid only; a case with solid "
-                       "particles must use walls");
     solids_ = std::make_unique<SolidSystem>(scene_.contact, scene_.materials, scene_.pairs,
                                             scene_.run.gravity, domain_);
+    solids_->set_periodic(scene_.run.periodic);
     for (auto& w : walls_) solids_->add_wall(w);
     double dmax = 0.0;
     for (const auto& c : scene_.classes) dmax = std::max(dmax, max_diameter(c.size));
-    solids_->set_max_diameter(dmax);
+    try {
+      solids_->set_max_diameter(dmax);
+    } catch (const Error& e) {
+      const SourceRef& at = scene_.run.periodic_where;
+      throw InputError(at.file.empty() ? scene_.source_path : at.file, at.line, at.column,
+                       "run.periodic", std::string(e.what()) + " (the DEM's contact reach)");
+    }
   }
   choose_time_step();
   if (scene_.fluid) build_fluid();
@@ -339,8 +339,11 @@ void Simulation::build_fluid() {
       << f.boundary << " boundary); viscosity " << f.viscosity << " Pa s (Morris)"
       << "; density diffusion " << f.density_diffusion;
   if (fp.diffusion != sph::FluidParams::Diffusion::none) log << " (delta " << fp.delta << ")";
-  log << "; artificial viscosity "
-      << (fp.alpha > 0.0 ? "alpha " + std::to_string(fp.alpha) : std::string("off"));
+  log << "; artificial viscosity ";
+  if (fp.alpha > 0.0)
+    log << "alpha " << fp.alpha;
+  else
+    log << "off";
   fluid_summary_ = log.str();
 
   // The stable step of the fluid at rest (gravity only); a forced step above it is an error.

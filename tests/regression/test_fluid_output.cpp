@@ -1,0 +1,124 @@
+// The fluid in a run's output and checkpoints: the hydrostatic case writes a `fluid` part with
+// velocity, pressure, density and fluid_fraction (and its `boundary` part) in the one .pvd
+// collection, fluid.csv and run.json report it, and a restart from a checkpoint continues the
+// fluid bit for bit.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "support/fluid_cases.hpp"
+#include "wetsep/io/vtk_series.hpp"
+#include "wetsep/solver/simulation.hpp"
+#include "wetsep/sph/fluid_system.hpp"
+
+using namespace wetsep;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() /
+                     ("wetsep_fluid_" + name + "_" +
+                      std::to_string(::testing::UnitTest::GetInstance()->random_seed()));
+  fs::remove_all(d);
+  return d;
+}
+
+Scene short_case(double end_time) {
+  return test::load_validation_case("hydrostatic",
+                                    {{"end_time", std::to_string(end_time)}, {"interval", "0.01"}});
+}
+
+}  // namespace
+
+TEST(FluidOutput, PartsArraysAndTablesReadBack) {
+  const fs::path dir = temp_dir("out");
+  Logger log;
+  Simulation sim(short_case(0.02), log);
+  RunOptions opt;
+  opt.output_directory = dir.string();
+  ASSERT_EQ(sim.run(opt), RunStatus::finished);
+  const auto entries = io::read_pvd((dir / "hydrostatic.pvd").string());
+  std::set<std::string> parts;
+  std::string last_fluid;
+  double last_t = -1.0;
+  int fluid_frames = 0;
+  for (const auto& e : entries) {
+    parts.insert(e.part);
+    if (e.part == "fluid") {
+      ++fluid_frames;
+      if (e.time > last_t) last_t = e.time, last_fluid = e.file;
+    }
+  }
+  EXPECT_EQ(parts, (std::set<std::string>{"fluid", "boundary", "wall_tank"}));
+  EXPECT_EQ(fluid_frames, 3);  // t = 0, 0.01, 0.02
+  const io::ReadBack back = io::read_vtp((dir / last_fluid).string());
+  const auto& f = sim.fluid().particles();
+  ASSERT_EQ(back.points.size(), 3 * f.size());
+  for (std::size_t i = 0; i < f.size(); ++i)
+    for (int c = 0; c < 3; ++c) ASSERT_EQ(back.points[3 * i + c], f.x[i][c]);
+  std::set<std::string> arrays;
+  for (const auto& a : back.arrays) {
+    arrays.insert(a.name);
+    if (a.name == "fluid_fraction")
+      for (double v : a.values) ASSERT_EQ(v, 1.0);
+    if (a.name == "pressure") {
+      double pmax = 0.0;
+      for (double v : a.values) pmax = std::max(pmax, v);
+      EXPECT_NEAR(pmax, 1000.0 * 9.81 * 0.0975, 60.0) << "the bottom layer's pressure";
+    }
+  }
+  for (const char* name : {"velocity", "pressure", "density", "fluid_fraction", "id"})
+    EXPECT_TRUE(arrays.count(name)) << name;
+  std::ifstream table(dir / "fluid.csv");
+  std::string header, line;
+  std::getline(table, header);
+  EXPECT_EQ(header.rfind("time,step,fluid_particles,fluid_removed", 0), 0u) << header;
+  int rows = 0;
+  while (std::getline(table, line)) ++rows;
+  EXPECT_EQ(rows, 3);
+  std::ifstream json(dir / "run.json");
+  std::stringstream js;
+  js << json.rdbuf();
+  EXPECT_NE(js.str().find("\"fluid\": {\"particles\": 3200"), std::string::npos) << js.str();
+  EXPECT_NE(js.str().find("steps_bound_by"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+TEST(FluidOutput, RestartContinuesTheFluidBitIdentically) {
+  const fs::path dir_a = temp_dir("restart_a"), dir_b = temp_dir("restart_b");
+  Logger log;
+  RunOptions opt;
+  opt.threads = 1;
+  opt.output_directory = dir_a.string();
+  Scene scene = short_case(0.02);
+  scene.checkpoint.interval = 0.01;
+  Simulation a(scene, log);
+  ASSERT_EQ(a.run(opt), RunStatus::finished);
+  std::string ckpt;
+  for (const auto& e : fs::directory_iterator(dir_a / "checkpoints")) {
+    const std::string name = e.path().filename().string();
+    if (ckpt.empty() || name < fs::path(ckpt).filename().string()) ckpt = e.path().string();
+  }
+  ASSERT_FALSE(ckpt.empty());
+  RunOptions ropt = opt;
+  ropt.output_directory = dir_b.string();
+  ropt.restart_from = ckpt;
+  Simulation b(scene, log);
+  ASSERT_EQ(b.run(ropt), RunStatus::finished);
+  EXPECT_EQ(a.steps(), b.steps());
+  EXPECT_EQ(a.time(), b.time());
+  const auto &fa = a.fluid().particles(), &fb = b.fluid().particles();
+  ASSERT_EQ(fa.size(), fb.size());
+  for (std::size_t i = 0; i < fa.size(); ++i) {
+    ASSERT_EQ(fa.id[i], fb.id[i]);
+    ASSERT_EQ(fa.x[i], fb.x[i]) << "particle " << i;
+    ASSERT_EQ(fa.v[i], fb.v[i]);
+    ASSERT_EQ(fa.rho[i], fb.rho[i]);
+  }
+  fs::remove_all(dir_a);
+  fs::remove_all(dir_b);
+}

@@ -1,0 +1,80 @@
+// Hydrostatic tank: the shipped case cases/validation/hydrostatic.toml (water 0.1 m deep at rest
+// in geometry/tank.stl, open top) for 1 s. Checked against rho g (H - z): the pressure at probes
+// on the tank's vertical centre line away from the free surface (Shepard interpolation of the
+// particles' pressure), the largest particle speed against sqrt(g H), and no particle on the
+// solid side of the wall or lost. The speed is reported for the whole run and after the start-up
+// transient of the first 0.1 s, in which the free-surface particles at the tank's four vertical
+// edges (where the kernel sees wall particles above the water) sink by a fraction of a spacing.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "support/fluid_cases.hpp"
+#include "wetsep/geometry/mesh_wall.hpp"
+#include "wetsep/geometry/wall_sampling.hpp"
+#include "wetsep/solver/simulation.hpp"
+#include "wetsep/sph/fluid_system.hpp"
+#include "wetsep/sph/kernels.hpp"
+
+using namespace wetsep;
+
+TEST(Hydrostatic, TankAtRestKeepsHydrostaticPressure) {
+  const Scene scene = test::load_validation_case("hydrostatic");
+  Logger log;
+  Simulation sim(scene, log);
+  RunOptions opt;
+  opt.write_output = false;
+  sim.initialize(opt);
+  const double H = *scene.fluid->fills[0].level, g = 9.81, rho0 = scene.fluid->density;
+  const double u_ref = std::sqrt(g * H);
+  double vmax = 0.0, t_vmax = 0.0, vmax_settled = 0.0, t_settled = 0.0;
+  while (sim.time() < scene.run.end_time) {
+    sim.advance();
+    if (sim.steps() % 10 == 0) {
+      const double v = sim.fluid().max_speed();
+      if (v > vmax) vmax = v, t_vmax = sim.time();
+      if (sim.time() >= 0.1 && v > vmax_settled) vmax_settled = v, t_settled = sim.time();
+    }
+  }
+  const auto& f = sim.fluid().particles();
+  const double h = sim.fluid().params().h;
+  // Probes on the centre line, from 0.1 H to 0.8 H (at least 2 h below the surface).
+  double worst = 0.0, worst_z = 0.0, worst_bottom = 0.0;
+  int probes = 0;
+  for (double zf = 0.1; zf <= 0.8001; zf += 0.05) {
+    const Vec3 probe(0.05, 0.02, zf * H);
+    double sw = 0.0, sp = 0.0;
+    for (std::size_t i = 0; i < f.size(); ++i) {
+      const double r = (f.x[i] - probe).norm();
+      const double w = sph::WendlandC2::w(r, h) * f.mass[i] / f.rho[i];
+      sw += w;
+      sp += w * f.p[i];
+    }
+    ASSERT_GT(sw, 0.5);
+    const double p = sp / sw, p_ref = rho0 * g * (H - probe.z());
+    const double e = std::abs(p - p_ref) / p_ref;
+    worst_bottom = std::max(worst_bottom, std::abs(p - p_ref) / (rho0 * g * H));
+    if (e > worst) worst = e, worst_z = probe.z();
+    ++probes;
+  }
+  // No particle behind the wall.
+  const MeshWall& tank = *sim.walls()[0];
+  const SignedDistance sd(tank.reference_mesh(), tank.tree());
+  int behind = 0;
+  for (const Vec3& x : f.x) behind += sd(x) <= 0.0;
+  std::printf(
+      "hydrostatic tank (dx = %.4g m, %zu particles, %lld steps to t = %.2f s): pressure "
+      "at %d probes within %.2f%% of rho g (H - z) (worst at z = %.3f m; %.2f%% of rho g "
+      "H); max speed %.3g m/s = %.2f%% of sqrt(gH) (at t = %.3f s), after 0.1 s %.3g m/s = "
+      "%.2f%% (at t = %.3f s); %d particles behind the wall, %lld lost\n",
+      scene.fluid->spacing, f.size(), sim.steps(), sim.time(), probes, 100 * worst, worst_z,
+      100 * worst_bottom, vmax, 100 * vmax / u_ref, t_vmax, vmax_settled,
+      100 * vmax_settled / u_ref, t_settled, behind, sim.fluid().removed());
+  EXPECT_LE(worst, 0.02);
+  EXPECT_LE(vmax_settled, 0.01 * u_ref);
+  EXPECT_LE(vmax, 0.02 * u_ref);
+  EXPECT_EQ(behind, 0);
+  EXPECT_EQ(sim.fluid().removed(), 0);
+  EXPECT_GE(sim.time(), 1.0);
+}
