@@ -63,8 +63,9 @@ TEST(FluidOutput, PartsArraysAndTablesReadBack) {
   std::set<std::string> arrays;
   for (const auto& a : back.arrays) {
     arrays.insert(a.name);
-    if (a.name == "fluid_fraction")
+    if (a.name == "fluid_fraction") {
       for (double v : a.values) ASSERT_EQ(v, 1.0);
+    }
     if (a.name == "pressure") {
       double pmax = 0.0;
       for (double v : a.values) pmax = std::max(pmax, v);
