@@ -2,9 +2,8 @@
 // in geometry/tank.stl, open top) for 1 s. Checked against rho g (H - z): the pressure at probes
 // on the tank's vertical centre line away from the free surface (Shepard interpolation of the
 // particles' pressure), the largest particle speed against sqrt(g H), and no particle on the
-// solid side of the wall or lost. The speed is reported for the whole run and after the start-up
-// transient of the first 0.1 s, in which the free-surface particles at the tank's four vertical
-// edges (where the kernel sees wall particles above the water) sink by a fraction of a spacing.
+// solid side of the wall or lost. The speed is reported for the whole run and after its first
+// 0.1 s.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -72,8 +71,8 @@ TEST(Hydrostatic, TankAtRestKeepsHydrostaticPressure) {
       100 * worst_bottom, vmax, 100 * vmax / u_ref, t_vmax, vmax_settled,
       100 * vmax_settled / u_ref, t_settled, behind, sim.fluid().removed());
   EXPECT_LE(worst, 0.02);
+  EXPECT_LE(vmax, 0.01 * u_ref);
   EXPECT_LE(vmax_settled, 0.01 * u_ref);
-  EXPECT_LE(vmax, 0.02 * u_ref);
   EXPECT_EQ(behind, 0);
   EXPECT_EQ(sim.fluid().removed(), 0);
   EXPECT_GE(sim.time(), 1.0);

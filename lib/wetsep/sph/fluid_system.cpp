@@ -128,6 +128,8 @@ void FluidSystem::compute_impl() {
 
   // Wall particles: pressure and no-slip velocity from the fluid around them (Adami et al.).
   wsum_.resize(nw);
+  w_.wet.resize(nw, 1.0);
+  const double head = 0.1 * eos.rho0 * g.norm() * h;  // the pressure of 0.1 h of water
 #pragma omp parallel for schedule(dynamic, 256)
   for (int w = 0; w < nw; ++w) {
     const Vec3 xw = w_.x[w];
@@ -151,13 +153,20 @@ void FluidSystem::compute_impl() {
     if (sw > 0.0) {
       const MeshWall& wall = *walls_[w_.wall[w]];
       const Vec3 a_wall = wall.angular_velocity().cross(w_.v_wall[w]);  // centripetal
+      const double p_raw = (sp + (g - a_wall).dot(srho)) / sw;
       // Clipped at zero: above the free surface the hydrostatic extrapolation turns negative
       // and would pull the water up the wall.
-      const double pw = std::max(0.0, (sp + (g - a_wall).dot(srho)) / sw);
+      const double pw = std::max(0.0, p_raw);
+      // Dry wall particles, above the free surface (negative extrapolated pressure), border the
+      // air, not the water: they leave the fluid's sums, as the air does. The weight falls from
+      // 1 at zero pressure to 0 at -head, so a surface moving along a wall changes it smoothly.
+      // Without gravity every wall particle is wet.
+      w_.wet[w] = head > 0.0 ? std::clamp(1.0 + p_raw / head, 0.0, 1.0) : 1.0;
       w_.p[w] = pw;
       w_.rho[w] = eos.density(std::max(pw, -0.99 * eos.b()));
       w_.v_ghost[w] = 2.0 * w_.v_wall[w] - su / sw;
     } else {
+      w_.wet[w] = head > 0.0 ? 0.0 : 1.0;
       w_.p[w] = 0.0;
       w_.rho[w] = eos.rho0;
       w_.v_ghost[w] = w_.v_wall[w];
@@ -223,7 +232,7 @@ void FluidSystem::compute_impl() {
         const Vec3 gw = K::f(std::sqrt(r2), h) * r;
         const double rgw = r.dot(gw);
         {
-          const double rhob = w_.rho[w], mb = rhob * vol0;
+          const double rhob = w_.rho[w], mb = rhob * vol0 * w_.wet[w];
           drho += mb * (va - w_.v_wall[w]).dot(gw);
           acc -= (mb * (pa_r2 + w_.p[w] / (rhob * rhob))) * gw;
           const Vec3 uab = va - w_.v_ghost[w];

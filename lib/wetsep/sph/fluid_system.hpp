@@ -11,7 +11,9 @@
 // Walls: particles sampled behind the wall meshes; their pressure and velocity follow the
 // generalised wall boundary condition of Adami, Hu & Adams (2012), no-slip: at each wall particle
 // w, p_w = (sum_f p_f W_wf + (g - a_w) . sum_f rho_f r_wf W_wf) / sum_f W_wf and the velocity seen
-// by the viscous term is 2 v_wall - sum_f u_f W_wf / sum_f W_wf.
+// by the viscous term is 2 v_wall - sum_f u_f W_wf / sum_f W_wf. Wall particles above the free
+// surface (negative extrapolated pressure; the weight falls to 0 at -0.1 rho0 |g| h) border the
+// air and leave the fluid's sums.
 // Time integration: kick-drift-kick velocity Verlet, second order, one force evaluation per step:
 //   u^{n+1/2} = u^n + dt/2 a^n, rho^{n+1/2} = rho^n + dt/2 D^n, x^{n+1} = x^n + dt u^{n+1/2},
 //   a^{n+1}, D^{n+1} evaluated at x^{n+1} with u, rho predicted to n+1 by the old derivatives,
@@ -64,7 +66,8 @@ struct WallParticles {
   std::vector<Vec3> v_wall;   // velocity of the wall there
   std::vector<Vec3> v_ghost;  // velocity the viscous term sees (no-slip)
   std::vector<double> p, rho;
-  std::vector<int> wall;  // index into the walls
+  std::vector<double> wet;  // weight in the fluid's sums: 1 below the free surface, 0 above
+  std::vector<int> wall;    // index into the walls
   std::size_t size() const { return x.size(); }
 };
 
