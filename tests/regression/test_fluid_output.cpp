@@ -1,7 +1,7 @@
 // The fluid in a run's output and checkpoints: the hydrostatic case writes a `fluid` part with
 // velocity, pressure, density and fluid_fraction (and its `boundary` part) in the one .pvd
 // collection, fluid.csv and run.json report it, and a restart from a checkpoint continues the
-// fluid bit for bit.
+// fluid bit for bit; water leaving the domain is removed and counted.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -122,4 +122,30 @@ TEST(FluidOutput, RestartContinuesTheFluidBitIdentically) {
   }
   fs::remove_all(dir_a);
   fs::remove_all(dir_b);
+}
+
+// Water that leaves the domain (here the dam-break surge crossing x = 0.12 m, inside the
+// channel) is removed and counted, and the run goes on to its end.
+TEST(FluidOutput, WaterLeavingTheDomainIsRemovedAndCounted) {
+  const double dx = 0.05715 / 10;
+  auto num = [](double v) { return std::to_string(v); };
+  const Scene scene = test::load_validation_case(
+      "dam_break",
+      {{"end_time", "0.12"},
+       {"spacing", num(dx)},
+       {"domain", "{ min = [-0.03, 0.0, -0.03], max = [0.12, " + num(8 * dx) + ", 0.26] }"},
+       {"box", "{ min = [0.0, 0.0, 0.0], max = [0.05715, " + num(8 * dx) + ", 0.1143] }"}});
+  Logger log;
+  Simulation sim(scene, log);
+  RunOptions opt;
+  opt.write_output = false;
+  sim.initialize(opt);
+  const std::size_t n0 = sim.fluid().particles().size();
+  while (sim.time() < scene.run.end_time) sim.advance();
+  const std::size_t n1 = sim.fluid().particles().size();
+  std::printf("dam break cut at x = 0.12 m: %zu of %zu particles removed by t = %.3f s\n", n0 - n1,
+              n0, sim.time());
+  EXPECT_GT(sim.fluid().removed(), 0);
+  EXPECT_EQ(static_cast<long long>(n0 - n1), sim.fluid().removed());
+  for (const Vec3& x : sim.fluid().particles().x) EXPECT_LE(x.x(), 0.12);
 }
