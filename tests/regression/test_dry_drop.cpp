@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "support/checkpoints.hpp"
 #include "wetsep/io/vtk_series.hpp"
 #include "wetsep/scene/case_file.hpp"
 #include "wetsep/solver/simulation.hpp"
@@ -77,11 +78,7 @@ TEST_P(ShippedCase, RestartContinuesBitIdentically) {
   Simulation a(small_case(100, 0.2, 0.1, file), log);
   ASSERT_EQ(a.run(opt), RunStatus::finished);
   // The interval checkpoint at t = 0.1 s.
-  std::string ckpt;
-  for (const auto& e : fs::directory_iterator(dir_a / "checkpoints")) {
-    const std::string name = e.path().filename().string();
-    if (ckpt.empty() || name < fs::path(ckpt).filename().string()) ckpt = e.path().string();
-  }
+  const std::string ckpt = test::earliest_checkpoint(dir_a);
   ASSERT_FALSE(ckpt.empty());
   RunOptions ropt = opt;
   ropt.output_directory = dir_b.string();

@@ -9,6 +9,7 @@
 #include <set>
 #include <sstream>
 
+#include "support/checkpoints.hpp"
 #include "support/fluid_cases.hpp"
 #include "wetsep/io/vtk_series.hpp"
 #include "wetsep/solver/simulation.hpp"
@@ -99,11 +100,7 @@ TEST(FluidOutput, RestartContinuesTheFluidBitIdentically) {
   scene.checkpoint.interval = 0.01;
   Simulation a(scene, log);
   ASSERT_EQ(a.run(opt), RunStatus::finished);
-  std::string ckpt;
-  for (const auto& e : fs::directory_iterator(dir_a / "checkpoints")) {
-    const std::string name = e.path().filename().string();
-    if (ckpt.empty() || name < fs::path(ckpt).filename().string()) ckpt = e.path().string();
-  }
+  const std::string ckpt = test::earliest_checkpoint(dir_a);
   ASSERT_FALSE(ckpt.empty());
   RunOptions ropt = opt;
   ropt.output_directory = dir_b.string();

@@ -243,11 +243,12 @@ void Simulation::build_fluid() {
     Filled fl;
     fl.level = level;
     long long outside = 0, total = 0;
-    Vec3 hi = box.max;
-    hi.z() = level;
-    for_each_lattice_point(origin, dx, box.min, hi - Vec3::Constant(0.5 * dx), [&](const Vec3& p) {
+    for (const Vec3& p : sph::lattice_in_box(box, level, dx)) {
+      bool in_period = true;
       for (int a = 0; a < 3; ++a)
-        if (scene_.run.periodic[a] && (p[a] < domain_.min[a] || p[a] >= domain_.max[a])) return;
+        if (scene_.run.periodic[a] && (p[a] < domain_.min[a] || p[a] >= domain_.max[a]))
+          in_period = false;
+      if (!in_period) continue;
       ++total;
       // The nearest wall decides the side. Wall particles sit on the same lattice behind the
       // wall, so keeping every lattice point in front of it leaves exactly one spacing between
@@ -260,13 +261,12 @@ void Simulation::build_fluid() {
       }
       if (!walls_.empty() && best < 0.0) {
         ++outside;
-        return;
+        continue;
       }
-
       fl.x.push_back(p);
       zmin = std::min(zmin, p.z() - 0.5 * dx);
       zmax = std::max(zmax, level);
-    });
+    }
     if (fl.x.empty() || (r.kind == FluidFillRegion::Kind::box && outside > total / 2))
       fail(r.where, key,
            "the fill region holds no fluid inside the walls (" + std::to_string(outside) + " of " +
@@ -312,8 +312,7 @@ void Simulation::build_fluid() {
     const sph::Tait& eos = fp.eos;
     std::vector<double> rho(fl.x.size()), mass(fl.x.size());
     for (std::size_t i = 0; i < fl.x.size(); ++i) {
-      const double p = std::max(0.0, -g.z() * eos.rho0 * (fl.level - fl.x[i].z()));
-      rho[i] = eos.density(p);
+      rho[i] = sph::hydrostatic_density(eos, std::max(0.0, -g.z()), fl.level - fl.x[i].z());
       mass[i] = rho[i] * dx * dx * dx;
     }
     fluid_->add_particles(fl.x, rho, mass);
