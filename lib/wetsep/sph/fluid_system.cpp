@@ -38,9 +38,9 @@ FluidSystem::FluidSystem(const FluidParams& params, const Vec3& gravity, const B
     kernel_kind_ = 1;
   else
     throw Error("fluid: kernel '" + params_.kernel + "' has no pair loop");
-  (void)k;
-  grid_.setup(domain_, kernel(params_.kernel).support * params_.h, periodic_);
-  wall_grid_.setup(domain_, kernel(params_.kernel).support * params_.h, periodic_);
+  support_ = k.support * params_.h;
+  grid_.setup(domain_, support_, periodic_);
+  wall_grid_.setup(domain_, support_, periodic_);
 }
 
 FluidSystem::~FluidSystem() = default;
@@ -111,7 +111,7 @@ void FluidSystem::compute_impl() {
   const int nf = static_cast<int>(p_.size());
   const int nw = static_cast<int>(w_.size());
   const double h = params_.h;
-  const double support2 = std::pow(kernel(params_.kernel).support * h, 2);
+  const double support2 = support_ * support_;
   const double eta2 = 0.01 * h * h;
   const Tait eos = params_.eos;
   const double nu = params_.viscosity / eos.rho0;
@@ -203,9 +203,9 @@ void FluidSystem::compute_impl() {
         {
           const double mb = p_.mass[j], rhob = p_.rho[j];
           const Vec3 uab = va - p_.v[j];
-          drho += mb * uab.dot(gw);
+          drho += continuity_term(mb, uab, gw);
           acc -= (mb * (pa_r2 + p_.p[j] / (rhob * rhob))) * gw;
-          acc += (mb * nu * (rhoa + rhob) / (rhoa * rhob) * rgw / (r2 + eta2)) * uab;
+          acc += morris_viscous_term(mb, nu, rhoa, rhob, r, gw, uab, h);
           if (alpha_c > 0.0) {
             const double ur = uab.dot(r);
             if (ur < 0.0) acc += (mb * alpha_c * ur / ((r2 + eta2) * 0.5 * (rhoa + rhob))) * gw;
@@ -230,13 +230,12 @@ void FluidSystem::compute_impl() {
         const double r2 = r.squaredNorm();
         if (r2 >= support2) continue;
         const Vec3 gw = K::f(std::sqrt(r2), h) * r;
-        const double rgw = r.dot(gw);
         {
           const double rhob = w_.rho[w], mb = rhob * vol0 * w_.wet[w];
-          drho += mb * (va - w_.v_wall[w]).dot(gw);
+          drho += continuity_term(mb, va - w_.v_wall[w], gw);
           acc -= (mb * (pa_r2 + w_.p[w] / (rhob * rhob))) * gw;
           const Vec3 uab = va - w_.v_ghost[w];
-          acc += (mb * nu * (rhoa + rhob) / (rhoa * rhob) * rgw / (r2 + eta2)) * uab;
+          acc += morris_viscous_term(mb, nu, rhoa, rhob, r, gw, uab, h);
           if (alpha_c > 0.0) {
             const double ur = (va - w_.v_wall[w]).dot(r);
             if (ur < 0.0) acc += (mb * alpha_c * ur / ((r2 + eta2) * 0.5 * (rhoa + rhob))) * gw;

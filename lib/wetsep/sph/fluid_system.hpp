@@ -145,6 +145,7 @@ class FluidSystem {
   long long removed_ = 0;
   std::uint64_t next_id_ = 0;
   int kernel_kind_ = 0;
+  double support_ = 0.0;  // kernel support radius 2h
   FluidTimings timings_;
 };
 
