@@ -11,6 +11,8 @@ cases/bench/). Metres; normals point into the fluid; binary STL; deterministic:
 - dsph_tank.stl, dsph_obstacle.stl: DualSPHysics' CaseDambreak, a closed tank 1.6 x 0.67 x 0.4 m
   (corner at the origin) and an obstacle 0.12 x 0.12 x 0.45 m at x = 0.9, y = 0.24 standing on
   the floor (its normals point outward, into the water).
+- column_floor.stl: the floor z = 0 (normal +z) spanning x, y in [-0.05, 0.1] m: the bottom of
+  the coupled settling columns (periodic in x and y, open top).
 """
 import os
 import sys
@@ -48,6 +50,11 @@ def dam_break_channel():
     return tris
 
 
+def column_floor():
+    lo, w, cell = -0.05, 0.15, 0.01
+    return grid((lo, lo, 0.0), (w, 0, 0), (0, w, 0), n(w, cell), n(w, cell))
+
+
 def box(lo, size, cell, inward):
     """Closed box; normals inward (a tank) or outward (an obstacle)."""
     x0, y0, z0 = lo
@@ -79,6 +86,7 @@ if __name__ == "__main__":
          "wetsep CaseDambreak tank 1.6 x 0.67 x 0.4 m"),
         ("dsph_obstacle.stl", box((0.9, 0.24, 0), (0.12, 0.12, 0.45), 0.06, False),
          "wetsep CaseDambreak obstacle 0.12 x 0.12 x 0.45 m"),
+        ("column_floor.stl", column_floor(), "wetsep settling column floor z=0"),
     ]
     for name, tris, title in meshes:
         path = os.path.join(out, name)

@@ -22,6 +22,9 @@ struct BenchArgs {
   bool dam_break = false;                    // the Martin & Moyce dam break at several resolutions
   std::vector<int> resolutions{10, 20, 30};  // particles across the column width a
   std::string reference;                     // martin_moyce_1952.csv (default: the shipped copies)
+  bool settling = false;                     // the coupled single-sphere settling
+  std::vector<double> spacings{0.004, 0.003, 0.0024};  // settling: fluid spacings (m)
+  double density = 1200.0;                             // settling: sphere density
 };
 
 int run_case(const RunArgs& args, const Common& common, const std::atomic<bool>* stop);

@@ -57,7 +57,15 @@ int main(int argc, char** argv) {
   bench_cmd->add_option("--resolutions", bench.resolutions,
                         "Dam break: particles across the column width (default 10 20 30)");
   bench_cmd->add_option("--reference", bench.reference,
-                        "Dam break: the Martin & Moyce CSV (default: the shipped reference data)");
+                        "Dam break / settling: the reference CSV (default: the shipped data)");
+  bench_cmd->add_flag("--settling", bench.settling,
+                      "Speed against error: one 4 mm sphere settling in water, two-way coupled "
+                      "(cases/validation/settling_sphere.toml) at several fluid spacings");
+  bench_cmd->add_option("--spacings", bench.spacings,
+                        "Settling: fluid spacings in m (default 0.004 0.003 0.0024)");
+  bench_cmd->add_option("--density", bench.density,
+                        "Settling: sphere density, a row of terminal_velocity_difelice.csv "
+                        "(default 1200)");
 
   std::string docs_out;
   bool docs_check = false;

@@ -21,7 +21,7 @@ add_library(wetsep_scene STATIC ${WETSEP_SCENE_SOURCES})
 target_include_directories(wetsep_scene PUBLIC ${WETSEP_LIB_ROOT})
 target_link_libraries(wetsep_scene PUBLIC Eigen3::Eigen PRIVATE tomlplusplus::tomlplusplus)
 
-file(GLOB WETSEP_CORE_SOURCES CONFIGURE_DEPENDS core/*.cpp neighbors/*.cpp dem/*.cpp sph/*.cpp solver/*.cpp
+file(GLOB WETSEP_CORE_SOURCES CONFIGURE_DEPENDS core/*.cpp neighbors/*.cpp dem/*.cpp sph/*.cpp coupling/*.cpp solver/*.cpp
      analysis/*.cpp)
 add_library(wetsep STATIC ${WETSEP_CORE_SOURCES})
 target_include_directories(wetsep PUBLIC ${WETSEP_LIB_ROOT})

@@ -18,7 +18,10 @@ struct SolidParticles {
   std::vector<double> inv_inertia;  // 1 / (2/5 m r^2)
   std::vector<Vec3> x, v, omega;
   std::vector<Vec3> force, torque;  // from the last force evaluation (needed by the integrator)
-  std::vector<int> contacts;        // contact count of the last force evaluation
+  // Held constant over a step, on top of `force` (the fluid's interaction force, set by the
+  // coupling before each fluid step; zero in dry scenes).
+  std::vector<Vec3> f_ext;
+  std::vector<int> contacts;  // contact count of the last force evaluation
 
   std::size_t size() const { return x.size(); }
 
@@ -37,6 +40,7 @@ struct SolidParticles {
     omega.push_back(Vec3::Zero());
     force.push_back(Vec3::Zero());
     torque.push_back(Vec3::Zero());
+    f_ext.push_back(Vec3::Zero());
     contacts.push_back(0);
   }
 
@@ -61,6 +65,7 @@ struct SolidParticles {
     compact(omega, new_index, n_new);
     compact(force, new_index, n_new);
     compact(torque, new_index, n_new);
+    compact(f_ext, new_index, n_new);
     compact(contacts, new_index, n_new);
   }
 };

@@ -647,7 +647,7 @@ void SolidSystem::forces_impl(double dt, double kick) {
       p_.torque[i] = tq;
       p_.contacts[i] = count;
       if (kick > 0.0) {
-        p_.v[i] += (kick * p_.inv_mass[i]) * f;
+        p_.v[i] += (kick * p_.inv_mass[i]) * (f + p_.f_ext[i]);
         p_.omega[i] += (kick * p_.inv_inertia[i]) * tq;
       }
     };
@@ -689,16 +689,52 @@ void SolidSystem::step(double dt, double time) {
   double max_d2 = 0.0;
 #pragma omp parallel for schedule(static) reduction(max : max_d2) if (n > 200)
   for (int i = 0; i < n; ++i) {
-    p_.v[i] += (h * p_.inv_mass[i]) * p_.force[i];
+    p_.v[i] += (h * p_.inv_mass[i]) * (p_.force[i] + p_.f_ext[i]);
     p_.omega[i] += (h * p_.inv_inertia[i]) * p_.torque[i];
+    if (any_rigid_ && rigid_[p_.cls[i]]) continue;  // drifts below, with its class
     p_.x[i] += dt * p_.v[i];
     if (any_periodic_) p_.x[i] = grid_.wrap(p_.x[i]);
     if (have_build) max_d2 = std::max(max_d2, (p_.x[i] - x_at_build_[i]).squaredNorm());
+  }
+  if (any_rigid_) {
+    project_rigid(true);
+    for (int i = 0; i < n; ++i) {
+      if (!rigid_[p_.cls[i]]) continue;
+      p_.x[i] += dt * p_.v[i];
+      if (any_periodic_) p_.x[i] = grid_.wrap(p_.x[i]);
+      if (have_build) max_d2 = std::max(max_d2, (p_.x[i] - x_at_build_[i]).squaredNorm());
+    }
   }
   for (auto& w : walls_) w->set_time(time);
   if (need_rebuild_ || !have_build || max_d2 > 0.25 * skin_ * skin_) rebuild_neighbors();
   timings_.integrate += now() - t0;
   (this->*forces_)(dt, h);  // forces, then the second half kick in the same pass
+  if (any_rigid_) project_rigid(true);
+}
+
+void SolidSystem::set_rigid_classes(const std::vector<char>& rigid) {
+  rigid_ = rigid;
+  any_rigid_ = std::find(rigid_.begin(), rigid_.end(), 1) != rigid_.end();
+}
+
+void SolidSystem::project_rigid(bool zero_spin) {
+  // After a kick of every particle by its own force, the mass-weighted mean velocity of a class
+  // is its common velocity kicked by the class's total force: the rigid translation.
+  const std::size_t nc = rigid_.size();
+  std::vector<Vec3> mom(nc, Vec3::Zero());
+  std::vector<double> mass(nc, 0.0);
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    const int c = p_.cls[i];
+    if (!rigid_[c]) continue;
+    mom[c] += p_.mass[i] * p_.v[i];
+    mass[c] += p_.mass[i];
+  }
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    const int c = p_.cls[i];
+    if (!rigid_[c]) continue;
+    p_.v[i] = mom[c] / mass[c];
+    if (zero_spin) p_.omega[i].setZero();
+  }
 }
 
 void SolidSystem::remove(const std::vector<char>& flag) {

@@ -44,6 +44,9 @@ class SolidSystem {
   // Periodic axes of the domain (call before the first step): particles leaving one side enter
   // at the other, and contacts act across the boundary (minimum image).
   void set_periodic(std::array<bool, 3> periodic);
+  // Classes whose particles move as one rigid body without rotation (a porous block): one
+  // translational velocity per class, from the sum of its particles' forces. Indexed by class.
+  void set_rigid_classes(const std::vector<char>& rigid);
   // A position mapped into the domain along the periodic axes.
   Vec3 grid_wrap(const Vec3& x) const { return grid_.wrap(x); }
 
@@ -112,6 +115,11 @@ class SolidSystem {
   void rebuild_neighbors();
   void refresh_wall_cache(int i, int w);
   double max_displacement2() const;
+
+  // Rigid classes: every particle of such a class gets the class's mass-weighted mean velocity.
+  void project_rigid(bool zero_spin);
+  std::vector<char> rigid_;
+  bool any_rigid_ = false;
 
   ContactModel model_;
   Vec3 gravity_;

@@ -407,6 +407,7 @@ class Reader {
     read_walls(s);
     read_removal(s);
     read_fluid(s);
+    read_coupling(s);
     read_output(s);
     read_checkpoint(s);
     return s;
@@ -558,7 +559,12 @@ class Reader {
     Insertion in;
     const Tbl region = t.sub("region");
     in.region = read_box(region);
-    const std::string kind = t.has("kind") ? t.s("kind") : t.has("rate") ? "rate" : "at_start";
+    const std::string kind = t.has("kind")      ? t.s("kind")
+                             : t.has("rate")    ? "rate"
+                             : t.has("spacing") ? "lattice"
+                                                : "at_start";
+    if (kind != "lattice")
+      t.reject("spacing", "is only used with lattice insertion (kind = \"lattice\")");
     if (kind == "rate") {
       in.kind = Insertion::Kind::rate;
       t.require("rate", "rate insertion needs rate (particles per second)");
@@ -570,7 +576,15 @@ class Reader {
         t.fail("end", "must be later than start (" + schema::format_number(in.end) +
                           " <= " + schema::format_number(in.start) + ")");
     } else {
-      in.kind = Insertion::Kind::at_start;
+      in.kind = kind == "lattice" ? Insertion::Kind::lattice : Insertion::Kind::at_start;
+      if (kind == "lattice") {
+        t.require("spacing", "lattice insertion needs spacing (m)");
+        in.spacing = t.f("spacing");
+        if (in.spacing < size.max_diameter())
+          t.fail("spacing", "the lattice spacing " + schema::format_number(in.spacing) +
+                                " m is less than the particle diameter " +
+                                schema::format_number(size.max_diameter()) + " m");
+      }
       const std::string why = "is only used with rate insertion (give rate)";
       t.reject("rate", why);
       t.reject("start", why);
@@ -602,6 +616,19 @@ class Reader {
       check_material(t, "material", c.material);
       c.count = t.i32("count");
       c.insertion = read_insertion(t.sub("insertion"), c.size, s.run.domain);
+      c.rigid = t.b("rigid");
+      if (c.insertion.kind == Insertion::Kind::lattice) {
+        const Insertion& in = c.insertion;
+        long long sites = 1;
+        for (int a = 0; a < 3; ++a)
+          sites *= static_cast<long long>(
+              std::floor((in.region.max[a] - in.region.min[a]) / in.spacing + 1e-9));
+        if (c.count > sites)
+          t.fail("count", "the lattice of spacing " + schema::format_number(in.spacing) +
+                              " m holds " + std::to_string(sites) +
+                              " particles in the insertion region, fewer than count = " +
+                              std::to_string(c.count));
+      }
       c.where = t.where();
       s.classes.push_back(std::move(c));
     }
@@ -763,6 +790,30 @@ class Reader {
     }
     f.where = t.where();
     s.fluid = std::move(f);
+  }
+
+  void read_coupling(Scene& s) const {
+    const Tbl t = root_.sub("coupling");
+    CouplingSettings& c = s.coupling;
+    c.enabled = t.b("enabled");
+    c.drag = t.s("drag");
+    c.averaging_length = t.opt_f("averaging_length");
+    c.min_fluid_fraction = t.f("min_fluid_fraction");
+    c.drag_force = t.b("drag_force");
+    c.pressure_gradient_force = t.b("pressure_gradient_force");
+    c.back_reaction = t.b("back_reaction");
+    c.mean_pressure_gradient = t.s("mean_pressure_gradient");
+    c.where = t.where();
+    if (!t.present()) return;
+    if (!s.fluid || s.classes.empty())
+      t.fail_table("[coupling] needs both [fluid] and solid particle classes");
+    if (c.mean_pressure_gradient == "mixture_weight") {
+      bool along = false;
+      for (int a = 0; a < 3; ++a) along = along || (s.run.periodic[a] && s.run.gravity[a] != 0.0);
+      if (!along)
+        t.fail("mean_pressure_gradient",
+               "mixture_weight needs gravity along a periodic axis (run.periodic)");
+    }
   }
 
   void read_output(Scene& s) const {

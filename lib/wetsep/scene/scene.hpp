@@ -50,8 +50,9 @@ struct SizeDistribution {
 };
 
 struct Insertion {
-  enum class Kind { at_start, rate };
+  enum class Kind { at_start, rate, lattice };
   Kind kind = Kind::at_start;
+  double spacing = 0.0;  // lattice: distance between neighbouring particle centres
   Box region;
   double start = 0.0;            // s, rate insertion window
   double end = 0.0;              // s
@@ -67,6 +68,7 @@ struct ParticleClass {
   std::string material;  // name of a Material
   int count = 0;
   Insertion insertion;
+  bool rigid = false;  // the class moves as one rigid body without rotation (a porous block)
   SourceRef where;
 };
 
@@ -143,6 +145,17 @@ struct FluidSettings {
   SourceRef where;
 };
 
+// The fluid-solid coupling (used when a case has both fluid and solid particles).
+struct CouplingSettings {
+  bool enabled = true;
+  std::string drag = "di_felice";
+  std::optional<double> averaging_length;  // m; default max(h, 1.65 d_max)
+  double min_fluid_fraction = 0.35;
+  bool drag_force = true, pressure_gradient_force = true, back_reaction = true;
+  std::string mean_pressure_gradient = "none";  // none | mixture_weight
+  SourceRef where;
+};
+
 struct RunSettings {
   double end_time = 1.0;            // s
   std::optional<double> time_step;  // s; default: rayleigh_fraction * Rayleigh time
@@ -179,6 +192,7 @@ struct Scene {
   std::vector<PairOverride> pairs;
   std::vector<ParticleClass> classes;
   std::optional<FluidSettings> fluid;
+  CouplingSettings coupling;
   std::vector<Wall> walls;
   std::vector<RemovalZone> removal_zones;
   OutputSettings output;

@@ -81,6 +81,8 @@ std::vector<Key> build_schema() {
   b.key("pairs", A, "Per-pair overrides of the mixed contact parameters.");
   b.key("solids", T, "Solid particles.");
   b.key("fluid", T, "Water as weakly compressible SPH; a case without it has no fluid.");
+  b.key("coupling", T,
+        "The two-way fluid-solid coupling of a case with fluid and solids (on by default).");
   b.key("walls", A, "Wall meshes, their placement and prescribed motion.");
   b.key("removal", A, "Zones that remove the particles entering them.");
   b.key("output", T, "What is written, where, and how often.");
@@ -221,16 +223,28 @@ std::vector<Key> build_schema() {
       .req()
       .rule(StringRule::non_empty);
   b.key("solids.class[].count", I, "Number of particles of the class.").req().ge(0);
+  b.key("solids.class[].rigid", B,
+        "The class moves as one rigid body without rotation: every particle has the class's "
+        "velocity, driven by the sum of their forces (a porous block held in its lattice).")
+      .def(false);
   b.key("solids.class[].insertion", T, "Where and when the particles are inserted.")
       .req()
       .notes(
           "`at_start` places all `count` particles at random in `region` at t = 0, without "
           "overlaps. `rate` inserts `rate` particles per second from `start` until `end` (or "
-          "until `count` are in); `start`, `end` and `rate` are errors with `at_start`.");
+          "until `count` are in); `start`, `end` and `rate` are errors with `at_start`. "
+          "`lattice` places `count` particles at t = 0 on a cubic lattice of `spacing`, the "
+          "first centre at `region.min` + `spacing`/2 (x fastest, then y, then z).");
   b.key("solids.class[].insertion.kind", S,
-        "`at_start`: all particles at t = 0; `rate`: `rate` per second from `start` to `end`.")
-      .one_of({"at_start", "rate"})
-      .note("`rate` if `rate` is given, else `at_start`");
+        "`at_start`: all particles at t = 0; `rate`: `rate` per second from `start` to `end`; "
+        "`lattice`: at t = 0 on a cubic lattice.")
+      .one_of({"at_start", "rate", "lattice"})
+      .note("`rate` if `rate` is given, `lattice` if `spacing` is, else `at_start`");
+  b.key("solids.class[].insertion.spacing", F,
+        "Lattice spacing (`lattice`): distance between neighbouring centres, at least the "
+        "largest diameter.")
+      .gt(0)
+      .unit("m");
   b.key("solids.class[].insertion.region", T,
         "Box in which the particles are placed, each entirely inside it.")
       .req()
@@ -398,6 +412,41 @@ std::vector<Key> build_schema() {
   b.key("fluid.fill[].level", F, "Water level (z of the free surface).")
       .unit("m")
       .note("the top of the box or wall");
+
+  // ---------------------------------------------------------------- [coupling]
+  b.key("coupling.enabled", B,
+        "Couple fluid and solids (false: each moves as if the other were absent).")
+      .def(true);
+  b.key("coupling.drag", S, "Drag law (registry; `stokes` is for tests at Re << 1).")
+      .def(std::string("di_felice"))
+      .one_of({"di_felice", "stokes"});
+  b.key("coupling.averaging_length", F,
+        "Smoothing length h_c of the volume averaging (fluid fraction, interpolation to the "
+        "particles, back-reaction); kernel support 2 h_c.")
+      .gt(0)
+      .unit("m")
+      .note(
+          "max(fluid h, 3 x largest diameter); below 1.65 d (an isolated sphere lowers eps "
+          "below 0.95 at its centre) a warning");
+  b.key("coupling.min_fluid_fraction", F,
+        "Fluid fraction eps is clamped at this value (each clamp is counted in run.json and "
+        "stats.csv).")
+      .def(0.35)
+      .gt(0)
+      .lt(1.0);
+  b.key("coupling.drag_force", B, "Apply the drag force (switch off to study the other terms).")
+      .def(true);
+  b.key("coupling.pressure_gradient_force", B,
+        "Apply the pressure-gradient force -V grad p (buoyancy in still water).")
+      .def(true);
+  b.key("coupling.back_reaction", B,
+        "Spread the reaction of the interaction force onto the fluid (false: one-way coupling).")
+      .def(true);
+  b.key("coupling.mean_pressure_gradient", S,
+        "`mixture_weight`: along periodic axes a uniform pressure gradient carries the weight of "
+        "fluid and solids (an unbounded suspension, a fluidised bed); `none`: no such gradient.")
+      .def(std::string("none"))
+      .one_of({"none", "mixture_weight"});
 
   // ---------------------------------------------------------------- [[removal]]
   b.key("removal[].name", S, "Zone name.").req().rule(StringRule::name);

@@ -32,19 +32,21 @@ void start_tables(const std::string& dir) {
 }
 
 void append_stats_row(const std::string& dir, double time, const std::vector<std::string>& classes,
-                      const std::vector<ClassStats>& stats, bool header) {
+                      const std::vector<ClassStats>& stats, bool header, long long clamps) {
   std::ostringstream o;
   if (header) {
     o << "time";
     for (const auto& c : classes)
       o << ',' << c << "_count," << c << "_mean_z," << c << "_min_z," << c << "_max_z," << c
         << "_kinetic_energy," << c << "_removed";
+    if (clamps >= 0) o << ",fluid_fraction_clamps";
     o << '\n';
   }
   o << num(time);
   for (const auto& s : stats)
     o << ',' << s.count << ',' << num(s.mean_z) << ',' << num(s.min_z) << ',' << num(s.max_z) << ','
       << num(s.kinetic_energy) << ',' << s.removed;
+  if (clamps >= 0) o << ',' << clamps;
   o << '\n';
   append(dir + "/stats.csv", o.str());
 }
@@ -144,6 +146,14 @@ std::string run_json(const RunReport& r) {
       << ", \"boundary\": " << num(r.timings.fluid_boundary)
       << ", \"forces\": " << num(r.timings.fluid_forces)
       << ", \"integration\": " << num(r.timings.fluid_integrate) << "}},\n";
+  if (r.has_coupling)
+    o << "  \"coupling\": {\"drag\": " << q(r.coupling_drag)
+      << ", \"terms\": " << q(r.coupling_terms)
+      << ", \"averaging_length\": " << num(r.averaging_length)
+      << ", \"min_fluid_fraction\": " << num(r.min_fluid_fraction)
+      << ", \"lowest_fluid_fraction\": " << num(r.lowest_fluid_fraction)
+      << ", \"fluid_fraction_clamps\": " << r.fluid_fraction_clamps
+      << ", \"time\": " << num(r.coupling_time) << "},\n";
   o << "  \"classes\": [";
   for (std::size_t i = 0; i < r.classes.size(); ++i)
     o << (i ? ", " : "") << "{\"name\": " << q(r.classes[i].name)

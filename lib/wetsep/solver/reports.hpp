@@ -19,8 +19,9 @@ struct ClassStats {
 
 // Create empty stats.csv and removed.csv headers are written with the first row.
 void start_tables(const std::string& dir);
+// `clamps` >= 0 adds the column fluid_fraction_clamps (coupled cases: clamp events so far).
 void append_stats_row(const std::string& dir, double time, const std::vector<std::string>& classes,
-                      const std::vector<ClassStats>& stats, bool header);
+                      const std::vector<ClassStats>& stats, bool header, long long clamps = -1);
 void append_removed_row(const std::string& dir, double time, const std::string& zone,
                         const std::string& cls, long long count, long long total_of_class);
 struct FluidStats {
@@ -46,6 +47,11 @@ struct RunReport {
   bool has_fluid = false;
   std::size_t fluid_particles = 0, wall_particles = 0;
   long long fluid_removed = 0;
+  bool has_coupling = false;
+  std::string coupling_drag, coupling_terms;
+  double averaging_length = 0.0, min_fluid_fraction = 0.0, lowest_fluid_fraction = 1.0;
+  long long fluid_fraction_clamps = 0;
+  double coupling_time = 0.0;
   int threads = 1;
   RunTimings timings;
   std::vector<std::string> warnings;

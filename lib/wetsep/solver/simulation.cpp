@@ -13,6 +13,7 @@
 #include <unordered_map>
 
 #include "wetsep/core/error.hpp"
+#include "wetsep/coupling/coupling.hpp"
 #include "wetsep/geometry/wall_sampling.hpp"
 #include "wetsep/io/binary_archive.hpp"
 #include "wetsep/io/vtk_series.hpp"
@@ -35,7 +36,7 @@ double cpu_now() {
 }
 
 constexpr std::uint64_t kCheckpointMagic = 0x4b43504553544557ULL;  // "WETSEPCK"
-constexpr std::uint32_t kCheckpointVersion = 2;
+constexpr std::uint32_t kCheckpointVersion = 3;
 
 double max_diameter(const SizeDistribution& s) {
   return s.kind == SizeDistribution::Kind::fixed ? s.diameter : s.max;
@@ -70,6 +71,12 @@ Simulation::Simulation(Scene scene, Logger& log) : scene_(std::move(scene)), log
   }
   choose_time_step();
   if (scene_.fluid) build_fluid();
+  if (solids_) {
+    std::vector<char> rigid;
+    for (const auto& c : scene_.classes) rigid.push_back(c.rigid ? 1 : 0);
+    solids_->set_rigid_classes(rigid);
+  }
+  if (solids_ && fluid_ && scene_.coupling.enabled) build_coupling();
   inserted_.assign(scene_.classes.size(), 0);
   retry_step_.assign(scene_.classes.size(), 0);
   removed_.assign(scene_.classes.size(), 0);
@@ -79,6 +86,10 @@ Simulation::Simulation(Scene scene, Logger& log) : scene_(std::move(scene)), log
 }
 
 Simulation::~Simulation() = default;
+
+std::size_t Simulation::fluid_particle_count() const {
+  return fluid_ ? fluid_->particles().size() : 0;
+}
 
 void Simulation::build_walls() {
   Box bounds;
@@ -183,6 +194,85 @@ void Simulation::choose_time_step() {
   dem_dt_ = dt_;
 }
 
+void Simulation::build_coupling() {
+  const CouplingSettings& c = scene_.coupling;
+  const FluidSettings& f = *scene_.fluid;
+  const sph::FluidParams& fp = fluid_->params();
+  double dmax = 0.0;
+  for (const auto& k : scene_.classes) dmax = std::max(dmax, max_diameter(k.size));
+  // An isolated sphere lowers eps at its own centre to 1 - (pi d^3/6) W(0, h_c); with Wendland
+  // C2 that is 0.95 at h_c = 1.65 d, the least a case should use. The default, 3 d, keeps the
+  // settling velocity of a single sphere within 1 % (the table in docs/models.md: -35, -6.5,
+  // -2.4, -0.8 % at 1, 1.5, 2, 3 d).
+  constexpr double kMinRatio = 1.65, kDefaultRatio = 3.0;
+  coupling::CouplingParams cp;
+  cp.h_c = c.averaging_length.value_or(std::max(fp.h, kDefaultRatio * dmax));
+  cp.kernel = f.kernel;
+  cp.drag = c.drag;
+  cp.min_fluid_fraction = c.min_fluid_fraction;
+  cp.drag_force = c.drag_force;
+  cp.pressure_gradient_force = c.pressure_gradient_force;
+  cp.back_reaction = c.back_reaction;
+  cp.rho_f = f.density;
+  cp.mu = f.viscosity;
+  cp.wall_volume = f.spacing * f.spacing * f.spacing;
+  cp.mean_pressure_gradient = c.mean_pressure_gradient == "mixture_weight";
+  cp.periodic = scene_.run.periodic;
+  cp.gravity = scene_.run.gravity;
+  try {
+    coupling_ = std::make_unique<coupling::Coupling>(cp, domain_);
+  } catch (const Error& e) {
+    const SourceRef& at = scene_.run.periodic_where;
+    throw InputError(
+        at.file.empty() ? scene_.source_path : at.file, at.line, at.column, "run.periodic",
+        std::string(e.what()) +
+            " (the coupling's averaging support 2 h_c = " + std::to_string(2.0 * cp.h_c) + " m)");
+  }
+  std::ostringstream m;
+  m << std::setprecision(4);
+  const double w0 = sph::kernel(cp.kernel).w(0.0, cp.h_c);
+  const double eps_self = 1.0 - kPi * dmax * dmax * dmax / 6.0 * w0;
+  if (cp.h_c < kMinRatio * dmax * (1.0 - 1e-9)) {
+    m << "coupling.averaging_length " << cp.h_c << " m is only " << cp.h_c / dmax
+      << " x the largest particle diameter " << dmax << " m: an isolated particle lowers the "
+      << "fluid fraction at its own centre to " << eps_self << "; use at least " << kMinRatio * dmax
+      << " m (1.65 d, eps >= 0.95)";
+    log_.warn(m.str());
+    m.str("");
+  }
+  const double across = 4.0 * cp.h_c / f.spacing;  // fluid particles across the support
+  if (across < 4.0) {
+    m << "fluid.spacing " << f.spacing << " m leaves only " << across
+      << " fluid particles across the coupling's averaging volume (diameter 4 h_c = "
+      << 4.0 * cp.h_c << " m); use at most " << cp.h_c << " m, or a larger "
+      << "coupling.averaging_length (at least " << f.spacing << " m)";
+    log_.warn(m.str());
+    m.str("");
+  }
+  std::string terms;
+  auto add = [&](bool on, const char* name) {
+    if (on) terms += (terms.empty() ? "" : ", ") + std::string(name);
+  };
+  add(cp.drag_force, ("drag (" + cp.drag + ")").c_str());
+  add(cp.pressure_gradient_force, "pressure gradient");
+  add(cp.back_reaction, "back-reaction on the fluid");
+  add(cp.mean_pressure_gradient, "mean pressure gradient (mixture weight)");
+  if (terms.empty()) terms = "none (fluid fraction only)";
+  m << "terms: " << terms << "; averaging length h_c = " << cp.h_c << " m (" << cp.h_c / dmax
+    << " d, " << cp.h_c / fp.h << " h), eps of an isolated particle " << eps_self
+    << ", eps clamped at " << cp.min_fluid_fraction
+    << "; DEM sub-cycles with the interaction force held fixed over each fluid step";
+  coupling_summary_ = m.str();
+}
+
+void Simulation::couple_forces() {
+  SolidParticles& sp = solids_->particles();
+  coupling_->compute_forces(sp, fluid_->particles(), fluid_->wall_particles(),
+                            fluid_->external_acceleration());
+  const auto& F = coupling_->state().force;
+  for (std::size_t i = 0; i < sp.size(); ++i) sp.f_ext[i] = F[i];
+}
+
 void Simulation::build_fluid() {
   const FluidSettings& f = *scene_.fluid;
   const std::string& file = f.where.file.empty() ? scene_.source_path : f.where.file;
@@ -205,6 +295,10 @@ void Simulation::build_fluid() {
                                                       : sph::FluidParams::Diffusion::none;
   fp.delta = f.diffusion_delta;
   fp.alpha = f.artificial_viscosity;
+  // With coupled solids the fluid fraction varies across one kernel: the volume form of the
+  // pressure term keeps the hydrostatic balance there (docs/models.md).
+  if (!scene_.classes.empty() && scene_.coupling.enabled)
+    fp.pressure_form = sph::FluidParams::PressureForm::volume;
   const double support = sph::kernel(f.kernel).support * fp.h;
 
   // Fill regions: lattice points, their level, on the fluid side of the walls.
@@ -312,7 +406,10 @@ void Simulation::build_fluid() {
     const sph::Tait& eos = fp.eos;
     std::vector<double> rho(fl.x.size()), mass(fl.x.size());
     for (std::size_t i = 0; i < fl.x.size(); ++i) {
-      rho[i] = sph::hydrostatic_density(eos, std::max(0.0, -g.z()), fl.level - fl.x[i].z());
+      // A column periodic in z has no free surface to hang from: it starts at uniform density
+      // (with solids, a mean pressure gradient may carry its weight).
+      const double gz = scene_.run.periodic[2] ? 0.0 : std::max(0.0, -g.z());
+      rho[i] = sph::hydrostatic_density(eos, gz, fl.level - fl.x[i].z());
       mass[i] = rho[i] * dx * dx * dx;
     }
     fluid_->add_particles(fl.x, rho, mass);
@@ -375,6 +472,7 @@ void Simulation::collect_timings() {
     timings_.fluid_forces = t.forces;
     timings_.fluid_integrate = t.integrate;
   }
+  if (coupling_) timings_.coupling = coupling_->time();
 }
 
 int Simulation::insert_particles(int cls, int n) {
@@ -432,10 +530,24 @@ int Simulation::insert_particles(int cls, int n) {
     const double r = 0.5 * d;
     bool ok = false;
     Vec3 pos;
-    for (int attempt = 0; attempt < c.insertion.max_attempts && !ok; ++attempt) {
-      for (int a = 0; a < 3; ++a)
-        pos[a] = c.insertion.region.min[a] + r +
-                 (c.insertion.region.max[a] - c.insertion.region.min[a] - d) * u01(rng_);
+    const bool lattice = c.insertion.kind == Insertion::Kind::lattice;
+    const int attempts = lattice ? 1 : c.insertion.max_attempts;
+    for (int attempt = 0; attempt < attempts && !ok; ++attempt) {
+      if (lattice) {
+        // Site number inserted_ + k, x fastest.
+        const double s = c.insertion.spacing;
+        const Vec3 ext = c.insertion.region.size();
+        const long long nx = static_cast<long long>(std::floor(ext.x() / s + 1e-9));
+        const long long ny = static_cast<long long>(std::floor(ext.y() / s + 1e-9));
+        const long long site = inserted_[cls] + k;
+        const Vec3 idx(static_cast<double>(site % nx), static_cast<double>((site / nx) % ny),
+                       static_cast<double>(site / (nx * ny)));
+        pos = c.insertion.region.min + s * (idx + Vec3::Constant(0.5));
+      } else {
+        for (int a = 0; a < 3; ++a)
+          pos[a] = c.insertion.region.min[a] + r +
+                   (c.insertion.region.max[a] - c.insertion.region.min[a] - d) * u01(rng_);
+      }
       ok = true;
       const long long ci = static_cast<long long>(std::floor(pos.x() / cell));
       const long long cj = static_cast<long long>(std::floor(pos.y() / cell));
@@ -447,7 +559,8 @@ int Simulation::insert_particles(int cls, int n) {
                 ((ci + di) * 73856093LL) ^ ((cj + dj) * 19349663LL) ^ ((ck + dk) * 83492791LL);
             auto range = hash.equal_range(h);
             for (auto it = range.first; it != range.second; ++it) {
-              const double rs = r + p.radius[it->second];
+              // Lattice sites may touch (spacing = diameter): round-off is no overlap.
+              const double rs = (r + p.radius[it->second]) * (lattice ? 1.0 - 1e-9 : 1.0);
               if ((p.x[it->second] - pos).squaredNorm() < rs * rs) {
                 ok = false;
                 break;
@@ -476,7 +589,7 @@ void Simulation::insert_due(double t) {
   for (std::size_t c = 0; c < scene_.classes.size(); ++c) {
     const ParticleClass& k = scene_.classes[c];
     long long target = 0;
-    if (k.insertion.kind == Insertion::Kind::at_start) {
+    if (k.insertion.kind != Insertion::Kind::rate) {
       target = k.count;
     } else if (t >= k.insertion.start) {
       const double window = std::min(t, k.insertion.end) - k.insertion.start;
@@ -487,7 +600,7 @@ void Simulation::insert_due(double t) {
     if (missing <= 0 || step_ < retry_step_[c]) continue;
     const int placed = insert_particles(static_cast<int>(c), static_cast<int>(missing));
     if (placed < missing) {
-      if (k.insertion.kind == Insertion::Kind::at_start)
+      if (k.insertion.kind != Insertion::Kind::rate)
         throw InputError(k.where.file.empty() ? scene_.source_path : k.where.file, k.where.line,
                          k.where.column, k.where.key.empty() ? "solids.class" : k.where.key,
                          "placed only " + std::to_string(inserted_[c]) + " of " +
@@ -637,6 +750,29 @@ void Simulation::write_solids_part() {
   }
   d.point_arrays = {std::move(vel), std::move(omg), std::move(rad), std::move(den), std::move(frc)};
   d.int_arrays = {std::move(cls), std::move(cnt), std::move(ids)};
+  if (coupling_) {
+    // The interaction with the fluid in this very state (after insertion and removal).
+    std::vector<Vec3> scratch;
+    coupling_->compute_forces(p, fluid_->particles(), fluid_->wall_particles(), scratch);
+    const coupling::SolidCouplingState& c = coupling_->state();
+    auto vec = [&](const char* name, const std::vector<Vec3>& v) {
+      io::PointArray a{name, 3, {}};
+      a.values.reserve(3 * n);
+      for (std::size_t i = 0; i < n; ++i)
+        a.values.insert(a.values.end(), {v[i][0], v[i][1], v[i][2]});
+      d.point_arrays.push_back(std::move(a));
+    };
+    auto sca = [&](const char* name, const std::vector<double>& v) {
+      d.point_arrays.push_back(
+          io::PointArray{name, 1, std::vector<double>(v.begin(), v.begin() + n)});
+    };
+    vec("interaction_force", c.force);
+    vec("drag_force", c.drag);
+    vec("pressure_gradient_force", c.pressure_force);
+    vec("fluid_velocity", c.fluid_velocity);
+    sca("fluid_fraction", c.eps);
+    sca("reynolds_number", c.reynolds);
+  }
   std::vector<std::string> names;
   for (const auto& c : scene_.classes) names.push_back(c.name);
   d.field_strings = {{"class_names", names}};
@@ -701,7 +837,8 @@ void Simulation::write_stats_row() {
   }
   std::vector<std::string> names;
   for (const auto& c : scene_.classes) names.push_back(c.name);
-  append_stats_row(out_dir_, time_, names, s, frame_ == 0);
+  append_stats_row(out_dir_, time_, names, s, frame_ == 0,
+                   coupling_ ? coupling_->clamped_total() : -1);
 }
 
 void Simulation::initialize(const RunOptions& options) {
@@ -725,6 +862,10 @@ void Simulation::initialize(const RunOptions& options) {
     log_.info("fluid: " + fluid_summary_);
   else
     log_.info("no fluid: a dry scene");
+  if (coupling_)
+    log_.info("coupling: " + coupling_summary_);
+  else if (fluid_ && solids_)
+    log_.info("coupling: off (coupling.enabled = false): fluid and solids do not interact");
   const io::Compression comp = io::compression_from_string(scene_.output.compression);
   if (!options.restart_from.empty()) {
     read_checkpoint(options.restart_from);  // creates series_ with the earlier entries
@@ -746,7 +887,19 @@ void Simulation::initialize(const RunOptions& options) {
     }
     for (const auto& w : walls_) w->set_time(0.0);
     if (solids_) solids_->compute_forces(dem_dt_);
+    if (coupling_) {
+      // Solids that start in the water displace it: the lattice keeps its spacing and each
+      // fluid particle's superficial density and mass take its fluid fraction, so the water
+      // starts at rest around them.
+      sph::FluidParticles& fl = fluid_->particles();
+      coupling_->update_fluid_fraction(solids_->particles(), fl);
+      for (std::size_t a = 0; a < fl.size(); ++a) {
+        fl.rho[a] *= fl.eps[a];
+        fl.mass[a] *= fl.eps[a];
+      }
+    }
     if (fluid_) fluid_->compute(0.0);
+    if (coupling_) couple_forces();
     next_output_ = 0.0;
     next_checkpoint_ = scene_.checkpoint.interval > 0 ? scene_.checkpoint.interval : 1e300;
     if (options.write_output) {
@@ -790,6 +943,7 @@ void Simulation::advance() {
       }
     }
     const double t_new = time_ + dt_;
+    if (coupling_) couple_forces();
     if (solids_) {
       // The DEM sub-cycles inside the fluid step with its own (smaller) step.
       const long long n =
@@ -799,7 +953,14 @@ void Simulation::advance() {
       timings_.dem_substeps += n;
     }
     for (const auto& w : walls_) w->set_time(t_new);
-    fluid_->step(dt_, t_new);
+    if (coupling_) {
+      // The fluid fraction at the new positions of both phases, before the fluid's forces.
+      fluid_->step(dt_, t_new, [&] {
+        coupling_->update_fluid_fraction(solids_->particles(), fluid_->particles());
+      });
+    } else {
+      fluid_->step(dt_, t_new);
+    }
     ++step_;
     time_ = t_new;
   }
@@ -919,6 +1080,8 @@ std::string Simulation::write_checkpoint(const std::string& path_in) {
     w.put_vector(f.drho);
     w.put_vector(f.mass);
     w.put_vector(f.eps);
+    w.put_vector(f.a_p);
+    w.put_vector(fluid_->wall_particles().wet);
     w.put(fluid_->removed());
     w.put(fluid_->next_id());
     const auto d = fluid_->step_diagnostics();
@@ -930,6 +1093,8 @@ std::string Simulation::write_checkpoint(const std::string& path_in) {
     w.put(timings_.bound_force);
     w.put(timings_.bound_fixed);
   }
+  w.put<std::uint8_t>(coupling_ ? 1 : 0);
+  if (coupling_) w.put(coupling_->clamped_total());
   std::vector<io::SeriesEntry> entries;
   if (series_) entries = series_->entries();
   w.put<std::uint64_t>(entries.size());
@@ -1011,6 +1176,7 @@ void Simulation::read_checkpoint_unchecked(const std::string& path) {
     p.torque = r.get_vector<Vec3>();
     p.contacts = r.get_vector<int>();
     const std::size_t np = p.id.size();
+    p.f_ext.assign(np, Vec3::Zero());  // the coupling sets it before the next step
     if (p.cls.size() != np || p.material.size() != np || p.radius.size() != np ||
         p.mass.size() != np || p.inv_mass.size() != np || p.inv_inertia.size() != np ||
         p.x.size() != np || p.v.size() != np || p.omega.size() != np || p.force.size() != np ||
@@ -1041,6 +1207,9 @@ void Simulation::read_checkpoint_unchecked(const std::string& path) {
     f.drho = r.get_vector<double>();
     f.mass = r.get_vector<double>();
     f.eps = r.get_vector<double>();
+    const std::vector<Vec3> r_ap = r.get_vector<Vec3>();
+    f.a_p = r_ap;
+    const std::vector<double> wet = r.get_vector<double>();
     const std::size_t n = f.id.size();
     if (f.x.size() != n || f.v.size() != n || f.a.size() != n || f.rho.size() != n ||
         f.drho.size() != n || f.mass.size() != n || f.eps.size() != n)
@@ -1057,7 +1226,15 @@ void Simulation::read_checkpoint_unchecked(const std::string& path) {
     timings_.bound_fixed = r.get<long long>();
     for (const auto& w : walls_) w->set_time(time_);
     fluid_->refresh_after_restart(time_);
+    // What the coupling reads from the last evaluation, which saw the predicted state.
+    if (f.a_p.size() != n || wet.size() != fluid_->wall_particles().size())
+      throw Error("inconsistent fluid arrays (corrupt checkpoint)");
+    f.a_p = r_ap;
+    fluid_->set_wall_wet(wet);
   }
+  if ((r.get<std::uint8_t>() != 0) != (coupling_ != nullptr))
+    throw Error(path + ": the checkpoint and the case differ in coupling fluid and solids");
+  if (coupling_) coupling_->set_clamped_total(r.get<long long>());
   for (const auto& w : walls_) w->set_time(time_);
   std::vector<io::SeriesEntry> entries(r.get<std::uint64_t>());
   for (auto& e : entries) {
@@ -1098,6 +1275,26 @@ void Simulation::write_run_json(const std::string& status) const {
     rep.has_fluid = true;
   } else {
     rep.models.push_back({"fluid", "none (dry scene)"});
+  }
+  if (coupling_) {
+    const auto& cp = coupling_->params();
+    rep.has_coupling = true;
+    rep.coupling_drag = cp.drag;
+    std::string terms;
+    for (auto [on, name] : {std::pair{cp.drag_force, "drag"},
+                            std::pair{cp.pressure_gradient_force, "pressure_gradient"},
+                            std::pair{cp.back_reaction, "back_reaction"},
+                            std::pair{cp.mean_pressure_gradient, "mean_pressure_gradient"}})
+      if (on) terms += (terms.empty() ? "" : ",") + std::string(name);
+    rep.coupling_terms = terms;
+    rep.averaging_length = cp.h_c;
+    rep.min_fluid_fraction = cp.min_fluid_fraction;
+    rep.lowest_fluid_fraction = coupling_->min_fluid_fraction_seen();
+    rep.fluid_fraction_clamps = coupling_->clamped_total();
+    rep.coupling_time = timings_.coupling;
+    rep.models.push_back({"coupling", "volume averaging, drag " + cp.drag});
+  } else if (fluid_ && solids_) {
+    rep.models.push_back({"coupling", "off"});
   }
   rep.time_step = dt_;
   rep.time_step_reason = dt_reason_;

@@ -19,6 +19,9 @@ namespace wetsep {
 namespace io {
 class VtkSeries;
 }
+namespace coupling {
+class Coupling;
+}
 namespace sph {
 class FluidSystem;
 struct FluidTimings;
@@ -50,6 +53,7 @@ struct RunTimings {
   double total = 0.0, cpu = 0.0, setup = 0.0, output = 0.0, insertion = 0.0, removal = 0.0;
   DemTimings dem;
   double fluid_neighbours = 0.0, fluid_boundary = 0.0, fluid_forces = 0.0, fluid_integrate = 0.0;
+  double coupling = 0.0;
   long long dem_substeps = 0;
   // How often each criterion bound the adaptive fluid time step.
   long long bound_cfl = 0, bound_viscous = 0, bound_force = 0, bound_fixed = 0;
@@ -80,6 +84,11 @@ class Simulation {
   const SolidSystem& solids() const { return *solids_; }
   const std::vector<std::shared_ptr<MeshWall>>& walls() const { return walls_; }
   const std::string& fluid_summary() const { return fluid_summary_; }
+  // The fluid-solid coupling: built when the scene has both and [coupling] does not disable it.
+  bool has_coupling() const { return coupling_ != nullptr; }
+  const coupling::Coupling& coupling() const { return *coupling_; }
+  const std::string& coupling_summary() const { return coupling_summary_; }
+  std::size_t fluid_particle_count() const;
   sph::FluidSystem& fluid() { return *fluid_; }
   const sph::FluidSystem& fluid() const { return *fluid_; }
   const RunTimings& timings() const { return timings_; }
@@ -92,6 +101,10 @@ class Simulation {
  private:
   void build_walls();
   void build_fluid();
+  void build_coupling();
+  // Interaction forces from the current state: onto the solids (held over the next step) and,
+  // as reaction, onto the fluid (its external accelerations).
+  void couple_forces();
   void choose_time_step();
   void collect_timings();
   void insert_due(double t);
@@ -111,6 +124,8 @@ class Simulation {
   Logger& log_;
   std::unique_ptr<SolidSystem> solids_;
   std::unique_ptr<sph::FluidSystem> fluid_;
+  std::unique_ptr<coupling::Coupling> coupling_;
+  std::string coupling_summary_;
   std::vector<std::shared_ptr<MeshWall>> walls_;
   std::string fluid_summary_;  // kernel, h, c0, ... for the log and run.json
   std::string boundary_file_;  // fixed walls: the boundary part, written once

@@ -180,14 +180,23 @@ void FluidSystem::compute_impl() {
   const double alpha_c = params_.alpha * eos.c0 * h;
   const double b_eos = eos.b();
   const double inv_gamma = 1.0 / eos.gamma;
+  const bool volume_form = params_.pressure_form == FluidParams::PressureForm::volume;
+  // The hydrostatic part of Fourtakas' diffusion: a periodic axis carries no hydrostatic
+  // pressure difference (the pressure is periodic), so gravity along it does not count.
+  Vec3 g_hydro = g;
+  for (int d = 0; d < 3; ++d)
+    if (periodic_[d]) g_hydro[d] = 0.0;
+  p_.a_p.resize(nf);
   double amax = 0.0, vmax = 0.0, cmax = 0.0;
-#pragma omp parallel for schedule(dynamic, 128) reduction(max : amax, vmax, cmax)
+  double fwx = 0.0, fwy = 0.0, fwz = 0.0;  // force of the walls on the fluid
+#pragma omp parallel for schedule(dynamic, 128) reduction(max : amax, vmax, cmax) \
+    reduction(+ : fwx, fwy, fwz)
   for (int a = 0; a < nf; ++a) {
     const Vec3 xa = p_.x[a], va = p_.v[a];
-    const double rhoa = p_.rho[a], pa = p_.p[a];
-    const double pa_r2 = pa / (rhoa * rhoa);
+    const double rhoa = p_.rho[a], pa = p_.p[a], epsa = p_.eps[a];
+    const double pa_r2 = pa / (rhoa * rhoa), inv_rhoa = 1.0 / rhoa;
     double drho = 0.0;
-    Vec3 acc = Vec3::Zero();
+    Vec3 acc = Vec3::Zero(), acc_p = Vec3::Zero();
     const auto cell = grid_.coords_of(xa);
     grid_.for_each_cell_near(cell, [&](int begin, int end) {
       for (int s = begin; s < end; ++s) {
@@ -204,24 +213,30 @@ void FluidSystem::compute_impl() {
           const double mb = p_.mass[j], rhob = p_.rho[j];
           const Vec3 uab = va - p_.v[j];
           drho += continuity_term(mb, uab, gw);
-          acc -= (mb * (pa_r2 + p_.p[j] / (rhob * rhob))) * gw;
+          if (volume_form)
+            acc_p -= (mb / rhob * (pa + p_.p[j]) * inv_rhoa) * gw;
+          else
+            acc_p -= (mb * (pa_r2 + p_.p[j] / (rhob * rhob))) * gw;
           acc += morris_viscous_term(mb, nu, rhoa, rhob, r, gw, uab, h);
           if (alpha_c > 0.0) {
             const double ur = uab.dot(r);
             if (ur < 0.0) acc += (mb * alpha_c * ur / ((r2 + eta2) * 0.5 * (rhoa + rhob))) * gw;
           }
           if (diffusion != FluidParams::Diffusion::none) {
-            double d = rhob - rhoa;
+            // On the true density rho = rho_bar / eps: a varying fluid fraction is not a density
+            // difference to diffuse away. The rate of rho_bar is eps_a times that of rho.
+            double d = (rhob / p_.eps[j] - rhoa / epsa) * epsa;
             if (diffusion == FluidParams::Diffusion::fourtakas) {
               // Remove the hydrostatic density difference between b and a.
-              const double dp = eos.rho0 * g.dot(-r);
-              d -= eos.rho0 * (std::pow(1.0 + dp / b_eos, inv_gamma) - 1.0);
+              const double dp = eos.rho0 * g_hydro.dot(-r);
+              d -= epsa * eos.rho0 * (std::pow(1.0 + dp / b_eos, inv_gamma) - 1.0);
             }
             drho -= diff_coef * d * (rgw / (r2 + eta2)) * mb / rhob;
           }
         }
       }
     });
+    const Vec3 acc_fluid = acc, acc_p_fluid = acc_p;
     wall_grid_.for_each_cell_near(cell, [&](int begin, int end) {
       for (int s = begin; s < end; ++s) {
         const int w = wsorted[s];
@@ -233,7 +248,10 @@ void FluidSystem::compute_impl() {
         {
           const double rhob = w_.rho[w], mb = rhob * vol0 * w_.wet[w];
           drho += continuity_term(mb, va - w_.v_wall[w], gw);
-          acc -= (mb * (pa_r2 + w_.p[w] / (rhob * rhob))) * gw;
+          if (volume_form)
+            acc_p -= (vol0 * w_.wet[w] * (pa + w_.p[w]) * inv_rhoa) * gw;
+          else
+            acc_p -= (mb * (pa_r2 + w_.p[w] / (rhob * rhob))) * gw;
           const Vec3 uab = va - w_.v_ghost[w];
           acc += morris_viscous_term(mb, nu, rhoa, rhob, r, gw, uab, h);
           if (alpha_c > 0.0) {
@@ -243,13 +261,17 @@ void FluidSystem::compute_impl() {
         }
       }
     });
-    acc += g;
+    const Vec3 f_wall = p_.mass[a] * ((acc - acc_fluid) + (acc_p - acc_p_fluid));
+    fwx += f_wall[0], fwy += f_wall[1], fwz += f_wall[2];
+    p_.a_p[a] = acc_p;
+    acc += acc_p + g;
     p_.a[a] = acc;
     p_.drho[a] = drho;
     amax = std::max(amax, acc.squaredNorm());
     vmax = std::max(vmax, va.squaredNorm());
     cmax = std::max(cmax, eos.sound_speed(rhoa / p_.eps[a]));
   }
+  wall_force_ = Vec3(fwx, fwy, fwz);
   max_accel_ = std::sqrt(amax);
   max_speed_ = std::sqrt(vmax);
   max_sound_ = std::max(cmax, eos.c0);
@@ -261,31 +283,39 @@ TimeStepLimits FluidSystem::stable_time_step() const {
   return sph_time_step(params_.h, max_sound_, max_speed_, nu, max_accel_, params_.time_step_factor);
 }
 
-void FluidSystem::step(double dt, double t_new) {
+void FluidSystem::step(double dt, double t_new, const std::function<void()>& after_drift) {
   double t0 = now();
   const int n = static_cast<int>(p_.size());
   v_half_.resize(n);
   rho_half_.resize(n);
   const double hdt = 0.5 * dt;
+  const bool ext = !a_ext_.empty();
+  if (ext && a_ext_.size() != p_.size())
+    throw Error("fluid: external accelerations do not match the particles");
+  wall_impulse_ += hdt * wall_force_;
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < n; ++i) {
-    const Vec3 vh = p_.v[i] + hdt * p_.a[i];
+    const Vec3 ai = ext ? Vec3(p_.a[i] + a_ext_[i]) : p_.a[i];
+    const Vec3 vh = p_.v[i] + hdt * ai;
     const double rh = p_.rho[i] + hdt * p_.drho[i];
     v_half_[i] = vh;
     rho_half_[i] = rh;
     p_.x[i] = grid_.wrap(p_.x[i] + dt * vh);
     // Predicted to t_new for the force evaluation.
-    p_.v[i] = vh + hdt * p_.a[i];
+    p_.v[i] = vh + hdt * ai;
     p_.rho[i] = rh + hdt * p_.drho[i];
   }
   timings_.integrate += now() - t0;
   remove_escaped();
+  if (after_drift) after_drift();
   compute(t_new);
+  wall_impulse_ += hdt * wall_force_;
   t0 = now();
   const int m = static_cast<int>(p_.size());
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < m; ++i) {
-    p_.v[i] = v_half_[i] + hdt * p_.a[i];
+    const Vec3 ai = ext ? Vec3(p_.a[i] + a_ext_[i]) : p_.a[i];
+    p_.v[i] = v_half_[i] + hdt * ai;
     p_.rho[i] = rho_half_[i] + hdt * p_.drho[i];
   }
   timings_.integrate += now() - t0;
@@ -312,6 +342,7 @@ void FluidSystem::remove_escaped() {
       p_.id[k] = p_.id[i];
       v_half_[k] = v_half_[i];
       rho_half_[k] = rho_half_[i];
+      if (!a_ext_.empty()) a_ext_[k] = a_ext_[i];
     }
     ++k;
   }
@@ -322,6 +353,7 @@ void FluidSystem::remove_escaped() {
   p_.id.resize(k);
   v_half_.resize(k);
   rho_half_.resize(k);
+  if (!a_ext_.empty()) a_ext_.resize(k);
 }
 
 void FluidSystem::sort_by_cell() {
@@ -332,12 +364,14 @@ void FluidSystem::sort_by_cell() {
   permute(p_.x, perm_, tmp_v3_);
   permute(p_.v, perm_, tmp_v3_);
   permute(p_.a, perm_, tmp_v3_);
+  if (p_.a_p.size() == perm_.size()) permute(p_.a_p, perm_, tmp_v3_);
   permute(p_.rho, perm_, tmp_d_);
   permute(p_.drho, perm_, tmp_d_);
   permute(p_.p, perm_, tmp_d_);
   permute(p_.mass, perm_, tmp_d_);
   permute(p_.eps, perm_, tmp_d_);
   permute(p_.id, perm_, tmp_u_);
+  if (a_ext_.size() == perm_.size()) permute(a_ext_, perm_, tmp_v3_);
 }
 
 void FluidSystem::refresh_after_restart(double t) {
@@ -356,6 +390,12 @@ double FluidSystem::kinetic_energy() const {
   double e = 0.0;
   for (std::size_t i = 0; i < p_.size(); ++i) e += 0.5 * p_.mass[i] * p_.v[i].squaredNorm();
   return e;
+}
+
+Vec3 FluidSystem::momentum() const {
+  Vec3 m = Vec3::Zero();
+  for (std::size_t i = 0; i < p_.size(); ++i) m += p_.mass[i] * p_.v[i];
+  return m;
 }
 
 double FluidSystem::max_speed() const {

@@ -3,7 +3,7 @@
 // OpenMP (the pair terms themselves are the pure functions of physics.hpp and kernels.hpp).
 //
 // Equations (the paper's eq. 2, written for the superficial density rho_bar = eps rho):
-//   d rho_bar_a/dt = sum_b m_b u_ab . grad_a W_ab                       (+ optional delta-SPH)
+//   d rho_bar_a/dt = sum_b m_b u_ab . grad_a W_ab   (+ optional delta-SPH, on rho = rho_bar/eps)
 //   d u_a/dt = -sum_b m_b (p_a/rho_bar_a^2 + p_b/rho_bar_b^2) grad_a W_ab + g
 //              + sum_b m_b nu (rho_bar_a + rho_bar_b)/(rho_bar_a rho_bar_b)
 //                      (r_ab . grad_a W_ab)/(r_ab^2 + 0.01 h^2) u_ab   (+ optional Monaghan AV)
@@ -22,6 +22,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -47,10 +48,16 @@ struct FluidParams {
   enum class Diffusion { none, molteni_colagrossi, fourtakas } diffusion = Diffusion::none;
   double delta = 0.1;
   double alpha = 0.0;  // Monaghan artificial viscosity
+  // Pressure term. `density`: the paper's -sum_b m_b (p_a/rho_a^2 + p_b/rho_b^2) grad W.
+  // `volume`: -(1/rho_a) sum_b V_b (p_a + p_b) grad W with V_b = m_b/rho_b, also symmetric and
+  // momentum-conserving, and exact for a linear pressure on a lattice however the superficial
+  // density varies: the choice with solids, whose fluid fraction varies across one kernel.
+  enum class PressureForm { density, volume } pressure_form = PressureForm::density;
 };
 
 struct FluidParticles {
   std::vector<Vec3> x, v, a;
+  std::vector<Vec3> a_p;     // the pressure part of a (fluid and wall neighbours), for the coupling
   std::vector<double> rho;   // superficial density rho_bar = eps rho
   std::vector<double> drho;  // d rho_bar / dt
   std::vector<double> p;     // pressure
@@ -91,7 +98,17 @@ class FluidSystem {
   // Evaluate densities' and velocities' derivatives at the current state (time t).
   void compute(double t);
   // One step of the integrator (derivatives must be current: compute() once before the first).
-  void step(double dt, double t_new);
+  // `after_drift`, if given, runs once the particles are at their new positions and before the
+  // forces there are evaluated (the coupling updates the fluid fraction in it).
+  void step(double dt, double t_new, const std::function<void()>& after_drift = {});
+  // A constant extra acceleration per particle for the next step (the coupling's reaction),
+  // applied in both half kicks; empty = none.
+  std::vector<Vec3>& external_acceleration() { return a_ext_; }
+  // Force of the wall particles on the fluid at the last evaluation, and its time integral over
+  // all steps so far (as the integrator applied it): for momentum balances.
+  Vec3 wall_force() const { return wall_force_; }
+  Vec3 wall_impulse() const { return wall_impulse_; }
+  Vec3 momentum() const;
   // The adaptive step from the current state, with the binding criterion.
   TimeStepLimits stable_time_step() const;
 
@@ -99,6 +116,7 @@ class FluidSystem {
   FluidParticles& particles() { return p_; }
   const FluidParticles& particles() const { return p_; }
   const WallParticles& wall_particles() const { return w_; }
+  void set_wall_wet(const std::vector<double>& wet) { w_.wet = wet; }
   long long removed() const { return removed_; }
   void set_removed(long long n) { removed_ = n; }
   const FluidTimings& timings() const { return timings_; }
@@ -134,6 +152,8 @@ class FluidSystem {
   FluidParticles p_;
   WallParticles w_;
   std::vector<std::shared_ptr<const MeshWall>> walls_;
+  std::vector<Vec3> a_ext_;  // constant extra acceleration over the step (coupling)
+  Vec3 wall_force_ = Vec3::Zero(), wall_impulse_ = Vec3::Zero();
   std::vector<Vec3> v_half_;  // integrator scratch
   std::vector<double> rho_half_;
   std::vector<double> wsum_;  // wall particles: Shepard sum of the kernel

@@ -1,0 +1,236 @@
+#include "wetsep/coupling/coupling.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "wetsep/core/error.hpp"
+#include "wetsep/dem/particles.hpp"
+#include "wetsep/sph/fluid_system.hpp"
+#include "wetsep/sph/kernels.hpp"
+
+namespace wetsep::coupling {
+
+namespace {
+// Completeness at which a particle counts as fully submerged (see coupling.hpp).
+constexpr double kSubmerged = 0.95;
+
+double sphere_volume(double r) {
+  return 4.0 / 3.0 * kPi * r * r * r;
+}
+}  // namespace
+
+Coupling::Coupling(const CouplingParams& params, const Box& domain)
+    : params_(params), domain_(domain) {
+  if (!(params_.h_c > 0.0)) throw Error("coupling: the averaging length must be positive");
+  if (!(params_.min_fluid_fraction > 0.0 && params_.min_fluid_fraction < 1.0))
+    throw Error("coupling: the minimum fluid fraction must lie in (0, 1)");
+  const sph::KernelInfo& k = sph::kernel(params_.kernel);
+  w_ = k.w;
+  support_ = k.support * params_.h_c;
+  drag_ = &drag_law(params_.drag);
+  solid_grid_.setup(domain_, support_, params_.periodic);
+  fluid_grid_.setup(domain_, support_, params_.periodic);
+  wall_grid_.setup(domain_, support_, params_.periodic);
+}
+
+void Coupling::update_fluid_fraction(const SolidParticles& solids, sph::FluidParticles& fluid) {
+  const double t0 = omp_get_wtime();
+  const int nf = static_cast<int>(fluid.size());
+  solid_grid_.build(solids.x);
+  const auto& sorted = solid_grid_.sorted();
+  const double support2 = support_ * support_;
+  const double h = params_.h_c;
+  const double eps_min = params_.min_fluid_fraction;
+  const bool periodic = solid_grid_.any_periodic();
+  long long clamped = 0;
+  double lowest = 1.0;
+  if (solids.size() == 0) {
+    std::fill(fluid.eps.begin(), fluid.eps.end(), 1.0);
+  } else {
+#pragma omp parallel for schedule(static) reduction(+ : clamped) reduction(min : lowest)
+    for (int a = 0; a < nf; ++a) {
+      const Vec3 xa = fluid.x[a];
+      double s = 0.0;
+      solid_grid_.for_each_cell_near(solid_grid_.coords_of(xa), [&](int begin, int end) {
+        for (int q = begin; q < end; ++q) {
+          const int i = sorted[q];
+          Vec3 r = xa - solids.x[i];
+          if (periodic) r = solid_grid_.periodic_delta(r);
+          const double r2 = r.squaredNorm();
+          if (r2 >= support2) continue;
+          s += sphere_volume(solids.radius[i]) * w_(std::sqrt(r2), h);
+        }
+      });
+      double e = 1.0 - s;
+      lowest = std::min(lowest, e);
+      if (e < eps_min) {
+        e = eps_min;
+        ++clamped;
+      }
+      fluid.eps[a] = e;
+    }
+  }
+  clamped_last_ = clamped;
+  clamped_total_ += clamped;
+  min_eps_seen_ = std::min(min_eps_seen_, lowest);
+  time_spent_ += omp_get_wtime() - t0;
+}
+
+void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidParticles& fluid,
+                              const sph::WallParticles& walls, std::vector<Vec3>& fluid_accel) {
+  const double t0 = omp_get_wtime();
+  const int nf = static_cast<int>(fluid.size());
+  const int ns = static_cast<int>(solids.size());
+  const int nw = static_cast<int>(walls.size());
+  const double h = params_.h_c;
+  const double support2 = support_ * support_;
+  const bool periodic = solid_grid_.any_periodic();
+  const double rho0 = params_.rho_f;
+  const double vol_w = params_.wall_volume;
+  const CouplingParams& P = params_;
+
+  // The mean pressure gradient that carries the mixture's weight along periodic axes.
+  grad_mean_.setZero();
+  if (P.mean_pressure_gradient) {
+    double mass = 0.0, volume = 0.0;
+    for (int a = 0; a < nf; ++a) {
+      mass += fluid.mass[a];
+      volume += fluid.mass[a] / fluid.rho[a];
+    }
+    for (int i = 0; i < ns; ++i) mass += solids.mass[i];
+    for (int d = 0; d < 3; ++d)
+      if (P.periodic[d] && volume > 0.0) grad_mean_[d] = mass * P.gravity[d] / volume;
+  }
+
+  SolidCouplingState& st = state_;
+  for (auto* v : {&st.force, &st.drag, &st.pressure_force, &st.fluid_velocity, &residual_})
+    v->resize(ns);
+  for (auto* v : {&st.eps, &st.reynolds, &st.completeness, &shepard_, &share_p_}) v->resize(ns);
+
+  fluid_grid_.build(fluid.x);
+  wall_grid_.build(walls.x);
+  const auto& fsorted = fluid_grid_.sorted();
+  const auto& wsorted = wall_grid_.sorted();
+  const Vec3 grad_mean = grad_mean_;
+
+#pragma omp parallel for schedule(dynamic, 4)
+  for (int i = 0; i < ns; ++i) {
+    const Vec3 xi = solids.x[i];
+    double s = 0.0, s_eps = 0.0, s_rho = 0.0, c = 0.0;
+    Vec3 s_u = Vec3::Zero(), s_grad = Vec3::Zero();
+    const auto cell = fluid_grid_.coords_of(xi);
+    fluid_grid_.for_each_cell_near(cell, [&](int begin, int end) {
+      for (int q = begin; q < end; ++q) {
+        const int a = fsorted[q];
+        Vec3 r = fluid.x[a] - xi;
+        if (periodic) r = fluid_grid_.periodic_delta(r);
+        const double r2 = r.squaredNorm();
+        if (r2 >= support2) continue;
+        const double wv = fluid.mass[a] / fluid.rho[a] * w_(std::sqrt(r2), h);
+        s += wv;
+        s_u += wv * fluid.v[a];
+        s_eps += wv * fluid.eps[a];
+        s_rho += wv * (fluid.rho[a] / fluid.eps[a]);
+        s_grad += (wv * fluid.rho[a]) * fluid.a_p[a];  // V_a W grad p (a_p = grad p / rho_bar)
+      }
+    });
+    if (nw > 0)
+      wall_grid_.for_each_cell_near(cell, [&](int begin, int end) {
+        for (int q = begin; q < end; ++q) {
+          const int w = wsorted[q];
+          Vec3 r = walls.x[w] - xi;
+          if (periodic) r = wall_grid_.periodic_delta(r);
+          const double r2 = r.squaredNorm();
+          if (r2 >= support2) continue;
+          c += vol_w * walls.wet[w] * w_(std::sqrt(r2), h);
+        }
+      });
+    c += s;
+    st.completeness[i] = c;
+    const double vol = sphere_volume(solids.radius[i]);
+    Vec3 f_drag = Vec3::Zero(), f_p = -vol * grad_mean;
+    shepard_[i] = s;
+    share_p_[i] = 0.0;
+    residual_[i].setZero();
+    if (s > 0.0) {
+      const Vec3 u = s_u / s;
+      const double eps = s_eps / s;
+      const double fade = std::min(1.0, c / kSubmerged);
+      st.fluid_velocity[i] = u;
+      st.eps[i] = eps;
+      DragInput in;
+      in.diameter = 2.0 * solids.radius[i];
+      in.rho_f = rho0;
+      in.mu = P.mu;
+      in.eps = eps;
+      in.u_rel = u - solids.v[i];
+      const DragResult d = drag_->fn(in);
+      st.reynolds[i] = d.reynolds;
+      if (P.drag_force) f_drag = fade * d.force;
+      if (P.pressure_gradient_force) {
+        // -V grad p, Shepard-interpolated from the fluid particles' SPH pressure forces (walls
+        // included), times rho0 / rho: the fluid particles give up V grad p, the sphere gets the
+        // buoyancy of water of density rho0 (the difference, a fraction (rho - rho0)/rho of
+        // ~0.5 %, is taken from the fluid as a whole, by mass).
+        share_p_[i] = vol * fade / s;
+        const Vec3 given = share_p_[i] * s_grad;
+        const Vec3 got = (rho0 * s / s_rho) * given;
+        f_p += got;
+        residual_[i] = got - given;  // taken from the fluid as a whole
+      }
+    } else {
+      st.fluid_velocity[i].setZero();
+      st.eps[i] = 1.0;
+      st.reynolds[i] = 0.0;
+    }
+    st.drag[i] = f_drag;
+    st.pressure_force[i] = f_p;
+    st.force[i] = f_drag + f_p;
+  }
+  total_solid_.setZero();
+  Vec3 residual = Vec3::Zero();
+  for (int i = 0; i < ns; ++i) total_solid_ += st.force[i], residual += residual_[i];
+  double fluid_mass = 0.0;
+  for (int a = 0; a < nf; ++a) fluid_mass += fluid.mass[a];
+  const Vec3 residual_accel = fluid_mass > 0.0 ? Vec3(residual / fluid_mass) : Vec3::Zero();
+
+  // Back-reaction, gathered per fluid particle (no two threads write one particle): of the drag
+  // and the mean-gradient force by eq. 5, of the pressure-gradient force the very terms the
+  // solids received from this particle.
+  fluid_accel.assign(nf, Vec3::Zero());
+  const auto& ssorted = solid_grid_.sorted();
+  solid_grid_.build(solids.x);
+  const bool react = P.back_reaction && ns > 0;
+#pragma omp parallel for schedule(static)
+  for (int a = 0; a < nf; ++a) {
+    const Vec3 xa = fluid.x[a];
+    const double va = fluid.mass[a] / fluid.rho[a];
+    Vec3 f = -va * grad_mean;
+    if (react) {
+      Vec3 f_eq5 = Vec3::Zero();
+      double share = 0.0;
+      solid_grid_.for_each_cell_near(solid_grid_.coords_of(xa), [&](int begin, int end) {
+        for (int q = begin; q < end; ++q) {
+          const int i = ssorted[q];
+          if (!(shepard_[i] > 0.0)) continue;
+          Vec3 r = xa - solids.x[i];
+          if (periodic) r = solid_grid_.periodic_delta(r);
+          const double r2 = r.squaredNorm();
+          if (r2 >= support2) continue;
+          const double wv = va * w_(std::sqrt(r2), h);
+          f_eq5 += (wv / shepard_[i]) * (st.drag[i] - sphere_volume(solids.radius[i]) * grad_mean);
+          share += share_p_[i] * wv;
+        }
+      });
+      f -= f_eq5 + (share * fluid.rho[a]) * fluid.a_p[a];
+    }
+    fluid_accel[a] = f / fluid.mass[a] - residual_accel;
+  }
+  total_fluid_.setZero();
+  for (int a = 0; a < nf; ++a) total_fluid_ += fluid.mass[a] * fluid_accel[a];
+  time_spent_ += omp_get_wtime() - t0;
+}
+
+}  // namespace wetsep::coupling

@@ -1,0 +1,108 @@
+// Two-way SPH-DEM coupling by volume averaging (the paper's eq. 5-9; docs/models.md).
+//
+//   fluid fraction at fluid particle a:  eps_a = 1 - sum_i V_i W(r_a - r_i, h_c)         (eq. 6)
+//   at solid particle i, from the fluid particles a (V_a = m_a / rho_bar_a), Shepard-normalised:
+//     u_i = sum_a V_a u_a W_ia / S_i,  eps_i = sum_a V_a eps_a W_ia / S_i,  S_i = sum_a V_a W_ia
+//   interaction force  F_i = F_drag + F_gradp                                             (eq. 8)
+//     F_drag from the drag-law registry (Di Felice by default, eq. 9)
+//     F_gradp = -V_i grad p: the fluid particles give up G_i = (V_i/S_i) sum_a V_a W_ia
+//       rho_bar_a a_p,a (a_p their SPH pressure acceleration, walls included), the sphere gets
+//       (rho0/rho_i) G_i (rho_i the interpolated true density: the weak compressibility of the
+//       SPH water does not make a sphere of density rho0 rise); the difference is taken from the
+//       fluid as a whole, by mass.
+//     Both fade with the completeness C_i of the water around the particle (fluid plus wet wall
+//     particles: C = 1 under water, 1/2 at a free surface, 0 in air): factor min(1, C_i / 0.95),
+//     so a particle rising through the free surface loses its buoyancy smoothly and floats.
+//   back-reaction on fluid particle a: of the drag by eq. 5, f_a = -sum_i V_a W_ai / S_i F_i;
+//     of the pressure-gradient force the very terms G_i is made of. The fluid loses exactly what
+//     the solids gain, to round-off.
+// Optionally, along periodic axes a uniform mean pressure gradient G carries the weight of the
+// mixture (an unbounded suspension): each fluid particle feels -G V_a, each solid -G V_i (part of
+// its interaction force, so its reaction returns to the fluid), with G = M_total g / sum_a V_a,
+// and the system as a whole does not accelerate.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "wetsep/core/types.hpp"
+#include "wetsep/coupling/drag.hpp"
+#include "wetsep/neighbors/cell_grid.hpp"
+
+namespace wetsep {
+struct SolidParticles;
+}
+namespace wetsep::sph {
+struct FluidParticles;
+struct WallParticles;
+}  // namespace wetsep::sph
+
+namespace wetsep::coupling {
+
+struct CouplingParams {
+  double h_c = 0.0;                    // averaging (smoothing) length of eq. 5-6, m
+  std::string kernel = "wendland_c2";  // from the SPH kernel registry
+  std::string drag = "di_felice";      // from the drag-law registry
+  double min_fluid_fraction = 0.35;    // eps is clamped here (counted)
+  bool drag_force = true, pressure_gradient_force = true, back_reaction = true;
+  double rho_f = 1000.0, mu = 1e-3;  // fluid reference density and dynamic viscosity
+  double wall_volume = 0.0;          // volume of one wall particle (dx^3)
+  bool mean_pressure_gradient = false;
+  std::array<bool, 3> periodic{false, false, false};
+  Vec3 gravity = Vec3::Zero();
+};
+
+// Per solid particle, from the last compute_forces().
+struct SolidCouplingState {
+  std::vector<Vec3> force;           // interaction force F_int, N
+  std::vector<Vec3> drag;            // drag part, N
+  std::vector<Vec3> pressure_force;  // pressure-gradient part (with the mean gradient), N
+  std::vector<Vec3> fluid_velocity;  // interpolated fluid velocity, m/s
+  std::vector<double> eps;           // interpolated fluid fraction
+  std::vector<double> reynolds;      // particle Reynolds number of the drag law
+  std::vector<double> completeness;  // water around the particle: 1 submerged, 0 in air
+};
+
+class Coupling {
+ public:
+  Coupling(const CouplingParams& params, const Box& domain);
+
+  // eps at every fluid particle from the solid positions (eq. 6), clamped at the minimum.
+  void update_fluid_fraction(const SolidParticles& solids, sph::FluidParticles& fluid);
+
+  // Interaction forces on the solids (state()) and their reaction as accelerations of the fluid
+  // particles (fluid_accel, resized and overwritten; the mean pressure gradient's share of the
+  // fluid is included).
+  void compute_forces(const SolidParticles& solids, const sph::FluidParticles& fluid,
+                      const sph::WallParticles& walls, std::vector<Vec3>& fluid_accel);
+
+  const CouplingParams& params() const { return params_; }
+  const SolidCouplingState& state() const { return state_; }
+  long long clamped_total() const { return clamped_total_; }  // clamp events, whole run
+  long long clamped_last() const { return clamped_last_; }    // at the last update
+  void set_clamped_total(long long n) { clamped_total_ = n; }
+  double min_fluid_fraction_seen() const { return min_eps_seen_; }  // before clamping
+  Vec3 mean_pressure_gradient() const { return grad_mean_; }
+  Vec3 total_solid_force() const { return total_solid_; }  // sum of F_int
+  Vec3 total_fluid_force() const { return total_fluid_; }  // sum of m_a * reaction accel.
+  double time() const { return time_spent_; }
+
+ private:
+  CouplingParams params_;
+  Box domain_;
+  double (*w_)(double, double) = nullptr;
+  double support_ = 0.0;
+  const DragLawInfo* drag_ = nullptr;
+  CellGrid solid_grid_, fluid_grid_, wall_grid_;
+  std::vector<double> shepard_;  // S_i per solid
+  std::vector<double> share_p_;  // V_i fade_i / S_i: the pressure-gradient share
+  std::vector<Vec3> residual_;   // per solid: what the fluid gave up minus what the solid got
+  SolidCouplingState state_;
+  long long clamped_total_ = 0, clamped_last_ = 0;
+  double min_eps_seen_ = 1.0;
+  Vec3 grad_mean_ = Vec3::Zero(), total_solid_ = Vec3::Zero(), total_fluid_ = Vec3::Zero();
+  double time_spent_ = 0.0;
+};
+
+}  // namespace wetsep::coupling
