@@ -166,7 +166,7 @@ TEST(CoupledSettling, LightSphereFloatsHeavySphereRestsOnTheFloor) {
       vmax = std::max(vmax, std::abs(up.h.v[k]));
     }
   std::printf(
-      "light sphere (800) after 1.0-%.2f s: centre between %.4f and %.4f m (surface at "
+      "light sphere (800) over 0.7-%.2f s: centre between %.4f and %.4f m (surface at "
       "%.4f m, h_c = %.4f m), largest |v| %.3g m/s\n",
       up.h.t.back(), zmin, zmax, up.level, up.h_c, vmax);
   EXPECT_GE(up.h.t.back(), 1.0);
