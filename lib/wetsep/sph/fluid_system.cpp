@@ -229,7 +229,7 @@ void FluidSystem::compute_impl() {
             if (diffusion == FluidParams::Diffusion::fourtakas) {
               // Remove the hydrostatic density difference between b and a.
               const double dp = eos.rho0 * g_hydro.dot(-r);
-              d -= epsa * eos.rho0 * (std::pow(1.0 + dp / b_eos, inv_gamma) - 1.0);
+              d -= epsa * eos.rho0 * tait_density_ratio_minus_one(dp / b_eos, inv_gamma);
             }
             drho -= diff_coef * d * (rgw / (r2 + eta2)) * mb / rhob;
           }

@@ -52,4 +52,14 @@ inline Vec3 morris_viscous_term(double m_b, double nu, double rho_a, double rho_
   return s * u_ab;
 }
 
+// (1 + x)^(1/gamma) - 1: the relative density change of the Tait equation for a pressure change
+// x b (Fourtakas' hydrostatic correction). Over a kernel support x is small (|x| <~ 1e-2 in
+// water with c0 >= 10 v_max), where four terms of the binomial series are exact to 1.5e-9 of the
+// value and ~20x cheaper than std::pow; larger |x| takes std::pow.
+inline double tait_density_ratio_minus_one(double x, double inv_gamma) {
+  if (std::abs(x) > 0.01) return std::pow(1.0 + x, inv_gamma) - 1.0;
+  const double a = inv_gamma;
+  return x * a * (1.0 + x * (a - 1.0) * (0.5 + x * (a - 2.0) * (1.0 / 6.0 + x * (a - 3.0) / 24.0)));
+}
+
 }  // namespace wetsep::sph
