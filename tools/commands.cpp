@@ -54,7 +54,7 @@ double cpu_seconds() {
 
 int run_case(const RunArgs& args, const Common& common, const std::atomic<bool>* stop) {
   Logger log = make_logger(common.quiet);
-  Scene scene = load_case(args.case_file);  // all input errors before anything is written
+  Scene scene = load_case(args.case_file, args.profile);  // input errors before any output
   if (args.end_time > 0.0) scene.run.end_time = args.end_time;
   Simulation sim(std::move(scene), log);
   RunOptions opt;
@@ -89,10 +89,10 @@ int run_case(const RunArgs& args, const Common& common, const std::atomic<bool>*
   return status == RunStatus::finished ? 0 : 130;
 }
 
-int validate_case(const std::string& file, const Common& common) {
+int validate_case(const std::string& file, const std::string& profile, const Common& common) {
   (void)common;
   Logger log = make_logger(true);  // warnings only; the summary below says the rest
-  Scene scene = load_case(file);
+  Scene scene = load_case(file, profile);
   // Building the simulation checks what the reader cannot: meshes load, particles fit, the
   // time step is stable. Nothing is written.
   Simulation sim(std::move(scene), log);

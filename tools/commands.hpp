@@ -10,7 +10,7 @@ struct Common {
   bool quiet = false;
 };
 struct RunArgs {
-  std::string case_file, restart, output;
+  std::string case_file, restart, output, profile;
   int threads = 0;
   double end_time = -1.0;
 };
@@ -28,7 +28,7 @@ struct BenchArgs {
 };
 
 int run_case(const RunArgs& args, const Common& common, const std::atomic<bool>* stop);
-int validate_case(const std::string& file, const Common& common);
+int validate_case(const std::string& file, const std::string& profile, const Common& common);
 int bench(const BenchArgs& args, const Common& common);
 int docs(const std::string& out, bool check);
 

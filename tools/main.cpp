@@ -11,6 +11,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "render_commands.hpp"
 #include "wetsep/core/error.hpp"
 
 namespace {
@@ -37,12 +38,15 @@ int main(int argc, char** argv) {
   run_cmd->add_option("-o,--output", run.output, "Output directory (default: the case's)");
   run_cmd->add_option("-t,--threads", run.threads, "OpenMP threads (default: all cores)");
   run_cmd->add_option("--end-time", run.end_time, "Override the case's end time (s)");
+  run_cmd->add_option("--profile", run.profile,
+                      "Apply the case's [profiles.NAME] (e.g. a coarser resolution)");
   run_cmd->add_flag("-q,--quiet", common.quiet, "Only warnings and errors");
 
-  std::string validate_case;
+  std::string validate_case, validate_profile;
   auto* val_cmd =
       app.add_subcommand("validate", "Check a case file (keys, values, meshes) without running it");
   val_cmd->add_option("case", validate_case, "Case file (TOML)")->required();
+  val_cmd->add_option("--profile", validate_profile, "Apply the case's [profiles.NAME]");
 
   wetsep::cli::BenchArgs bench;
   auto* bench_cmd = app.add_subcommand(
@@ -73,6 +77,46 @@ int main(int argc, char** argv) {
   docs_cmd->add_option("-o,--output", docs_out, "Write it to this file instead");
   docs_cmd->add_flag("--check", docs_check, "Exit 1 if the file given by -o differs");
 
+  wetsep::cli::RenderArgs render;
+  auto* render_cmd = app.add_subcommand(
+      "render", "Snapshot PNGs of a run's VTK series (off screen; starts Xvfb without a display)");
+  render_cmd->add_option("outdir", render.run, "Output directory of a run (or its .pvd)")
+      ->required();
+  render_cmd->add_option("--time", render.times,
+                         "Simulation times (s); the nearest frames (default: first and last)");
+  render_cmd->add_option("--view", render.views, "front (along +y), side, top, iso")
+      ->check(CLI::IsMember({"front", "side", "top", "iso"}));
+  render_cmd->add_option("-o,--output", render.output, "Picture folder (default OUTDIR/pictures)");
+  render_cmd->add_option("--size", render.size, "WIDTHxHEIGHT in pixels (default 1280x720)");
+  render_cmd->add_flag("--no-fluid", render.no_fluid, "Leave out the fluid particles");
+  render_cmd->add_flag("--no-walls", render.no_walls, "Leave out the walls");
+  render_cmd->add_flag("-q,--quiet", common.quiet, "Only the pictures written");
+
+  auto* plot_cmd = app.add_subcommand("plot", "Charts (PNG) from a run's tables");
+  plot_cmd->require_subcommand(1);
+  wetsep::cli::PlotHeightsArgs heights;
+  auto* heights_cmd = plot_cmd->add_subcommand(
+      "heights", "Mean height of each particle class over time (stats.csv of one or more runs)");
+  heights_cmd->add_option("rundir", heights.runs, "Run output directories")->required();
+  heights_cmd->add_option("--label", heights.labels, "Legend name of each run (default: dir name)");
+  heights_cmd->add_option("-o,--output", heights.output, "PNG file")->required();
+  heights_cmd->add_option("--size", heights.size, "WIDTHxHEIGHT in pixels (default 1000x700)");
+  heights_cmd->add_option("--title", heights.title, "Chart title");
+  wetsep::cli::PlotPartitionArgs partition;
+  auto* partition_cmd = plot_cmd->add_subcommand(
+      "partition", "Partition (Tromp) curve from a CSV with columns density,sink_fraction");
+  partition_cmd->add_option("csv", partition.csv, "CSV file")->required();
+  partition_cmd->add_option("-o,--output", partition.output, "PNG file")->required();
+  partition_cmd->add_option("--rho50", partition.rho50, "Separation density (kg/m^3), title");
+  partition_cmd->add_option("--ep", partition.ep, "Ecart probable (kg/m^3), in the title");
+  partition_cmd->add_option("--size", partition.size, "WIDTHxHEIGHT in pixels (default 1000x700)");
+  partition_cmd->add_option("--title", partition.title, "Chart title");
+
+  std::string stats_png;
+  auto* stats_cmd = app.add_subcommand(
+      "image-stats", "Size, luminance mean and spread, colours of a PNG; exit 1 if it is blank");
+  stats_cmd->add_option("png", stats_png, "PNG file")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -89,9 +133,13 @@ int main(int argc, char** argv) {
   }
   try {
     if (*run_cmd) return wetsep::cli::run_case(run, common, &g_stop);
-    if (*val_cmd) return wetsep::cli::validate_case(validate_case, common);
+    if (*val_cmd) return wetsep::cli::validate_case(validate_case, validate_profile, common);
     if (*bench_cmd) return wetsep::cli::bench(bench, common);
     if (*docs_cmd) return wetsep::cli::docs(docs_out, docs_check);
+    if (*render_cmd) return wetsep::cli::render(render, common);
+    if (*heights_cmd) return wetsep::cli::plot_heights(heights, common);
+    if (*partition_cmd) return wetsep::cli::plot_partition(partition, common);
+    if (*stats_cmd) return wetsep::cli::image_stats(stats_png);
   } catch (const wetsep::InputError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;

@@ -28,3 +28,26 @@ target_include_directories(wetsep PUBLIC ${WETSEP_LIB_ROOT})
 target_compile_definitions(wetsep PUBLIC WETSEP_VERSION="${PROJECT_VERSION}")
 target_link_libraries(wetsep PUBLIC wetsep_geometry wetsep_io wetsep_scene Eigen3::Eigen
                                      OpenMP::OpenMP_CXX)
+
+# Pictures (render/): VTK's OpenGL rendering, charts and PNG I/O, drawn off screen on an X display
+# (display.cpp starts a private Xvfb when there is none). Linked by the command line only.
+set(WETSEP_RENDER_VTK_MODULES
+    VTK::RenderingCore VTK::RenderingOpenGL2 VTK::RenderingFreeType VTK::RenderingAnnotation
+    VTK::RenderingContext2D VTK::RenderingContextOpenGL2 VTK::ChartsCore VTK::ViewsContext2D
+    VTK::IOImage VTK::FiltersCore VTK::FiltersSources VTK::InteractionStyle)
+# The VTK targets were imported at the top level: the packages their link interfaces name
+# (X11, GLEW, Freetype, MPI, ...) must be visible there too, hence global targets for this call.
+# Debian's FiltersExtraction (under ChartsCore and InteractionStyle) links MPI::MPI_C, which
+# FindMPI only finds with the C language enabled.
+enable_language(C)
+set(CMAKE_FIND_PACKAGE_TARGETS_GLOBAL ON)
+find_package(VTK REQUIRED COMPONENTS RenderingCore RenderingOpenGL2 RenderingFreeType
+             RenderingAnnotation RenderingContext2D RenderingContextOpenGL2 ChartsCore
+             ViewsContext2D IOImage FiltersCore FiltersSources InteractionStyle)
+find_package(X11 REQUIRED)
+unset(CMAKE_FIND_PACKAGE_TARGETS_GLOBAL)
+file(GLOB WETSEP_RENDER_SOURCES CONFIGURE_DEPENDS render/*.cpp)
+add_library(wetsep_render STATIC ${WETSEP_RENDER_SOURCES})
+target_include_directories(wetsep_render PUBLIC ${WETSEP_LIB_ROOT})
+target_link_libraries(wetsep_render PUBLIC wetsep_io PRIVATE ${WETSEP_RENDER_VTK_MODULES} X11::X11)
+vtk_module_autoinit(TARGETS wetsep_render MODULES ${WETSEP_RENDER_VTK_MODULES})

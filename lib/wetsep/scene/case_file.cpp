@@ -408,6 +408,7 @@ class Reader {
     read_removal(s);
     read_fluid(s);
     read_coupling(s);
+    read_separation(s);
     read_output(s);
     read_checkpoint(s);
     return s;
@@ -792,6 +793,15 @@ class Reader {
     s.fluid = std::move(f);
   }
 
+  void read_separation(Scene& s) const {
+    const Tbl t = root_.sub("separation");
+    s.separation.height = t.opt_f("height");
+    s.separation.criterion = t.f("criterion");
+    s.separation.where = t.where();
+    if (t.present() && (!s.fluid || s.classes.empty()))
+      t.fail_table("[separation] needs both [fluid] and solid particle classes");
+  }
+
   void read_coupling(Scene& s) const {
     const Tbl t = root_.sub("coupling");
     CouplingSettings& c = s.coupling;
@@ -837,20 +847,64 @@ class Reader {
 
 }  // namespace
 
-Scene load_case_from_string(const std::string& text, const std::string& path) {
+namespace {
+// Lay `over` onto `base` key by key: tables merge, any other value replaces.
+void overlay(toml::table& base, const toml::table& over) {
+  for (const auto& [key, node] : over) {
+    toml::table* b = base[key].as_table();
+    if (const toml::table* o = node.as_table(); o && b)
+      overlay(*b, *o);
+    else
+      base.insert_or_assign(key, node);
+  }
+}
+
+// Take [profiles] out of the root and apply the one named (if any).
+void apply_profile(toml::table& root, const std::string& path, const std::string& profile) {
+  toml::table profiles;
+  if (toml::node* n = root.get("profiles")) {
+    if (!n->is_table()) raise(path, n->source(), "profiles", "must be a table of tables");
+    profiles = *n->as_table();
+    root.erase("profiles");
+  }
+  std::vector<std::string> names;
+  for (const auto& [key, node] : profiles) {
+    if (!node.is_table())
+      raise(path, node.source(), "profiles." + std::string(key.str()),
+            "a profile must be a table ([profiles." + std::string(key.str()) + "])");
+    names.emplace_back(key.str());
+  }
+  if (profile.empty()) return;
+  const toml::table* chosen = profiles[profile].as_table();
+  if (!chosen) {
+    std::string list;
+    for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+    throw InputError(
+        path, 0, 0, "profiles",
+        "no profile '" + profile + "' in this case" +
+            (names.empty() ? std::string(" (it defines none)") : "; it defines: " + list));
+  }
+  overlay(root, *chosen);
+}
+}  // namespace
+
+Scene load_case_from_string(const std::string& text, const std::string& path,
+                            const std::string& profile) {
   toml::table root;
   try {
     root = toml::parse(std::string_view(text), std::string_view(path));
   } catch (const toml::parse_error& e) {
     raise(path, e.source(), "", "TOML syntax error: " + std::string(e.description()));
   }
+  apply_profile(root, path, profile);
   Scene scene = Reader(path, root).read();
   scene.source_path = path;
-  scene.checksum = fnv1a64_hex(text);
+  scene.profile = profile;
+  scene.checksum = fnv1a64_hex(profile.empty() ? text : text + "\n[profile] " + profile);
   return scene;
 }
 
-Scene load_case(const std::string& path) {
+Scene load_case(const std::string& path, const std::string& profile) {
   std::error_code ec;
   if (fs::is_directory(path, ec))
     throw InputError(path, 0, 0, "", "cannot read case file: is a directory");
@@ -860,7 +914,7 @@ Scene load_case(const std::string& path) {
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) throw InputError(path, 0, 0, "", "cannot read case file");
-  return load_case_from_string(text.str(), path);
+  return load_case_from_string(text.str(), path, profile);
 }
 
 std::string case_reference_markdown() {

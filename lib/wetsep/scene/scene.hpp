@@ -156,6 +156,13 @@ struct CouplingSettings {
   SourceRef where;
 };
 
+// How a float-sink run is measured (cases with fluid and solids; [separation]).
+struct SeparationSettings {
+  std::optional<double> height;  // m, separating height; default: the middle of the water
+  double criterion = 0.95;       // fraction of each class on its side for "separated"
+  SourceRef where;
+};
+
 struct RunSettings {
   double end_time = 1.0;            // s
   std::optional<double> time_step;  // s; default: rayleigh_fraction * Rayleigh time
@@ -185,7 +192,8 @@ struct Scene {
   std::string name;         // case name (file stem unless [case] name is given)
   std::string description;  // [case] description, free text
   std::string source_path;  // the case file
-  std::string checksum;     // FNV-1a 64 of the case file's bytes, hex
+  std::string checksum;     // FNV-1a 64 of the case file's bytes (and the profile), hex
+  std::string profile;      // the [profiles.<name>] applied over the file, "" = none
   RunSettings run;
   ContactModel contact;
   std::vector<Material> materials;
@@ -193,6 +201,7 @@ struct Scene {
   std::vector<ParticleClass> classes;
   std::optional<FluidSettings> fluid;
   CouplingSettings coupling;
+  SeparationSettings separation;
   std::vector<Wall> walls;
   std::vector<RemovalZone> removal_zones;
   OutputSettings output;

@@ -83,6 +83,13 @@ std::vector<Key> build_schema() {
   b.key("fluid", T, "Water as weakly compressible SPH; a case without it has no fluid.");
   b.key("coupling", T,
         "The two-way fluid-solid coupling of a case with fluid and solids (on by default).");
+  b.key("separation", T,
+        "How a float-sink run is measured: separating height and criterion (stats.csv, "
+        "partition.csv, run.json).");
+  b.key("profiles", T,
+        "Named variants of the case (`wetsep run CASE --profile NAME`): each `[profiles.NAME]` "
+        "table is laid over the file's own tables key by key before it is read; a value there "
+        "(arrays included) replaces the file's.");
   b.key("walls", A, "Wall meshes, their placement and prescribed motion.");
   b.key("removal", A, "Zones that remove the particles entering them.");
   b.key("output", T, "What is written, where, and how often.");
@@ -447,6 +454,19 @@ std::vector<Key> build_schema() {
         "fluid and solids (an unbounded suspension, a fluidised bed); `none`: no such gradient.")
       .def(std::string("none"))
       .one_of({"none", "mixture_weight"});
+
+  // ---------------------------------------------------------------- [separation]
+  b.key("separation.height", F,
+        "Separating height: particles above it form the float product, below it the sink "
+        "product.")
+      .unit("m")
+      .note("the middle of the initial water depth");
+  b.key("separation.criterion", F,
+        "A run counts as separated when at least this fraction of every class lighter than the "
+        "fluid is above the separating height and of every heavier class below it.")
+      .def(0.95)
+      .gt(0.5)
+      .le(1.0);
 
   // ---------------------------------------------------------------- [[removal]]
   b.key("removal[].name", S, "Zone name.").req().rule(StringRule::name);

@@ -1,5 +1,6 @@
 #include "wetsep/solver/reports.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -32,7 +33,9 @@ void start_tables(const std::string& dir) {
 }
 
 void append_stats_row(const std::string& dir, double time, const std::vector<std::string>& classes,
-                      const std::vector<ClassStats>& stats, bool header, long long clamps) {
+                      const std::vector<ClassStats>& stats, bool header, long long clamps,
+                      const analysis::SeparationSetup* setup,
+                      const analysis::SeparationState* sep) {
   std::ostringstream o;
   if (header) {
     o << "time";
@@ -40,6 +43,13 @@ void append_stats_row(const std::string& dir, double time, const std::vector<std
       o << ',' << c << "_count," << c << "_mean_z," << c << "_min_z," << c << "_max_z," << c
         << "_kinetic_energy," << c << "_removed";
     if (clamps >= 0) o << ",fluid_fraction_clamps";
+    if (sep) {
+      for (const auto& c : classes)
+        o << ',' << c << "_std_z," << c << "_top," << c << "_bottom," << c << "_floating," << c
+          << "_above";
+      o << ",water_level,separation_height,float_purity,float_recovery,sink_purity,"
+           "sink_recovery,separated";
+    }
     o << '\n';
   }
   o << num(time);
@@ -47,6 +57,14 @@ void append_stats_row(const std::string& dir, double time, const std::vector<std
     o << ',' << s.count << ',' << num(s.mean_z) << ',' << num(s.min_z) << ',' << num(s.max_z) << ','
       << num(s.kinetic_energy) << ',' << s.removed;
   if (clamps >= 0) o << ',' << clamps;
+  if (sep) {
+    for (const auto& c : sep->cls)
+      o << ',' << num(c.std_z) << ',' << c.top << ',' << c.bottom << ',' << c.floating << ','
+        << c.above;
+    o << ',' << num(sep->level) << ',' << num(setup->height) << ',' << num(sep->float_purity) << ','
+      << num(sep->float_recovery) << ',' << num(sep->sink_purity) << ',' << num(sep->sink_recovery)
+      << ',' << (sep->separated ? 1 : 0);
+  }
   o << '\n';
   append(dir + "/stats.csv", o.str());
 }
@@ -84,7 +102,9 @@ void truncate_table_after(const std::string& path, double t) {
       continue;
     }
     const double row_t = std::strtod(line.c_str(), nullptr);
-    if (row_t <= t * (1.0 + 1e-12) + 1e-300) out += line + "\n";
+    // Rows print times to 10 digits, which may round up past t: allow for it (frames are at
+    // least one time step, far more than 1e-9 t, apart).
+    if (row_t <= t * (1.0 + 1e-9) + 1e-300) out += line + "\n";
   }
   f.close();
   io::write_file_atomically(path, out);
@@ -127,6 +147,7 @@ std::string run_json(const RunReport& r) {
   o << "  \"status\": " << q(r.status) << ",\n";
   o << "  \"case\": " << q(r.case_name) << ",\n  \"case_file\": " << q(r.case_file) << ",\n";
   o << "  \"case_checksum\": " << q(r.checksum) << ",\n";
+  if (!r.profile.empty()) o << "  \"profile\": " << q(r.profile) << ",\n";
   o << "  \"models\": {";
   for (std::size_t i = 0; i < r.models.size(); ++i)
     o << (i ? ", " : "") << q(r.models[i].first) << ": " << q(r.models[i].second);
@@ -154,6 +175,28 @@ std::string run_json(const RunReport& r) {
       << ", \"lowest_fluid_fraction\": " << num(r.lowest_fluid_fraction)
       << ", \"fluid_fraction_clamps\": " << r.fluid_fraction_clamps
       << ", \"time\": " << num(r.coupling_time) << "},\n";
+  if (r.has_separation) {
+    auto jnum = [](std::optional<double> v) {
+      return v && std::isfinite(*v) ? num(*v) : std::string("null");
+    };
+    auto names = [&](const std::vector<std::string>& v) {
+      std::string t = "[";
+      for (std::size_t i = 0; i < v.size(); ++i) t += (i ? ", " : "") + q(v[i]);
+      return t + "]";
+    };
+    const analysis::SeparationState& f = r.separation_final;
+    o << "  \"separation\": {\"height\": " << num(r.separation_height)
+      << ", \"criterion\": " << num(r.separation_criterion)
+      << ", \"float_classes\": " << names(r.float_classes)
+      << ", \"sink_classes\": " << names(r.sink_classes)
+      << ", \"time\": " << jnum(r.separation_time) << ", \"water_level\": " << num(f.level)
+      << ", \"float_purity\": " << jnum(f.float_purity)
+      << ", \"float_recovery\": " << jnum(f.float_recovery)
+      << ", \"sink_purity\": " << jnum(f.sink_purity)
+      << ", \"sink_recovery\": " << jnum(f.sink_recovery)
+      << ", \"cut_density\": " << jnum(r.partition.rho50)
+      << ", \"ecart_probable\": " << jnum(r.partition.ep) << "},\n";
+  }
   o << "  \"classes\": [";
   for (std::size_t i = 0; i < r.classes.size(); ++i)
     o << (i ? ", " : "") << "{\"name\": " << q(r.classes[i].name)

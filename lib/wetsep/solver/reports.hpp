@@ -2,6 +2,7 @@
 // removal event and class), run.json (what ran, how, how long).
 #pragma once
 
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -19,9 +20,12 @@ struct ClassStats {
 
 // Create empty stats.csv and removed.csv headers are written with the first row.
 void start_tables(const std::string& dir);
-// `clamps` >= 0 adds the column fluid_fraction_clamps (coupled cases: clamp events so far).
+// `clamps` >= 0 adds the column fluid_fraction_clamps (coupled cases: clamp events so far);
+// `sep` adds the float-sink columns (cases with fluid and solids; docs/output.md).
 void append_stats_row(const std::string& dir, double time, const std::vector<std::string>& classes,
-                      const std::vector<ClassStats>& stats, bool header, long long clamps = -1);
+                      const std::vector<ClassStats>& stats, bool header, long long clamps = -1,
+                      const analysis::SeparationSetup* setup = nullptr,
+                      const analysis::SeparationState* sep = nullptr);
 void append_removed_row(const std::string& dir, double time, const std::string& zone,
                         const std::string& cls, long long count, long long total_of_class);
 struct FluidStats {
@@ -37,7 +41,7 @@ void append_fluid_row(const std::string& dir, double time, long long step, const
 void truncate_table_after(const std::string& path, double t);
 
 struct RunReport {
-  std::string status, case_name, case_file, checksum;
+  std::string status, case_name, case_file, checksum, profile;
   std::vector<std::pair<std::string, std::string>> models;
   double time_step = 0.0;
   std::string time_step_reason;
@@ -52,6 +56,13 @@ struct RunReport {
   double averaging_length = 0.0, min_fluid_fraction = 0.0, lowest_fluid_fraction = 1.0;
   long long fluid_fraction_clamps = 0;
   double coupling_time = 0.0;
+  // Float-sink measures (cases with fluid and solids).
+  bool has_separation = false;
+  double separation_height = 0.0, separation_criterion = 0.0;
+  std::vector<std::string> float_classes, sink_classes;
+  std::optional<double> separation_time;
+  analysis::SeparationState separation_final;
+  analysis::PartitionCurve partition;
   int threads = 1;
   RunTimings timings;
   std::vector<std::string> warnings;

@@ -77,6 +77,26 @@ Simulation::Simulation(Scene scene, Logger& log) : scene_(std::move(scene)), log
     solids_->set_rigid_classes(rigid);
   }
   if (solids_ && fluid_ && scene_.coupling.enabled) build_coupling();
+  if (solids_ && fluid_) {
+    std::vector<std::string> names;
+    std::vector<double> rho;
+    double dmax = 0.0;
+    for (const auto& c : scene_.classes) {
+      names.push_back(c.name);
+      rho.push_back(c.density);
+      dmax = std::max(dmax, max_diameter(c.size));
+    }
+    const SeparationSettings& ss = scene_.separation;
+    if (ss.height && (*ss.height <= water_floor_ || *ss.height >= water_level0_))
+      throw InputError(ss.where.file.empty() ? scene_.source_path : ss.where.file, ss.where.line,
+                       ss.where.column, "separation.height",
+                       "the separating height " + std::to_string(*ss.height) +
+                           " m is not inside the water (" + std::to_string(water_floor_) + " to " +
+                           std::to_string(water_level0_) + " m)");
+    separation_ =
+        analysis::make_separation_setup(names, rho, scene_.fluid->density, water_floor_,
+                                        water_level0_, ss.height.value_or(0.0), dmax, ss.criterion);
+  }
   inserted_.assign(scene_.classes.size(), 0);
   retry_step_.assign(scene_.classes.size(), 0);
   removed_.assign(scene_.classes.size(), 0);
@@ -368,6 +388,9 @@ void Simulation::build_fluid() {
                " lattice points lie on the solid side of a wall); place it inside a container");
     fills.push_back(std::move(fl));
   }
+
+  water_floor_ = zmin;
+  water_level0_ = zmax;
 
   // Speed of sound.
   std::ostringstream log;
@@ -837,8 +860,23 @@ void Simulation::write_stats_row() {
   }
   std::vector<std::string> names;
   for (const auto& c : scene_.classes) names.push_back(c.name);
+  std::optional<analysis::SeparationState> sep;
+  if (separation_) {
+    sep = separation_state();
+    write_partition_csv(out_dir_ + "/partition.csv", analysis::partition_curve(*separation_, *sep));
+  }
   append_stats_row(out_dir_, time_, names, s, frame_ == 0,
-                   coupling_ ? coupling_->clamped_total() : -1);
+                   coupling_ ? coupling_->clamped_total() : -1, sep ? &*separation_ : nullptr,
+                   sep ? &*sep : nullptr);
+}
+
+analysis::SeparationState Simulation::separation_state() const {
+  const sph::FluidParticles& f = fluid_->particles();
+  std::vector<double> fz(f.size());
+  for (std::size_t a = 0; a < f.size(); ++a) fz[a] = f.x[a].z();
+  const double level = analysis::free_surface_level(fz, water_floor_, scene_.fluid->spacing);
+  const SolidParticles& p = solids_->particles();
+  return analysis::evaluate_separation(*separation_, p.x, p.cls, level);
 }
 
 void Simulation::initialize(const RunOptions& options) {
@@ -970,8 +1008,9 @@ void Simulation::advance() {
     next_output_ = frame_ * scene_.output.interval;
   }
   if (time_ >= next_checkpoint_ - 0.5 * dt_) {
-    if (options_.write_output) write_checkpoint();
+    // The next one first: the checkpoint stores it, so a restart does not write this one again.
     next_checkpoint_ += scene_.checkpoint.interval;
+    if (options_.write_output) write_checkpoint();
   }
 }
 
@@ -1306,6 +1345,22 @@ void Simulation::write_run_json(const std::string& status) const {
   rep.threads = omp_get_max_threads();
   for (std::size_t c = 0; c < scene_.classes.size(); ++c)
     rep.classes.push_back({scene_.classes[c].name, inserted_[c], removed_[c]});
+  rep.profile = scene_.profile;
+  if (separation_) {
+    rep.has_separation = true;
+    rep.separation_height = separation_->height;
+    rep.separation_criterion = separation_->criterion;
+    for (std::size_t c = 0; c < separation_->product.size(); ++c) {
+      if (separation_->product[c] == analysis::Product::float_product)
+        rep.float_classes.push_back(separation_->class_names[c]);
+      if (separation_->product[c] == analysis::Product::sink_product)
+        rep.sink_classes.push_back(separation_->class_names[c]);
+    }
+    // From the table, so that a restarted run reports when the separation first held.
+    rep.separation_time = analysis::separation_time(out_dir_ + "/stats.csv");
+    rep.separation_final = separation_state();
+    rep.partition = analysis::partition_curve(*separation_, rep.separation_final);
+  }
   io::write_file_atomically(out_dir_ + "/run.json", run_json(rep));
 }
 

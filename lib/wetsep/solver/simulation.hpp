@@ -6,10 +6,12 @@
 #include <atomic>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
 
+#include "wetsep/analysis/separation.hpp"
 #include "wetsep/core/log.hpp"
 #include "wetsep/dem/solid_system.hpp"
 #include "wetsep/scene/scene.hpp"
@@ -93,6 +95,11 @@ class Simulation {
   const sph::FluidSystem& fluid() const { return *fluid_; }
   const RunTimings& timings() const { return timings_; }
   const std::vector<long long>& removed_per_class() const { return removed_; }
+  // Float-sink measures (cases with fluid and solids): the setup, and the state of the last
+  // frame written (stats.csv).
+  bool measures_separation() const { return separation_.has_value(); }
+  const analysis::SeparationSetup& separation_setup() const { return *separation_; }
+  analysis::SeparationState separation_state() const;
   std::string output_directory() const { return out_dir_; }
 
   // Write a checkpoint of the complete state now (atomically); returns its path.
@@ -127,7 +134,9 @@ class Simulation {
   std::unique_ptr<coupling::Coupling> coupling_;
   std::string coupling_summary_;
   std::vector<std::shared_ptr<MeshWall>> walls_;
-  std::string fluid_summary_;  // kernel, h, c0, ... for the log and run.json
+  std::string fluid_summary_;                      // kernel, h, c0, ... for the log and run.json
+  double water_floor_ = 0.0, water_level0_ = 0.0;  // z range of the water at the start
+  std::optional<analysis::SeparationSetup> separation_;
   std::string boundary_file_;  // fixed walls: the boundary part, written once
   double dem_dt_ = 0.0;        // DEM step (sub-cycled inside the fluid step)
   std::unique_ptr<io::VtkSeries> series_;
