@@ -4,11 +4,17 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+find_program(WETSEP_XVFB Xvfb)
+
 function(wetsep_add_tests label)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${label}/test_*.cpp)
   foreach(src ${sources})
     get_filename_component(stem ${src} NAME_WE)
     set(target ${label}_${stem})
+    # Pictures need an X server: the command line starts Xvfb (scripts/setup installs it).
+    if(stem MATCHES "^test_render" AND NOT WETSEP_XVFB)
+      continue()
+    endif()
     add_executable(${target} ${src})
     # Narrowest library: test_io_* need only the VTK layer, test_scene_* the case reader, ...
     if(stem MATCHES "^test_io_")
@@ -17,6 +23,8 @@ function(wetsep_add_tests label)
       set(lib wetsep_scene)
     elseif(stem MATCHES "^test_cli")
       set(lib wetsep_io)
+    elseif(stem MATCHES "^test_render")
+      set(lib wetsep_render)
     elseif(stem MATCHES "^test_geometry_")
       set(lib wetsep_geometry)
     else()
@@ -29,7 +37,7 @@ function(wetsep_add_tests label)
       WETSEP_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
       WETSEP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
       WETSEP_CLI="$<TARGET_FILE:wetsep_cli>")
-    if(stem MATCHES "^test_cli")
+    if(stem MATCHES "^test_(cli|render)")
       add_dependencies(${target} wetsep_cli)
     endif()
     gtest_discover_tests(${target} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
@@ -39,6 +47,41 @@ endfunction()
 wetsep_add_tests(unit)
 wetsep_add_tests(validation)
 wetsep_add_tests(regression)
+
+# The paper's separation cases S1 and S2 at the CI resolution (`--profile coarse`): the two runs
+# are fixtures that start first and run at once (one thread each), the restart continues a copy
+# of S1 from its midway checkpoint, and separation_checks.cpp reads what they wrote.
+set(separation_dir ${CMAKE_CURRENT_BINARY_DIR}/separation_runs)
+foreach(c s1 s2)
+  string(TOUPPER ${c} C)
+  add_test(NAME Separation.Run${C}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/regression/separation_run.sh
+                   $<TARGET_FILE:wetsep_cli> ${CMAKE_SOURCE_DIR}/cases/${c}_separation.toml
+                   ${separation_dir}/${c})
+  set_tests_properties(Separation.Run${C} PROPERTIES LABELS regression TIMEOUT 1800 COST 10000
+                       FIXTURES_SETUP "separation_${c};separation")
+endforeach()
+add_test(NAME Separation.RestartS1
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/regression/separation_restart.sh
+                 $<TARGET_FILE:wetsep_cli> ${CMAKE_SOURCE_DIR}/cases/s1_separation.toml
+                 ${separation_dir}/s1 ${separation_dir}/s1_restart)
+set_tests_properties(Separation.RestartS1 PROPERTIES LABELS regression TIMEOUT 1200 COST 5000
+                     FIXTURES_REQUIRED separation_s1 FIXTURES_SETUP separation)
+if(WETSEP_XVFB)
+  add_test(NAME Separation.PicturesS1
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/regression/separation_pictures.sh
+                   $<TARGET_FILE:wetsep_cli> ${separation_dir})
+  set_tests_properties(Separation.PicturesS1 PROPERTIES LABELS regression TIMEOUT 300
+                       FIXTURES_REQUIRED "separation_s1;separation_s2")
+endif()
+add_executable(regression_separation_checks regression/separation_checks.cpp)
+target_link_libraries(regression_separation_checks PRIVATE wetsep GTest::gtest GTest::gtest_main)
+target_include_directories(regression_separation_checks PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(regression_separation_checks PRIVATE
+  WETSEP_SEPARATION_DIR="${separation_dir}")
+gtest_discover_tests(regression_separation_checks DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS regression
+             FIXTURES_REQUIRED separation)
 
 # ParaView opens the output as it is: registered where pvbatch, ParaView's Python modules and
 # xvfb-run are installed (Debian's ParaView is built for X only, so it runs under a private X

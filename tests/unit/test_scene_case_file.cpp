@@ -665,6 +665,45 @@ TEST_F(CaseFile, ChecksumIsFnv1a64OfTheBytes) {
   EXPECT_EQ(a.checksum.size(), 16u);
 }
 
+TEST_F(CaseFile, ProfileIsLaidOverTheFile) {
+  const std::string text = kBase +
+                           "\n[profiles.quick.run]\n"
+                           "end_time = 0.1\n"
+                           "[profiles.quick.output]\n"
+                           "interval = 0.05\n";
+  const Scene plain = load(text), quick = load_case_from_string(text, case_path(), "quick");
+  EXPECT_DOUBLE_EQ(plain.run.end_time, 0.5);
+  EXPECT_DOUBLE_EQ(quick.run.end_time, 0.1);
+  EXPECT_DOUBLE_EQ(quick.output.interval, 0.05);
+  EXPECT_EQ(quick.profile, "quick");
+  EXPECT_EQ(quick.classes.size(), 1u);  // the rest is the file's
+  EXPECT_NE(quick.checksum, plain.checksum);
+  // A key the schema does not know is an error at its line in the profile.
+  try {
+    load_case_from_string(kBase + "\n[profiles.bad.run]\nend_tme = 0.1\n", case_path(), "bad");
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.line(), 29) << e.what();
+    EXPECT_EQ(e.key(), "run.end_tme") << e.what();
+  }
+  // An unknown profile names the ones defined.
+  try {
+    load_case_from_string(text, case_path(), "fine");
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.key(), "profiles");
+    EXPECT_NE(std::string(e.what()).find("no profile 'fine' in this case; it defines: quick"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+TEST_F(CaseFile, SeparationSettings) {
+  expect_error(kBase + "[separation]\nheight = 0.05\n", 27, 1, "separation",
+               "[separation] needs both [fluid] and solid particle classes");
+  expect_error(kBase + "[separation]\ncriterion = 0.4\n", 28, 13, "separation.criterion", "");
+}
+
 // ---------------------------------------------------------------------------- schema and docs
 
 TEST(SceneSchema, IsConsistent) {
