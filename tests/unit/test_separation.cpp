@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 
 #include "wetsep/analysis/separation.hpp"
 #include "wetsep/core/error.hpp"
@@ -19,7 +20,7 @@ namespace {
 
 SeparationSetup two_classes() {
   return make_separation_setup({"light", "heavy", "neutral"}, {800, 1200, 1000}, 1000.0, 0.0, 0.1,
-                               0.0, 0.004);
+                               std::nullopt, 0.004);
 }
 
 // n particles of class c at height z.
@@ -85,6 +86,11 @@ TEST(Separation, EmptyProductsAreUndefinedNotZero) {
   EXPECT_DOUBLE_EQ(st.sink_recovery, 0.0);
   EXPECT_DOUBLE_EQ(st.float_purity, 0.5);
   EXPECT_FALSE(st.separated);
+  // A class with no particles (not inserted yet, or all removed) is not separated.
+  std::vector<Vec3> y;
+  std::vector<int> d;
+  add(y, d, 10, 0, 0.09);
+  EXPECT_FALSE(evaluate_separation(s, y, d, 0.1).separated);
 }
 
 TEST(Separation, FreeSurfaceOfALatticeColumnIgnoresSplashesAndFloaters) {
@@ -94,10 +100,16 @@ TEST(Separation, FreeSurfaceOfALatticeColumnIgnoresSplashesAndFloaters) {
     for (int i = 0; i < 100; ++i)  // (the top layer 60 % full, between floating spheres)
       if (k < 24 || i % 5 < 3) z.push_back((k + 0.5) * dx);
   for (int i = 0; i < 5; ++i) z.push_back(0.13 + 0.01 * i);  // splashed drops
-  EXPECT_NEAR(free_surface_level(z, floor, dx), 0.1, 1e-12);
+  EXPECT_NEAR(free_surface_level(z, floor, dx, 0.05), 0.1, 1e-12);
   // A surface that rose by a third of a spacing (the lattice moved up).
   for (double& v : z) v += dx / 3;
-  EXPECT_NEAR(free_surface_level(z, floor, dx), 0.1 + dx / 3, 1e-12);
+  EXPECT_NEAR(free_surface_level(z, floor, dx, 0.05), 0.1 + dx / 3, 1e-12);
+  // A shallow pool under many splash layers: the drops outnumber the water's layers.
+  std::vector<double> pool;
+  for (int k = 0; k < 3; ++k)
+    for (int i = 0; i < 100; ++i) pool.push_back((k + 0.5) * dx);
+  for (int k = 0; k < 20; ++k) pool.push_back(0.02 + k * dx);
+  EXPECT_NEAR(free_surface_level(pool, floor, dx, 0.006), 3 * dx, 1e-12);
 }
 
 TEST(Separation, PartitionCurveCutDensityAndEcartProbable) {
@@ -130,6 +142,14 @@ TEST(Separation, PartitionCurveCutDensityAndEcartProbable) {
       "partition: rho25 %.2f rho50 %.2f rho75 %.2f Ep %.2f kg/m^3 (exact 962.5, 1000, "
       "1037.5, 37.5)\n",
       *pc.rho25, *pc.rho50, *pc.rho75, *pc.ep);
+  // A class without particles leaves the curve running between its neighbours.
+  std::vector<Vec3> x2;
+  std::vector<int> c2;
+  for (std::size_t i = 0; i < x.size(); ++i)
+    if (c[i] != 4) x2.push_back(x[i]), c2.push_back(c[i]);
+  const PartitionCurve gap = partition_curve(s, evaluate_separation(s, x2, c2, 0.1));
+  ASSERT_TRUE(gap.rho50.has_value());
+  EXPECT_NEAR(*gap.rho50, 1000.0, 1.0);
   // A feed not yet split: no cut density.
   std::vector<Vec3> y;
   std::vector<int> d;

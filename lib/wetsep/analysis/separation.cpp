@@ -30,8 +30,9 @@ std::vector<std::string> split(const std::string& line) {
 
 SeparationSetup make_separation_setup(const std::vector<std::string>& names,
                                       const std::vector<double>& densities, double fluid_density,
-                                      double floor, double initial_level, double height,
-                                      double max_diameter, double criterion) {
+                                      double floor, double initial_level,
+                                      std::optional<double> height, double max_diameter,
+                                      double criterion) {
   SeparationSetup s;
   s.class_names = names;
   s.class_density = densities;
@@ -41,13 +42,14 @@ SeparationSetup make_separation_setup(const std::vector<std::string>& names,
                                               : Product::neither);
   s.floor = floor;
   s.initial_level = initial_level;
-  s.height = height > 0.0 ? height : 0.5 * (floor + initial_level);
+  s.height = height.value_or(0.5 * (floor + initial_level));
   s.criterion = criterion;
   s.surface_band = 2.0 * max_diameter;
   return s;
 }
 
-double free_surface_level(const std::vector<double>& fluid_z, double floor, double dx) {
+double free_surface_level(const std::vector<double>& fluid_z, double floor, double dx,
+                          double full_below) {
   if (fluid_z.empty() || dx <= 0.0) return floor;
   double top = floor;
   for (double z : fluid_z) top = std::max(top, z);
@@ -57,14 +59,11 @@ double free_surface_level(const std::vector<double>& fluid_z, double floor, doub
     const int k = static_cast<int>(std::floor((z - floor) / dx));
     if (k >= 0 && k < n) ++count[k];
   }
-  std::vector<long long> sorted(count.begin(), count.end());
-  std::sort(sorted.begin(), sorted.end());
-  // The median of the non-empty layers is a full layer's count: the column is mostly full.
-  std::vector<long long> nonempty;
-  for (long long c : sorted)
-    if (c > 0) nonempty.push_back(c);
-  if (nonempty.empty()) return floor;
-  const double full = static_cast<double>(nonempty[nonempty.size() / 2]);
+  long long fullest = 0;
+  const int below = std::clamp(static_cast<int>((full_below - floor) / dx), 1, n);
+  for (int k = 0; k < below; ++k) fullest = std::max(fullest, count[k]);
+  if (fullest == 0) return floor;
+  const double full = static_cast<double>(fullest);
   for (int k = n - 1; k >= 0; --k)
     if (static_cast<double>(count[k]) >= 0.5 * full) {
       // Particles sit half a spacing below the surface they represent; the layer's mean height
@@ -110,12 +109,13 @@ SeparationState evaluate_separation(const SeparationSetup& s, const std::vector<
     if (s.product[c] == Product::float_product) {
       float_right += k.above;
       float_class_total += k.count;
-      separated = separated && k.above >= s.criterion * static_cast<double>(k.count);
+      separated = separated && k.count > 0 && k.above >= s.criterion * static_cast<double>(k.count);
       any = true;
     } else if (s.product[c] == Product::sink_product) {
       sink_right += k.count - k.above;
       sink_class_total += k.count;
-      separated = separated && (k.count - k.above) >= s.criterion * static_cast<double>(k.count);
+      separated = separated && k.count > 0 &&
+                  (k.count - k.above) >= s.criterion * static_cast<double>(k.count);
       any = true;
     }
   }
@@ -152,10 +152,13 @@ std::optional<double> separation_time(const std::string& stats_csv) {
 }
 
 namespace {
-std::optional<double> crossing(const std::vector<PartitionPoint>& p, double level) {
+// Classes without particles (NaN fraction) are left out: the curve runs between the others.
+std::optional<double> crossing(const std::vector<PartitionPoint>& all, double level) {
+  std::vector<PartitionPoint> p;
+  for (const PartitionPoint& q : all)
+    if (!std::isnan(q.sink_fraction)) p.push_back(q);
   for (std::size_t i = 0; i + 1 < p.size(); ++i) {
     const double a = p[i].sink_fraction, b = p[i + 1].sink_fraction;
-    if (std::isnan(a) || std::isnan(b)) continue;
     if (a <= level && b >= level && b > a)
       return p[i].density + (level - a) / (b - a) * (p[i + 1].density - p[i].density);
     if (a == level) return p[i].density;

@@ -30,16 +30,19 @@ struct SeparationSetup {
                                       // floaters pile up in more than one layer
 };
 // Classes lighter than `fluid_density` float, heavier ones sink, equal ones belong to neither.
-// `height` <= 0 takes the middle of the initial water depth.
+// Without `height`, the middle of the initial water depth.
 SeparationSetup make_separation_setup(const std::vector<std::string>& names,
                                       const std::vector<double>& densities, double fluid_density,
-                                      double floor, double initial_level, double height,
-                                      double max_diameter, double criterion = 0.95);
+                                      double floor, double initial_level,
+                                      std::optional<double> height, double max_diameter,
+                                      double criterion = 0.95);
 
 // The free surface: the top of the highest horizontal layer (thickness dx) that holds at least
-// half the fluid particles of a full layer (the median of the non-empty layers), so splashed
-// drops and the water pushed up between floating particles do not count.
-double free_surface_level(const std::vector<double>& fluid_z, double floor, double dx);
+// half the fluid particles of a full layer (the fullest layer below `full_below`, the lower half
+// of the initial water), so splashed drops and the water pushed up between floating particles
+// do not count.
+double free_surface_level(const std::vector<double>& fluid_z, double floor, double dx,
+                          double full_below);
 
 struct ClassSeparation {
   long long count = 0;

@@ -93,9 +93,8 @@ Simulation::Simulation(Scene scene, Logger& log) : scene_(std::move(scene)), log
                        "the separating height " + std::to_string(*ss.height) +
                            " m is not inside the water (" + std::to_string(water_floor_) + " to " +
                            std::to_string(water_level0_) + " m)");
-    separation_ =
-        analysis::make_separation_setup(names, rho, scene_.fluid->density, water_floor_,
-                                        water_level0_, ss.height.value_or(0.0), dmax, ss.criterion);
+    separation_ = analysis::make_separation_setup(names, rho, scene_.fluid->density, water_floor_,
+                                                  water_level0_, ss.height, dmax, ss.criterion);
   }
   inserted_.assign(scene_.classes.size(), 0);
   retry_step_.assign(scene_.classes.size(), 0);
@@ -874,7 +873,8 @@ analysis::SeparationState Simulation::separation_state() const {
   const sph::FluidParticles& f = fluid_->particles();
   std::vector<double> fz(f.size());
   for (std::size_t a = 0; a < f.size(); ++a) fz[a] = f.x[a].z();
-  const double level = analysis::free_surface_level(fz, water_floor_, scene_.fluid->spacing);
+  const double level = analysis::free_surface_level(fz, water_floor_, scene_.fluid->spacing,
+                                                    0.5 * (water_floor_ + water_level0_));
   const SolidParticles& p = solids_->particles();
   return analysis::evaluate_separation(*separation_, p.x, p.cls, level);
 }
@@ -1177,8 +1177,11 @@ void Simulation::read_checkpoint_unchecked(const std::string& path) {
                 std::to_string(kCheckpointVersion) + ")");
   const std::string checksum = r.get_string();
   if (checksum != scene_.checksum)
-    log_.warn("the case file changed since the checkpoint was written (checksum " + checksum +
-              " -> " + scene_.checksum + "); continuing with the new settings");
+    log_.warn(
+        "the case file or its profile changed since the checkpoint was written (checksum " +
+        checksum + " -> " + scene_.checksum +
+        (scene_.profile.empty() ? std::string(", no profile") : ", profile " + scene_.profile) +
+        "); continuing with the new settings");
   time_ = r.get<double>();
   step_ = r.get<long long>();
   frame_ = r.get<long long>();
@@ -1356,8 +1359,13 @@ void Simulation::write_run_json(const std::string& status) const {
       if (separation_->product[c] == analysis::Product::sink_product)
         rep.sink_classes.push_back(separation_->class_names[c]);
     }
-    // From the table, so that a restarted run reports when the separation first held.
-    rep.separation_time = analysis::separation_time(out_dir_ + "/stats.csv");
+    // From the table, so that a restarted run reports when the separation first held. A table
+    // without the column (a restart into another directory, or of older output) leaves it null.
+    try {
+      rep.separation_time = analysis::separation_time(out_dir_ + "/stats.csv");
+    } catch (const Error& e) {
+      log_.warn(std::string("run.json: no separation time: ") + e.what());
+    }
     rep.separation_final = separation_state();
     rep.partition = analysis::partition_curve(*separation_, rep.separation_final);
   }
