@@ -107,8 +107,12 @@ int main(int argc, char** argv) {
       "partition", "Partition (Tromp) curve from a CSV with columns density,sink_fraction");
   partition_cmd->add_option("csv", partition.csv, "CSV file")->required();
   partition_cmd->add_option("-o,--output", partition.output, "PNG file")->required();
-  partition_cmd->add_option("--rho50", partition.rho50, "Separation density (kg/m^3), title");
-  partition_cmd->add_option("--ep", partition.ep, "Ecart probable (kg/m^3), in the title");
+  partition_cmd->add_option(
+      "--rho50", partition.rho50,
+      "Cut density (kg/m^3) for the title (default: run.json beside the CSV)");
+  partition_cmd->add_option(
+      "--ep", partition.ep,
+      "Ecart probable (kg/m^3) for the title (default: run.json beside the CSV)");
   partition_cmd->add_option("--size", partition.size, "WIDTHxHEIGHT in pixels (default 1000x700)");
   partition_cmd->add_option("--title", partition.title, "Chart title");
 

@@ -2,9 +2,14 @@
 // before an X server is started, and report what was written.
 #include "render_commands.hpp"
 
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <limits>
+#include <sstream>
 
 #include "wetsep/core/error.hpp"
 #include "wetsep/render/display.hpp"
@@ -88,7 +93,33 @@ int plot_heights(const PlotHeightsArgs& args, const Common& common) {
   return 0;
 }
 
+namespace {
+// A number after `"key": ` in a run.json (NaN when absent or null).
+double json_number(const std::string& text, const std::string& key) {
+  const std::string k = "\"" + key + "\": ";
+  const auto p = text.find(k);
+  if (p == std::string::npos) return std::numeric_limits<double>::quiet_NaN();
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str() + p + k.size(), &end);
+  return end == text.c_str() + p + k.size() ? std::numeric_limits<double>::quiet_NaN() : v;
+}
+}  // namespace
+
 int plot_partition(const PlotPartitionArgs& args, const Common& common) {
+  // A run's partition.csv: rho50 and Ep from the run.json beside it, unless given.
+  PlotPartitionArgs a = args;
+  const std::filesystem::path json = std::filesystem::path(args.csv).parent_path() / "run.json";
+  if ((std::isnan(a.rho50) || std::isnan(a.ep)) && std::filesystem::exists(json)) {
+    std::ifstream f(json);
+    std::ostringstream text;
+    text << f.rdbuf();
+    if (std::isnan(a.rho50)) a.rho50 = json_number(text.str(), "cut_density");
+    if (std::isnan(a.ep)) a.ep = json_number(text.str(), "ecart_probable");
+  }
+  return plot_partition_resolved(a, common);
+}
+
+int plot_partition_resolved(const PlotPartitionArgs& args, const Common& common) {
   render::PlotOptions options;
   std::tie(options.width, options.height) = parse_size(args.size);
   options.title = args.title;

@@ -36,8 +36,11 @@ struct PlotPartitionArgs {
 
 int render(const RenderArgs& args, const Common& common);
 int plot_heights(const PlotHeightsArgs& args, const Common& common);
+// Without --rho50 / --ep, the values of the run.json beside the CSV (a run's partition.csv).
 int plot_partition(const PlotPartitionArgs& args, const Common& common);
 // Prints `width=W height=H mean=M std=S colours=C blank=0|1`; returns 1 if the picture is blank.
 int image_stats(const std::string& png);
+
+int plot_partition_resolved(const PlotPartitionArgs& args, const Common& common);
 
 }  // namespace wetsep::cli
