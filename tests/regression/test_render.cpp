@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "support/command.hpp"
 #include "wetsep/core/error.hpp"
 #include "wetsep/render/render.hpp"
 
@@ -19,20 +20,11 @@ using wetsep::render::ImageStatistics;
 
 namespace {
 
-struct Result {
-  int code;
-  std::string out;
-};
+using Result = wetsep::test::CommandResult;
 
 // Runs the command line without a display, so that it has to start its own X server.
 Result run(const std::string& args) {
-  const std::string cmd = "env -u DISPLAY " + std::string(WETSEP_CLI) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, p)) out += buf;
-  const int status = pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+  return wetsep::test::run_command("env -u DISPLAY", WETSEP_CLI, args);
 }
 
 fs::path temp_dir(const std::string& name) {

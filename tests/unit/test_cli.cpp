@@ -9,25 +9,17 @@
 #include <fstream>
 #include <sstream>
 
+#include "support/command.hpp"
 #include "wetsep/io/vtk_series.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int code;
-  std::string out;
-};
+using Result = wetsep::test::CommandResult;
 
 Result run(const std::string& args) {
-  const std::string cmd = std::string(WETSEP_CLI) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, p)) out += buf;
-  const int status = pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+  return wetsep::test::run_command("", WETSEP_CLI, args);
 }
 
 fs::path temp_dir(const std::string& name) {
