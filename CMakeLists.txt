@@ -33,6 +33,7 @@ find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(assimp REQUIRED)
 find_package(CGAL REQUIRED)
+find_package(OpenCASCADE REQUIRED)
 find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel IOXML IOXMLParser IOCore)
 
 # Where the shared reference data lives (tests read it from there; see tests/README.md).

@@ -83,6 +83,23 @@ gtest_discover_tests(regression_separation_checks DISCOVERY_TIMEOUT 60
   PROPERTIES LABELS regression
              FIXTURES_REQUIRED separation)
 
+# The rotating drum with lifters at the CI resolution: one run (a fixture, one thread) and the
+# checks of drum_checks.cpp on what it wrote.
+set(drum_dir ${CMAKE_CURRENT_BINARY_DIR}/drum_run)
+add_test(NAME Drum.RunCoarse
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/regression/drum_run.sh $<TARGET_FILE:wetsep_cli>
+                 ${CMAKE_SOURCE_DIR}/cases/drum_separation.toml ${drum_dir}
+                 $<IF:$<BOOL:${WETSEP_XVFB}>,plots,no-plots>)
+set_tests_properties(Drum.RunCoarse PROPERTIES LABELS regression TIMEOUT 1200 COST 8000
+                     FIXTURES_SETUP drum)
+add_executable(regression_drum_checks regression/drum_checks.cpp)
+target_link_libraries(regression_drum_checks PRIVATE GTest::gtest GTest::gtest_main)
+target_compile_definitions(regression_drum_checks PRIVATE WETSEP_DRUM_DIR="${drum_dir}"
+                           WETSEP_DRUM_MIN_PURITY=0.7
+                           WETSEP_DRUM_PLOTS=$<IF:$<BOOL:${WETSEP_XVFB}>,1,0>)
+gtest_discover_tests(regression_drum_checks DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS regression FIXTURES_REQUIRED drum)
+
 # ParaView opens the output as it is: registered where pvbatch, ParaView's Python modules and
 # xvfb-run are installed (Debian's ParaView is built for X only, so it runs under a private X
 # server). On Debian 12, python3-paraview cannot be installed beside libvtk9-dev (it removes it),

@@ -11,6 +11,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "mesh_commands.hpp"
 #include "render_commands.hpp"
 #include "wetsep/core/error.hpp"
 
@@ -116,10 +117,45 @@ int main(int argc, char** argv) {
   partition_cmd->add_option("--size", partition.size, "WIDTHxHEIGHT in pixels (default 1000x700)");
   partition_cmd->add_option("--title", partition.title, "Chart title");
 
+  wetsep::cli::PlotProductsArgs products;
+  auto* products_cmd = plot_cmd->add_subcommand(
+      "products", "Mass, purity and recovery of the products a run's removal zones collected");
+  products_cmd->add_option("rundir", products.run, "Run output directory")->required();
+  products_cmd->add_option("-o,--output", products.output, "PNG of the products' mass")->required();
+  products_cmd->add_option("--quality", products.quality, "PNG of their purity and recovery");
+  products_cmd->add_option("--size", products.size, "WIDTHxHEIGHT in pixels (default 1000x700)");
+  products_cmd->add_option("--title", products.title, "Chart title");
+  products_cmd->add_flag("-q,--quiet", common.quiet, "Only the pictures written");
+
   std::string stats_png;
   auto* stats_cmd = app.add_subcommand(
       "image-stats", "Size, luminance mean and spread, colours of a PNG; exit 1 if it is blank");
   stats_cmd->add_option("png", stats_png, "PNG file")->required();
+
+  wetsep::cli::MeshInfoArgs mesh_info;
+  auto* mesh_cmd = app.add_subcommand(
+      "mesh-info", "A mesh or CAD file's parts, size, area, volume and checks (fit for a wall?)");
+  mesh_cmd->add_option("file", mesh_info.file, "Mesh (STL, OBJ, PLY, glTF, 3MF, DAE) or STEP/IGES")
+      ->required();
+  mesh_cmd->add_option("--part", mesh_info.part, "Only this part");
+  mesh_cmd->add_option("--scale", mesh_info.scale, "Factor on the coordinates (as the case's)");
+  mesh_cmd->add_option("--units", mesh_info.units, "m, mm, cm or in (sets the scale)");
+  mesh_cmd->add_option("--tolerance", mesh_info.tolerance,
+                       "STEP/IGES tessellation tolerance in m (default 0.1 % of the size)");
+
+  wetsep::cli::MakeDrumArgs drum;
+  auto* drum_cmd = app.add_subcommand(
+      "make-drum", "Write a drum with lifters (the water's domain) as STEP, IGES and/or STL");
+  drum_cmd->add_option("--diameter", drum.diameter, "Inner diameter (m, default 0.2)");
+  drum_cmd->add_option("--depth", drum.depth, "Depth along the axis y (m, default 0.05)");
+  drum_cmd->add_option("--lifters", drum.lifters, "Number of lifters (default 4)");
+  drum_cmd->add_option("--lifter-height", drum.lifter_height, "Radial height (m, default 0.012)");
+  drum_cmd->add_option("--lifter-width", drum.lifter_width, "Tangential width (m, default 0.006)");
+  drum_cmd->add_option("--tolerance", drum.tolerance,
+                       "Chord tolerance of the STL (m, default 1e-4)");
+  drum_cmd->add_option("--step", drum.step, "STEP file to write (millimetres)");
+  drum_cmd->add_option("--iges", drum.iges, "IGES file to write (millimetres)");
+  drum_cmd->add_option("--stl", drum.stl, "STL file to write (metres)");
 
   try {
     app.parse(argc, argv);
@@ -143,7 +179,10 @@ int main(int argc, char** argv) {
     if (*render_cmd) return wetsep::cli::render(render, common);
     if (*heights_cmd) return wetsep::cli::plot_heights(heights, common);
     if (*partition_cmd) return wetsep::cli::plot_partition(partition, common);
+    if (*products_cmd) return wetsep::cli::plot_products(products, common);
     if (*stats_cmd) return wetsep::cli::image_stats(stats_png);
+    if (*mesh_cmd) return wetsep::cli::mesh_info(mesh_info);
+    if (*drum_cmd) return wetsep::cli::make_drum(drum);
   } catch (const wetsep::InputError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;

@@ -93,6 +93,24 @@ int plot_heights(const PlotHeightsArgs& args, const Common& common) {
   return 0;
 }
 
+int plot_products(const PlotProductsArgs& args, const Common& common) {
+  render::PlotOptions options;
+  std::tie(options.width, options.height) = parse_size(args.size);
+  options.title = args.title;
+  std::error_code ec;
+  if (!std::filesystem::is_directory(args.run, ec))
+    throw InputError(args.run, 0, 0, "", "no such run directory");
+  require_file((std::filesystem::path(args.run) / "stats.csv").string());
+  const render::DisplayGuard display = open_display(options.width, options.height, common);
+  const int n = render::plot_products(args.run, args.output, false, options);
+  std::printf("%s  (%d curves)\n", args.output.c_str(), n);
+  if (!args.quality.empty()) {
+    const int q = render::plot_products(args.run, args.quality, true, options);
+    std::printf("%s  (%d curves)\n", args.quality.c_str(), q);
+  }
+  return 0;
+}
+
 namespace {
 // A number after `"key": ` in a run.json (NaN when absent or null).
 double json_number(const std::string& text, const std::string& key) {

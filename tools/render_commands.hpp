@@ -38,6 +38,14 @@ int render(const RenderArgs& args, const Common& common);
 int plot_heights(const PlotHeightsArgs& args, const Common& common);
 // Without --rho50 / --ep, the values of the run.json beside the CSV (a run's partition.csv).
 int plot_partition(const PlotPartitionArgs& args, const Common& common);
+struct PlotProductsArgs {
+  std::string run;      // holds stats.csv with product columns
+  std::string output;   // PNG of the masses
+  std::string quality;  // PNG of purity and recovery (optional)
+  std::string size = "1000x700";
+  std::string title;
+};
+int plot_products(const PlotProductsArgs& args, const Common& common);
 // Prints `width=W height=H mean=M std=S colours=C blank=0|1`; returns 1 if the picture is blank.
 int image_stats(const std::string& png);
 

@@ -1,5 +1,5 @@
 # The wetsep library. Heavy headers are kept in few translation units (see docs/architecture.md):
-#   geometry/  the only place that includes assimp and CGAL (one .cpp each)
+#   geometry/  the only place that includes assimp, CGAL and OpenCASCADE (one .cpp each)
 #   io/        the only place (with render/) that includes VTK
 #   scene/     the only place that includes toml++
 # The physics core (core, neighbors, dem, solver) compiles fast and needs none of them.
@@ -10,6 +10,10 @@ file(GLOB WETSEP_GEOMETRY_SOURCES CONFIGURE_DEPENDS geometry/*.cpp)
 add_library(wetsep_geometry STATIC ${WETSEP_GEOMETRY_SOURCES})
 target_include_directories(wetsep_geometry PUBLIC ${WETSEP_LIB_ROOT})
 target_link_libraries(wetsep_geometry PUBLIC Eigen3::Eigen PRIVATE assimp::assimp CGAL::CGAL)
+# STEP / IGES reading and writing, tessellation, the drum's boolean cuts (cad.cpp only).
+target_include_directories(wetsep_geometry SYSTEM PRIVATE ${OpenCASCADE_INCLUDE_DIR})
+target_link_libraries(wetsep_geometry PRIVATE TKSTEP TKIGES TKXSBase TKSTEPBase TKMesh TKBO TKPrim
+                                              TKTopAlgo TKBRep TKG3d TKGeomBase TKMath TKernel)
 
 file(GLOB WETSEP_IO_SOURCES CONFIGURE_DEPENDS io/*.cpp)
 add_library(wetsep_io STATIC ${WETSEP_IO_SOURCES})

@@ -29,6 +29,12 @@ double TriMesh::area() const {
   return a;
 }
 
+double TriMesh::signed_volume() const {
+  double v = 0.0;
+  for (const auto& t : triangles) v += vertices[t[0]].dot(vertices[t[1]].cross(vertices[t[2]]));
+  return v / 6.0;
+}
+
 Vec3 TriMesh::normal(int t) const {
   const auto& tri = triangles[t];
   return (vertices[tri[1]] - vertices[tri[0]])
@@ -36,8 +42,17 @@ Vec3 TriMesh::normal(int t) const {
       .normalized();
 }
 
-TriMesh read_mesh_file_merged(const std::string& path) {
-  auto parts = read_mesh_file(path);
+TriMesh read_mesh_file_merged(const std::string& path, const MeshReadOptions& options,
+                              const std::string& part) {
+  auto parts = read_mesh_file(path, options);
+  if (!part.empty()) {
+    std::string names;
+    for (auto& p : parts) {
+      if (p.name == part) return std::move(p);
+      names += (names.empty() ? "" : ", ") + ("'" + p.name + "'");
+    }
+    throw InputError(path, 0, 0, "", "no part named '" + part + "'; the file's parts are " + names);
+  }
   TriMesh all;
   all.name = parts.size() == 1 ? parts.front().name : std::filesystem::path(path).stem().string();
   for (const auto& p : parts) {

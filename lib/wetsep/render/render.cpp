@@ -755,6 +755,72 @@ std::vector<Snapshot> render_snapshots(const std::string& run, const SnapshotOpt
   return done;
 }
 
+int plot_products(const std::string& run_dir, const std::string& png_path, bool quality,
+                  const PlotOptions& options) {
+  check_png_path(png_path);
+  const std::string csv = (fs::path(run_dir) / "stats.csv").string();
+  const std::vector<std::string> wanted =
+      quality ? std::vector<std::string>{"sink_product_purity", "sink_product_recovery",
+                                         "float_product_purity", "float_product_recovery"}
+              : std::vector<std::string>{"fed_mass", "sink_product_mass", "float_product_mass"};
+  const CsvTable table = read_csv(csv, [&](const std::string& name) {
+    return name == "time" || std::find(wanted.begin(), wanted.end(), name) != wanted.end();
+  });
+  const int time_col = table.column("time");
+  if (time_col < 0) throw InputError(csv, 1, 0, "", "no 'time' column");
+  if (table.column(wanted.front()) < 0)
+    throw InputError(csv, 1, 0, "",
+                     "no product columns: the case has no [[removal]] zone with a product");
+  ChartWindow cw(options.width, options.height,
+                 options.title.empty()
+                     ? (quality ? "Purity and recovery of the products" : "Mass of the products")
+                     : options.title);
+  cw.axis_titles("time (s)", quality ? "fraction (by mass)" : "mass (g)");
+  const double scale = quality ? 1.0 : 1000.0;
+  int drawn = 0;
+  for (std::size_t k = 0; k < wanted.size(); ++k) {
+    const int c = table.column(wanted[k]);
+    if (c < 0) continue;
+    auto t = vtkSmartPointer<vtkTable>::New();
+    vtkNew<vtkDoubleArray> x, y;
+    x->SetName("time");
+    std::string label = wanted[k];
+    std::replace(label.begin(), label.end(), '_', ' ');
+    y->SetName(label.c_str());
+    for (const auto& row : table.rows) {
+      const double tv = row[static_cast<std::size_t>(time_col)];
+      const double v = row[static_cast<std::size_t>(c)];
+      if (std::isfinite(tv) && std::isfinite(v)) {
+        x->InsertNextValue(tv);
+        y->InsertNextValue(scale * v);
+      }
+    }
+    if (x->GetNumberOfTuples() == 0) continue;
+    t->AddColumn(x);
+    t->AddColumn(y);
+    vtkPlot* line = cw.chart->AddPlot(vtkChart::LINE);
+    line->SetInputData(t, 0, 1);
+    // Sink blue-ish, float orange-ish (the class palette), fed grey; recovery dashed.
+    const bool sink = wanted[k].rfind("sink", 0) == 0, fed = wanted[k] == "fed_mass";
+    const Colour col = fed ? Colour{0.4, 0.4, 0.4} : palette(sink ? 1 : 0);
+    line->SetColor(static_cast<unsigned char>(255 * col[0]),
+                   static_cast<unsigned char>(255 * col[1]),
+                   static_cast<unsigned char>(255 * col[2]), 255);
+    line->SetWidth(2.5f);
+    if (wanted[k].find("recovery") != std::string::npos || fed)
+      line->GetPen()->SetLineType(vtkPen::DASH_LINE);
+    line->SetLabel(label);
+    ++drawn;
+  }
+  if (drawn == 0) throw InputError(csv, 0, 0, "", "no rows with product values to plot");
+  cw.chart->SetShowLegend(true);
+  cw.chart->GetLegend()->SetHorizontalAlignment(vtkChartLegend::LEFT);
+  cw.chart->GetLegend()->SetVerticalAlignment(vtkChartLegend::TOP);
+  cw.chart->GetLegend()->GetLabelProperties()->SetFontSize(14);
+  cw.write(png_path);
+  return drawn;
+}
+
 int plot_class_heights(const std::vector<HeightSeries>& runs, const std::string& png_path,
                        const PlotOptions& options) {
   if (runs.empty()) throw InputError("", 0, 0, "", "no run directory given");

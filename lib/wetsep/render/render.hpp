@@ -65,6 +65,13 @@ struct PlotOptions {
 int plot_class_heights(const std::vector<HeightSeries>& runs, const std::string& png_path,
                        const PlotOptions& options = {});
 
+// The products collected by a run's removal zones over time (stats.csv columns fed_mass and
+// <sink|float>_product_mass, _purity, _recovery): `quality` false draws the mass fed and the
+// mass of each product (g), true their purity and recovery by mass. Returns the curves drawn. A
+// run without product zones: wetsep::InputError.
+int plot_products(const std::string& run_dir, const std::string& png_path, bool quality,
+                  const PlotOptions& options = {});
+
 // Partition (Tromp) curve from a CSV with the columns `density` (kg/m^3) and `sink_fraction`
 // (0..1): points and the line through them; rho50 and ep (kg/m^3, NaN: not shown) go into the
 // title. Returns the number of points. An unreadable CSV: wetsep::InputError.

@@ -555,22 +555,33 @@ class Reader {
     return d;
   }
 
-  static Insertion read_insertion(const Tbl& t, const SizeDistribution& size,
+  static Insertion read_insertion(const Tbl& t, const SizeDistribution& size, double density,
                                   const std::optional<Box>& domain) {
     Insertion in;
     const Tbl region = t.sub("region");
     in.region = read_box(region);
-    const std::string kind = t.has("kind")      ? t.s("kind")
-                             : t.has("rate")    ? "rate"
-                             : t.has("spacing") ? "lattice"
-                                                : "at_start";
+    const std::string kind = t.has("kind")                         ? t.s("kind")
+                             : t.has("rate") || t.has("mass_rate") ? "rate"
+                             : t.has("spacing")                    ? "lattice"
+                                                                   : "at_start";
     if (kind != "lattice")
       t.reject("spacing", "is only used with lattice insertion (kind = \"lattice\")");
     if (kind == "rate") {
       in.kind = Insertion::Kind::rate;
-      t.require("rate", "rate insertion needs rate (particles per second)");
+      if (t.has("rate") && t.has("mass_rate"))
+        t.fail("mass_rate", "give either rate (particles per second) or mass_rate (kg/s)");
+      if (!t.has("mass_rate"))
+        t.require("rate", "rate insertion needs rate (particles per second) or mass_rate (kg/s)");
       t.require("end", "rate insertion needs end (s)");
-      in.rate = t.f("rate");
+      if (t.has("mass_rate")) {
+        const double d = size.kind == SizeDistribution::Kind::fixed ? size.diameter
+                         : size.kind == SizeDistribution::Kind::uniform
+                             ? 0.5 * (size.min + size.max)
+                             : size.mean;
+        in.rate = t.f("mass_rate") / (density * kPi / 6.0 * d * d * d);
+      } else {
+        in.rate = t.f("rate");
+      }
       in.start = t.f("start");
       in.end = t.f("end");
       if (!(in.end > in.start))
@@ -588,6 +599,7 @@ class Reader {
       }
       const std::string why = "is only used with rate insertion (give rate)";
       t.reject("rate", why);
+      t.reject("mass_rate", why);
       t.reject("start", why);
       t.reject("end", why);
     }
@@ -616,7 +628,7 @@ class Reader {
       c.material = t.s("material");
       check_material(t, "material", c.material);
       c.count = t.i32("count");
-      c.insertion = read_insertion(t.sub("insertion"), c.size, s.run.domain);
+      c.insertion = read_insertion(t.sub("insertion"), c.size, c.density, s.run.domain);
       c.rigid = t.b("rigid");
       if (c.insertion.kind == Insertion::Kind::lattice) {
         const Insertion& in = c.insertion;
@@ -698,6 +710,22 @@ class Reader {
       if (t.has("scale") && t.has("units"))
         t.fail("units",
                "'scale' and 'units' both given; units sets the scale (mm = 0.001), give one");
+      const std::string ext = fs::path(w.mesh_path).extension().string();
+      const bool cad = ext == ".step" || ext == ".stp" || ext == ".iges" || ext == ".igs" ||
+                       ext == ".STEP" || ext == ".STP" || ext == ".IGES" || ext == ".IGS";
+      if (cad && t.has("units"))
+        t.fail("units",
+               "a STEP or IGES file states its own length unit, which wetsep converts to metres; "
+               "remove 'units'");
+      if (!cad && t.has("tolerance"))
+        t.fail("tolerance", "the tessellation tolerance is for STEP and IGES files only");
+      if (t.has("part")) w.part = t.s("part");
+      if (t.has("tolerance")) w.tolerance = t.f("tolerance");
+      const std::string side = t.s("fluid_side");
+      w.fluid_side = side == "inside"    ? Wall::FluidSide::inside
+                     : side == "outside" ? Wall::FluidSide::outside
+                                         : Wall::FluidSide::normals;
+      w.check_scale = t.b("check_scale");
       if (t.has("units")) {
         const std::string u = t.s("units");
         w.scale = u == "mm" ? 0.001 : u == "cm" ? 0.01 : u == "in" ? 0.0254 : 1.0;
@@ -731,6 +759,10 @@ class Reader {
       z.name = names.add(t);
       z.box = read_box(t.sub("box"));
       z.where = t.where();
+      const std::string product = t.s("product");
+      z.product = product == "sink"    ? RemovalZone::Product::sink
+                  : product == "float" ? RemovalZone::Product::float_product
+                                       : RemovalZone::Product::none;
       s.removal_zones.push_back(std::move(z));
     }
   }
@@ -848,14 +880,23 @@ class Reader {
 }  // namespace
 
 namespace {
-// Lay `over` onto `base` key by key: tables merge, any other value replaces.
+// Lay `over` onto `base` key by key: tables merge, arrays of tables of the same length merge
+// entry by entry (a profile's [[walls]] changes the case's walls in order), any other value
+// replaces.
 void overlay(toml::table& base, const toml::table& over) {
   for (const auto& [key, node] : over) {
     toml::table* b = base[key].as_table();
-    if (const toml::table* o = node.as_table(); o && b)
+    toml::array* ba = base[key].as_array();
+    const toml::array* oa = node.as_array();
+    if (const toml::table* o = node.as_table(); o && b) {
       overlay(*b, *o);
-    else
+    } else if (ba && oa && ba->size() == oa->size() && ba->is_array_of_tables() &&
+               oa->is_array_of_tables()) {
+      for (std::size_t k = 0; k < ba->size(); ++k)
+        overlay(*ba->get(k)->as_table(), *oa->get(k)->as_table());
+    } else {
       base.insert_or_assign(key, node);
+    }
   }
 }
 

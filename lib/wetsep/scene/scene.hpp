@@ -84,10 +84,15 @@ struct WallMotion {
 
 struct Wall {
   std::string name;
-  std::string mesh;       // path as written in the case file
-  std::string mesh_path;  // resolved against the case file's directory; checked to exist
-  SourceRef mesh_where;   // the `mesh` key, for errors found when the mesh is read
-  double scale = 1.0;     // applied first (0.001 for millimetres; `units = "mm"` sets it)
+  std::string mesh;        // path as written in the case file
+  std::string mesh_path;   // resolved against the case file's directory; checked to exist
+  SourceRef mesh_where;    // the `mesh` key, for errors found when the mesh is read
+  double scale = 1.0;      // applied first (0.001 for millimetres; `units = "mm"` sets it)
+  std::string part;        // one named part of the file; "" = all parts as one surface
+  double tolerance = 0.0;  // STEP / IGES tessellation tolerance, m; 0 = automatic
+  enum class FluidSide { normals, inside, outside };
+  FluidSide fluid_side = FluidSide::normals;
+  bool check_scale = true;
   Vec3 rotate_axis = Vec3::UnitZ();
   double rotate_angle = 0.0;      // rad (the file gives degrees: `rotate_deg`)
   Vec3 translate = Vec3::Zero();  // applied after scale and rotation
@@ -100,6 +105,10 @@ struct Wall {
 struct RemovalZone {
   std::string name;
   Box box;
+  // The product the zone collects (a discharge chute: sink; an overflow or skimmer: float); the
+  // products' mass flow, purity and recovery go in stats.csv. none: only counted in removed.csv.
+  enum class Product { none, sink, float_product };
+  Product product = Product::none;
   SourceRef where;
 };
 

@@ -89,7 +89,8 @@ std::vector<Key> build_schema() {
   b.key("profiles", T,
         "Named variants of the case (`wetsep run CASE --profile NAME`): each `[profiles.NAME]` "
         "table is laid over the file's own tables key by key before it is read; a value there "
-        "(arrays included) replaces the file's.");
+        "replaces the file's, except that an array of tables as long as the file's (e.g. "
+        "`[[profiles.NAME.walls]]`) is laid over it entry by entry.");
   b.key("walls", A, "Wall meshes, their placement and prescribed motion.");
   b.key("removal", A, "Zones that remove the particles entering them.");
   b.key("output", T, "What is written, where, and how often.");
@@ -264,6 +265,11 @@ std::vector<Key> build_schema() {
   b.key("solids.class[].insertion.rate", F, "Particles inserted per second (`rate`).")
       .gt(0)
       .unit("1/s");
+  b.key("solids.class[].insertion.mass_rate", F,
+        "Feed rate as mass per second, instead of `rate` (converted with the mass of a particle of "
+        "the class's mean diameter).")
+      .gt(0)
+      .unit("kg/s");
   b.key("solids.class[].insertion.start", F, "Start of rate insertion.").def(0.0).ge(0).unit("s");
   b.key("solids.class[].insertion.end", F,
         "End of rate insertion (required with `rate`); later than `start`.")
@@ -282,7 +288,8 @@ std::vector<Key> build_schema() {
       .req()
       .rule(StringRule::name);
   b.key("walls[].mesh", S,
-        "Triangle mesh file (STL, OBJ, ...); a relative path is relative to the case file's "
+        "Mesh or CAD file: STL (ascii or binary), OBJ, PLY, glTF 2 (.gltf, .glb), 3MF, DAE, STEP "
+        "(.step, .stp), IGES (.iges, .igs); a relative path is relative to the case file's "
         "directory. Must exist.")
       .req()
       .rule(StringRule::non_empty);
@@ -293,9 +300,32 @@ std::vector<Key> build_schema() {
       .gt(0);
   b.key("walls[].units", S,
         "Length unit of the mesh file, sets `scale` (mm = 0.001, cm = 0.01, in = 0.0254); not "
-        "together with `scale`.")
+        "together with `scale`. Not for STEP / IGES files, which state their own unit (it is "
+        "converted to metres).")
       .one_of({"m", "mm", "cm", "in"})
       .note("`m`");
+  b.key("walls[].part", S,
+        "Use only this part of a file that holds several (a node or mesh of an OBJ, glTF, DAE or "
+        "3MF file, a solid of a STEP file: `wetsep mesh-info` lists them); each part can be its "
+        "own wall with its own material and motion.")
+      .rule(StringRule::non_empty)
+      .note("all parts, as one surface");
+  b.key("walls[].tolerance", F,
+        "STEP / IGES only: largest distance of the tessellation's triangles from the CAD "
+        "surface.")
+      .gt(0)
+      .unit("m")
+      .note("0.1 % of the shape's size");
+  b.key("walls[].fluid_side", S,
+        "Which side of the mesh is water and open space: `normals` (the side the triangle normals "
+        "point to), `inside` or `outside` of a closed mesh (a drum exported as its water domain "
+        "is `inside`; the normals are turned to match).")
+      .def(std::string("normals"))
+      .one_of({"normals", "inside", "outside"});
+  b.key("walls[].check_scale", B,
+        "Stop when the wall's size is implausible for the particles (over 10,000 particle "
+        "diameters, or under two: a mesh in millimetres read as metres, or the reverse).")
+      .def(true);
   b.key("walls[].rotate_deg", T, "Rotation applied after scaling: axis and angle in degrees.")
       .note("no rotation");
   b.key("walls[].rotate_deg.axis", V, "Rotation axis (non-zero; normalised by the reader).").req();
@@ -471,6 +501,12 @@ std::vector<Key> build_schema() {
   // ---------------------------------------------------------------- [[removal]]
   b.key("removal[].name", S, "Zone name.").req().rule(StringRule::name);
   b.key("removal[].box", T, "Particles whose centre enters this box are removed.").req();
+  b.key("removal[].product", S,
+        "The product this zone collects: `sink` (a discharge chute for what the lifters carry "
+        "out), `float` (an overflow or skimmer at the water surface) or `none`. Zones with a "
+        "product add its mass, mass flow, purity and recovery to stats.csv.")
+      .def(std::string("none"))
+      .one_of({"none", "sink", "float"});
   b.key("removal[].box.min", V, "Lower corner.").req().unit("m");
   b.key("removal[].box.max", V, "Upper corner; greater than `min` in every component.")
       .req()

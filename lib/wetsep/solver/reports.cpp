@@ -34,8 +34,8 @@ void start_tables(const std::string& dir) {
 
 void append_stats_row(const std::string& dir, double time, const std::vector<std::string>& classes,
                       const std::vector<ClassStats>& stats, bool header, long long clamps,
-                      const analysis::SeparationSetup* setup,
-                      const analysis::SeparationState* sep) {
+                      const analysis::SeparationSetup* setup, const analysis::SeparationState* sep,
+                      const ProductStats* products) {
   std::ostringstream o;
   if (header) {
     o << "time";
@@ -49,6 +49,12 @@ void append_stats_row(const std::string& dir, double time, const std::vector<std
           << "_above";
       o << ",water_level,separation_height,float_purity,float_recovery,sink_purity,"
            "sink_recovery,separated";
+    }
+    if (products) {
+      o << ",fed_mass";
+      for (const char* p : {"sink", "float"})
+        o << ',' << p << "_product_mass," << p << "_product_mass_flow," << p << "_product_purity,"
+          << p << "_product_recovery";
     }
     o << '\n';
   }
@@ -64,6 +70,12 @@ void append_stats_row(const std::string& dir, double time, const std::vector<std
     o << ',' << num(sep->level) << ',' << num(setup->height) << ',' << num(sep->float_purity) << ','
       << num(sep->float_recovery) << ',' << num(sep->sink_purity) << ',' << num(sep->sink_recovery)
       << ',' << (sep->separated ? 1 : 0);
+  }
+  if (products) {
+    o << ',' << num(products->fed_mass);
+    for (int k = 0; k < 2; ++k)
+      o << ',' << num(products->mass[k]) << ',' << num(products->mass_flow[k]) << ','
+        << num(products->purity[k]) << ',' << num(products->recovery[k]);
   }
   o << '\n';
   append(dir + "/stats.csv", o.str());
@@ -159,6 +171,7 @@ std::string run_json(const RunReport& r) {
   if (r.has_fluid)
     o << "  \"fluid\": {\"particles\": " << r.fluid_particles
       << ", \"wall_particles\": " << r.wall_particles << ", \"removed\": " << r.fluid_removed
+      << ", \"put_back_from_walls\": " << r.fluid_put_back
       << ", \"steps_bound_by\": {\"cfl\": " << r.timings.bound_cfl
       << ", \"viscous\": " << r.timings.bound_viscous << ", \"force\": " << r.timings.bound_force
       << ", \"fixed\": " << r.timings.bound_fixed

@@ -2,6 +2,7 @@
 // removal event and class), run.json (what ran, how, how long).
 #pragma once
 
+#include <array>
 #include <optional>
 #include <string>
 #include <utility>
@@ -18,14 +19,23 @@ struct ClassStats {
   long long removed = 0;
 };
 
+// The sink (index 0) and float (1) products collected by removal zones: cumulative mass (kg),
+// mass flow since the previous row (kg/s), purity and recovery by mass (NaN when undefined).
+struct ProductStats {
+  double fed_mass = 0.0;
+  std::array<double, 2> mass{}, mass_flow{}, purity{}, recovery{};
+};
+
 // Create empty stats.csv and removed.csv headers are written with the first row.
 void start_tables(const std::string& dir);
 // `clamps` >= 0 adds the column fluid_fraction_clamps (coupled cases: clamp events so far);
-// `sep` adds the float-sink columns (cases with fluid and solids; docs/output.md).
+// `sep` adds the float-sink columns (cases with fluid and solids; docs/output.md), `products` the
+// columns of the products collected by removal zones.
 void append_stats_row(const std::string& dir, double time, const std::vector<std::string>& classes,
                       const std::vector<ClassStats>& stats, bool header, long long clamps = -1,
                       const analysis::SeparationSetup* setup = nullptr,
-                      const analysis::SeparationState* sep = nullptr);
+                      const analysis::SeparationState* sep = nullptr,
+                      const ProductStats* products = nullptr);
 void append_removed_row(const std::string& dir, double time, const std::string& zone,
                         const std::string& cls, long long count, long long total_of_class);
 struct FluidStats {
@@ -51,6 +61,7 @@ struct RunReport {
   bool has_fluid = false;
   std::size_t fluid_particles = 0, wall_particles = 0;
   long long fluid_removed = 0;
+  long long fluid_put_back = 0;  // particles put back on the water side of a wall
   bool has_coupling = false;
   std::string coupling_drag, coupling_terms;
   double averaging_length = 0.0, min_fluid_fraction = 0.0, lowest_fluid_fraction = 1.0;

@@ -9,11 +9,13 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <limits>
 #include <sstream>
 #include <unordered_map>
 
 #include "wetsep/core/error.hpp"
 #include "wetsep/coupling/coupling.hpp"
+#include "wetsep/geometry/mesh_check.hpp"
 #include "wetsep/geometry/wall_sampling.hpp"
 #include "wetsep/io/binary_archive.hpp"
 #include "wetsep/io/vtk_series.hpp"
@@ -36,7 +38,7 @@ double cpu_now() {
 }
 
 constexpr std::uint64_t kCheckpointMagic = 0x4b43504553544557ULL;  // "WETSEPCK"
-constexpr std::uint32_t kCheckpointVersion = 3;
+constexpr std::uint32_t kCheckpointVersion = 4;
 
 double max_diameter(const SizeDistribution& s) {
   return s.kind == SizeDistribution::Kind::fixed ? s.diameter : s.max;
@@ -100,7 +102,20 @@ Simulation::Simulation(Scene scene, Logger& log) : scene_(std::move(scene)), log
   retry_step_.assign(scene_.classes.size(), 0);
   removed_.assign(scene_.classes.size(), 0);
   removed_domain_.assign(scene_.classes.size(), 0);
+  inserted_mass_.assign(scene_.classes.size(), 0.0);
+  for (auto& m : product_mass_) m.assign(scene_.classes.size(), 0.0);
+  for (const auto& z : scene_.removal_zones)
+    has_products_ = has_products_ || z.product != RemovalZone::Product::none;
   out_dir_ = scene_.output.directory;
+  // A removal zone over an insertion region takes particles as they are placed.
+  for (const auto& z : scene_.removal_zones)
+    for (const auto& c : scene_.classes) {
+      const Box& a = z.box;
+      const Box& b = c.insertion.region;
+      if ((a.min.array() < b.max.array()).all() && (b.min.array() < a.max.array()).all())
+        log_.warn("removal zone '" + z.name + "' overlaps the insertion region of class '" +
+                  c.name + "': particles placed there are removed at once");
+    }
   timings_.setup = wall_now() - t0;
 }
 
@@ -122,12 +137,55 @@ void Simulation::build_walls() {
       bounds.max = bounds.max.cwiseMax(b.max);
     }
   };
+  // The largest particle diameter, to judge whether a wall's size is plausible (its units).
+  double d_max = 0.0;
+  for (const auto& c : scene_.classes) d_max = std::max(d_max, max_diameter(c.size));
+  if (d_max == 0.0 && scene_.fluid) d_max = scene_.fluid->spacing;
   for (const Wall& w : scene_.walls) {
     TriMesh mesh;
+    const auto fail = [&](const std::string& what) {
+      throw InputError(w.where.file, w.where.line, w.where.column, w.where.key + ".mesh",
+                       w.mesh_path + ": " + what);
+    };
     try {
-      mesh = read_mesh_file_merged(w.mesh_path);
+      MeshReadOptions opt;
+      opt.tolerance = w.tolerance;
+      mesh = read_mesh_file_merged(w.mesh_path, opt, w.part);
     } catch (const InputError& e) {
       throw InputError(w.where.file, w.where.line, w.where.column, w.where.key + ".mesh", e.what());
+    }
+    const MeshCheck check = check_and_repair(mesh, true);
+    const bool for_fluid = scene_.fluid.has_value();
+    if (const auto errors = check.errors(for_fluid); !errors.empty()) fail(errors.front());
+    for (const auto& warning : check.warnings(for_fluid))
+      log_.warn("wall '" + w.name + "' (" + w.mesh_path + "): " + warning);
+    if (w.fluid_side != Wall::FluidSide::normals) {
+      if (!check.closed())
+        fail(std::string("fluid_side = \"") +
+             (w.fluid_side == Wall::FluidSide::inside ? "inside" : "outside") +
+             "\" needs a closed mesh, and this one has " + std::to_string(check.border_edges) +
+             " border edges; use fluid_side = \"normals\" with normals towards the water");
+      // A closed, consistently oriented mesh has positive volume with normals pointing out.
+      const bool out = check.volume > 0.0;
+      if ((w.fluid_side == Wall::FluidSide::inside) == out) flip_normals(mesh);
+    }
+    if (w.check_scale && d_max > 0.0) {
+      const Box b = mesh.bounds();
+      const double size = w.scale * (b.max - b.min).maxCoeff();
+      std::ostringstream m;
+      m.precision(4);
+      if (size > 1e4 * d_max) {
+        m << "the wall is " << size << " m across, " << size / d_max
+          << " particle diameters: is the mesh in millimetres? Set units = \"mm\" (or "
+             "scale = 0.001) on this wall, or check_scale = false if the size is meant";
+        fail(m.str());
+      }
+      if (size < 2.0 * d_max) {
+        m << "the wall is " << size << " m across, " << size / d_max
+          << " particle diameters: is the mesh in metres but scaled as millimetres? Check "
+             "scale / units, or set check_scale = false if the size is meant";
+        fail(m.str());
+      }
     }
     transform_mesh(mesh, w.scale, w.rotate_axis, w.rotate_angle, w.translate);
     mesh.name = w.name;
@@ -596,6 +654,7 @@ int Simulation::insert_particles(int cls, int n) {
     }
     if (!ok) break;
     p.add(next_id_++, cls, mat, r, c.density, pos, c.insertion.velocity);
+    inserted_mass_[cls] += p.mass.back();
     p.force.back() = p.mass.back() * scene_.run.gravity;  // for the first half kick
     hash.emplace(key(pos), static_cast<int>(p.size() - 1));
     ++placed;
@@ -662,6 +721,9 @@ void Simulation::apply_removal() {
       if (scene_.removal_zones[z].box.contains(p.x[i])) {
         remove_flag_[i] = 1;
         ++per_zone[z][p.cls[i]];
+        if (const auto product = scene_.removal_zones[z].product;
+            product != RemovalZone::Product::none)
+          product_mass_[product == RemovalZone::Product::sink ? 0 : 1][p.cls[i]] += p.mass[i];
         break;
       }
     if (!remove_flag_[i] && !domain_.contains(p.x[i])) {
@@ -864,9 +926,43 @@ void Simulation::write_stats_row() {
     sep = separation_state();
     write_partition_csv(out_dir_ + "/partition.csv", analysis::partition_curve(*separation_, *sep));
   }
+  std::optional<ProductStats> products;
+  if (has_products_) {
+    // Which classes belong in the sink product: heavier than the water (a dry case: none known).
+    std::vector<int> sink_class(nc, -1);
+    if (separation_)
+      for (std::size_t c = 0; c < nc; ++c)
+        sink_class[c] = separation_->product[c] == analysis::Product::sink_product    ? 1
+                        : separation_->product[c] == analysis::Product::float_product ? 0
+                                                                                      : -1;
+    ProductStats ps;
+    for (std::size_t c = 0; c < nc; ++c) ps.fed_mass += inserted_mass_[c];
+    const double dt_rows = time_ - last_row_time_;
+    for (int k = 0; k < 2; ++k) {
+      const int wanted = k == 0 ? 1 : 0;  // sink product wants sink classes
+      double mass = 0.0, right = 0.0, fed_right = 0.0;
+      bool known = separation_.has_value();
+      for (std::size_t c = 0; c < nc; ++c) {
+        mass += product_mass_[k][c];
+        if (sink_class[c] == wanted) {
+          right += product_mass_[k][c];
+          fed_right += inserted_mass_[c];
+        }
+      }
+      const double nan = std::numeric_limits<double>::quiet_NaN();
+      ps.mass[k] = mass;
+      ps.mass_flow[k] =
+          frame_ == 0 || dt_rows <= 0.0 ? 0.0 : (mass - product_mass_last_row_[k]) / dt_rows;
+      ps.purity[k] = known && mass > 0.0 ? right / mass : nan;
+      ps.recovery[k] = known && fed_right > 0.0 ? right / fed_right : nan;
+      product_mass_last_row_[k] = mass;
+    }
+    last_row_time_ = time_;
+    products = ps;
+  }
   append_stats_row(out_dir_, time_, names, s, frame_ == 0,
                    coupling_ ? coupling_->clamped_total() : -1, sep ? &*separation_ : nullptr,
-                   sep ? &*sep : nullptr);
+                   sep ? &*sep : nullptr, products ? &*products : nullptr);
 }
 
 analysis::SeparationState Simulation::separation_state() const {
@@ -1021,7 +1117,8 @@ void Simulation::finish() {
     m << "fluid steps bound by: cfl " << timings_.bound_cfl << ", viscous "
       << timings_.bound_viscous << ", force " << timings_.bound_force << ", fixed "
       << timings_.bound_fixed
-      << "; fluid particles removed (left the domain): " << fluid_->removed();
+      << "; fluid particles removed (left the domain): " << fluid_->removed()
+      << "; put back on the water side of a wall: " << fluid_->pushed_back();
     log_.info(m.str());
   }
   if (options_.write_output) write_run_json("finished");
@@ -1089,6 +1186,12 @@ std::string Simulation::write_checkpoint(const std::string& path_in) {
   w.put_vector(inserted_);
   w.put_vector(removed_);
   w.put_vector(retry_step_);
+  w.put_vector(inserted_mass_);
+  w.put_vector(product_mass_[0]);
+  w.put_vector(product_mass_[1]);
+  w.put(product_mass_last_row_[0]);
+  w.put(product_mass_last_row_[1]);
+  w.put(last_row_time_);
   w.put<std::uint8_t>(solids_ ? 1 : 0);
   if (solids_) {
     const SolidParticles& p = solids_->particles();
@@ -1122,6 +1225,7 @@ std::string Simulation::write_checkpoint(const std::string& path_in) {
     w.put_vector(f.a_p);
     w.put_vector(fluid_->wall_particles().wet);
     w.put(fluid_->removed());
+    w.put(fluid_->pushed_back());
     w.put(fluid_->next_id());
     const auto d = fluid_->step_diagnostics();
     w.put(d[0]);
@@ -1198,7 +1302,14 @@ void Simulation::read_checkpoint_unchecked(const std::string& path) {
   inserted_ = r.get_vector<long long>();
   removed_ = r.get_vector<long long>();
   retry_step_ = r.get_vector<long long>();
-  if (inserted_.size() != scene_.classes.size())
+  inserted_mass_ = r.get_vector<double>();
+  product_mass_[0] = r.get_vector<double>();
+  product_mass_[1] = r.get_vector<double>();
+  product_mass_last_row_[0] = r.get<double>();
+  product_mass_last_row_[1] = r.get<double>();
+  last_row_time_ = r.get<double>();
+  if (inserted_.size() != scene_.classes.size() || inserted_mass_.size() != scene_.classes.size() ||
+      product_mass_[0].size() != scene_.classes.size())
     throw Error(path + ": checkpoint has a different number of particle classes than the case");
   if ((r.get<std::uint8_t>() != 0) != (solids_ != nullptr))
     throw Error(path + ": the checkpoint and the case differ in having solid particles");
@@ -1258,6 +1369,7 @@ void Simulation::read_checkpoint_unchecked(const std::string& path) {
       throw Error("inconsistent fluid arrays (corrupt checkpoint)");
     f.p.assign(n, 0.0);
     fluid_->set_removed(r.get<long long>());
+    fluid_->set_pushed_back(r.get<long long>());
     fluid_->set_next_id(r.get<std::uint64_t>());
     std::array<double, 3> d;
     for (double& v : d) v = r.get<double>();
@@ -1314,6 +1426,7 @@ void Simulation::write_run_json(const std::string& status) const {
     rep.fluid_particles = fluid_->particles().size();
     rep.wall_particles = fluid_->wall_particles().size();
     rep.fluid_removed = fluid_->removed();
+    rep.fluid_put_back = fluid_->pushed_back();
     rep.has_fluid = true;
   } else {
     rep.models.push_back({"fluid", "none (dry scene)"});

@@ -3,6 +3,7 @@
 // simulations may live in one process.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <functional>
 #include <memory>
@@ -150,6 +151,13 @@ class Simulation {
   std::uint64_t next_id_ = 0;
   std::mt19937_64 rng_;
   std::vector<long long> inserted_, removed_, removed_domain_;
+  // Mass fed per class, and mass removed into the sink (0) and float (1) products per class; the
+  // products' cumulative mass at the last stats row (for the mass flow).
+  std::vector<double> inserted_mass_;
+  std::array<std::vector<double>, 2> product_mass_;
+  std::array<double, 2> product_mass_last_row_{0.0, 0.0};
+  double last_row_time_ = 0.0;
+  bool has_products_ = false;
   std::vector<long long> retry_step_;  // per class: no insertion attempt before this step
   long long last_checkpoint_step_ = -1;
   std::vector<char> remove_flag_;

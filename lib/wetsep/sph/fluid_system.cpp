@@ -1,5 +1,7 @@
 #include "wetsep/sph/fluid_system.hpp"
 
+#include "wetsep/geometry/wall_sampling.hpp"
+
 #include <omp.h>
 
 #include <algorithm>
@@ -10,6 +12,13 @@
 #include "wetsep/sph/kernels.hpp"
 
 namespace wetsep::sph {
+
+namespace {
+std::uint64_t band_key(long long i, long long j, long long k) {
+  const auto u = [](long long v) { return static_cast<std::uint64_t>(v + (1LL << 20)) & 0x1FFFFF; };
+  return u(i) << 42 | u(j) << 21 | u(k);
+}
+}  // namespace
 
 namespace {
 
@@ -74,6 +83,84 @@ void FluidSystem::add_wall_particles(std::shared_ptr<const MeshWall> wall,
     w_.wall.push_back(index);
   }
   wall_grid_built_ = false;
+  // The band of cells around the surface where keep_out_of_walls() looks.
+  const MeshWall& wl = *walls_.back();
+  wall_sd_.push_back(std::make_unique<SignedDistance>(wl.reference_mesh(), wl.tree()));
+  band_cell_ = 2.0 * params_.dx;
+  std::unordered_set<std::uint64_t> band;
+  const TriMesh& m = wl.reference_mesh();
+  for (const auto& t : m.triangles) {
+    Vec3 lo = m.vertices[t[0]], hi = lo;
+    for (int k = 1; k < 3; ++k) {
+      lo = lo.cwiseMin(m.vertices[t[k]]);
+      hi = hi.cwiseMax(m.vertices[t[k]]);
+    }
+    lo -= Vec3::Constant(params_.dx);
+    hi += Vec3::Constant(params_.dx);
+    std::array<long long, 3> c0, c1;
+    for (int a = 0; a < 3; ++a) {
+      c0[a] = static_cast<long long>(std::floor(lo[a] / band_cell_));
+      c1[a] = static_cast<long long>(std::floor(hi[a] / band_cell_));
+    }
+    for (long long i = c0[0]; i <= c1[0]; ++i)
+      for (long long j = c0[1]; j <= c1[1]; ++j)
+        for (long long k = c0[2]; k <= c1[2]; ++k) band.insert(band_key(i, j, k));
+  }
+  wall_band_.push_back(std::move(band));
+}
+
+void FluidSystem::keep_out_of_walls(double dt) {
+  const int n = static_cast<int>(p_.size());
+  const double gap = 0.1 * params_.dx;  // where a particle that crossed is put back
+  // Each particle keeps a margin: how far it is known to be from every wall surface. It shrinks
+  // by the most the particle and the wall can have closed in on each other in a step; only a
+  // particle whose margin is used up is measured again.
+  if (margin_.size() != p_.size()) margin_.assign(p_.size(), 0.0f);
+  long long pushed = 0;
+#pragma omp parallel for schedule(dynamic, 256) reduction(+ : pushed)
+  for (int i = 0; i < n; ++i) {
+    double closing = p_.v[i].norm();
+    for (const auto& w : walls_)
+      closing += w->velocity_at(p_.x[i]).norm() + w->angular_velocity().norm() * margin_[i];
+    const double left = margin_[i] - closing * dt;
+    if (left > 0.0) {
+      margin_[i] = static_cast<float>(left);
+      continue;
+    }
+    double margin = 1e30;
+    for (std::size_t w = 0; w < walls_.size(); ++w) {
+      const MeshWall& wall = *walls_[w];
+      const Vec3 r = wall.to_reference(p_.x[i]);
+      if (!wall_band_[w].count(band_key(static_cast<long long>(std::floor(r.x() / band_cell_)),
+                                        static_cast<long long>(std::floor(r.y() / band_cell_)),
+                                        static_cast<long long>(std::floor(r.z() / band_cell_))))) {
+        margin = std::min(margin, params_.dx);  // outside the band: at least dx from the surface
+        continue;
+      }
+      Vec3 closest;
+      const double d = (*wall_sd_[w])(r, &closest);
+      if (d >= 0.0) {
+        margin = std::min(margin, d);
+        continue;
+      }
+      // On the solid side: back onto the water side along the surface normal there.
+      const Vec3 off = r - closest;
+      const double len = off.norm();
+      if (!(len > 0.0)) continue;
+      const Vec3 n_ref = -off / len;
+      p_.x[i] = grid_.wrap(wall.to_world(closest + gap * n_ref));
+      const Vec3 nw = wall.direction_to_world(n_ref);
+      const Vec3 vw = wall.velocity_at(p_.x[i]);
+      const double vn = (p_.v[i] - vw).dot(nw);
+      if (vn < 0.0) p_.v[i] -= vn * nw;
+      const double vn_half = (v_half_[i] - vw).dot(nw);
+      if (vn_half < 0.0) v_half_[i] -= vn_half * nw;
+      margin = 0.0;
+      ++pushed;
+    }
+    margin_[i] = static_cast<float>(margin);
+  }
+  pushed_back_ += pushed;
 }
 
 void FluidSystem::update_walls(double /*t*/) {
@@ -305,6 +392,7 @@ void FluidSystem::step(double dt, double t_new, const std::function<void()>& aft
     p_.v[i] = vh + hdt * ai;
     p_.rho[i] = rh + hdt * p_.drho[i];
   }
+  if (!walls_.empty()) keep_out_of_walls(dt);
   timings_.integrate += now() - t0;
   remove_escaped();
   if (after_drift) after_drift();
@@ -348,6 +436,7 @@ void FluidSystem::remove_escaped() {
   }
   if (k == n) return;
   removed_ += static_cast<long long>(n - k);
+  margin_.clear();  // measured again at the next step
   for (auto* v : {&p_.x, &p_.v, &p_.a}) v->resize(k);
   for (auto* v : {&p_.rho, &p_.drho, &p_.p, &p_.mass, &p_.eps}) v->resize(k);
   p_.id.resize(k);
@@ -357,6 +446,7 @@ void FluidSystem::remove_escaped() {
 }
 
 void FluidSystem::sort_by_cell() {
+  margin_.clear();
   const int nf = static_cast<int>(p_.size());
   if (nf == 0) return;
   build_grid();

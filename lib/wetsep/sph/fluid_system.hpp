@@ -25,6 +25,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <unordered_set>
 #include <vector>
 
 #include "wetsep/core/types.hpp"
@@ -34,7 +35,8 @@
 
 namespace wetsep {
 class MeshWall;
-}
+class SignedDistance;
+}  // namespace wetsep
 
 namespace wetsep::sph {
 
@@ -118,6 +120,10 @@ class FluidSystem {
   const WallParticles& wall_particles() const { return w_; }
   void set_wall_wet(const std::vector<double>& wet) { w_.wet = wet; }
   long long removed() const { return removed_; }
+  // Fluid particles put back on the water side of a wall surface they had crossed (a wall or a
+  // lifter thinner than the wall particles' layers cannot hold them by pressure alone).
+  long long pushed_back() const { return pushed_back_; }
+  void set_pushed_back(long long n) { pushed_back_ = n; }
   void set_removed(long long n) { removed_ = n; }
   const FluidTimings& timings() const { return timings_; }
   double kinetic_energy() const;
@@ -152,6 +158,14 @@ class FluidSystem {
   FluidParticles p_;
   WallParticles w_;
   std::vector<std::shared_ptr<const MeshWall>> walls_;
+  // Per wall: its signed distance, and the cells (reference frame, size band_cell_) near its
+  // surface, where a particle may have crossed it.
+  std::vector<std::unique_ptr<SignedDistance>> wall_sd_;
+  std::vector<std::unordered_set<std::uint64_t>> wall_band_;
+  double band_cell_ = 0.0;
+  long long pushed_back_ = 0;
+  std::vector<float> margin_;  // per particle: known distance to every wall surface (m)
+  void keep_out_of_walls(double dt);
   std::vector<Vec3> a_ext_;  // constant extra acceleration over the step (coupling)
   Vec3 wall_force_ = Vec3::Zero(), wall_impulse_ = Vec3::Zero();
   std::vector<Vec3> v_half_;  // integrator scratch
