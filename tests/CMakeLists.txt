@@ -95,7 +95,7 @@ set_tests_properties(Drum.RunCoarse PROPERTIES LABELS regression TIMEOUT 1200 CO
 add_executable(regression_drum_checks regression/drum_checks.cpp)
 target_link_libraries(regression_drum_checks PRIVATE GTest::gtest GTest::gtest_main)
 target_compile_definitions(regression_drum_checks PRIVATE WETSEP_DRUM_DIR="${drum_dir}"
-                           WETSEP_DRUM_MIN_PURITY=0.7
+                           WETSEP_DRUM_MIN_PURITY=0.9
                            WETSEP_DRUM_PLOTS=$<IF:$<BOOL:${WETSEP_XVFB}>,1,0>)
 gtest_discover_tests(regression_drum_checks DISCOVERY_TIMEOUT 60
   PROPERTIES LABELS regression FIXTURES_REQUIRED drum)

@@ -85,8 +85,9 @@ TEST(Drum, MassIsConservedAndTheFlowsIntegrateToTheProducts) {
       1e3 * s.at(last, "fed_mass"), worst, 1e3 * s.at(last, "sink_product_mass"), 1e3 * integral[0],
       1e3 * s.at(last, "float_product_mass"), 1e3 * integral[1]);
   EXPECT_LT(worst, 1e-9);
-  EXPECT_NEAR(integral[0], s.at(last, "sink_product_mass"), 1e-12);
-  EXPECT_NEAR(integral[1], s.at(last, "float_product_mass"), 1e-12);
+  // Equal but for the ten significant digits stats.csv keeps of each time and flow.
+  EXPECT_NEAR(integral[0], s.at(last, "sink_product_mass"), 1e-6 * s.at(last, "fed_mass"));
+  EXPECT_NEAR(integral[1], s.at(last, "float_product_mass"), 1e-6 * s.at(last, "fed_mass"));
 }
 
 TEST(Drum, LiftersCarryTheSinksOutAndTheFloatsAreSkimmed) {

@@ -180,6 +180,14 @@ void Simulation::build_walls() {
              "scale = 0.001) on this wall, or check_scale = false if the size is meant";
         fail(m.str());
       }
+      if (size > 2500.0 * d_max) {
+        std::ostringstream wm;
+        wm.precision(4);
+        wm << "wall '" << w.name << "' (" << w.mesh_path << ") is " << size << " m across, "
+           << size / d_max << " particle diameters: if the mesh is in millimetres, set units = "
+           << "\"mm\"";
+        log_.warn(wm.str());
+      }
       if (size < 2.0 * d_max) {
         m << "the wall is " << size << " m across, " << size / d_max
           << " particle diameters: is the mesh in metres but scaled as millimetres? Check "
