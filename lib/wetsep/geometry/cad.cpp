@@ -40,12 +40,6 @@ namespace wetsep {
 
 namespace {
 
-std::string lower_extension(const std::string& path) {
-  std::string e = std::filesystem::path(path).extension().string();
-  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });
-  return e;
-}
-
 // OpenCASCADE keeps its exchange settings in process-wide statics.
 std::mutex& cad_mutex() {
   static std::mutex m;
@@ -95,11 +89,6 @@ double shape_size(const TopoDS_Shape& shape) {
 }
 
 }  // namespace
-
-bool is_cad_file(const std::string& path) {
-  const std::string e = lower_extension(path);
-  return e == ".step" || e == ".stp" || e == ".iges" || e == ".igs";
-}
 
 std::vector<TriMesh> read_cad_file(const std::string& path, const MeshReadOptions& options) {
   std::lock_guard<std::mutex> lock(cad_mutex());

@@ -1,6 +1,7 @@
 #include "wetsep/geometry/mesh.hpp"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -27,6 +28,17 @@ double TriMesh::area() const {
   for (const auto& t : triangles)
     a += 0.5 * (vertices[t[1]] - vertices[t[0]]).cross(vertices[t[2]] - vertices[t[0]]).norm();
   return a;
+}
+
+std::string lower_extension(const std::string& path) {
+  std::string e = std::filesystem::path(path).extension().string();
+  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });
+  return e;
+}
+
+bool is_cad_file(const std::string& path) {
+  const std::string e = lower_extension(path);
+  return e == ".step" || e == ".stp" || e == ".iges" || e == ".igs";
 }
 
 double TriMesh::signed_volume() const {

@@ -47,6 +47,8 @@ std::vector<TriMesh> read_mesh_file(const std::string& path, const MeshReadOptio
 TriMesh read_mesh_file_merged(const std::string& path, const MeshReadOptions& options = {},
                               const std::string& part = "");
 
+// A path's extension in lower case, with the dot ("" when it has none).
+std::string lower_extension(const std::string& path);
 // STEP (.step, .stp) or IGES (.iges, .igs), by extension.
 bool is_cad_file(const std::string& path);
 // STEP / IGES through OpenCASCADE (cad.cpp): tessellated to options.tolerance, lengths converted

@@ -17,12 +17,6 @@ namespace wetsep {
 
 namespace {
 
-std::string lower_extension(const std::string& path) {
-  std::string e = std::filesystem::path(path).extension().string();
-  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });
-  return e;
-}
-
 std::string extension_list() {
   std::string s;
   for (const auto& e : mesh_file_extensions()) s += (s.empty() ? "" : ", ") + e.substr(1);

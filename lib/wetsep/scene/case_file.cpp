@@ -710,9 +710,10 @@ class Reader {
       if (t.has("scale") && t.has("units"))
         t.fail("units",
                "'scale' and 'units' both given; units sets the scale (mm = 0.001), give one");
-      const std::string ext = fs::path(w.mesh_path).extension().string();
-      const bool cad = ext == ".step" || ext == ".stp" || ext == ".iges" || ext == ".igs" ||
-                       ext == ".STEP" || ext == ".STP" || ext == ".IGES" || ext == ".IGS";
+      std::string ext = fs::path(w.mesh_path).extension().string();
+      std::transform(ext.begin(), ext.end(), ext.begin(),
+                     [](unsigned char c) { return std::tolower(c); });
+      const bool cad = ext == ".step" || ext == ".stp" || ext == ".iges" || ext == ".igs";
       if (cad && t.has("units"))
         t.fail("units",
                "a STEP or IGES file states its own length unit, which wetsep converts to metres; "
