@@ -13,6 +13,9 @@ cases/bench/). Metres; normals point into the fluid; binary STL; deterministic:
   the floor (its normals point outward, into the water).
 - column_floor.stl: the floor z = 0 (normal +z) spanning x, y in [-0.05, 0.1] m: the bottom of
   the coupled settling columns (periodic in x and y, open top).
+- divider.stl: a closed plate 2 mm thick (x in [0.049, 0.051] m), y in [-0.001, 0.041] m, z in
+  [-0.001, 0.12] m, normals outward: a wall thinner than the fluid's kernel support, splitting
+  the paper's tank (cases/hard/thin_wall.toml).
 """
 import os
 import sys
@@ -87,6 +90,8 @@ if __name__ == "__main__":
         ("dsph_obstacle.stl", box((0.9, 0.24, 0), (0.12, 0.12, 0.45), 0.06, False),
          "wetsep CaseDambreak obstacle 0.12 x 0.12 x 0.45 m"),
         ("column_floor.stl", column_floor(), "wetsep settling column floor z=0"),
+        ("divider.stl", box((0.049, -0.001, -0.001), (0.002, 0.042, 0.121), 0.01, False),
+         "wetsep divider plate 2 mm thick"),
     ]
     for name, tris, title in meshes:
         path = os.path.join(out, name)

@@ -123,6 +123,19 @@ std::string reference_file(const std::string& given, const std::string& name) {
   throw Error("cannot find " + name + " (give it with --reference)");
 }
 
+void print_memory(const MemoryReport& m) {
+  std::printf("# memory: ");
+  if (m.solid_particles)
+    std::printf("solids %.1f MB (%.0f bytes per particle), ", m.solids_bytes / 1e6,
+                m.bytes_per_solid());
+  if (m.fluid_particles)
+    std::printf("fluid %.1f MB (%.0f bytes per fluid particle, its %zu wall particles included), ",
+                m.fluid_bytes / 1e6, m.bytes_per_fluid(), m.wall_particles);
+  if (m.coupling_bytes) std::printf("coupling %.1f MB, ", m.coupling_bytes / 1e6);
+  std::printf("resident %.1f MB after set-up, %.1f MB at the end, peak %.1f MB\n",
+              m.resident_at_start / 1e6, m.resident_now / 1e6, m.peak_resident / 1e6);
+}
+
 // The Martin & Moyce dam break at several resolutions: fluid particles, steps, time, throughput
 // and the front's deviation from the experiment (T <= 3), raw and with the gate lag.
 int bench_dam_break(const BenchArgs& args, const Common& common) {
@@ -170,6 +183,7 @@ int bench_dam_break(const BenchArgs& args, const Common& common) {
     std::printf("%-6d %-9zu %-9zu %-7lld %-9.2f %-9.2f %-13.3e %-13.3e %-9.4f %-9.4f %-9.4f\n", n,
                 sim.fluid().particles().size(), sim.fluid().wall_particles().size(), sim.steps(),
                 wall, cpu, ps / cpu, ps / wall, raw.mean, raw.max, lag.mean);
+    print_memory(sim.memory());
     std::fflush(stdout);
   }
   (void)common;
@@ -236,6 +250,7 @@ int bench(const BenchArgs& args, const Common& common) {
   std::printf("%-8s %-10s %-9s %-10s %-10s %-14s %-14s\n", "threads", "particles", "steps",
               "wall_s", "cpu_s", "psteps/cpu_s", "psteps/wall_s");
   double base_wall = 0.0;
+  MemoryReport last_memory;
   for (int threads : args.threads) {
     double best_wall = 1e300, best_cpu = 1e300, psteps = 0.0;
     std::size_t particles = 0;
@@ -264,6 +279,7 @@ int bench(const BenchArgs& args, const Common& common) {
       const double wall =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
       const double cpu = cpu_seconds() - c0;
+      last_memory = sim.memory();
       if (cpu < best_cpu) {
         best_cpu = cpu;
         best_wall = wall;
@@ -294,6 +310,7 @@ int bench(const BenchArgs& args, const Common& common) {
                 base_wall / best_wall);
     std::fflush(stdout);
   }
+  print_memory(last_memory);
   return 0;
 }
 

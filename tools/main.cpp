@@ -186,6 +186,9 @@ int main(int argc, char** argv) {
   } catch (const wetsep::InputError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;
+  } catch (const wetsep::InstabilityError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 3;
   } catch (const wetsep::Error& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 1;

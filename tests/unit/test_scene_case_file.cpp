@@ -308,8 +308,8 @@ TEST_F(CaseFile, OutOfRange) {
   expect_error(insert_after(kBase, 5, "time_step = -1e-5"), 6, 13, "run.time_step", "must be > 0");
   expect_error(insert_after(kBase, 26, "[output]\ninterval = 0"), 28, 12, "output.interval",
                "must be > 0");
-  expect_error(insert_after(kBase, 5, "rayleigh_fraction = 1.5"), 6, 21, "run.rayleigh_fraction",
-               "must be in (0, 1]");
+  expect_error(insert_after(kBase, 5, "rayleigh_fraction = 0.7"), 6, 21, "run.rayleigh_fraction",
+               "must be in (0, 0.5]");
 }
 
 TEST_F(CaseFile, NotANumberRejected) {

@@ -48,4 +48,11 @@ class InputError : public Error {
   std::string key_;
 };
 
+// A run that went unstable: a non-finite value or an unbounded velocity, found by the stability
+// monitor after a step. The message names the quantity, the particle, its position and the time.
+class InstabilityError : public Error {
+ public:
+  using Error::Error;
+};
+
 }  // namespace wetsep

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "wetsep/core/error.hpp"
+#include "wetsep/core/memory.hpp"
 #include "wetsep/dem/particles.hpp"
 #include "wetsep/sph/fluid_system.hpp"
 #include "wetsep/sph/kernels.hpp"
@@ -144,6 +145,7 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
           if (periodic) r = wall_grid_.periodic_delta(r);
           const double r2 = r.squaredNorm();
           if (r2 >= support2) continue;
+          if ((walls.side_d[w] - r).dot(walls.side_n[w]) < 0.0) continue;  // behind its face
           c += vol_w * walls.wet[w] * w_(std::sqrt(r2), h);
         }
       });
@@ -231,6 +233,13 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
   total_fluid_.setZero();
   for (int a = 0; a < nf; ++a) total_fluid_ += fluid.mass[a] * fluid_accel[a];
   time_spent_ += omp_get_wtime() - t0;
+}
+
+std::size_t Coupling::memory_bytes() const {
+  const SolidCouplingState& q = state_;
+  return vector_bytes(shepard_, share_p_, residual_, q.force, q.drag, q.pressure_force,
+                      q.fluid_velocity, q.eps, q.reynolds, q.completeness) +
+         solid_grid_.memory_bytes() + fluid_grid_.memory_bytes() + wall_grid_.memory_bytes();
 }
 
 }  // namespace wetsep::coupling

@@ -87,6 +87,7 @@ class Coupling {
   Vec3 total_solid_force() const { return total_solid_; }  // sum of F_int
   Vec3 total_fluid_force() const { return total_fluid_; }  // sum of m_a * reaction accel.
   double time() const { return time_spent_; }
+  std::size_t memory_bytes() const;  // grids and per-solid state
 
  private:
   CouplingParams params_;

@@ -1,5 +1,7 @@
 #include "wetsep/dem/solid_system.hpp"
 
+#include "wetsep/core/memory.hpp"
+
 #include <omp.h>
 
 #include <algorithm>
@@ -779,6 +781,17 @@ void SolidSystem::remove(const std::vector<char>& flag) {
   }
   // Wall caches and slots, per particle blocks.
   move_particle_data(idx, m);
+}
+
+std::size_t SolidSystem::memory_bytes() const {
+  const SolidParticles& q = p_;
+  std::size_t b = vector_bytes(q.id, q.cls, q.material, q.radius, q.mass, q.inv_mass, q.inv_inertia,
+                               q.x, q.v, q.omega, q.force, q.torque, q.f_ext, q.contacts);
+  b += vector_bytes(nbr_start_, nbr_j_, nbr_xi_, nbr_mirror_, nbr_own_start_, slot_f_, slot_c_,
+                    slot_m_, slot_on_, x_at_build_, new_start_, new_j_, new_xi_);
+  b += vector_bytes(wc_ref_, wc_budget_, wc_gap_, wc_tris_, wall_slots_);
+  for (const auto& t : wc_tris_) b += vector_bytes(t);
+  return b + grid_.memory_bytes();
 }
 
 double SolidSystem::kinetic_energy() const {

@@ -79,6 +79,8 @@ class SolidSystem {
   static double rayleigh_time(double radius, double density, double young, double poisson);
 
   const DemTimings& timings() const { return timings_; }
+  // Bytes held by the particles, neighbour lists, contact histories and wall caches.
+  std::size_t memory_bytes() const;
 
   // Contact history, for checkpoints: (id_i, id_j, xi) of particle pairs with non-zero history,
   // and per particle and wall the history slots.

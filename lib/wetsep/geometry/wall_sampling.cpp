@@ -89,4 +89,47 @@ std::vector<Vec3> sample_solid_side(const TriMesh& mesh, const MeshTree& tree, c
   return out;
 }
 
+std::vector<OneSidedSample> sample_behind_thin_features(const TriMesh& mesh, const MeshTree& tree,
+                                                        const Vec3& origin, double dx,
+                                                        double thickness, const Box& clip) {
+  const SignedDistance sd(mesh, tree);
+  const Box b = mesh.bounds();
+  const Vec3 lo = (b.min - Vec3::Constant(thickness)).cwiseMax(clip.min);
+  const Vec3 hi = (b.max + Vec3::Constant(thickness)).cwiseMin(clip.max);
+  std::vector<OneSidedSample> out;
+  std::vector<int> cand;
+  const double t2 = thickness * thickness;
+  const double eps = 1e-6 * dx;
+  for_each_lattice_point(origin, dx, lo, hi, [&](const Vec3& p) {
+    for (int a = 0; a < 3; ++a)
+      if (p[a] >= clip.max[a] - 1e-9 * dx) return;
+    if (tree.squared_distance(p) > t2) return;
+    if (sd(p) <= eps) return;  // the solid side: sample_solid_side's
+    cand.clear();
+    tree.triangles_in_box(p - Vec3::Constant(thickness), p + Vec3::Constant(thickness), cand);
+    double best = thickness;
+    int best_t = -1;
+    Vec3 best_foot = Vec3::Zero();
+    for (int t : cand) {
+      const auto& tri = mesh.triangles[t];
+      ClosestFeature f;
+      const Vec3 c = closest_point_on_triangle(p, mesh.vertices[tri[0]], mesh.vertices[tri[1]],
+                                               mesh.vertices[tri[2]], f);
+      // Over the face: the offset to the closest point is along the normal (inside the face,
+      // or on its border when the lattice point lies on the perpendicular of an edge).
+      const Vec3 d = p - c;
+      const double behind = -mesh.normal(t).dot(d);
+      const double lateral2 = d.squaredNorm() - behind * behind;
+      if (f.kind != ClosestFeature::Kind::face && lateral2 > eps * eps) continue;
+      if (behind > eps && behind <= best) {
+        best = behind;
+        best_t = t;
+        best_foot = c;
+      }
+    }
+    if (best_t >= 0) out.push_back({p, best_foot, mesh.normal(best_t)});
+  });
+  return out;
+}
+
 }  // namespace wetsep

@@ -52,4 +52,19 @@ void for_each_lattice_point(const Vec3& origin, double dx, const Vec3& lo, const
 std::vector<Vec3> sample_solid_side(const TriMesh& mesh, const MeshTree& tree, const Vec3& origin,
                                     double dx, double thickness, const Box& clip);
 
+// Boundary particles for features thinner than `thickness` (a plate, a lifter): lattice points
+// on the fluid side of the mesh that lie behind a face, within `thickness` of its plane and over
+// the face itself (its closest point is inside the face). They are the layers that the face's
+// water misses because the solid behind the face ends too soon, and they may lie in the water on
+// the feature's other side: each carries the foot of its perpendicular on the face and the
+// face's normal, and only fluid in front of that face may see it (one-sided particles).
+struct OneSidedSample {
+  Vec3 x;       // the lattice point
+  Vec3 foot;    // its closest point on the face
+  Vec3 normal;  // the face's unit normal (towards the fluid that sees the particle)
+};
+std::vector<OneSidedSample> sample_behind_thin_features(const TriMesh& mesh, const MeshTree& tree,
+                                                        const Vec3& origin, double dx,
+                                                        double thickness, const Box& clip);
+
 }  // namespace wetsep

@@ -36,6 +36,10 @@ class CellGrid {
   int cell_begin(int c) const { return start_[c]; }
   int cell_end(int c) const { return start_[c + 1]; }
   const std::vector<int>& sorted() const { return sorted_; }
+  std::size_t memory_bytes() const {
+    return (start_.capacity() + sorted_.capacity() + cell_of_point_.capacity() + fill_.capacity()) *
+           sizeof(int);
+  }
   double cell_size() const { return cell_; }  // the smallest cell width (>= the requested size)
   const std::array<bool, 3>& periodic() const { return periodic_; }
   bool any_periodic() const { return periodic_[0] || periodic_[1] || periodic_[2]; }

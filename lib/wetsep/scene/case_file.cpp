@@ -441,6 +441,7 @@ class Reader {
                "is not used when time_step is given; give either time_step or "
                "rayleigh_fraction");
     run.rayleigh_fraction = r.f("rayleigh_fraction");
+    run.max_speed = r.opt_f("max_speed");
     run.gravity = r.v3("gravity");
     run.seed = static_cast<std::uint64_t>(r.i("seed"));
     run.threads = r.i32("threads");

@@ -177,6 +177,7 @@ struct RunSettings {
   std::optional<double> time_step;  // s; default: rayleigh_fraction * Rayleigh time
   SourceRef time_step_where;        // where time_step is written (for stability errors)
   double rayleigh_fraction = 0.2;
+  std::optional<double> max_speed;  // m/s; the stability monitor's limit (default: derived)
   Vec3 gravity = Vec3(0.0, 0.0, -9.81);
   std::uint64_t seed = 1;
   int threads = 0;            // 0 = OpenMP default

@@ -110,10 +110,23 @@ std::vector<Key> build_schema() {
       .note("`rayleigh_fraction` x Rayleigh time");
   b.key("run.rayleigh_fraction", F,
         "Time step as a fraction of the Rayleigh time of the smallest particle (when "
-        "`time_step` is not given).")
+        "`time_step` is not given); at most 0.5, the stable limit.")
       .def(0.2)
       .gt(0)
-      .le(1);
+      .le(0.5);
+  b.key("run.max_speed", F,
+        "Speed at which the stability monitor stops the run (any particle, solid or fluid).")
+      .gt(0)
+      .unit("m/s")
+      .note(
+          "solids: 10 x (free fall over the scene + fastest wall + insertion speed); fluid: "
+          "the speed of sound c0")
+      .notes(
+          "After every step the run is checked for non-finite positions, velocities, spins and "
+          "densities and for particles faster than this. The first one found stops the run "
+          "with a message naming the quantity, the particle, its position and the time; the "
+          "last frame and a checkpoint (`checkpoints/unstable_step_N.ckpt`) are written and "
+          "the command exits with status 3.");
   b.key("run.gravity", V, "Gravitational acceleration.").def(V3{0.0, 0.0, -9.81}).unit("m/s^2");
   b.key("run.seed", I, "Seed of the random numbers (insertion positions, sampled diameters).")
       .def(std::int64_t{1})

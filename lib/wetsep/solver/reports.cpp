@@ -157,6 +157,7 @@ std::string run_json(const RunReport& r) {
   o << "{\n";
   o << "  \"program\": \"wetsep\",\n  \"version\": " << q(WETSEP_VERSION) << ",\n";
   o << "  \"status\": " << q(r.status) << ",\n";
+  if (!r.error.empty()) o << "  \"error\": " << q(r.error) << ",\n";
   o << "  \"case\": " << q(r.case_name) << ",\n  \"case_file\": " << q(r.case_file) << ",\n";
   o << "  \"case_checksum\": " << q(r.checksum) << ",\n";
   if (!r.profile.empty()) o << "  \"profile\": " << q(r.profile) << ",\n";
@@ -227,6 +228,15 @@ std::string run_json(const RunReport& r) {
     << ", \"neighbor_builds\": " << t.dem.neighbor_builds
     << ", \"wall_cache_refreshes\": " << t.dem.wall_cache_refreshes
     << ", \"wall_cache_time\": " << num(t.dem.wall_cache_time) << "},\n";
+  const MemoryReport& m = r.memory;
+  o << "  \"memory\": {\"solids_bytes\": " << m.solids_bytes
+    << ", \"bytes_per_solid_particle\": " << num(m.bytes_per_solid())
+    << ", \"fluid_bytes\": " << m.fluid_bytes
+    << ", \"bytes_per_fluid_particle\": " << num(m.bytes_per_fluid())
+    << ", \"coupling_bytes\": " << m.coupling_bytes
+    << ", \"resident_at_start_bytes\": " << m.resident_at_start
+    << ", \"resident_at_end_bytes\": " << m.resident_now
+    << ", \"peak_resident_bytes\": " << m.peak_resident << "},\n";
   o << "  \"warnings\": [";
   for (std::size_t i = 0; i < r.warnings.size(); ++i) o << (i ? ", " : "") << q(r.warnings[i]);
   o << "]\n}\n";

@@ -52,6 +52,8 @@ void truncate_table_after(const std::string& path, double t);
 
 struct RunReport {
   std::string status, case_name, case_file, checksum, profile;
+  std::string error;  // why the run stopped early (status "unstable"); empty otherwise
+  MemoryReport memory;
   std::vector<std::pair<std::string, std::string>> models;
   double time_step = 0.0;
   std::string time_step_reason;

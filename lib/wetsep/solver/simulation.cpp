@@ -14,6 +14,7 @@
 #include <unordered_map>
 
 #include "wetsep/core/error.hpp"
+#include "wetsep/core/memory.hpp"
 #include "wetsep/coupling/coupling.hpp"
 #include "wetsep/geometry/mesh_check.hpp"
 #include "wetsep/geometry/wall_sampling.hpp"
@@ -254,12 +255,17 @@ void Simulation::choose_time_step() {
     t_ray = tc / 5.0;  // so that rayleigh_fraction 0.2 gives t_c / 25
     why << "linear contact time t_c = " << tc << " s; ";
   }
+  // The stable limit: half the Rayleigh time. The paper's 1000 spheres dropped into the tank
+  // (cases/dry_drop.toml) settle to rest at 0.7 t_R and blow up at 1.0 t_R (the stability
+  // monitor stops them at 0.15 s, tests/validation/test_time_step_limits.cpp).
+  constexpr double kStableFraction = 0.5;
   if (scene_.run.time_step) {
     dt_ = *scene_.run.time_step;
-    if (dt_ > t_ray) {
+    if (dt_ > kStableFraction * t_ray) {
       std::ostringstream msg;
-      msg << "time_step " << dt_ << " s is above the stable limit: the Rayleigh time of class '"
-          << which << "' is " << t_ray << " s (use at most 0.3 of it, or leave time_step out)";
+      msg << "time_step " << dt_ << " s is above the stable limit " << kStableFraction * t_ray
+          << " s, half the Rayleigh time of class '" << which << "' (" << t_ray
+          << " s); 0.1-0.3 of it is safe in dense packings, or leave time_step out";
       const SourceRef& at = scene_.run.time_step_where;
       throw InputError(at.file.empty() ? scene_.source_path : at.file, at.line, at.column,
                        "run.time_step", msg.str());
@@ -516,10 +522,16 @@ void Simulation::build_fluid() {
     const auto pts = sample_solid_side(walls_[w]->reference_mesh(), walls_[w]->tree(),
                                        lattice_origin, dx, layers * dx, c);
     fluid_->add_wall_particles(walls_[w], pts);
+    // Behind features thinner than the layers (a plate, a lifter): one-sided particles, each
+    // seen only by the water in front of its face.
+    const auto thin = sample_behind_thin_features(walls_[w]->reference_mesh(), walls_[w]->tree(),
+                                                  lattice_origin, dx, layers * dx, c);
+    fluid_->add_one_sided_wall_particles(thin);
   }
   log << "; kernel " << f.kernel << ", dx = " << dx << " m, h = " << fp.h << " m ("
       << f.smoothing_ratio << " dx); " << fluid_->particles().size() << " fluid and "
       << fluid_->wall_particles().size() << " wall particles (" << layers << " layers, "
+      << fluid_->wall_particles().one_sided << " of them one-sided behind thin features, "
       << f.boundary << " boundary); viscosity " << f.viscosity << " Pa s (Morris)"
       << "; density diffusion " << f.density_diffusion;
   if (fp.diffusion != sph::FluidParams::Diffusion::none) log << " (delta " << fp.delta << ")";
@@ -657,7 +669,9 @@ int Simulation::insert_particles(int cls, int n) {
           }
       for (const auto& w : solids_->walls()) {
         if (!ok) break;
-        if (w->tree().squared_distance(w->to_reference(pos)) < r * r) ok = false;
+        // A lattice site may touch a wall too (the first layer on a floor at region.min).
+        const double rw = r * (lattice ? 1.0 - 1e-9 : 1.0);
+        if (w->tree().squared_distance(w->to_reference(pos)) < rw * rw) ok = false;
       }
     }
     if (!ok) break;
@@ -1049,8 +1063,168 @@ void Simulation::initialize(const RunOptions& options) {
       next_output_ = scene_.output.interval;
     }
   }
+  set_speed_limits();
   step_at_start_ = step_;
+  resident_at_start_ = resident_bytes();
   initialized_ = true;
+}
+
+MemoryReport Simulation::memory() const {
+  MemoryReport m;
+  if (solids_) {
+    m.solids_bytes = solids_->memory_bytes();
+    m.solid_particles = solids_->particles().size();
+  }
+  if (fluid_) {
+    m.fluid_bytes = fluid_->memory_bytes();
+    m.fluid_particles = fluid_->particles().size();
+    m.wall_particles = fluid_->wall_particles().size();
+  }
+  if (coupling_) m.coupling_bytes = coupling_->memory_bytes();
+  m.resident_at_start = resident_at_start_;
+  m.resident_now = resident_bytes();
+  m.peak_resident = peak_resident_bytes();
+  return m;
+}
+
+void Simulation::set_speed_limits() {
+  std::ostringstream why;
+  why << std::setprecision(3);
+  if (scene_.run.max_speed) {
+    speed_limit_solids_ = speed_limit_fluid_ = *scene_.run.max_speed;
+    why << "stability monitor: stops at " << *scene_.run.max_speed << " m/s (run.max_speed)";
+  } else {
+    // Nothing in these scenes moves much faster than free fall over the whole scene plus the
+    // fastest wall surface plus the insertion speed: ten times that is a runaway.
+    const double fall = std::sqrt(2.0 * scene_.run.gravity.norm() * domain_.size().norm());
+    double wall = 0.0;
+    for (std::size_t k = 0; k < walls_.size(); ++k) {
+      const WallMotion& m = scene_.walls[k].motion;
+      if (m.kind == WallMotion::Kind::rotation) {
+        double rmax = 0.0;
+        for (const auto& v : walls_[k]->reference_mesh().vertices)
+          rmax = std::max(rmax, (v - m.center).norm());
+        wall = std::max(wall, std::abs(m.omega) * rmax);
+      } else if (m.kind == WallMotion::Kind::translation) {
+        wall = std::max(wall, m.velocity.norm());
+      }
+    }
+    double inserted = 0.0;
+    for (const auto& c : scene_.classes) inserted = std::max(inserted, c.insertion.velocity.norm());
+    speed_limit_solids_ = 10.0 * std::max(fall + wall + inserted, 1.0);
+    why << "stability monitor: stops at non-finite values";
+    if (solids_)
+      why << ", solids faster than " << speed_limit_solids_ << " m/s (10 x (free fall " << fall
+          << " + wall " << wall << " + insertion " << inserted << " m/s))";
+    if (fluid_) {
+      // A weakly compressible fluid moving at the speed of sound has left the model's range.
+      speed_limit_fluid_ = fluid_->params().eos.c0;
+      why << ", fluid faster than c0 = " << speed_limit_fluid_ << " m/s";
+    }
+  }
+  speed_limit_reason_ = why.str();
+  log_.info(speed_limit_reason_);
+}
+
+void Simulation::check_stability() {
+  // A cheap parallel pass; the offender is looked for only when something is wrong.
+  bool bad = false;
+  if (solids_) {
+    const SolidParticles& p = solids_->particles();
+    const int n = static_cast<int>(p.size());
+    const double lim2 = speed_limit_solids_ * speed_limit_solids_;
+#pragma omp parallel for reduction(|| : bad) if (n > 2000)
+    for (int i = 0; i < n; ++i)
+      bad = bad || !(p.v[i].squaredNorm() <= lim2) || !std::isfinite(p.x[i].sum()) ||
+            !std::isfinite(p.omega[i].sum());
+  }
+  if (fluid_) {
+    const sph::FluidParticles& p = fluid_->particles();
+    const int n = static_cast<int>(p.size());
+    const double lim2 = speed_limit_fluid_ * speed_limit_fluid_;
+#pragma omp parallel for reduction(|| : bad) if (n > 2000)
+    for (int i = 0; i < n; ++i)
+      bad = bad || !(p.v[i].squaredNorm() <= lim2) || !std::isfinite(p.x[i].sum()) ||
+            !(std::isfinite(p.rho[i]) && p.rho[i] > 0.0);
+    bad = bad || fluid_->first_non_finite().has_value();
+  }
+  if (!bad) return;
+
+  auto vec = [](const Vec3& x) {
+    std::ostringstream o;
+    o << std::setprecision(5) << "(" << x[0] << ", " << x[1] << ", " << x[2] << ")";
+    return o.str();
+  };
+  auto num = [](double v) {
+    std::ostringstream o;
+    o << std::setprecision(4) << v;
+    return o.str();
+  };
+  if (solids_) {
+    const SolidParticles& p = solids_->particles();
+    const double lim = speed_limit_solids_;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const std::string who = "solid particle " + std::to_string(p.id[i]) + " (class '" +
+                              scene_.classes[p.cls[i]].name + "')";
+      if (!std::isfinite(p.x[i].sum()))
+        stop_unstable("the position of " + who + " is not finite: " + vec(p.x[i]));
+      if (!std::isfinite(p.v[i].sum()))
+        stop_unstable("the velocity of " + who + " is not finite: " + vec(p.v[i]) + " at " +
+                      vec(p.x[i]) + " m");
+      if (!std::isfinite(p.omega[i].sum()))
+        stop_unstable("the angular velocity of " + who + " is not finite: " + vec(p.omega[i]) +
+                      " at " + vec(p.x[i]) + " m");
+      if (p.v[i].norm() > lim)
+        stop_unstable("the speed of " + who + " is " + num(p.v[i].norm()) + " m/s at " +
+                      vec(p.x[i]) + " m, above the limit " + num(lim) + " m/s (run.max_speed)");
+    }
+  }
+  if (fluid_) {
+    if (const auto& nf = fluid_->first_non_finite())
+      stop_unstable("fluid particle " + std::to_string(nf->id) + " became non-finite (position " +
+                    vec(nf->x) + ", velocity " + vec(nf->v) + ", density " + num(nf->rho) + ")");
+    const sph::FluidParticles& p = fluid_->particles();
+    const double lim = speed_limit_fluid_;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const std::string who = "fluid particle " + std::to_string(p.id[i]);
+      if (!std::isfinite(p.x[i].sum()))
+        stop_unstable("the position of " + who + " is not finite: " + vec(p.x[i]));
+      if (!std::isfinite(p.v[i].sum()))
+        stop_unstable("the velocity of " + who + " is not finite: " + vec(p.v[i]) + " at " +
+                      vec(p.x[i]) + " m");
+      if (!(std::isfinite(p.rho[i]) && p.rho[i] > 0.0))
+        stop_unstable("the density of " + who + " is " + num(p.rho[i]) + " kg/m^3 at " +
+                      vec(p.x[i]) + " m");
+      if (p.v[i].norm() > lim)
+        stop_unstable("the speed of " + who + " is " + num(p.v[i].norm()) + " m/s at " +
+                      vec(p.x[i]) + " m, above the limit " + num(lim) +
+                      " m/s (run.max_speed; default c0)");
+    }
+  }
+}
+
+void Simulation::stop_unstable(const std::string& what) {
+  std::ostringstream m;
+  m << "unstable at t = " << std::setprecision(6) << time_ << " s (step " << step_ << ", time step "
+    << std::setprecision(4) << dt_ << " s): " << what;
+  std::string msg = m.str();
+  if (options_.write_output) {
+    // The state as it is, for a look in ParaView, and a checkpoint of it beside (not instead of)
+    // the interval checkpoints, which hold the last good states.
+    try {
+      write_frame();
+      std::ostringstream name;
+      name << out_dir_ << "/checkpoints/unstable_step_" << std::setw(9) << std::setfill('0')
+           << step_ << ".ckpt";
+      const std::string ckpt = write_checkpoint(name.str());
+      msg += "; last frame " + std::to_string(frame_ - 1) + " and checkpoint " + ckpt + " written";
+      collect_timings();
+      write_run_json("unstable", msg);
+    } catch (const std::exception& e) {
+      msg += std::string("; writing the last frame failed: ") + e.what();
+    }
+  }
+  throw InstabilityError(msg);
 }
 
 void Simulation::advance() {
@@ -1106,6 +1280,7 @@ void Simulation::advance() {
     ++step_;
     time_ = t_new;
   }
+  check_stability();
   apply_removal();
   if (options_.write_output && time_ >= next_output_ - 0.5 * dt_) {
     write_frame();
@@ -1415,9 +1590,10 @@ void Simulation::read_checkpoint_unchecked(const std::string& path) {
   }
 }
 
-void Simulation::write_run_json(const std::string& status) const {
+void Simulation::write_run_json(const std::string& status, const std::string& error) const {
   RunReport rep;
   rep.status = status;
+  rep.error = error;
   rep.case_name = scene_.name;
   rep.case_file = scene_.source_path;
   rep.checksum = scene_.checksum;
@@ -1465,6 +1641,7 @@ void Simulation::write_run_json(const std::string& status) const {
   rep.end_time = time_;
   rep.particles = solids_ ? solids_->particles().size() : 0;
   rep.timings = timings_;
+  rep.memory = memory();
   rep.warnings = log_.warnings();
   rep.threads = omp_get_max_threads();
   for (std::size_t c = 0; c < scene_.classes.size(); ++c)

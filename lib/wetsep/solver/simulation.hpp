@@ -62,6 +62,21 @@ struct RunTimings {
   long long bound_cfl = 0, bound_viscous = 0, bound_force = 0, bound_fixed = 0;
 };
 
+// What the run holds in memory: the systems' arrays (capacities) and the process's resident set.
+struct MemoryReport {
+  std::size_t solids_bytes = 0, fluid_bytes = 0, coupling_bytes = 0;
+  std::size_t solid_particles = 0, fluid_particles = 0, wall_particles = 0;
+  std::size_t resident_at_start = 0, resident_now = 0, peak_resident = 0;  // bytes
+  // Per particle: the solids' bytes over the solids; the fluid's (wall particles included) over
+  // the fluid particles. 0 without such particles.
+  double bytes_per_solid() const {
+    return solid_particles ? double(solids_bytes) / solid_particles : 0.0;
+  }
+  double bytes_per_fluid() const {
+    return fluid_particles ? double(fluid_bytes) / fluid_particles : 0.0;
+  }
+};
+
 class Simulation {
  public:
   Simulation(Scene scene, Logger& log);
@@ -92,6 +107,7 @@ class Simulation {
   const coupling::Coupling& coupling() const { return *coupling_; }
   const std::string& coupling_summary() const { return coupling_summary_; }
   std::size_t fluid_particle_count() const;
+  MemoryReport memory() const;
   sph::FluidSystem& fluid() { return *fluid_; }
   const sph::FluidSystem& fluid() const { return *fluid_; }
   const RunTimings& timings() const { return timings_; }
@@ -114,6 +130,11 @@ class Simulation {
   // as reaction, onto the fluid (its external accelerations).
   void couple_forces();
   void choose_time_step();
+  // The stability monitor: after every step, the first non-finite position, velocity, spin or
+  // density and the first particle faster than its phase's limit stop the run (stop_unstable).
+  void set_speed_limits();
+  void check_stability();
+  [[noreturn]] void stop_unstable(const std::string& what);
   void collect_timings();
   void insert_due(double t);
   int insert_particles(int cls, int n);
@@ -123,7 +144,7 @@ class Simulation {
   void write_fluid_parts();
   void write_wall_parts();
   void write_stats_row();
-  void write_run_json(const std::string& status) const;
+  void write_run_json(const std::string& status, const std::string& error = "") const;
   void read_checkpoint(const std::string& path);  // bad files: InputError naming the file
   void read_checkpoint_unchecked(const std::string& path);
   static constexpr long long kInsertionRetrySteps = 50;
@@ -140,6 +161,8 @@ class Simulation {
   std::optional<analysis::SeparationSetup> separation_;
   std::string boundary_file_;  // fixed walls: the boundary part, written once
   double dem_dt_ = 0.0;        // DEM step (sub-cycled inside the fluid step)
+  double speed_limit_solids_ = 1e300, speed_limit_fluid_ = 1e300;  // m/s, the monitor's limits
+  std::string speed_limit_reason_;
   std::unique_ptr<io::VtkSeries> series_;
   Box domain_;
   double dt_ = 0.0;
@@ -170,6 +193,7 @@ class Simulation {
   bool insertion_warned_ = false;
   double wall_start_ = 0.0, cpu_start_ = 0.0;
   long long step_at_start_ = 0;
+  std::size_t resident_at_start_ = 0;  // after initialize()
 };
 
 }  // namespace wetsep

@@ -1,5 +1,7 @@
 #include "wetsep/sph/fluid_system.hpp"
 
+#include "wetsep/core/memory.hpp"
+
 #include "wetsep/geometry/wall_sampling.hpp"
 
 #include <omp.h>
@@ -81,6 +83,8 @@ void FluidSystem::add_wall_particles(std::shared_ptr<const MeshWall> wall,
     w_.p.push_back(0.0);
     w_.rho.push_back(params_.eos.rho0);
     w_.wall.push_back(index);
+    for (auto* v : {&w_.side_n, &w_.side_d, &w_.side_n_ref, &w_.side_foot_ref})
+      v->push_back(Vec3::Zero());
   }
   wall_grid_built_ = false;
   // The band of cells around the surface where keep_out_of_walls() looks.
@@ -163,14 +167,41 @@ void FluidSystem::keep_out_of_walls(double dt) {
   pushed_back_ += pushed;
 }
 
+void FluidSystem::add_one_sided_wall_particles(const std::vector<OneSidedSample>& samples) {
+  if (walls_.empty()) throw Error("one-sided wall particles need their wall first");
+  const int index = static_cast<int>(walls_.size()) - 1;
+  const MeshWall& wall = *walls_.back();
+  for (const OneSidedSample& o : samples) {
+    w_.x_ref.push_back(o.x);
+    w_.x.push_back(wall.to_world(o.x));
+    w_.v_wall.push_back(Vec3::Zero());
+    w_.v_ghost.push_back(Vec3::Zero());
+    w_.p.push_back(0.0);
+    w_.rho.push_back(params_.eos.rho0);
+    w_.wall.push_back(index);
+    w_.side_n_ref.push_back(o.normal);
+    w_.side_foot_ref.push_back(o.foot);
+    w_.side_n.push_back(wall.direction_to_world(o.normal));
+    w_.side_d.push_back(wall.to_world(o.x) - wall.to_world(o.foot));
+  }
+  w_.one_sided += samples.size();
+  wall_grid_built_ = false;
+}
+
 void FluidSystem::update_walls(double /*t*/) {
   const int nw = static_cast<int>(w_.size());
+  const bool one_sided = w_.one_sided > 0;
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < nw; ++i) {
     const MeshWall& wall = *walls_[w_.wall[i]];
     if (!wall.moving()) continue;
-    w_.x[i] = grid_.wrap(wall.to_world(w_.x_ref[i]));
+    const Vec3 x = wall.to_world(w_.x_ref[i]);
+    w_.x[i] = grid_.wrap(x);
     w_.v_wall[i] = wall.velocity_at(w_.x[i]);
+    if (one_sided && w_.side_n_ref[i].squaredNorm() > 0.0) {
+      w_.side_n[i] = wall.direction_to_world(w_.side_n_ref[i]);
+      w_.side_d[i] = x - wall.to_world(w_.side_foot_ref[i]);
+    }
   }
 }
 
@@ -220,6 +251,7 @@ void FluidSystem::compute_impl() {
 #pragma omp parallel for schedule(dynamic, 256)
   for (int w = 0; w < nw; ++w) {
     const Vec3 xw = w_.x[w];
+    const Vec3 side_n = w_.side_n[w], side_d = w_.side_d[w];
     double sw = 0.0, sp = 0.0;
     Vec3 srho = Vec3::Zero(), su = Vec3::Zero();
     grid_.for_each_cell_near(grid_.coords_of(xw), [&](int begin, int end) {
@@ -229,6 +261,7 @@ void FluidSystem::compute_impl() {
         if (periodic) r = grid_.periodic_delta(r);
         const double r2 = r.squaredNorm();
         if (r2 >= support2) continue;
+        if ((side_d - r).dot(side_n) < 0.0) continue;  // behind a one-sided particle's face
         const double wk = K::w(std::sqrt(r2), h);
         sw += wk;
         sp += p_.p[f] * wk;
@@ -331,6 +364,7 @@ void FluidSystem::compute_impl() {
         if (periodic) r = grid_.periodic_delta(r);
         const double r2 = r.squaredNorm();
         if (r2 >= support2) continue;
+        if ((r + w_.side_d[w]).dot(w_.side_n[w]) < 0.0) continue;  // behind its face
         const Vec3 gw = K::f(std::sqrt(r2), h) * r;
         {
           const double rhob = w_.rho[w], mb = rhob * vol0 * w_.wet[w];
@@ -413,7 +447,11 @@ void FluidSystem::remove_escaped() {
   const std::size_t n = p_.size();
   std::size_t k = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    bool keep = std::isfinite(p_.x[i].squaredNorm()) && std::isfinite(p_.rho[i]) && p_.rho[i] > 0.0;
+    const bool finite = std::isfinite(p_.x[i].squaredNorm()) &&
+                        std::isfinite(p_.v[i].squaredNorm()) && std::isfinite(p_.rho[i]) &&
+                        p_.rho[i] > 0.0;
+    if (!finite && !non_finite_) non_finite_ = NonFinite{p_.id[i], p_.x[i], p_.v[i], p_.rho[i]};
+    bool keep = finite;
     for (int d = 0; d < 3 && keep; ++d)
       if (!periodic_[d] && (p_.x[i][d] < domain_.min[d] || p_.x[i][d] > domain_.max[d]))
         keep = false;
@@ -474,6 +512,17 @@ void FluidSystem::refresh_after_restart(double t) {
   p_.drho = drho;
   set_step_diagnostics(d);
   timings_ = keep;
+}
+
+std::size_t FluidSystem::memory_bytes() const {
+  std::size_t b =
+      vector_bytes(p_.x, p_.v, p_.a, p_.a_p, p_.rho, p_.drho, p_.p, p_.mass, p_.eps, p_.id);
+  b += vector_bytes(w_.x_ref, w_.x, w_.v_wall, w_.v_ghost, w_.p, w_.rho, w_.wet, w_.wall, w_.side_n,
+                    w_.side_d, w_.side_n_ref, w_.side_foot_ref);
+  b += vector_bytes(margin_, a_ext_, v_half_, rho_half_, wsum_, perm_, tmp_v3_, tmp_d_, tmp_u_);
+  // The wall bands: a hash set node per cell (key, next pointer) and its bucket.
+  for (const auto& band : wall_band_) b += band.size() * 24 + band.bucket_count() * 8;
+  return b + grid_.memory_bytes() + wall_grid_.memory_bytes();
 }
 
 double FluidSystem::kinetic_energy() const {

@@ -24,11 +24,13 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <unordered_set>
 #include <vector>
 
 #include "wetsep/core/types.hpp"
+#include "wetsep/geometry/wall_sampling.hpp"
 #include "wetsep/neighbors/cell_grid.hpp"
 #include "wetsep/sph/physics.hpp"
 #include "wetsep/sph/time_step.hpp"
@@ -77,6 +79,12 @@ struct WallParticles {
   std::vector<double> p, rho;
   std::vector<double> wet;  // weight in the fluid's sums: 1 below the free surface, 0 above
   std::vector<int> wall;    // index into the walls
+  // One-sided particles (behind a thin feature, sample_behind_thin_features): the face's normal
+  // and the offset x - foot from the face, in the world frame; only fluid at r with
+  // (r - foot) . side_n >= 0 sees the particle. side_n = 0 for the ordinary ones, seen by all.
+  std::vector<Vec3> side_n, side_d;
+  std::vector<Vec3> side_n_ref, side_foot_ref;  // the same in the wall's reference frame
+  std::size_t one_sided = 0;                    // how many have side_n != 0
   std::size_t size() const { return x.size(); }
 };
 
@@ -96,6 +104,9 @@ class FluidSystem {
                      const std::vector<double>& mass);
   // Wall particles of `wall` (reference-frame positions); the wall must outlive the system.
   void add_wall_particles(std::shared_ptr<const MeshWall> wall, const std::vector<Vec3>& x_ref);
+  // The same with the one-sided particles behind the wall's thin features (added to the last
+  // wall added).
+  void add_one_sided_wall_particles(const std::vector<OneSidedSample>& samples);
 
   // Evaluate densities' and velocities' derivatives at the current state (time t).
   void compute(double t);
@@ -120,12 +131,22 @@ class FluidSystem {
   const WallParticles& wall_particles() const { return w_; }
   void set_wall_wet(const std::vector<double>& wet) { w_.wet = wet; }
   long long removed() const { return removed_; }
+  // A particle whose position, velocity or density was not finite after a drift: removed with
+  // the escaped ones (the grid cannot hold it) but recorded here for the stability monitor.
+  struct NonFinite {
+    std::uint64_t id = 0;
+    Vec3 x = Vec3::Zero(), v = Vec3::Zero();
+    double rho = 0.0;
+  };
+  const std::optional<NonFinite>& first_non_finite() const { return non_finite_; }
   // Fluid particles put back on the water side of a wall surface they had crossed (a wall or a
   // lifter thinner than the wall particles' layers cannot hold them by pressure alone).
   long long pushed_back() const { return pushed_back_; }
   void set_pushed_back(long long n) { pushed_back_ = n; }
   void set_removed(long long n) { removed_ = n; }
   const FluidTimings& timings() const { return timings_; }
+  // Bytes held by the fluid and wall particles, the grids and the integrator's scratch.
+  std::size_t memory_bytes() const;
   double kinetic_energy() const;
   double max_speed() const;
   // Renumber fluid particles in cell order (memory locality of the pair loop).
@@ -177,6 +198,7 @@ class FluidSystem {
   std::vector<std::uint64_t> tmp_u_;
   double max_accel_ = 0.0, max_speed_ = 0.0, max_sound_ = 0.0;
   long long removed_ = 0;
+  std::optional<NonFinite> non_finite_;
   std::uint64_t next_id_ = 0;
   int kernel_kind_ = 0;
   double support_ = 0.0;  // kernel support radius 2h
