@@ -132,7 +132,7 @@ void print_memory(const MemoryReport& m) {
     std::printf("fluid %.1f MB (%.0f bytes per fluid particle, its %zu wall particles included), ",
                 m.fluid_bytes / 1e6, m.bytes_per_fluid(), m.wall_particles);
   if (m.coupling_bytes) std::printf("coupling %.1f MB, ", m.coupling_bytes / 1e6);
-  std::printf("resident %.1f MB after set-up, %.1f MB at the end, peak %.1f MB\n",
+  std::printf("resident %.1f MB after set-up, %.1f MB at the end, process peak %.1f MB\n",
               m.resident_at_start / 1e6, m.resident_now / 1e6, m.peak_resident / 1e6);
 }
 

@@ -41,12 +41,14 @@ TEST(CliStability, ARunawayStopsWithExitThreeALastFrameAndACheckpoint) {
     EXPECT_NE(r.out.find(part), std::string::npos) << "no '" << part << "' in: " << r.out;
   // Free fall reaches 0.5 m/s after 0.051 s: the frames at 0, 0.01, ..., 0.05 and the last one.
   const auto entries = wetsep::io::read_pvd((out / "c.pvd").string());
-  EXPECT_GE(entries.size(), 6u);
   double last = 0.0;
+  int frames = 0;
   for (const auto& e : entries) {
     last = std::max(last, e.time);
+    frames += e.part == "solids";
     EXPECT_TRUE(fs::exists(out / e.file)) << e.file;
   }
+  EXPECT_EQ(frames, 7);
   EXPECT_GT(last, 0.05);
   EXPECT_LT(last, 0.06);
   bool unstable_ckpt = false, interval_ckpt = false;
@@ -56,6 +58,16 @@ TEST(CliStability, ARunawayStopsWithExitThreeALastFrameAndACheckpoint) {
     interval_ckpt = interval_ckpt || name.rfind("step_", 0) == 0;
   }
   EXPECT_TRUE(unstable_ckpt) << "no checkpoint of the unstable state";
+  // That checkpoint is for a look, not for a restart: refused as bad input, naming the file.
+  for (const auto& e : fs::directory_iterator(out / "checkpoints")) {
+    if (e.path().filename().string().rfind("unstable_step_", 0) != 0) continue;
+    const auto rr = wetsep::test::run_command(
+        "", WETSEP_CLI,
+        "run --quiet " + (dir / "c.toml").string() + " --restart " + e.path().string());
+    EXPECT_EQ(rr.code, 2) << rr.out;
+    EXPECT_NE(rr.out.find(e.path().filename().string()), std::string::npos) << rr.out;
+    EXPECT_NE(rr.out.find("went unstable"), std::string::npos) << rr.out;
+  }
   EXPECT_TRUE(interval_ckpt) << "the interval checkpoints must be kept";
   std::ifstream j(out / "run.json");
   std::stringstream js;

@@ -148,7 +148,14 @@ void impact(const std::string& profile, int expected_solids) {
   EXPECT_EQ(sim.fluid().removed(), 0);
   EXPECT_LT(rise, 0.02) << "the mechanical energy rose above its start";
   EXPECT_LT(w.e_end, w.e0) << "the impact must dissipate energy";
-  EXPECT_LT(w.vmax_solid, 2.6) << "nothing is thrown faster than it came in";
+  // Nothing is faster than a free fall from the top of the insertion region to the surface.
+  double z_top = 0.0;
+  for (const auto& c : sim.scene().classes)
+    if (c.count > 0) z_top = std::max(z_top, c.insertion.region.max.z());
+  const double v_fall = std::sqrt(2.43 * 2.43 + 2.0 * 9.81 * (z_top - 0.05));
+  EXPECT_LT(w.vmax_solid, 1.01 * v_fall) << "faster than the impact and a free fall";
+  // The tank's walls are thicker than the layers everywhere: no one-sided wall particles.
+  EXPECT_EQ(sim.fluid().wall_particles().one_sided, 0u);
 }
 
 }  // namespace
@@ -309,6 +316,9 @@ TEST(HardCases, AWallThinnerThanTheKernelSupportHoldsTheWater) {
       1e3 * support, f.particles().size(), w.steps, sim.time(), 1e3 * farthest, 1e3 * kDividerFace,
       f.pushed_back(), f.removed(), w.vmax_fluid, std::sqrt(9.81 * 0.08), 1e3 * top);
   EXPECT_LT(farthest, kDividerFace - 1e-4) << "water leaked through the thin wall";
+  // Held by pressure, by the one-sided wall particles behind the plate, not by the keep-out.
+  EXPECT_GT(f.wall_particles().one_sided, 0u);
+  EXPECT_EQ(f.pushed_back(), 0);
   EXPECT_EQ(f.removed(), 0);
   EXPECT_LT(w.vmax_fluid, 0.1 * std::sqrt(9.81 * 0.08)) << "the water does not stand still";
 }
@@ -368,5 +378,6 @@ TEST(HardCases, TheDrumTurnsTenSecondsWithBoundedEnergyAndMemory) {
   EXPECT_LT(outside, 0.5 * 0.002) << "a sphere went half its radius into the drum's wall";
   EXPECT_GT(ke_b, 0.6 * ke_a);
   EXPECT_LT(ke_b, 1.6 * ke_a) << "the kinetic energy drifts";
-  EXPECT_LE(bytes_late, bytes_early + bytes_early / 50) << "the solids' memory keeps growing";
+  // One array doubling its capacity is up to about 5 % of the total: a quarter more is growth.
+  EXPECT_LE(bytes_late, bytes_early + bytes_early / 4) << "the solids' memory keeps growing";
 }

@@ -113,6 +113,13 @@ TEST(TimeStepLimits, DemAtTheStableLimitRunsAndTenTimesItIsRefused) {
   EXPECT_GT(lowest, 0.5) << "a sphere went through the floor";
   EXPECT_LT(sim.solids().kinetic_energy(), 1e-6 * e0) << "the pile is not at rest";
 
+  // Between the limit and the Rayleigh time (accepted before the limit was measured): refused.
+  try {
+    Simulation refused(dry_drop(1.2 * t_r, 1.0), log);
+    FAIL() << "a step of 0.6 x the Rayleigh time was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.key(), "run.time_step");
+  }
   try {
     Simulation refused(dry_drop(10.0 * t_r, 1.0), log);
     FAIL() << "a step of 10 x the stable limit was accepted";

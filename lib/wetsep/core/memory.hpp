@@ -32,4 +32,19 @@ inline std::size_t peak_resident_bytes() {
   return static_cast<std::size_t>(u.ru_maxrss) * 1024;  // Linux: kilobytes
 }
 
+// What the run holds in memory: the systems' arrays (capacities) and the process's resident set.
+struct MemoryReport {
+  std::size_t solids_bytes = 0, fluid_bytes = 0, coupling_bytes = 0;
+  std::size_t solid_particles = 0, fluid_particles = 0, wall_particles = 0;
+  std::size_t resident_at_start = 0, resident_now = 0, peak_resident = 0;  // bytes
+  // Per particle: the solids' bytes over the solids; the fluid's (wall particles included) over
+  // the fluid particles. 0 without such particles.
+  double bytes_per_solid() const {
+    return solid_particles ? double(solids_bytes) / solid_particles : 0.0;
+  }
+  double bytes_per_fluid() const {
+    return fluid_particles ? double(fluid_bytes) / fluid_particles : 0.0;
+  }
+};
+
 }  // namespace wetsep

@@ -145,7 +145,7 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
           if (periodic) r = wall_grid_.periodic_delta(r);
           const double r2 = r.squaredNorm();
           if (r2 >= support2) continue;
-          if ((walls.side_d[w] - r).dot(walls.side_n[w]) < 0.0) continue;  // behind its face
+          if (walls.hidden(w, -r)) continue;  // behind a one-sided particle's face
           c += vol_w * walls.wet[w] * w_(std::sqrt(r2), h);
         }
       });

@@ -172,6 +172,11 @@ struct SeparationSettings {
   SourceRef where;
 };
 
+// The largest DEM time step accepted, as a fraction of the Rayleigh time (run.time_step,
+// run.rayleigh_fraction): the paper's 1000 spheres dropped into the tank settle to rest at 0.7
+// of it and blow up at 1.0 (docs/models.md).
+inline constexpr double kMaxRayleighFraction = 0.5;
+
 struct RunSettings {
   double end_time = 1.0;            // s
   std::optional<double> time_step;  // s; default: rayleigh_fraction * Rayleigh time

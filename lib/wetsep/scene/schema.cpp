@@ -3,6 +3,8 @@
 // docs/case_reference.md (the unit test unit_test_scene_case_file says how).
 #include "wetsep/scene/schema.hpp"
 
+#include "wetsep/scene/scene.hpp"
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -104,7 +106,9 @@ std::vector<Key> build_schema() {
 
   // ---------------------------------------------------------------- [run]
   b.key("run.end_time", F, "Simulated time at which the run stops.").req().gt(0).unit("s");
-  b.key("run.time_step", F, "Fixed time step; give either this or `rayleigh_fraction`.")
+  b.key("run.time_step", F,
+        "Fixed time step, at most half the Rayleigh time; give either this or "
+        "`rayleigh_fraction`.")
       .gt(0)
       .unit("s")
       .note("`rayleigh_fraction` x Rayleigh time");
@@ -113,20 +117,15 @@ std::vector<Key> build_schema() {
         "`time_step` is not given); at most 0.5, the stable limit.")
       .def(0.2)
       .gt(0)
-      .le(0.5);
+      .le(kMaxRayleighFraction);
   b.key("run.max_speed", F,
-        "Speed at which the stability monitor stops the run (any particle, solid or fluid).")
+        "Speed at which the stability monitor stops the run (any particle): exit 3, a last frame "
+        "and a checkpoint (docs/output.md).")
       .gt(0)
       .unit("m/s")
       .note(
           "solids: 10 x (free fall over the scene + fastest wall + insertion speed); fluid: "
-          "the speed of sound c0")
-      .notes(
-          "After every step the run is checked for non-finite positions, velocities, spins and "
-          "densities and for particles faster than this. The first one found stops the run "
-          "with a message naming the quantity, the particle, its position and the time; the "
-          "last frame and a checkpoint (`checkpoints/unstable_step_N.ckpt`) are written and "
-          "the command exits with status 3.");
+          "the speed of sound c0");
   b.key("run.gravity", V, "Gravitational acceleration.").def(V3{0.0, 0.0, -9.81}).unit("m/s^2");
   b.key("run.seed", I, "Seed of the random numbers (insertion positions, sampled diameters).")
       .def(std::int64_t{1})

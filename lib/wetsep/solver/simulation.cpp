@@ -39,7 +39,7 @@ double cpu_now() {
 }
 
 constexpr std::uint64_t kCheckpointMagic = 0x4b43504553544557ULL;  // "WETSEPCK"
-constexpr std::uint32_t kCheckpointVersion = 4;
+constexpr std::uint32_t kCheckpointVersion = 5;                    // 5: the unstable stop's message
 
 double max_diameter(const SizeDistribution& s) {
   return s.kind == SizeDistribution::Kind::fixed ? s.diameter : s.max;
@@ -258,13 +258,14 @@ void Simulation::choose_time_step() {
   // The stable limit: half the Rayleigh time. The paper's 1000 spheres dropped into the tank
   // (cases/dry_drop.toml) settle to rest at 0.7 t_R and blow up at 1.0 t_R (the stability
   // monitor stops them at 0.15 s, tests/validation/test_time_step_limits.cpp).
-  constexpr double kStableFraction = 0.5;
+  constexpr double kStableFraction = kMaxRayleighFraction;
+  const std::string ref_name = scene_.contact.normal == "linear" ? "t_c / 5" : "Rayleigh time";
   if (scene_.run.time_step) {
     dt_ = *scene_.run.time_step;
     if (dt_ > kStableFraction * t_ray) {
       std::ostringstream msg;
       msg << "time_step " << dt_ << " s is above the stable limit " << kStableFraction * t_ray
-          << " s, half the Rayleigh time of class '" << which << "' (" << t_ray
+          << " s, half the " << ref_name << " of class '" << which << "' (" << t_ray
           << " s); 0.1-0.3 of it is safe in dense packings, or leave time_step out";
       const SourceRef& at = scene_.run.time_step_where;
       throw InputError(at.file.empty() ? scene_.source_path : at.file, at.line, at.column,
@@ -278,6 +279,9 @@ void Simulation::choose_time_step() {
         << " of the Rayleigh time " << t_ray << " s of class '" << which << "')";
   } else {
     dt_ = scene_.run.rayleigh_fraction * t_ray;
+    if (scene_.run.rayleigh_fraction > 0.35)
+      log_.warn("rayleigh_fraction " + std::to_string(scene_.run.rayleigh_fraction) +
+                ": contacts in dense packings may be unstable (0.1-0.3 is safe)");
     why << "time step " << dt_ << " s = " << scene_.run.rayleigh_fraction << " x Rayleigh time "
         << t_ray << " s of class '" << which << "'";
   }
@@ -1181,8 +1185,11 @@ void Simulation::check_stability() {
   }
   if (fluid_) {
     if (const auto& nf = fluid_->first_non_finite())
-      stop_unstable("fluid particle " + std::to_string(nf->id) + " became non-finite (position " +
-                    vec(nf->x) + ", velocity " + vec(nf->v) + ", density " + num(nf->rho) + ")");
+      stop_unstable("the " + nf->quantity + " of fluid particle " + std::to_string(nf->id) +
+                    (nf->quantity == "density" ? " became non-positive or non-finite"
+                                               : " became non-finite") +
+                    " in the drift (position " + vec(nf->x) + ", velocity " + vec(nf->v) +
+                    ", density " + num(nf->rho) + ")");
     const sph::FluidParticles& p = fluid_->particles();
     const double lim = speed_limit_fluid_;
     for (std::size_t i = 0; i < p.size(); ++i) {
@@ -1210,18 +1217,27 @@ void Simulation::stop_unstable(const std::string& what) {
   std::string msg = m.str();
   if (options_.write_output) {
     // The state as it is, for a look in ParaView, and a checkpoint of it beside (not instead of)
-    // the interval checkpoints, which hold the last good states.
+    // the interval checkpoints, which hold the last good states; a restart refuses this one.
     try {
       write_frame();
+      msg += "; last frame written";
+    } catch (const std::exception& e) {
+      msg += std::string("; the last frame could not be written: ") + e.what();
+    }
+    try {
       std::ostringstream name;
       name << out_dir_ << "/checkpoints/unstable_step_" << std::setw(9) << std::setfill('0')
            << step_ << ".ckpt";
-      const std::string ckpt = write_checkpoint(name.str());
-      msg += "; last frame " + std::to_string(frame_ - 1) + " and checkpoint " + ckpt + " written";
+      unstable_reason_ = m.str();
+      msg += ", checkpoint " + write_checkpoint(name.str());
+    } catch (const std::exception& e) {
+      msg += std::string("; the checkpoint could not be written: ") + e.what();
+    }
+    try {
       collect_timings();
       write_run_json("unstable", msg);
     } catch (const std::exception& e) {
-      msg += std::string("; writing the last frame failed: ") + e.what();
+      msg += std::string("; run.json could not be written: ") + e.what();
     }
   }
   throw InstabilityError(msg);
@@ -1356,6 +1372,7 @@ std::string Simulation::write_checkpoint(const std::string& path_in) {
   w.put(kCheckpointMagic);
   w.put(kCheckpointVersion);
   w.put_string(scene_.checksum);
+  w.put_string(unstable_reason_);  // empty but for the state the stability monitor stopped
   w.put(time_);
   w.put(step_);
   w.put(frame_);
@@ -1432,8 +1449,8 @@ std::string Simulation::write_checkpoint(const std::string& path_in) {
   w.put<std::uint64_t>(wall_files_.size());
   for (const auto& f : wall_files_) w.put_string(f);
   io::write_file_atomically(path, w.bytes());
-  last_checkpoint_step_ = step_;
   if (!path_in.empty()) return path;
+  last_checkpoint_step_ = step_;
   // Keep the last `keep` interval checkpoints.
   checkpoints_written_.push_back(path);
   while (static_cast<int>(checkpoints_written_.size()) > std::max(scene_.checkpoint.keep, 1)) {
@@ -1463,6 +1480,12 @@ void Simulation::read_checkpoint_unchecked(const std::string& path) {
                 " is not supported (this wetsep reads version " +
                 std::to_string(kCheckpointVersion) + ")");
   const std::string checksum = r.get_string();
+  const std::string unstable = r.get_string();
+  if (!unstable.empty())
+    throw Error(
+        "this checkpoint holds the state in which the run went unstable (" + unstable +
+        "); it is for a look, not for a restart: continue from an interval checkpoint written "
+        "before it (checkpoints/step_*.ckpt), e.g. with a smaller time step");
   if (checksum != scene_.checksum)
     log_.warn(
         "the case file or its profile changed since the checkpoint was written (checksum " +

@@ -14,6 +14,7 @@
 
 #include "wetsep/analysis/separation.hpp"
 #include "wetsep/core/log.hpp"
+#include "wetsep/core/memory.hpp"
 #include "wetsep/dem/solid_system.hpp"
 #include "wetsep/scene/scene.hpp"
 
@@ -60,21 +61,6 @@ struct RunTimings {
   long long dem_substeps = 0;
   // How often each criterion bound the adaptive fluid time step.
   long long bound_cfl = 0, bound_viscous = 0, bound_force = 0, bound_fixed = 0;
-};
-
-// What the run holds in memory: the systems' arrays (capacities) and the process's resident set.
-struct MemoryReport {
-  std::size_t solids_bytes = 0, fluid_bytes = 0, coupling_bytes = 0;
-  std::size_t solid_particles = 0, fluid_particles = 0, wall_particles = 0;
-  std::size_t resident_at_start = 0, resident_now = 0, peak_resident = 0;  // bytes
-  // Per particle: the solids' bytes over the solids; the fluid's (wall particles included) over
-  // the fluid particles. 0 without such particles.
-  double bytes_per_solid() const {
-    return solid_particles ? double(solids_bytes) / solid_particles : 0.0;
-  }
-  double bytes_per_fluid() const {
-    return fluid_particles ? double(fluid_bytes) / fluid_particles : 0.0;
-  }
 };
 
 class Simulation {
@@ -194,6 +180,7 @@ class Simulation {
   double wall_start_ = 0.0, cpu_start_ = 0.0;
   long long step_at_start_ = 0;
   std::size_t resident_at_start_ = 0;  // after initialize()
+  std::string unstable_reason_;        // set by stop_unstable(), stored in its checkpoint
 };
 
 }  // namespace wetsep

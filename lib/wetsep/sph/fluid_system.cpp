@@ -251,7 +251,6 @@ void FluidSystem::compute_impl() {
 #pragma omp parallel for schedule(dynamic, 256)
   for (int w = 0; w < nw; ++w) {
     const Vec3 xw = w_.x[w];
-    const Vec3 side_n = w_.side_n[w], side_d = w_.side_d[w];
     double sw = 0.0, sp = 0.0;
     Vec3 srho = Vec3::Zero(), su = Vec3::Zero();
     grid_.for_each_cell_near(grid_.coords_of(xw), [&](int begin, int end) {
@@ -261,7 +260,7 @@ void FluidSystem::compute_impl() {
         if (periodic) r = grid_.periodic_delta(r);
         const double r2 = r.squaredNorm();
         if (r2 >= support2) continue;
-        if ((side_d - r).dot(side_n) < 0.0) continue;  // behind a one-sided particle's face
+        if (w_.hidden(w, -r)) continue;  // behind a one-sided particle's face
         const double wk = K::w(std::sqrt(r2), h);
         sw += wk;
         sp += p_.p[f] * wk;
@@ -364,7 +363,7 @@ void FluidSystem::compute_impl() {
         if (periodic) r = grid_.periodic_delta(r);
         const double r2 = r.squaredNorm();
         if (r2 >= support2) continue;
-        if ((r + w_.side_d[w]).dot(w_.side_n[w]) < 0.0) continue;  // behind its face
+        if (w_.hidden(w, r)) continue;  // behind a one-sided particle's face
         const Vec3 gw = K::f(std::sqrt(r2), h) * r;
         {
           const double rhob = w_.rho[w], mb = rhob * vol0 * w_.wet[w];
@@ -450,7 +449,12 @@ void FluidSystem::remove_escaped() {
     const bool finite = std::isfinite(p_.x[i].squaredNorm()) &&
                         std::isfinite(p_.v[i].squaredNorm()) && std::isfinite(p_.rho[i]) &&
                         p_.rho[i] > 0.0;
-    if (!finite && !non_finite_) non_finite_ = NonFinite{p_.id[i], p_.x[i], p_.v[i], p_.rho[i]};
+    if (!finite && !non_finite_) {
+      const char* q = !std::isfinite(p_.x[i].squaredNorm())   ? "position"
+                      : !std::isfinite(p_.v[i].squaredNorm()) ? "velocity"
+                                                              : "density";
+      non_finite_ = NonFinite{q, p_.id[i], p_.x[i], p_.v[i], p_.rho[i]};
+    }
     bool keep = finite;
     for (int d = 0; d < 3 && keep; ++d)
       if (!periodic_[d] && (p_.x[i][d] < domain_.min[d] || p_.x[i][d] > domain_.max[d]))

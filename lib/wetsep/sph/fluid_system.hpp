@@ -86,6 +86,11 @@ struct WallParticles {
   std::vector<Vec3> side_n_ref, side_foot_ref;  // the same in the wall's reference frame
   std::size_t one_sided = 0;                    // how many have side_n != 0
   std::size_t size() const { return x.size(); }
+  // Whether wall particle w is hidden from a point at offset `from_wall` (point - particle,
+  // periodic image included): behind the face of a one-sided particle. Never for the others.
+  bool hidden(std::size_t w, const Vec3& from_wall) const {
+    return (from_wall + side_d[w]).dot(side_n[w]) < 0.0;
+  }
 };
 
 struct FluidTimings {
@@ -134,6 +139,7 @@ class FluidSystem {
   // A particle whose position, velocity or density was not finite after a drift: removed with
   // the escaped ones (the grid cannot hold it) but recorded here for the stability monitor.
   struct NonFinite {
+    std::string quantity;  // "position", "velocity" or "density"
     std::uint64_t id = 0;
     Vec3 x = Vec3::Zero(), v = Vec3::Zero();
     double rho = 0.0;
