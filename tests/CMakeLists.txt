@@ -23,6 +23,8 @@ function(wetsep_add_tests label)
       set(lib wetsep_scene)
     elseif(stem MATCHES "^test_cli")
       set(lib wetsep_io)
+    elseif(stem MATCHES "^test_render_bench")
+      set(lib wetsep_render wetsep)  # reads the bench's table with the analysis reader
     elseif(stem MATCHES "^test_render")
       set(lib wetsep_render)
     elseif(stem MATCHES "^test_geometry_")

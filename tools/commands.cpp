@@ -11,10 +11,7 @@
 #include <iostream>
 #include <sstream>
 
-#include "wetsep/analysis/dam_break.hpp"
-#include "wetsep/analysis/settling.hpp"
 #include "wetsep/core/error.hpp"
-#include "wetsep/coupling/coupling.hpp"
 #include "wetsep/scene/case_file.hpp"
 #include "wetsep/solver/simulation.hpp"
 #include "wetsep/sph/fluid_system.hpp"
@@ -115,14 +112,6 @@ int validate_case(const std::string& file, const std::string& profile, const Com
 
 namespace {
 
-std::string reference_file(const std::string& given, const std::string& name) {
-  if (!given.empty()) return given;
-  std::stringstream dirs(WETSEP_REFERENCE_DIRS);
-  for (std::string d; std::getline(dirs, d, '|');)
-    if (std::filesystem::exists(d + "/" + name)) return d + "/" + name;
-  throw Error("cannot find " + name + " (give it with --reference)");
-}
-
 void print_memory(const MemoryReport& m) {
   std::printf("# memory: ");
   if (m.solid_particles)
@@ -136,114 +125,10 @@ void print_memory(const MemoryReport& m) {
               m.resident_at_start / 1e6, m.resident_now / 1e6, m.peak_resident / 1e6);
 }
 
-// The Martin & Moyce dam break at several resolutions: fluid particles, steps, time, throughput
-// and the front's deviation from the experiment (T <= 3), raw and with the gate lag.
-int bench_dam_break(const BenchArgs& args, const Common& common) {
-  const std::string file = std::string(WETSEP_CASES_DIR) + "/validation/dam_break.toml";
-  const auto exp = analysis::read_martin_moyce(
-      reference_file(args.reference, "martin_moyce_1952.csv"), 2, "MM_T2");
-  const int threads = args.threads.empty() ? 0 : args.threads.front();
-  std::printf("wetsep %s bench --dam-break: %s, %d thread(s), Martin & Moyce n^2 = 2 to T = 3\n",
-              WETSEP_VERSION, file.c_str(), threads > 0 ? threads : omp_get_max_threads());
-  std::printf("%-6s %-9s %-9s %-7s %-9s %-9s %-13s %-13s %-9s %-9s %-9s\n", "a/dx", "fluid",
-              "walls", "steps", "wall_s", "cpu_s", "fsteps/cpu_s", "fsteps/wall_s", "mean_err",
-              "max_err", "lag_mean");
-  for (int n : args.resolutions) {
-    Scene scene = load_case(file);
-    const double a = scene.fluid->fills[0].box.max.x() - scene.fluid->fills[0].box.min.x();
-    const double dx = a / n;
-    // The slab stays 8 spacings thick (periodic in y).
-    scene.fluid->spacing = dx;
-    scene.run.domain->max.y() = scene.run.domain->min.y() + 8 * dx;
-    scene.fluid->fills[0].box.max.y() = scene.fluid->fills[0].box.min.y() + 8 * dx;
-    const double g = -scene.run.gravity.z();
-    const double t_end = 3.0 / std::sqrt(2.0 * g / a) + 1e-3;
-    Logger log = make_logger(true);
-    Simulation sim(std::move(scene), log);
-    RunOptions opt;
-    opt.threads = threads;
-    opt.write_output = false;
-    sim.initialize(opt);
-    analysis::FrontCurve front;
-    const double tscale = std::sqrt(2.0 * g / a);
-    front.add(0.0, analysis::surge_front(sim.fluid().particles().x, dx) / a);
-    const double c0 = cpu_seconds();
-    const auto w0 = std::chrono::steady_clock::now();
-    double ps = 0.0;
-    while (sim.time() < t_end) {
-      sim.advance();
-      ps += static_cast<double>(sim.fluid().particles().size());
-      front.add(sim.time() * tscale, analysis::surge_front(sim.fluid().particles().x, dx) / a);
-    }
-    const double wall =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
-    const double cpu = cpu_seconds() - c0;
-    const auto raw = analysis::front_deviation(front, exp, 3.0, 0.0);
-    const auto lag = analysis::front_deviation(front, exp, 3.0, 0.175);
-    std::printf("%-6d %-9zu %-9zu %-7lld %-9.2f %-9.2f %-13.3e %-13.3e %-9.4f %-9.4f %-9.4f\n", n,
-                sim.fluid().particles().size(), sim.fluid().wall_particles().size(), sim.steps(),
-                wall, cpu, ps / cpu, ps / wall, raw.mean, raw.max, lag.mean);
-    print_memory(sim.memory());
-    std::fflush(stdout);
-  }
-  (void)common;
-  return 0;
-}
-
-// One sphere settling in still water, two-way coupled, at several fluid spacings: fluid
-// particles, steps, time and the plateau velocity's error against the Di Felice terminal
-// velocity (the coupled rows of the speed-against-error table).
-int bench_settling(const BenchArgs& args, const Common& common) {
-  const std::string file = std::string(WETSEP_CASES_DIR) + "/validation/settling_sphere.toml";
-  const auto ref = analysis::read_terminal_velocity(
-      reference_file(args.reference, "terminal_velocity_difelice.csv"), args.density);
-  const int threads = args.threads.empty() ? 0 : args.threads.front();
-  constexpr double kWindow = 0.15;
-  std::printf(
-      "wetsep %s bench --settling: %s, %d thread(s), rho_p = %.0f, Di Felice v_t = %.5f "
-      "m/s, plateau over [t99, t99 + %.2f s] = [%.3f, %.3f] s\n",
-      WETSEP_VERSION, file.c_str(), threads > 0 ? threads : omp_get_max_threads(), args.density,
-      ref.v_t, kWindow, ref.t99, ref.t99 + kWindow);
-  std::printf("%-8s %-8s %-8s %-7s %-9s %-9s %-13s %-10s %-9s %-9s\n", "dx_m", "h_c/d", "fluid",
-              "steps", "wall_s", "cpu_s", "fsteps/wall_s", "v_m_s", "error", "t95_err");
-  for (double dx : args.spacings) {
-    Scene scene = load_case(file);
-    analysis::SettlingOptions o;
-    o.density = args.density;
-    o.spacing = dx;
-    o.end_time = ref.t99 + kWindow + 0.005;
-    analysis::configure_settling(scene, o);
-    Logger log = make_logger(true);
-    Simulation sim(std::move(scene), log);
-    RunOptions opt;
-    opt.threads = threads;
-    opt.write_output = false;
-    sim.initialize(opt);
-    const double c0 = cpu_seconds();
-    const analysis::SettlingHistory h = analysis::record_settling(sim, o.end_time);
-    const double cpu = cpu_seconds() - c0;
-    const double v = analysis::plateau_velocity(h, ref.t99, ref.t99 + kWindow);
-    const double err = std::abs(v) / ref.v_t - 1.0;
-    const double t95 = analysis::time_to_fraction(h, ref.v_t, 0.95);
-    const double d = sim.scene().classes[0].size.max_diameter();
-    std::printf("%-8.4g %-8.3g %-8zu %-7lld %-9.2f %-9.2f %-13.3e %-10.5f %-+9.4f ", dx,
-                sim.coupling().params().h_c / d, h.fluid_particles, h.steps, h.wall_seconds, cpu,
-                static_cast<double>(h.fluid_particles) * h.steps / h.wall_seconds, v, err);
-    if (t95 > 0.0)
-      std::printf("%-+9.4f\n", t95 / ref.t95 - 1.0);
-    else
-      std::printf("never\n");
-    std::fflush(stdout);
-  }
-  (void)common;
-  return 0;
-}
-
 }  // namespace
 
 int bench(const BenchArgs& args, const Common& common) {
-  if (args.dam_break) return bench_dam_break(args, common);
-  if (args.settling) return bench_settling(args, common);
+  if (!args.suite.empty()) return bench_suite(args, common);
   const std::string file =
       args.case_file.empty() ? std::string(WETSEP_CASES_DIR) + "/dry_drop.toml" : args.case_file;
   std::printf("wetsep %s bench: %s (no output written)\n", WETSEP_VERSION, file.c_str());

@@ -19,17 +19,21 @@ struct BenchArgs {
   std::vector<int> threads{1, 2};
   double end_time = -1.0;
   int repeat = 1;
-  bool dam_break = false;                    // the Martin & Moyce dam break at several resolutions
-  std::vector<int> resolutions{10, 20, 30};  // particles across the column width a
-  std::string reference;                     // martin_moyce_1952.csv (default: the shipped copies)
-  bool settling = false;                     // the coupled single-sphere settling
-  std::vector<double> spacings{0.004, 0.003, 0.0024};  // settling: fluid spacings (m)
-  double density = 1200.0;                             // settling: sphere density
+  // Speed against error (bench_suite.cpp): the validation families to run at several
+  // resolutions; empty: a throughput run of `case_file`.
+  std::vector<std::string> suite;
+  std::string output;            // folder of the tables and the chart (default ./bench)
+  bool quick = false;            // fewer, coarser resolutions and shorter runs
+  std::vector<int> resolutions;  // dam break: particles across the column (default 10 20 30)
+  std::string reference;         // dam break / settling: the reference CSV
+  std::vector<double> spacings;  // settling: fluid spacings (m) (default 0.006 0.004 0.003)
+  double density = 1200.0;       // settling: sphere density
 };
 
 int run_case(const RunArgs& args, const Common& common, const std::atomic<bool>* stop);
 int validate_case(const std::string& file, const std::string& profile, const Common& common);
 int bench(const BenchArgs& args, const Common& common);
+int bench_suite(const BenchArgs& args, const Common& common);
 int docs(const std::string& out, bool check);
 
 }  // namespace wetsep::cli

@@ -56,18 +56,25 @@ int main(int argc, char** argv) {
   bench_cmd->add_option("-t,--threads", bench.threads, "Thread counts to measure (e.g. 1 2)");
   bench_cmd->add_option("--end-time", bench.end_time, "Simulated time per run (s)");
   bench_cmd->add_option("--repeat", bench.repeat, "Runs per thread count (the best is kept)");
-  bench_cmd->add_flag("--dam-break", bench.dam_break,
-                      "Speed against error: the Martin & Moyce dam break "
-                      "(cases/validation/dam_break.toml) at several resolutions");
+  bool dam_break = false, settling = false;
+  bench_cmd
+      ->add_option("--suite", bench.suite,
+                   "Speed against error: run these validation families (dam-break hydrostatic "
+                   "poiseuille settling impact s1 terms; none or 'all': every one) at several "
+                   "resolutions and write speed_error.csv, .md and .png")
+      ->expected(0, CLI::detail::expected_max_vector_size);
+  bench_cmd->add_option("-o,--output", bench.output,
+                        "Suite: folder of the tables and the chart (default ./bench)");
+  bench_cmd->add_flag("--quick", bench.quick,
+                      "Suite: two coarse resolutions per family and shorter runs (minutes)");
+  bench_cmd->add_flag("--dam-break", dam_break, "The suite's dam break only (= --suite dam-break)");
+  bench_cmd->add_flag("--settling", settling, "The suite's settling only (= --suite settling)");
   bench_cmd->add_option("--resolutions", bench.resolutions,
                         "Dam break: particles across the column width (default 10 20 30)");
   bench_cmd->add_option("--reference", bench.reference,
                         "Dam break / settling: the reference CSV (default: the shipped data)");
-  bench_cmd->add_flag("--settling", bench.settling,
-                      "Speed against error: one 4 mm sphere settling in water, two-way coupled "
-                      "(cases/validation/settling_sphere.toml) at several fluid spacings");
   bench_cmd->add_option("--spacings", bench.spacings,
-                        "Settling: fluid spacings in m (default 0.004 0.003 0.0024)");
+                        "Settling: fluid spacings in m (default 0.006 0.004 0.003)");
   bench_cmd->add_option("--density", bench.density,
                         "Settling: sphere density, a row of terminal_velocity_difelice.csv "
                         "(default 1200)");
@@ -174,7 +181,12 @@ int main(int argc, char** argv) {
   try {
     if (*run_cmd) return wetsep::cli::run_case(run, common, &g_stop);
     if (*val_cmd) return wetsep::cli::validate_case(validate_case, validate_profile, common);
-    if (*bench_cmd) return wetsep::cli::bench(bench, common);
+    if (*bench_cmd) {
+      if (bench_cmd->count("--suite") && bench.suite.empty()) bench.suite = {"all"};
+      if (dam_break) bench.suite.push_back("dam-break");
+      if (settling) bench.suite.push_back("settling");
+      return wetsep::cli::bench(bench, common);
+    }
     if (*docs_cmd) return wetsep::cli::docs(docs_out, docs_check);
     if (*render_cmd) return wetsep::cli::render(render, common);
     if (*heights_cmd) return wetsep::cli::plot_heights(heights, common);

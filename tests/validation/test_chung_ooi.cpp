@@ -8,6 +8,7 @@
 
 #include "support/dem_driver.hpp"
 #include "support/reference.hpp"
+#include "wetsep/analysis/impact.hpp"
 
 using namespace wetsep;
 using namespace wetsep::test;
@@ -129,26 +130,43 @@ TEST(ChungOoi, Test1TwoSpheresElasticNormalImpact) {
 }
 
 TEST(ChungOoi, Test2SphereRigidPlaneElasticNormalImpact) {
-  const Table hz = read_table("hertz_impact_analytic.csv");
   for (const std::string name : {"T2_Al_alloy", "T2_Mg_alloy"}) {
-    const std::size_t row = hz.find("case", name);
-    const double R = hz.num(row, "R_m"), rho = hz.num(row, "rho_kg_m3");
-    const double E = hz.num(row, "E_Pa"), nu = hz.num(row, "nu"), v = hz.num(row, "v_rel_m_s");
-    const double tc = hz.num(row, "t_contact_s");
-    const Impact im = wall_impact(material("s", E, nu, 1.0), material("wall", kRigid, 0.3, 1.0), R,
-                                  rho, v, 0.0, tc / 1000.0);
-    const double e_d = rel(im.max_overlap, hz.num(row, "delta_max_m"));
-    const double e_f = rel(im.max_force, hz.num(row, "F_max_N"));
-    const double e_t = rel(im.contact_time, tc);
-    const double e_v = rel(im.v_out.z(), v);
+    const auto hz = analysis::read_hertz_case(reference_path("hertz_impact_analytic.csv"), name);
+    const auto im = analysis::sphere_plane_impact(hz, hz.contact_time / 1000.0);
     std::printf(
         "[chung-ooi 2 %s] delta_max err %.3e, F_max err %.3e, t_c err %.3e, rebound err %.3e\n",
-        name.c_str(), e_d, e_f, e_t, e_v);
-    EXPECT_LT(e_d, 0.01);
-    EXPECT_LT(e_f, 0.01);
-    EXPECT_LT(e_t, 0.01);
-    EXPECT_LT(e_v, 1e-3);
+        name.c_str(), im.overlap_error, im.force_error, im.time_error, im.rebound_error);
+    EXPECT_LT(im.overlap_error, 0.01);
+    EXPECT_LT(im.force_error, 0.01);
+    EXPECT_LT(im.time_error, 0.01);
+    EXPECT_LT(im.rebound_error, 1e-3);
   }
+}
+
+// The project's 4 mm sphere (E = 1e7 Pa) on a rigid plane at the DEM's time steps, from the
+// accepted limit (half the Rayleigh time) down: the largest of the overlap, force, contact-time
+// and rebound errors shrinks with the step at second order (velocity Verlet), and at the limit
+// it stays within what a float-sink run can live with.
+TEST(ChungOoi, ImpactErrorShrinksWithTheTimeStep) {
+  const auto hz = analysis::read_hertz_case(reference_path("hertz_impact_analytic.csv"),
+                                            "proj_d4mm_E1e+07_wall");
+  std::vector<double> err;
+  const std::vector<double> fractions = {0.5, 0.2, 0.1, 0.05, 0.02};
+  for (double f : fractions) {
+    const auto im = analysis::sphere_plane_impact(hz, f * hz.rayleigh_time);
+    err.push_back(std::max({im.overlap_error, im.force_error, im.time_error, im.rebound_error}));
+    std::printf(
+        "[impact 4 mm] dt = %.2f t_R (%lld steps): overlap err %.3e, force err %.3e, t_c err "
+        "%.3e, rebound err %.3e\n",
+        f, im.steps, im.overlap_error, im.force_error, im.time_error, im.rebound_error);
+  }
+  for (std::size_t i = 1; i < err.size(); ++i)
+    EXPECT_LT(err[i], err[i - 1]) << "dt = " << fractions[i] << " t_R";
+  const double order = std::log(err[2] / err[3]) / std::log(2.0);
+  std::printf("[impact 4 mm] observed order between 0.1 and 0.05 t_R: %.2f\n", order);
+  EXPECT_GT(order, 1.5);
+  EXPECT_LT(err.front(), 0.03);  // at the step limit
+  EXPECT_LT(err.back(), 1e-4);
 }
 
 TEST(ChungOoi, Test3NormalImpactWithDampingReproducesRestitution) {

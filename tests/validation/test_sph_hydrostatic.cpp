@@ -10,11 +10,11 @@
 #include <cstdio>
 
 #include "support/fluid_cases.hpp"
+#include "wetsep/analysis/fluid_checks.hpp"
 #include "wetsep/geometry/mesh_wall.hpp"
 #include "wetsep/geometry/wall_sampling.hpp"
 #include "wetsep/solver/simulation.hpp"
 #include "wetsep/sph/fluid_system.hpp"
-#include "wetsep/sph/kernels.hpp"
 
 using namespace wetsep;
 
@@ -25,7 +25,7 @@ TEST(Hydrostatic, TankAtRestKeepsHydrostaticPressure) {
   RunOptions opt;
   opt.write_output = false;
   sim.initialize(opt);
-  const double H = *scene.fluid->fills[0].level, g = 9.81, rho0 = scene.fluid->density;
+  const double H = *scene.fluid->fills[0].level, g = 9.81;
   const double u_ref = std::sqrt(g * H);
   double vmax = 0.0, t_vmax = 0.0, vmax_settled = 0.0, t_settled = 0.0;
   while (sim.time() < scene.run.end_time) {
@@ -37,26 +37,11 @@ TEST(Hydrostatic, TankAtRestKeepsHydrostaticPressure) {
     }
   }
   const auto& f = sim.fluid().particles();
-  const double h = sim.fluid().params().h;
   // Probes on the centre line, from 0.1 H to 0.8 H (at least 2 h below the surface).
-  double worst = 0.0, worst_z = 0.0, worst_bottom = 0.0;
-  int probes = 0;
-  for (double zf = 0.1; zf <= 0.8001; zf += 0.05) {
-    const Vec3 probe(0.05, 0.02, zf * H);
-    double sw = 0.0, sp = 0.0;
-    for (std::size_t i = 0; i < f.size(); ++i) {
-      const double r = (f.x[i] - probe).norm();
-      const double w = sph::WendlandC2::w(r, h) * f.mass[i] / f.rho[i];
-      sw += w;
-      sp += w * f.p[i];
-    }
-    ASSERT_GT(sw, 0.5);
-    const double p = sp / sw, p_ref = rho0 * g * (H - probe.z());
-    const double e = std::abs(p - p_ref) / p_ref;
-    worst_bottom = std::max(worst_bottom, std::abs(p - p_ref) / (rho0 * g * H));
-    if (e > worst) worst = e, worst_z = probe.z();
-    ++probes;
-  }
+  const analysis::HydrostaticError e =
+      analysis::hydrostatic_pressure_error(sim.fluid(), 0.05, 0.02, H, g);
+  const double worst = e.worst, worst_z = e.worst_z, worst_bottom = e.worst_of_bottom;
+  const int probes = e.probes;
   // No particle behind the wall.
   const MeshWall& tank = *sim.walls()[0];
   const SignedDistance sd(tank.reference_mesh(), tank.tree());

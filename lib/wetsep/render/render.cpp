@@ -599,6 +599,13 @@ struct ChartWindow {
       a->GetLabelProperties()->SetFontSize(14);
     }
   }
+  // The legend in the plot's top corner, left or right (vtkChartLegend::LEFT / RIGHT).
+  void legend(int horizontal) {
+    chart->SetShowLegend(true);
+    chart->GetLegend()->SetHorizontalAlignment(horizontal);
+    chart->GetLegend()->SetVerticalAlignment(vtkChartLegend::TOP);
+    chart->GetLegend()->GetLabelProperties()->SetFontSize(14);
+  }
   void write(const std::string& path) {
     view->GetRenderWindow()->Render();
     write_png(view->GetRenderWindow(), path);
@@ -813,10 +820,7 @@ int plot_products(const std::string& run_dir, const std::string& png_path, bool 
     ++drawn;
   }
   if (drawn == 0) throw InputError(csv, 0, 0, "", "no rows with product values to plot");
-  cw.chart->SetShowLegend(true);
-  cw.chart->GetLegend()->SetHorizontalAlignment(vtkChartLegend::LEFT);
-  cw.chart->GetLegend()->SetVerticalAlignment(vtkChartLegend::TOP);
-  cw.chart->GetLegend()->GetLabelProperties()->SetFontSize(14);
+  cw.legend(vtkChartLegend::LEFT);
   cw.write(png_path);
   return drawn;
 }
@@ -905,10 +909,7 @@ int plot_class_heights(const std::vector<HeightSeries>& runs, const std::string&
     throw InputError(runs.front().run_dir + "/stats.csv", 0, 0, "",
                      "no rows with a class's mean height to plot");
   }
-  cw.chart->SetShowLegend(true);
-  cw.chart->GetLegend()->SetHorizontalAlignment(vtkChartLegend::RIGHT);
-  cw.chart->GetLegend()->SetVerticalAlignment(vtkChartLegend::TOP);
-  cw.chart->GetLegend()->GetLabelProperties()->SetFontSize(14);
+  cw.legend(vtkChartLegend::RIGHT);
   cw.write(png_path);
   return drawn;
 }
@@ -968,6 +969,52 @@ int plot_partition_curve(const std::string& csv_path, const std::string& png_pat
   cw.chart->SetShowLegend(false);
   cw.write(png_path);
   return static_cast<int>(points.size());
+}
+
+int plot_speed_against_error(const std::vector<ErrorCurve>& curves, const std::string& png_path,
+                             const PlotOptions& options) {
+  check_png_path(png_path);
+  ChartWindow cw(options.width, options.height,
+                 options.title.empty() ? "Error against CPU time" : options.title);
+  cw.axis_titles("CPU time (s)", "relative error");
+  const auto uc = [](double v) { return static_cast<unsigned char>(255 * v); };
+  const int markers[] = {vtkPlotPoints::CIRCLE, vtkPlotPoints::SQUARE, vtkPlotPoints::DIAMOND,
+                         vtkPlotPoints::CROSS, vtkPlotPoints::PLUS};
+  int drawn = 0;
+  for (std::size_t i = 0; i < curves.size(); ++i) {
+    const ErrorCurve& c = curves[i];
+    std::vector<std::pair<double, double>> pts;
+    for (std::size_t k = 0; k < std::min(c.cpu_seconds.size(), c.error.size()); ++k)
+      if (c.cpu_seconds[k] > 0.0 && c.error[k] > 0.0 && std::isfinite(c.cpu_seconds[k]) &&
+          std::isfinite(c.error[k]))
+        pts.emplace_back(c.cpu_seconds[k], c.error[k]);
+    if (pts.empty()) continue;
+    std::sort(pts.begin(), pts.end());
+    auto t = vtkSmartPointer<vtkTable>::New();
+    vtkNew<vtkDoubleArray> x, y;
+    x->SetName("cpu");
+    y->SetName(c.label.c_str());
+    for (const auto& [a, b] : pts) {
+      x->InsertNextValue(a);
+      y->InsertNextValue(b);
+    }
+    t->AddColumn(x);
+    t->AddColumn(y);
+    auto* line = vtkPlotPoints::SafeDownCast(cw.chart->AddPlot(vtkChart::LINE));
+    line->SetInputData(t, 0, 1);
+    const Colour col = palette(i);
+    line->SetColor(uc(col[0]), uc(col[1]), uc(col[2]), 255);
+    line->SetWidth(2.5f);
+    line->SetMarkerStyle(markers[i % std::size(markers)]);
+    line->SetMarkerSize(9.0f);
+    line->SetLabel(c.label);
+    ++drawn;
+  }
+  if (drawn == 0) throw InputError(png_path, 0, 0, "", "no curve with positive time and error");
+  for (int axis : {vtkAxis::BOTTOM, vtkAxis::LEFT}) cw.chart->GetAxis(axis)->SetLogScale(true);
+  cw.legend(vtkChartLegend::RIGHT);
+  cw.write(png_path);
+  return drawn;
 }
 
 ImageStatistics image_statistics(const std::string& png_path) {

@@ -80,6 +80,17 @@ int plot_partition_curve(const std::string& csv_path, const std::string& png_pat
                          double ep = std::numeric_limits<double>::quiet_NaN(),
                          const PlotOptions& options = {});
 
+// One curve of a speed-against-error chart: a validation family's runs at several resolutions.
+struct ErrorCurve {
+  std::string label;
+  std::vector<double> cpu_seconds, error;  // one point per run; error relative (1 = 100 %)
+};
+
+// Error against CPU time, both axes logarithmic, one line with markers per curve (points where
+// either value is not positive are left out). Returns the curves drawn; none: wetsep::InputError.
+int plot_speed_against_error(const std::vector<ErrorCurve>& curves, const std::string& png_path,
+                             const PlotOptions& options = {});
+
 struct ImageStatistics {
   int width = 0, height = 0;
   double mean_luminance = 0.0;  // 0..255, Rec. 601 weights

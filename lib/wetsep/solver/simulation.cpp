@@ -1087,7 +1087,8 @@ MemoryReport Simulation::memory() const {
   if (coupling_) m.coupling_bytes = coupling_->memory_bytes();
   m.resident_at_start = resident_at_start_;
   m.resident_now = resident_bytes();
-  m.peak_resident = peak_resident_bytes();
+  // getrusage and /proc/self/statm count pages differently: the peak is never below "now".
+  m.peak_resident = std::max(peak_resident_bytes(), m.resident_now);
   return m;
 }
 
