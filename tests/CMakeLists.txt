@@ -103,15 +103,14 @@ gtest_discover_tests(regression_drum_checks DISCOVERY_TIMEOUT 60
   PROPERTIES LABELS regression FIXTURES_REQUIRED drum)
 
 # ParaView opens the output as it is: registered where pvbatch, ParaView's Python modules and
-# xvfb-run are installed (Debian's ParaView is built for X only, so it runs under a private X
+# Xvfb are installed (Debian's ParaView is built for X only, so it runs under a private X
 # server). On Debian 12, python3-paraview cannot be installed beside libvtk9-dev (it removes it),
 # so this check runs on a machine where wetsep was built before python3-paraview was added.
 find_program(WETSEP_PVBATCH pvbatch)
-find_program(WETSEP_XVFB_RUN xvfb-run)
 find_path(WETSEP_PARAVIEW_PY simple.py PATHS /usr/lib/python3/dist-packages/paraview NO_DEFAULT_PATH)
-if(WETSEP_PVBATCH AND WETSEP_XVFB_RUN AND WETSEP_PARAVIEW_PY)
+if(WETSEP_PVBATCH AND WETSEP_XVFB AND WETSEP_PARAVIEW_PY)
   add_test(NAME ParaView.OpensTheSeries
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/regression/paraview_opens.sh
-                   $<TARGET_FILE:wetsep_cli> ${WETSEP_PVBATCH} ${WETSEP_XVFB_RUN} ${CMAKE_SOURCE_DIR})
+                   $<TARGET_FILE:wetsep_cli> ${WETSEP_PVBATCH} ${CMAKE_SOURCE_DIR})
   set_tests_properties(ParaView.OpensTheSeries PROPERTIES LABELS regression TIMEOUT 300)
 endif()

@@ -410,6 +410,16 @@ void terms(const Context& c) {
   emit(run_settling(c, 0.006), "pressure-gradient force", "on");
   emit(run_settling(c, 0.006, [](Scene& s) { s.coupling.pressure_gradient_force = false; }),
        "pressure-gradient force", "off");
+  // The averaging length h_c sets the fluid fraction an isolated sphere sees, and so its drag
+  // and buoyancy (the h_c table of docs/models.md, at dx = d = 4 mm).
+  const double dx_a = c.quick ? 0.006 : 0.004;
+  const std::vector<double> ratios =
+      c.quick ? std::vector<double>{1.5, 3.0} : std::vector<double>{1.0, 1.5, 2.0, 3.0};
+  for (double ratio : ratios) {
+    const double h_c = ratio * 0.004;
+    emit(run_settling(c, dx_a, [h_c](Scene& s) { s.coupling.averaging_length = h_c; }),
+         "averaging length", format("h_c = %.3g d", ratio) + (ratio == 3.0 ? " (default)" : ""));
+  }
   // The DEM step (sub-cycles per fluid step) in S1, against the smallest step.
   const double t_s = c.quick ? 0.2 : 0.5;
   std::vector<HeightRun> runs;

@@ -3,6 +3,7 @@
 // the stable limit, a periodic extent too small for the kernel, an unknown fill wall.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <string>
 
 #include "support/fluid_cases.hpp"
@@ -31,12 +32,18 @@ InputError build_error(const std::vector<std::pair<std::string, std::string>>& s
 
 TEST(FluidInput, ShippedCaseBuildsWithWaterAndWallParticles) {
   Logger log;
-  Simulation sim(test::load_validation_case("hydrostatic"), log);
+  const Scene scene = test::load_validation_case("hydrostatic");
+  const double dx = scene.fluid->spacing;
+  Simulation sim(scene, log);
   EXPECT_TRUE(sim.has_fluid());
   EXPECT_FALSE(sim.has_solids());
-  // 0.1 x 0.04 x 0.1 m of water at dx = 5 mm: 20 x 8 x 20 lattice points.
-  EXPECT_EQ(sim.fluid().particles().size(), 3200u);
-  EXPECT_GT(sim.fluid().wall_particles().size(), 3200u);
+  // 0.1 x 0.04 x 0.1 m of water: the lattice points dx/2 + k dx inside (20 x 8 x 20 at 5 mm).
+  const auto across = [dx](double length) {
+    return static_cast<std::size_t>(std::floor(length / dx + 1e-9));
+  };
+  const std::size_t expected = across(0.1) * across(0.04) * across(0.1);
+  EXPECT_EQ(sim.fluid().particles().size(), expected) << "dx = " << dx;
+  EXPECT_GT(sim.fluid().wall_particles().size(), expected);
   // Hydrostatic start: the bottom layer is denser than the top one.
   const auto& f = sim.fluid().particles();
   double rmin = 1e9, rmax = 0;

@@ -2,7 +2,7 @@
 // toml, two-way coupled, Di Felice drag): the plateau velocity against the terminal velocity of
 // ../shared/reference/terminal_velocity_difelice.csv for 1200 and 1100 (sinking) and 900 and 800
 // (rising), and the time to 95 % of it against the reference's value without added mass; the
-// plateau error for averaging lengths h_c = 1, 1.5, 2 and 3 d; a sphere of the fluid's density
+// plateau error for averaging lengths h_c = 1.5, 2 and 3 d; a sphere of the fluid's density
 // stays where it is released.
 #include <gtest/gtest.h>
 
@@ -25,8 +25,6 @@ namespace {
 // h_c = 3 d, not by the fluid's spacing (wetsep bench --suite settling: 1.06 % at 6 mm, 0.82 % at
 // 4 mm, 0.74 % at 3 mm, for 1, 9 and 27 times the CPU time).
 constexpr double kCiSpacing = 0.006;
-// The averaging-length table needs 4 fluid particles across 4 h_c for h_c = d.
-constexpr double kTableSpacing = 0.004;
 constexpr double kWindow = 0.15;  // s: the plateau is averaged over [t99, t99 + kWindow]
 
 struct Outcome {
@@ -79,21 +77,22 @@ TEST(CoupledSettling, TerminalVelocityOfFourDensities) {
 }
 
 TEST(CoupledSettling, AveragingLengthTable) {
-  // The plateau error of the 1200 sphere for h_c = 1, 1.5, 2, 3 d at the CI spacing: the table
-  // of docs/models.md that tells users how to choose h_c.
+  // The plateau error of the 1200 sphere for h_c = 1.5, 2 and 3 d at the CI spacing (1.5 d is
+  // the smallest h_c with 4 fluid particles across the averaging volume 4 h_c there). The table
+  // of docs/models.md, at dx = d, comes from `wetsep bench --suite terms`.
   const double d = 0.004;
   double err3 = 1.0;
   std::vector<double> errs;
-  for (double ratio : {1.0, 1.5, 2.0, 3.0}) {
+  for (double ratio : {1.5, 2.0, 3.0}) {
     // 3 d is the default: the row of TerminalVelocityOfFourDensities, run again here so that the
     // table stands on its own.
-    const Outcome o = settle(1200.0, kTableSpacing, ratio * d, 0.048);
+    const Outcome o = settle(1200.0, kCiSpacing, ratio * d, 0.048);
     char t95[32] = "never reaches 95 %";
     if (o.t95 > 0) std::snprintf(t95, sizeof t95, "%+.1f%%", 100 * o.t95_err);
     std::printf(
         "averaging length h_c = %.1f d (dx = %.4g m): plateau %.5f m/s, error %+.2f%%, "
         "t95 %s\n",
-        ratio, kTableSpacing, o.v, 100 * o.err, t95);
+        ratio, kCiSpacing, o.v, 100 * o.err, t95);
     if (ratio == 3.0) err3 = o.err;
     errs.push_back(std::abs(o.err));
   }

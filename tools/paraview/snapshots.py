@@ -1,7 +1,7 @@
 """Snapshot PNGs of a wetsep run with ParaView.
 
     pvbatch tools/paraview/snapshots.py RUN.pvd OUTDIR [TIME ...]
-    xvfb-run -a pvbatch tools/paraview/snapshots.py ...     (no display: Debian's ParaView needs X)
+    scripts/with_xvfb pvbatch tools/paraview/snapshots.py ...     (no display: Debian's ParaView needs X)
 
 Loads the run's .pvd collection one part at a time (solids, fluid, walls), shows the solids as
 Point Gaussian spheres of their radius coloured by class (names from the field data

@@ -158,7 +158,7 @@ struct FluidSettings {
 struct CouplingSettings {
   bool enabled = true;
   std::string drag = "di_felice";
-  std::optional<double> averaging_length;  // m; default max(h, 1.65 d_max)
+  std::optional<double> averaging_length;  // m; default max(h, 3 d_max)
   double min_fluid_fraction = 0.35;
   bool drag_force = true, pressure_gradient_force = true, back_reaction = true;
   std::string mean_pressure_gradient = "none";  // none | mixture_weight
