@@ -3,7 +3,6 @@
 // particle-steps per CPU-second, memory, error) of a CSV and a Markdown table, and each family
 // one curve of a log-log chart of error against CPU time.
 #include <omp.h>
-#include <time.h>
 
 #include <algorithm>
 #include <chrono>
@@ -20,6 +19,7 @@
 #include "wetsep/analysis/dam_break.hpp"
 #include "wetsep/analysis/fluid_checks.hpp"
 #include "wetsep/analysis/impact.hpp"
+#include "wetsep/analysis/rolling.hpp"
 #include "wetsep/analysis/settling.hpp"
 #include "wetsep/core/error.hpp"
 #include "wetsep/core/memory.hpp"
@@ -36,17 +36,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-double cpu_now() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
-
 // Wall and CPU time of a block of work.
 struct Stopwatch {
-  double cpu0 = cpu_now();
+  double cpu0 = cpu_seconds();
   std::chrono::steady_clock::time_point wall0 = std::chrono::steady_clock::now();
-  double cpu() const { return cpu_now() - cpu0; }
+  double cpu() const { return cpu_seconds() - cpu0; }
   double wall() const {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   }
@@ -75,12 +69,6 @@ struct Context {
   bool quick = false;
   std::function<void(const Row&)> emit;
 };
-
-Logger quiet_logger() {
-  return Logger([](LogLevel level, const std::string& msg) {
-    if (level == LogLevel::warning) std::fprintf(stderr, "warning: %s\n", msg.c_str());
-  });
-}
 
 std::string reference_path(const std::string& given, const std::string& name) {
   if (!given.empty() && fs::path(given).filename() == name) return given;
@@ -145,7 +133,7 @@ Row run_dam_break(const Context& c, int n, const Tweak& tweak = {}) {
   scene.fluid->fills[0].box.max.y() = scene.fluid->fills[0].box.min.y() + 8 * dx;
   if (tweak) tweak(scene);
   const double g = -scene.run.gravity.z(), tscale = std::sqrt(2.0 * g / a);
-  Logger log = quiet_logger();
+  Logger log = make_logger(true);
   Simulation sim(std::move(scene), log);
   sim.initialize(quiet_options(c.threads));
   analysis::FrontCurve front;
@@ -178,7 +166,7 @@ Row run_hydrostatic(const Context& c, double dx, double t_end, const Tweak& twea
   scene.run.end_time = t_end;
   if (tweak) tweak(scene);
   const double H = *scene.fluid->fills[0].level, g = -scene.run.gravity.z();
-  Logger log = quiet_logger();
+  Logger log = make_logger(true);
   Simulation sim(std::move(scene), log);
   sim.initialize(quiet_options(c.threads));
   const Box b = sim.walls()[0]->world_bounds();
@@ -210,7 +198,7 @@ void poiseuille(const Context& c) {
   for (int n : ns) {
     Scene scene = load_case(std::string(WETSEP_CASES_DIR) + "/validation/poiseuille.toml");
     analysis::configure_poiseuille(scene, n, 0.225);
-    Logger log = quiet_logger();
+    Logger log = make_logger(true);
     Simulation sim(std::move(scene), log);
     sim.initialize(quiet_options(c.threads));
     Row row = new_row("poiseuille", "L/dx = " + std::to_string(n));
@@ -245,7 +233,7 @@ Row run_settling(const Context& c, double dx, const Tweak& tweak = {}) {
   o.end_time = ref.t99 + kWindow + 0.005;
   analysis::configure_settling(scene, o);
   if (tweak) tweak(scene);
-  Logger log = quiet_logger();
+  Logger log = make_logger(true);
   Simulation sim(std::move(scene), log);
   sim.initialize(quiet_options(c.threads));
   Row row = new_row("settling", "dx = " + format("%.3g mm", 1e3 * dx));
@@ -310,6 +298,36 @@ void impact(const Context& c) {
   }
 }
 
+// A 4 mm sphere rolling on a flat floor at 0.1 m/s (analysis/rolling.hpp), with the
+// constant-torque rolling resistance mu_r = 0.1 or without: its stopping distance against
+// 7 v0^2 / (10 mu_r g). Without the term it never stops and the error is how far it overshoots.
+Row run_rolling(const std::string& rolling) {
+  const auto hz = analysis::read_hertz_case(reference_path("", "hertz_impact_analytic.csv"),
+                                            "proj_d4mm_E1e+07_wall");
+  analysis::RollingCase rc;
+  rc.radius = hz.radius;
+  rc.density = hz.density;
+  rc.young_modulus = hz.young_modulus;
+  rc.poisson_ratio = hz.poisson_ratio;
+  rc.rolling = rolling;
+  const analysis::RollingResult r = analysis::sphere_rolling_on_plane(rc, 0.2 * hz.rayleigh_time);
+  Row row = new_row("rolling", "dt = 0.2 t_R");
+  row.cpu = row.wall = r.step_seconds;  // one thread, stepping only
+  row.steps = r.steps;
+  row.particles = 1;
+  row.particle_steps = static_cast<double>(r.steps);
+  row.arrays_mb = r.memory_bytes / 1e6;
+  row.peak_rss_mb = peak_resident_bytes() / 1e6;
+  row.error = r.distance_error;
+  row.measure = "stopping distance of a rolling sphere vs 7 v0^2 / (10 mu_r g), mu_r = 0.1";
+  row.notes = format("%.3f mm", 1e3 * r.distance) + " against " +
+              format("%.3f mm", 1e3 * r.analytic_distance) +
+              (r.stop_time < 0.0 ? ", never stops"
+                                 : ", stops at " + format("%.4f s", r.stop_time) + " against " +
+                                       format("%.4f s", r.analytic_time));
+  return row;
+}
+
 // The paper's case S1 (cases/s1_separation.toml) at fluid spacing dx to t_end, with the mean
 // height of each class every 0.01 s.
 struct HeightRun {
@@ -323,7 +341,7 @@ HeightRun run_s1(const Context& c, double dx, double t_end, const Tweak& tweak =
   scene.run.end_time = t_end;
   if (tweak) tweak(scene);
   const std::size_t classes = scene.classes.size();
-  Logger log = quiet_logger();
+  Logger log = make_logger(true);
   Simulation sim(std::move(scene), log);
   sim.initialize(quiet_options(c.threads));
   HeightRun res;
@@ -410,6 +428,9 @@ void terms(const Context& c) {
   emit(run_settling(c, 0.006), "pressure-gradient force", "on");
   emit(run_settling(c, 0.006, [](Scene& s) { s.coupling.pressure_gradient_force = false; }),
        "pressure-gradient force", "off");
+  // Rolling resistance is what stops a sphere rolling on a floor.
+  emit(run_rolling("constant_torque"), "rolling resistance", "constant torque, mu_r 0.1");
+  emit(run_rolling("none"), "rolling resistance", "off");
   // The averaging length h_c sets the fluid fraction an isolated sphere sees, and so its drag
   // and buoyancy (the h_c table of docs/models.md, at dx = d = 4 mm).
   const double dx_a = c.quick ? 0.006 : 0.004;

@@ -20,16 +20,6 @@ namespace wetsep::cli {
 
 namespace {
 
-Logger make_logger(bool quiet) {
-  return Logger([quiet](LogLevel level, const std::string& msg) {
-    if (level == LogLevel::warning) {
-      std::cerr << "warning: " << msg << "\n";
-    } else if (level == LogLevel::info && !quiet) {
-      std::cout << msg << "\n";
-    }
-  });
-}
-
 std::string hms(double s) {
   if (!(s >= 0.0) || s > 1e7) return "--:--";
   const long t = static_cast<long>(s + 0.5);
@@ -41,13 +31,23 @@ std::string hms(double s) {
   return buf;
 }
 
+}  // namespace
+
+Logger make_logger(bool quiet) {
+  return Logger([quiet](LogLevel level, const std::string& msg) {
+    if (level == LogLevel::warning) {
+      std::cerr << "warning: " << msg << "\n";
+    } else if (level == LogLevel::info && !quiet) {
+      std::cout << msg << "\n";
+    }
+  });
+}
+
 double cpu_seconds() {
   timespec ts{};
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
   return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
-
-}  // namespace
 
 int run_case(const RunArgs& args, const Common& common, const std::atomic<bool>* stop) {
   Logger log = make_logger(common.quiet);

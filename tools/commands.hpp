@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include "wetsep/core/log.hpp"
+
 namespace wetsep::cli {
 
 struct Common {
@@ -29,6 +31,11 @@ struct BenchArgs {
   std::vector<double> spacings;  // settling: fluid spacings (m) (default 0.006 0.004 0.003)
   double density = 1200.0;       // settling: sphere density
 };
+
+// The commands' log: warnings to stderr, information to stdout unless quiet.
+Logger make_logger(bool quiet);
+// CPU seconds this process has used, all threads together.
+double cpu_seconds();
 
 int run_case(const RunArgs& args, const Common& common, const std::atomic<bool>* stop);
 int validate_case(const std::string& file, const std::string& profile, const Common& common);

@@ -19,6 +19,7 @@
 #include <set>
 #include <sstream>
 
+#include "support/files.hpp"
 #include "wetsep/analysis/separation.hpp"
 #include "wetsep/io/vtk_series.hpp"
 
@@ -61,12 +62,7 @@ Table read_table(const fs::path& p) {
   return t;
 }
 
-std::string read_text(const fs::path& p) {
-  std::ifstream f(p);
-  std::ostringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+using wetsep::test::read_text;
 
 double separation_time(const std::string& run) {
   const auto t = wetsep::analysis::separation_time((kRuns / run / "stats.csv").string());

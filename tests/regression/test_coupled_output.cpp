@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "support/checkpoints.hpp"
+#include "support/files.hpp"
 #include "support/fluid_cases.hpp"
 #include "wetsep/analysis/settling.hpp"
 #include "wetsep/coupling/coupling.hpp"
@@ -23,13 +24,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() /
-                     ("wetsep_coupled_" + name + "_" +
-                      std::to_string(::testing::UnitTest::GetInstance()->random_seed()));
-  fs::remove_all(d);
-  return d;
-}
+using test::temp_dir;
 
 Scene short_case(double end_time) {
   Scene s = load_case(test::validation_case_path("settling_sphere"));
@@ -43,7 +38,7 @@ Scene short_case(double end_time) {
 }  // namespace
 
 TEST(CoupledOutput, SolidsCarryTheInteractionAndTablesReportIt) {
-  const fs::path dir = temp_dir("out");
+  const fs::path dir = temp_dir("coupled_out");
   std::vector<std::string> info;
   Logger log([&](LogLevel, const std::string& m) { info.push_back(m); });
   Simulation sim(short_case(0.02), log);
@@ -96,7 +91,7 @@ TEST(CoupledOutput, SolidsCarryTheInteractionAndTablesReportIt) {
 }
 
 TEST(CoupledOutput, RestartContinuesBothPhasesBitIdentically) {
-  const fs::path dir_a = temp_dir("restart_a"), dir_b = temp_dir("restart_b");
+  const fs::path dir_a = temp_dir("coupled_restart_a"), dir_b = temp_dir("coupled_restart_b");
   Logger log;
   RunOptions opt;
   opt.threads = 1;

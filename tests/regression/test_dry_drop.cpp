@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "support/checkpoints.hpp"
+#include "support/files.hpp"
 #include "wetsep/io/vtk_series.hpp"
 #include "wetsep/scene/case_file.hpp"
 #include "wetsep/solver/simulation.hpp"
@@ -18,12 +19,8 @@ namespace {
 
 const std::string kCase = std::string(WETSEP_SOURCE_DIR) + "/cases/dry_drop.toml";
 
-std::string read_text(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using test::read_text;
+using test::temp_dir;
 
 void replace(std::string& s, const std::string& from, const std::string& to) {
   const auto pos = s.find(from);
@@ -40,14 +37,6 @@ Scene small_case(int per_class, double end_time, double checkpoint_interval,
   replace(text, "end_time = 1.0", "end_time = " + std::to_string(end_time));
   replace(text, "interval = 0.25", "interval = " + std::to_string(checkpoint_interval));
   return load_case_from_string(text, file);
-}
-
-fs::path temp_dir(const std::string& name) {
-  const fs::path d =
-      fs::temp_directory_path() / ("wetsep_regression_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
 }
 
 void expect_identical(const SolidParticles& a, const SolidParticles& b) {
@@ -70,8 +59,8 @@ class ShippedCase : public ::testing::TestWithParam<std::string> {};
 TEST_P(ShippedCase, RestartContinuesBitIdentically) {
   const std::string file = std::string(WETSEP_SOURCE_DIR) + "/cases/" + GetParam() + ".toml";
   Logger log;
-  const fs::path dir_a = temp_dir("restart_a_" + GetParam()),
-                 dir_b = temp_dir("restart_b_" + GetParam());
+  const fs::path dir_a = temp_dir("regression_restart_a_" + GetParam()),
+                 dir_b = temp_dir("regression_restart_b_" + GetParam());
   RunOptions opt;
   opt.threads = 1;
   opt.output_directory = dir_a.string();
@@ -109,7 +98,7 @@ TEST(DryDrop, OneAndTwoThreadsGiveTheSameResult) {
 
 TEST(DryDrop, ShippedCaseSettlesInTheTankAndOutputReadsBack) {
   Logger log;
-  const fs::path dir = temp_dir("settle");
+  const fs::path dir = temp_dir("regression_settle");
   Scene scene = load_case(kCase);
   Simulation sim(std::move(scene), log);
   RunOptions opt;

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "support/checkpoints.hpp"
+#include "support/files.hpp"
 #include "support/fluid_cases.hpp"
 #include "wetsep/io/vtk_series.hpp"
 #include "wetsep/solver/simulation.hpp"
@@ -20,23 +21,19 @@ namespace fs = std::filesystem;
 
 namespace {
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() /
-                     ("wetsep_fluid_" + name + "_" +
-                      std::to_string(::testing::UnitTest::GetInstance()->random_seed()));
-  fs::remove_all(d);
-  return d;
-}
+using test::temp_dir;
 
+// The hydrostatic tank at dx = 5 mm: 20 x 8 x 20 = 3200 fluid particles.
 Scene short_case(double end_time) {
-  return test::load_validation_case("hydrostatic",
-                                    {{"end_time", std::to_string(end_time)}, {"interval", "0.01"}});
+  return test::load_validation_case(
+      "hydrostatic",
+      {{"end_time", std::to_string(end_time)}, {"interval", "0.01"}, {"spacing", "0.005"}});
 }
 
 }  // namespace
 
 TEST(FluidOutput, PartsArraysAndTablesReadBack) {
-  const fs::path dir = temp_dir("out");
+  const fs::path dir = temp_dir("fluid_out");
   Logger log;
   Simulation sim(short_case(0.02), log);
   RunOptions opt;
@@ -91,7 +88,7 @@ TEST(FluidOutput, PartsArraysAndTablesReadBack) {
 }
 
 TEST(FluidOutput, RestartContinuesTheFluidBitIdentically) {
-  const fs::path dir_a = temp_dir("restart_a"), dir_b = temp_dir("restart_b");
+  const fs::path dir_a = temp_dir("fluid_restart_a"), dir_b = temp_dir("fluid_restart_b");
   Logger log;
   RunOptions opt;
   opt.threads = 1;

@@ -11,6 +11,7 @@
 #include <fstream>
 
 #include "support/command.hpp"
+#include "support/files.hpp"
 #include "wetsep/core/error.hpp"
 #include "wetsep/render/render.hpp"
 
@@ -27,13 +28,7 @@ Result run(const std::string& args) {
   return wetsep::test::run_command("env -u DISPLAY", WETSEP_CLI, args);
 }
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path d =
-      fs::temp_directory_path() / ("wetsep_render_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+using wetsep::test::temp_dir;
 
 void write(const fs::path& p, const std::string& text) {
   std::ofstream f(p);
@@ -54,7 +49,7 @@ void expect_picture(const fs::path& png, int width, int height) {
 
 // One short dry drop (about 8 s), then every picture of a run and the errors that need one.
 TEST(Render, SnapshotsAndClassHeightsOfADryDrop) {
-  const fs::path dir = temp_dir("run");
+  const fs::path dir = temp_dir("render_run");
   const fs::path out = dir / "out";
   Result r = run("run " + std::string(WETSEP_SOURCE_DIR) +
                  "/cases/dry_drop.toml --end-time 0.05 -o " + out.string() + " --quiet");
@@ -104,7 +99,7 @@ TEST(Render, SnapshotsAndClassHeightsOfADryDrop) {
 }
 
 TEST(Render, PartitionCurve) {
-  const fs::path dir = temp_dir("partition");
+  const fs::path dir = temp_dir("render_partition");
   const fs::path csv = dir / "partition.csv";
   write(csv, "density,sink_fraction\n900,0\n1000,0.1\n1050,0.5\n1100,0.9\n1200,1\n");
   const fs::path png = dir / "partition.png";
@@ -116,7 +111,7 @@ TEST(Render, PartitionCurve) {
 }
 
 TEST(Render, ImageStatsFlagsABlankPicture) {
-  const fs::path dir = temp_dir("blank");
+  const fs::path dir = temp_dir("render_blank");
   // A 16 x 16 white PNG.
   static const unsigned char white[] = {
       0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a, 0x00, 0x00, 0x00, 0x0d, 0x49,
@@ -142,7 +137,7 @@ TEST(Render, ImageStatsFlagsABlankPicture) {
 }
 
 TEST(Render, BadInputExitsWithTwoAndNamesTheFile) {
-  const fs::path dir = temp_dir("bad");
+  const fs::path dir = temp_dir("render_bad");
   const fs::path missing = dir / "no_such_run";
   Result r = run("render " + missing.string());
   EXPECT_EQ(r.code, 2) << r.out;
@@ -173,7 +168,7 @@ TEST(Render, BadInputExitsWithTwoAndNamesTheFile) {
 
 TEST(RenderDisplay, NoXServerAndNoXvfbIsAClearError) {
   // PATH without Xvfb and no DISPLAY: the message says what to install; exit code 1.
-  const fs::path dir = temp_dir("nox");
+  const fs::path dir = temp_dir("render_nox");
   write(dir / "p.csv", "density,sink_fraction\n1000,0.5\n");
   const std::string cmd = "env -u DISPLAY PATH=" + dir.string() + " " + std::string(WETSEP_CLI) +
                           " plot partition " + (dir / "p.csv").string() + " -o " +

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "support/command.hpp"
+#include "support/files.hpp"
 #include "wetsep/analysis/reference_table.hpp"
 #include "wetsep/render/render.hpp"
 
@@ -16,20 +17,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path d =
-      fs::temp_directory_path() / ("wetsep_" + name + "_" + std::to_string(getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
-std::string read_text(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using wetsep::test::read_text;
+using wetsep::test::temp_dir;
 
 }  // namespace
 

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "support/command.hpp"
+#include "support/files.hpp"
 #include "wetsep/io/vtk_series.hpp"
 
 namespace fs = std::filesystem;
@@ -22,13 +23,7 @@ Result run(const std::string& args) {
   return wetsep::test::run_command("", WETSEP_CLI, args);
 }
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path d =
-      fs::temp_directory_path() / ("wetsep_cli_" + name + "_" + std::to_string(getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+using wetsep::test::temp_dir;
 
 // A small valid case writing into `out`.
 std::string small_case(const fs::path& out, int count = 20, double end = 0.02) {
@@ -63,7 +58,7 @@ TEST(Cli, VersionAndHelp) {
 }
 
 TEST(Cli, BadInputExitsWithTwoNamingFileLineKeyAndWritesNothing) {
-  const fs::path dir = temp_dir("bad");
+  const fs::path dir = temp_dir("cli_bad");
   const fs::path out = dir / "out";
   struct Bad {
     std::string name, text, expect;
@@ -113,7 +108,7 @@ TEST(Cli, BadInputExitsWithTwoNamingFileLineKeyAndWritesNothing) {
 }
 
 TEST(Cli, RunWritesSeriesAndRestartContinues) {
-  const fs::path dir = temp_dir("run");
+  const fs::path dir = temp_dir("cli_run");
   const fs::path out = dir / "out";
   write(dir / "c.toml", small_case(out, 20, 0.02) + "\n[checkpoint]\ninterval = 0.01\nkeep = 1\n");
   const Result r = run("run --quiet " + (dir / "c.toml").string());
@@ -141,7 +136,7 @@ TEST(Cli, RunWritesSeriesAndRestartContinues) {
 }
 
 TEST(Cli, InterruptWritesCheckpointAndLeavesReadableSeries) {
-  const fs::path dir = temp_dir("int");
+  const fs::path dir = temp_dir("cli_int");
   const fs::path out = dir / "out";
   write(dir / "c.toml", small_case(out, 200, 50.0));
   const std::string script = "( " + std::string(WETSEP_CLI) + " run --quiet " +

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "support/command.hpp"
+#include "support/files.hpp"
 
 namespace fs = std::filesystem;
 
@@ -21,13 +22,7 @@ namespace {
 
 using Tri = std::array<std::array<float, 3>, 3>;
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path d =
-      fs::temp_directory_path() / ("wetsep_climesh_" + name + "_" + std::to_string(getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+using wetsep::test::temp_dir;
 
 void write_binary_stl(const fs::path& p, const std::vector<Tri>& tris) {
   std::ofstream f(p, std::ios::binary);
@@ -89,7 +84,7 @@ std::string case_with(const fs::path& mesh, const fs::path& out) {
 }  // namespace
 
 TEST(CliMeshes, BadMeshesExitTwoNamingTheFileAndTheProblemAndWriteNothing) {
-  const fs::path dir = temp_dir("bad");
+  const fs::path dir = temp_dir("climesh_bad");
   const fs::path out = dir / "out";
   struct Bad {
     std::string file, expect;
@@ -150,7 +145,7 @@ TEST(CliMeshes, BadMeshesExitTwoNamingTheFileAndTheProblemAndWriteNothing) {
 }
 
 TEST(CliMeshes, MeshInfoReportsTheChecks) {
-  const fs::path dir = temp_dir("info");
+  const fs::path dir = temp_dir("climesh_info");
   const auto step = wetsep::test::run_command(
       "", WETSEP_CLI, "mesh-info " + std::string(WETSEP_SOURCE_DIR) + "/geometry/drum.step");
   std::printf("%s", step.out.c_str());

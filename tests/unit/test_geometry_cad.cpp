@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "support/files.hpp"
 #include "support/meshes.hpp"
 #include "wetsep/core/error.hpp"
 #include "wetsep/geometry/mesh.hpp"
@@ -28,13 +29,7 @@ namespace {
 
 const std::string kGeometry = std::string(WETSEP_SOURCE_DIR) + "/geometry/";
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path d =
-      fs::temp_directory_path() / ("wetsep_cad_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+using wetsep::test::temp_dir;
 
 // The exact volume of the drum of geometry/make_drum.sh: a cylinder of radius r and depth L
 // less n bars of height h and width w reaching out through the wall.
@@ -64,7 +59,7 @@ Measure measure(TriMesh m) {
 
 TEST(CadImport, DrumIsTheSameWallInEveryFormat) {
   const double tol = 1e-4;  // the tessellation tolerance of geometry/make_drum.sh
-  const fs::path dir = temp_dir("roundtrip");
+  const fs::path dir = temp_dir("cad_roundtrip");
   wetsep::MeshReadOptions opt;
   opt.tolerance = tol;
   const TriMesh stl = wetsep::read_mesh_file_merged(kGeometry + "drum.stl");
@@ -124,7 +119,7 @@ TEST(CadImport, StepLengthUnitIsHonoured) {
 }
 
 TEST(CadImport, SeveralPartsBecomeNamedWalls) {
-  const fs::path dir = temp_dir("parts");
+  const fs::path dir = temp_dir("cad_parts");
   TriMesh a = wetsep::test::box_mesh(Vec3(0, 0, 0), Vec3(1, 1, 1));
   a.name = "shell";
   TriMesh b = wetsep::test::box_mesh(Vec3(2, 0, 0), Vec3(3, 0.5, 0.5));
@@ -156,7 +151,7 @@ TEST(CadImport, SeveralPartsBecomeNamedWalls) {
 }
 
 TEST(CadImport, BadFilesNameTheFileAndTheProblem) {
-  const fs::path dir = temp_dir("bad");
+  const fs::path dir = temp_dir("cad_bad");
   auto expect_error = [](const std::string& path, const std::string& what) {
     try {
       (void)wetsep::read_mesh_file(path);

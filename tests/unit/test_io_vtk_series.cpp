@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "support/files.hpp"
 #include "wetsep/core/error.hpp"
 #include "wetsep/io/vtk_series.hpp"
 
@@ -45,12 +46,7 @@ class VtkSeriesTest : public ::testing::Test {
 };
 int VtkSeriesTest::counter_ = 0;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using wetsep::test::read_text;
 
 bool same_bits(double a, double b) {
   return std::memcmp(&a, &b, sizeof a) == 0;
@@ -168,7 +164,7 @@ TEST_P(VtkRoundTrip, PointsArraysAndFieldStringsAreBitExact) {
   EXPECT_TRUE(tmp_files(dir_).empty());
 
   // Appended raw data, Float64 points and the requested compressor.
-  const std::string text = slurp(file);
+  const std::string text = read_text(file);
   EXPECT_NE(text.find("<AppendedData encoding=\"raw\""), std::string::npos);
   EXPECT_NE(text.find("type=\"Float64\""), std::string::npos);
   EXPECT_NE(text.find("type=\"Int32\""), std::string::npos);
@@ -207,7 +203,7 @@ TEST_F(VtkSeriesTest, TriangleSurfaceRoundTrip) {
   EXPECT_EQ(out.points, box.points);
   ASSERT_EQ(out.arrays.size(), 1u);
   EXPECT_EQ(out.arrays[0].values, box.point_arrays[0].values);
-  const std::string text = slurp(dir_ / "walls" / "walls_000012.vtp");
+  const std::string text = read_text(dir_ / "walls" / "walls_000012.vtp");
   EXPECT_NE(text.find("NumberOfPolys=\"12\""), std::string::npos);
   EXPECT_NE(text.find("NumberOfVerts=\"0\""), std::string::npos);
 }
@@ -225,7 +221,7 @@ TEST_F(VtkSeriesTest, PvdListsEveryPartAndTimeWithFullPrecision) {
   series.write_part(5, 2.0, "fluid", make_cloud(2));
   series.commit();
 
-  const std::string text = slurp(series.pvd_path());
+  const std::string text = read_text(series.pvd_path());
   EXPECT_EQ(series.pvd_path(), (dir_ / "hopper.pvd").string());
   EXPECT_NE(text.find("type=\"Collection\""), std::string::npos);
   for (int f = 0; f < 5; ++f) {
@@ -313,7 +309,7 @@ TEST_F(VtkSeriesTest, RestartDropsLaterEntriesAndTheirFiles) {
   restarted.write_part(4, times[4], "walls", make_cloud(2));
   restarted.write_part(4, times[4], "solids", make_cloud(3));
   restarted.commit();
-  const std::string text = slurp(pvd);
+  const std::string text = read_text(pvd);
   EXPECT_NE(text.find("part=\"0\" file=\"solids/solids_000004.vtp\""), std::string::npos) << text;
   EXPECT_NE(text.find("part=\"1\" file=\"walls/walls_000004.vtp\""), std::string::npos) << text;
   EXPECT_EQ(read_pvd(pvd).size(), 10u);
@@ -347,7 +343,7 @@ TEST_F(VtkSeriesTest, PvdIsNeverLeftHalfWritten) {
     EXPECT_TRUE(tmp_files(dir_).empty()) << "after commit " << f;
     const auto entries = read_pvd(series.pvd_path());
     ASSERT_EQ(entries.size(), static_cast<size_t>(f + 1));
-    const std::string text = slurp(series.pvd_path());
+    const std::string text = read_text(series.pvd_path());
     EXPECT_NE(text.rfind("</VTKFile>\n"), std::string::npos);
   }
 }
@@ -404,7 +400,7 @@ TEST_F(VtkSeriesTest, ReadErrorsNameTheFile) {
   VtkSeries series((dir_ / "out").string(), "case", Compression::lz4);
   series.write_part(0, 0.0, "solids", make_cloud(100));
   const fs::path good = dir_ / "out" / "solids" / "solids_000000.vtp";
-  const std::string bytes = slurp(good);
+  const std::string bytes = read_text(good);
   const size_t data_start = bytes.find("<AppendedData");
   ASSERT_NE(data_start, std::string::npos);
   for (size_t cut : {data_start / 2, data_start + 200, (data_start + bytes.size()) / 2}) {

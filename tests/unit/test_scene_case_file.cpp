@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "support/files.hpp"
 #include "wetsep/core/error.hpp"
 #include "wetsep/scene/case_file.hpp"
 #include "wetsep/scene/schema.hpp"
@@ -22,12 +23,7 @@ using namespace wetsep;
 
 namespace {
 
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::read_text;
 
 void write_file(const fs::path& p, const std::string& text) {
   fs::create_directories(p.parent_path());
@@ -157,7 +153,7 @@ TEST(SceneCaseFileShipped, DryDropLoadsWithExpectedValues) {
   if (!fs::exists(fs::path(WETSEP_SOURCE_DIR) / "geometry" / "tank.stl")) {
     // The tank mesh is not in the repository yet: the same file in a copy of the layout.
     case_path = tmp.path / "cases" / "dry_drop.toml";
-    write_file(case_path, read_file(source));
+    write_file(case_path, read_text(source));
     write_file(tmp.path / "geometry" / "tank.stl", kStandInStl);
   }
   const Scene s = load_case(case_path.string());
@@ -165,7 +161,7 @@ TEST(SceneCaseFileShipped, DryDropLoadsWithExpectedValues) {
   EXPECT_EQ(s.name, "dry_drop");
   EXPECT_NE(s.description.find("1000 spheres"), std::string::npos);
   EXPECT_EQ(s.source_path, case_path.string());
-  EXPECT_EQ(s.checksum, load_case_from_string(read_file(source), case_path.string()).checksum);
+  EXPECT_EQ(s.checksum, load_case_from_string(read_text(source), case_path.string()).checksum);
   EXPECT_DOUBLE_EQ(s.run.end_time, 1.0);
   EXPECT_FALSE(s.run.time_step.has_value());
   EXPECT_DOUBLE_EQ(s.run.rayleigh_fraction, 0.2);
@@ -779,7 +775,7 @@ TEST(SceneSchema, DocsFileIsGenerated) {
     write_file(docs, generated);
     GTEST_SKIP() << "wrote " << docs;
   }
-  const std::string committed = fs::exists(docs) ? read_file(docs) : std::string();
+  const std::string committed = fs::exists(docs) ? read_text(docs) : std::string();
   if (committed != generated) {
     const fs::path fresh = fs::current_path() / "case_reference.md";
     write_file(fresh, generated);

@@ -15,6 +15,7 @@
 #include <regex>
 #include <sstream>
 
+#include "support/files.hpp"
 #include "support/fluid_cases.hpp"
 #include "wetsep/core/error.hpp"
 #include "wetsep/dem/solid_system.hpp"
@@ -26,12 +27,7 @@ using namespace wetsep;
 
 namespace {
 
-std::string read_text(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using test::read_text;
 
 // cases/dry_drop.toml with `rayleigh_fraction = ...` replaced by `time_step = dt`.
 Scene dry_drop(double dt, double end_time) {

@@ -2,9 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
-#include <sstream>
 
+#include "wetsep/analysis/reference_table.hpp"
 #include "wetsep/core/error.hpp"
 
 namespace wetsep::analysis {
@@ -27,34 +26,13 @@ double surge_front(const std::vector<Vec3>& x, double dx) {
 
 std::vector<ExperimentPoint> read_martin_moyce(const std::string& path, int n_squared,
                                                const std::string& source) {
-  std::ifstream f(path);
-  if (!f) throw Error(path + ": cannot open the Martin & Moyce data");
-  std::string line;
-  std::vector<std::string> header;
+  const ReferenceTable t = read_reference_table(path);
   std::vector<ExperimentPoint> out;
-  auto split = [](const std::string& s) {
-    std::vector<std::string> c;
-    std::stringstream ss(s);
-    for (std::string x; std::getline(ss, x, ',');) c.push_back(x);
-    return c;
-  };
-  auto col = [&](const std::string& name) {
-    const auto it = std::find(header.begin(), header.end(), name);
-    if (it == header.end()) throw Error(path + ": no column '" + name + "'");
-    return static_cast<std::size_t>(it - header.begin());
-  };
-  while (std::getline(f, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    if (header.empty()) {
-      header = split(line);
+  for (std::size_t r = 0; r < t.rows.size(); ++r) {
+    if (t.text(r, "n_squared") != std::to_string(n_squared) || t.text(r, "quantity") != "front_Z" ||
+        t.text(r, "source") != source)
       continue;
-    }
-    const auto c = split(line);
-    if (c.size() < header.size()) continue;
-    if (c[col("n_squared")] != std::to_string(n_squared) || c[col("quantity")] != "front_Z" ||
-        c[col("source")] != source)
-      continue;
-    out.push_back({std::stod(c[col("time_value")]), std::stod(c[col("value")])});
+    out.push_back({t.number(r, "time_value"), t.number(r, "value")});
   }
   if (out.empty())
     throw Error(path + ": no front rows for n^2 = " + std::to_string(n_squared) + ", source " +

@@ -3,45 +3,23 @@
 #include <omp.h>
 
 #include <cmath>
-#include <fstream>
-#include <sstream>
 
+#include "wetsep/analysis/reference_table.hpp"
 #include "wetsep/core/error.hpp"
 #include "wetsep/solver/simulation.hpp"
 
 namespace wetsep::analysis {
 
 TerminalReference read_terminal_velocity(const std::string& path, double rho_p) {
-  std::ifstream f(path);
-  if (!f) throw Error("cannot open " + path);
-  std::string line;
-  std::vector<std::string> cols;
-  auto split = [](const std::string& s) {
-    std::vector<std::string> out;
-    std::stringstream ss(s);
-    for (std::string c; std::getline(ss, c, ',');) out.push_back(c);
-    return out;
-  };
-  auto col = [&](const std::string& name) -> std::size_t {
-    for (std::size_t i = 0; i < cols.size(); ++i)
-      if (cols[i] == name) return i;
-    throw Error(path + ": no column '" + name + "'");
-  };
-  while (std::getline(f, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    if (cols.empty()) {
-      cols = split(line);
-      continue;
-    }
-    const auto row = split(line);
-    if (row.size() != cols.size()) throw Error(path + ": a row has the wrong number of cells");
-    if (std::abs(std::stod(row[col("rho_p_kg_m3")]) - rho_p) > 1e-9) continue;
-    TerminalReference r;
-    r.v_t = std::stod(row[col("v_t_m_s")]);
-    r.t95 = std::stod(row[col("t95_s")]);
-    r.t99 = std::stod(row[col("t99_s")]);
-    r.sinks = row[col("direction")] == "down";
-    return r;
+  const ReferenceTable t = read_reference_table(path);
+  for (std::size_t r = 0; r < t.rows.size(); ++r) {
+    if (std::abs(t.number(r, "rho_p_kg_m3") - rho_p) > 1e-9) continue;
+    TerminalReference ref;
+    ref.v_t = t.number(r, "v_t_m_s");
+    ref.t95 = t.number(r, "t95_s");
+    ref.t99 = t.number(r, "t99_s");
+    ref.sinks = t.text(r, "direction") == "down";
+    return ref;
   }
   throw Error(path + ": no row for rho_p = " + std::to_string(rho_p));
 }
