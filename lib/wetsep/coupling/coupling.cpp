@@ -50,7 +50,8 @@ void Coupling::update_fluid_fraction(const SolidParticles& solids, sph::FluidPar
   if (solids.size() == 0) {
     std::fill(fluid.eps.begin(), fluid.eps.end(), 1.0);
   } else {
-#pragma omp parallel for schedule(static) reduction(+ : clamped) reduction(min : lowest)
+    // Dynamic: the work is where the solids are, a band of the fluid particles' order.
+#pragma omp parallel for schedule(dynamic, 64) reduction(+ : clamped) reduction(min : lowest)
     for (int a = 0; a < nf; ++a) {
       const Vec3 xa = fluid.x[a];
       double s = 0.0;
@@ -205,7 +206,7 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
   const auto& ssorted = solid_grid_.sorted();
   solid_grid_.build(solids.x);
   const bool react = P.back_reaction && ns > 0;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 64)
   for (int a = 0; a < nf; ++a) {
     const Vec3 xa = fluid.x[a];
     const double va = fluid.mass[a] / fluid.rho[a];
