@@ -182,8 +182,10 @@ DisplayGuard ensure_display(int min_width, int min_height) {
       ::dup2(out_fd, STDERR_FILENO);
     }
     ::setpgid(0, 0);  // not in the terminal's process group: Ctrl-C reaches wetsep only
-    const char* argv[] = {"Xvfb",         "-displayfd", fd_arg.c_str(), "-screen", "0",
-                          screen.c_str(), "-nolisten",  "tcp",          nullptr};
+    // -noreset: otherwise the server resets when its last client disconnects and refuses the
+    // clients that connect meanwhile (each VTK window opens its own connection).
+    const char* argv[] = {"Xvfb",         "-displayfd", fd_arg.c_str(), "-screen",  "0",
+                          screen.c_str(), "-nolisten",  "tcp",          "-noreset", nullptr};
     ::execv(xvfb.c_str(), const_cast<char* const*>(argv));
     ::_exit(127);
   }
