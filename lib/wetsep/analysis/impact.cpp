@@ -4,12 +4,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <memory>
 
+#include "wetsep/analysis/plane_wall.hpp"
 #include "wetsep/analysis/reference_table.hpp"
 #include "wetsep/core/error.hpp"
 #include "wetsep/dem/solid_system.hpp"
-#include "wetsep/geometry/mesh_wall.hpp"
 
 namespace wetsep::analysis {
 
@@ -45,12 +44,7 @@ ImpactResult sphere_plane_impact(const HertzCase& c, double dt) {
   const double R = c.radius, half = 20 * R;
   SolidSystem sys(model, {sphere, wall}, {}, Vec3::Zero(),
                   Box{Vec3::Constant(-2 * half), Vec3::Constant(2 * half)});
-  TriMesh plane;
-  plane.name = "plane";
-  plane.vertices = {Vec3(-half, -half, 0), Vec3(half, -half, 0), Vec3(half, half, 0),
-                    Vec3(-half, half, 0)};
-  plane.triangles = {{0, 1, 2}, {0, 2, 3}};
-  sys.add_wall(std::make_shared<MeshWall>("plane", std::move(plane), 1, WallMotion{}));
+  add_square_floor(sys, "plane", half, 1);
   sys.set_max_diameter(2 * R);
   sys.particles().add(0, 0, 0, R, c.density, Vec3(0, 0, R * (1 + 1e-6)), Vec3(0, 0, -c.speed));
   sys.sync_sizes();

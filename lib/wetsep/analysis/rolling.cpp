@@ -4,11 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <memory>
 
+#include "wetsep/analysis/plane_wall.hpp"
 #include "wetsep/core/error.hpp"
 #include "wetsep/dem/solid_system.hpp"
-#include "wetsep/geometry/mesh_wall.hpp"
 
 namespace wetsep::analysis {
 
@@ -38,12 +37,7 @@ RollingResult sphere_rolling_on_plane(const RollingCase& c, double dt) {
   const double reach = 2.0 * c.speed * out.analytic_time + 20 * R;
   SolidSystem sys(model, {sphere, floor}, {}, Vec3(0, 0, -c.gravity),
                   Box{Vec3(-reach, -reach, -reach), Vec3(reach, reach, reach)});
-  TriMesh plane;
-  plane.name = "floor";
-  plane.vertices = {Vec3(-reach, -reach, 0), Vec3(reach, -reach, 0), Vec3(reach, reach, 0),
-                    Vec3(-reach, reach, 0)};
-  plane.triangles = {{0, 1, 2}, {0, 2, 3}};
-  sys.add_wall(std::make_shared<MeshWall>("floor", std::move(plane), 1, WallMotion{}));
+  add_square_floor(sys, "floor", reach, 1);
   sys.set_max_diameter(2 * R);
   // The static Hertz overlap under the sphere's weight: m g = 4/3 E* sqrt(R) delta^1.5.
   const double m = c.density * 4.0 / 3.0 * kPi * R * R * R;
