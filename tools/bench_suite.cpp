@@ -125,7 +125,8 @@ using Tweak = std::function<void(Scene&)>;
 Row run_dam_break(const Context& c, int n, const Tweak& tweak = {}) {
   const auto exp = analysis::read_martin_moyce(
       reference_path(c.args.reference, "martin_moyce_1952.csv"), 2, "MM_T2");
-  Scene scene = load_case(std::string(WETSEP_CASES_DIR) + "/validation/dam_break.toml");
+  Scene scene =
+      load_case(std::string(WETSEP_CASES_DIR) + "/validation/dam_break.toml", c.args.profile);
   const double a = scene.fluid->fills[0].box.max.x() - scene.fluid->fills[0].box.min.x();
   const double dx = a / n;
   scene.fluid->spacing = dx;
@@ -161,7 +162,8 @@ void dam_break(const Context& c) {
 // Water at rest in the tank (cases/validation/hydrostatic.toml) at spacing dx: the largest
 // error of the pressure on the centre line against rho g (H - z) at t_end.
 Row run_hydrostatic(const Context& c, double dx, double t_end, const Tweak& tweak = {}) {
-  Scene scene = load_case(std::string(WETSEP_CASES_DIR) + "/validation/hydrostatic.toml");
+  Scene scene =
+      load_case(std::string(WETSEP_CASES_DIR) + "/validation/hydrostatic.toml", c.args.profile);
   scene.fluid->spacing = dx;
   scene.run.end_time = t_end;
   if (tweak) tweak(scene);
@@ -196,7 +198,8 @@ void poiseuille(const Context& c) {
       reference_path("", "morris1997_channel_analytic.csv"), "poiseuille");
   const std::vector<int> ns = c.quick ? std::vector<int>{10, 20} : std::vector<int>{10, 20, 40};
   for (int n : ns) {
-    Scene scene = load_case(std::string(WETSEP_CASES_DIR) + "/validation/poiseuille.toml");
+    Scene scene =
+        load_case(std::string(WETSEP_CASES_DIR) + "/validation/poiseuille.toml", c.args.profile);
     analysis::configure_poiseuille(scene, n, 0.225);
     Logger log = make_logger(true);
     Simulation sim(std::move(scene), log);
@@ -226,7 +229,8 @@ Row run_settling(const Context& c, double dx, const Tweak& tweak = {}) {
   const auto ref = analysis::read_terminal_velocity(
       reference_path(c.args.reference, "terminal_velocity_difelice.csv"), c.args.density);
   constexpr double kWindow = 0.15;
-  Scene scene = load_case(std::string(WETSEP_CASES_DIR) + "/validation/settling_sphere.toml");
+  Scene scene =
+      load_case(std::string(WETSEP_CASES_DIR) + "/validation/settling_sphere.toml", c.args.profile);
   analysis::SettlingOptions o;
   o.density = c.args.density;
   o.spacing = dx;
@@ -336,7 +340,7 @@ struct HeightRun {
 };
 
 HeightRun run_s1(const Context& c, double dx, double t_end, const Tweak& tweak = {}) {
-  Scene scene = load_case(std::string(WETSEP_CASES_DIR) + "/s1_separation.toml");
+  Scene scene = load_case(std::string(WETSEP_CASES_DIR) + "/s1_separation.toml", c.args.profile);
   scene.fluid->spacing = dx;
   scene.run.end_time = t_end;
   if (tweak) tweak(scene);
@@ -424,6 +428,23 @@ void terms(const Context& c) {
   emit(run_dam_break(c, n_d), "artificial viscosity", "alpha 0.1");
   emit(run_dam_break(c, n_d, [](Scene& s) { s.fluid->artificial_viscosity = 0.0; }),
        "artificial viscosity", "off");
+  // The kernel and its width: the cubic spline with h = 1.3 dx (the fluid cases' `fast`
+  // profile: ~75 neighbours, a 1.3x shorter step) against the default Wendland C2 with
+  // h = 1.7 dx (~165 neighbours), on the dam break and on the tank at rest.
+  auto kernel = [](const char* name, double ratio) {
+    return [name, ratio](Scene& s) {
+      s.fluid->kernel = name;
+      s.fluid->smoothing_ratio = ratio;
+    };
+  };
+  const int n_k = c.quick ? 6 : 20;
+  const double dx_k = 0.00665;  // the shipped tank's spacing, 6 particles across
+  emit(run_dam_break(c, n_k, kernel("wendland_c2", 1.7)), "kernel", "Wendland C2, h 1.7 dx");
+  emit(run_dam_break(c, n_k, kernel("cubic_spline", 1.3)), "kernel", "cubic spline, h 1.3 dx");
+  emit(run_hydrostatic(c, dx_k, t_h, kernel("wendland_c2", 1.7)), "kernel",
+       "Wendland C2, h 1.7 dx");
+  emit(run_hydrostatic(c, dx_k, t_h, kernel("cubic_spline", 1.3)), "kernel",
+       "cubic spline, h 1.3 dx");
   // The pressure-gradient force is the buoyancy of a settling sphere.
   emit(run_settling(c, 0.006), "pressure-gradient force", "on");
   emit(run_settling(c, 0.006, [](Scene& s) { s.coupling.pressure_gradient_force = false; }),
@@ -500,7 +521,8 @@ int bench_suite(const BenchArgs& args, const Common& common) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) throw Error("cannot create " + dir.string() + ": " + ec.message());
-  const std::string machine = machine_line(threads);
+  const std::string machine =
+      machine_line(threads) + (args.profile.empty() ? "" : ", profile " + args.profile);
 
   std::vector<Row> rows;
   std::printf("wetsep bench --suite: %s\n", machine.c_str());

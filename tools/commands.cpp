@@ -131,7 +131,8 @@ int bench(const BenchArgs& args, const Common& common) {
   if (!args.suite.empty()) return bench_suite(args, common);
   const std::string file =
       args.case_file.empty() ? std::string(WETSEP_CASES_DIR) + "/dry_drop.toml" : args.case_file;
-  std::printf("wetsep %s bench: %s (no output written)\n", WETSEP_VERSION, file.c_str());
+  std::printf("wetsep %s bench: %s%s (no output written)\n", WETSEP_VERSION, file.c_str(),
+              args.profile.empty() ? "" : (", profile " + args.profile).c_str());
   std::printf("%-8s %-10s %-9s %-10s %-10s %-14s %-14s\n", "threads", "particles", "steps",
               "wall_s", "cpu_s", "psteps/cpu_s", "psteps/wall_s");
   double base_wall = 0.0;
@@ -142,7 +143,7 @@ int bench(const BenchArgs& args, const Common& common) {
     long long steps = 0;
     for (int rep = 0; rep < std::max(args.repeat, 1); ++rep) {
       Logger log = make_logger(true);
-      Scene scene = load_case(file);
+      Scene scene = load_case(file, args.profile);
       if (args.end_time > 0.0) scene.run.end_time = args.end_time;
       Simulation sim(std::move(scene), log);
       RunOptions opt;

@@ -24,6 +24,7 @@ struct BenchArgs {
   // Speed against error (bench_suite.cpp): the validation families to run at several
   // resolutions; empty: a throughput run of `case_file`.
   std::vector<std::string> suite;
+  std::string profile;           // the case's [profiles.NAME]; in the suite, every family's case
   std::string output;            // folder of the tables and the chart (default ./bench)
   bool quick = false;            // fewer, coarser resolutions and shorter runs
   std::vector<int> resolutions;  // dam break: particles across the column (default 10 20 30)

@@ -56,6 +56,9 @@ int main(int argc, char** argv) {
   bench_cmd->add_option("-t,--threads", bench.threads, "Thread counts to measure (e.g. 1 2)");
   bench_cmd->add_option("--end-time", bench.end_time, "Simulated time per run (s)");
   bench_cmd->add_option("--repeat", bench.repeat, "Runs per thread count (the best is kept)");
+  bench_cmd->add_option("--profile", bench.profile,
+                        "Apply the case's [profiles.NAME]; with --suite, every family's case "
+                        "must define it");
   bool dam_break = false, settling = false;
   bench_cmd
       ->add_option("--suite", bench.suite,

@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <random>
 #include <set>
@@ -287,5 +289,60 @@ TEST(CellGrid, PeriodicAxesFindEveryMinimumImagePair) {
   }
   CellGrid g;
   EXPECT_THROW(g.setup(Box{Vec3::Zero(), Vec3(1.5, 5, 5)}, 1.0, {true, false, false}),
+               wetsep::Error);
+}
+
+// for_each_range_within with cells of a third, half and the full radius, on non-periodic and
+// periodic axes (a period as short as twice the radius, so a span can cover it), query points
+// inside the domain, on its edges and far outside (clamped into border cells): every minimum-image
+// pair closer than the radius is offered, no point twice, and with half-radius cells far fewer
+// candidates than the 27 radius-sized cells hold.
+TEST(CellGrid, RangesWithinTheRadiusMatchBruteForce) {
+  std::mt19937_64 rng(11);
+  const double r = 1.0;
+  for (const std::array<bool, 3> periodic :
+       {std::array<bool, 3>{false, false, false}, std::array<bool, 3>{true, false, true},
+        std::array<bool, 3>{true, true, true}}) {
+    for (double cell : {r / 2.0, r / 1.5, r}) {
+      const Box domain{Vec3(0, 0, 0), Vec3(2.0, 5.0, 3.3)};
+      CellGrid grid;
+      grid.setup(domain, cell, periodic, r);
+      // Points inside, and (on the non-periodic axes) some outside the domain.
+      std::vector<Vec3> pts = random_points(rng, domain, 600);
+      for (const auto& p : random_points(rng, Box{Vec3(-3, -3, -3), Vec3(5, 8, 6)}, 60))
+        pts.push_back(grid.wrap(p));
+      grid.build(pts);
+      long long candidates = 0, missing = 0, twice = 0, pairs = 0;
+      std::vector<int> seen(pts.size(), -1);
+      for (int i = 0; i < static_cast<int>(pts.size()); ++i) {
+        grid.for_each_range_within(pts[i], r, [&](int begin, int end) {
+          for (int s = begin; s < end; ++s) {
+            const int j = grid.sorted()[s];
+            if (seen[j] == i) ++twice;
+            seen[j] = i;
+            ++candidates;
+          }
+        });
+        for (int j = 0; j < static_cast<int>(pts.size()); ++j)
+          if (grid.periodic_delta(pts[i] - pts[j]).norm() < r) {
+            ++pairs;
+            if (seen[j] != i) ++missing;
+          }
+      }
+      std::printf(
+          "[ranges] periodic %d%d%d, cells %.2f r: %lld pairs, %lld candidates (%.2f per "
+          "pair), %lld missing, %lld twice\n",
+          periodic[0], periodic[1], periodic[2], cell / r, pairs, candidates,
+          double(candidates) / pairs, missing, twice);
+      EXPECT_EQ(missing, 0);
+      EXPECT_EQ(twice, 0);
+      EXPECT_GT(pairs, 1000);
+      if (cell == r / 2.0) {
+        EXPECT_LT(double(candidates) / pairs, 3.0);
+      }
+    }
+  }
+  CellGrid g;  // the period must be twice the radius, not twice the cell
+  EXPECT_THROW(g.setup(Box{Vec3::Zero(), Vec3(1.5, 5, 5)}, 0.5, {true, false, false}, 1.0),
                wetsep::Error);
 }

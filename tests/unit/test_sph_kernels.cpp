@@ -3,6 +3,7 @@
 // its own centre against the table of ../shared/reference/NOTES.md (sec. 1.2).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -109,5 +110,39 @@ TEST(SphKernels, PartitionOfUnityOnALattice) {
       EXPECT_LT(worst_sum, ratio < 1.5 ? 0.02 : 0.005) << k.name << " h/dx " << ratio;
       EXPECT_LT(worst_grad, ratio < 1.5 ? 0.05 : 0.01) << k.name << " h/dx " << ratio;
     }
+  }
+}
+
+// The pair loops evaluate f and w through K::Gradient and K::Value (constants of h computed once,
+// r / h as a product): the same functions to rounding, zero outside the support, for small and
+// large h.
+template <class K>
+double largest_gradient_difference(double h) {
+  const typename K::Gradient g(h);
+  const typename K::Value v(h);
+  double worst = 0.0;
+  const double scale_f = std::abs(K::f(0.0, h)), scale_w = K::w(0.0, h);
+  for (int i = 0; i <= 2200; ++i) {
+    const double r = i * 1e-3 * h;
+    worst = std::max(worst, std::abs(g(r) - K::f(r, h)) / scale_f);
+    worst = std::max(worst, std::abs(v(r) - K::w(r, h)) / scale_w);
+  }
+  return worst;
+}
+
+TEST(SphKernels, PairLoopGradientMatchesTheKernel) {
+  for (double h : {0.0017 * 1.3, 0.0028575 * 1.7, 0.7, 3.0}) {
+    const double wendland = largest_gradient_difference<WendlandC2>(h);
+    const double cubic = largest_gradient_difference<CubicSpline>(h);
+    std::printf(
+        "[gradient] h = %g: largest difference %.1e (Wendland C2), %.1e (cubic spline) of "
+        "|f(0)|\n",
+        h, wendland, cubic);
+    EXPECT_LT(wendland, 1e-13);
+    EXPECT_LT(cubic, 1e-13);
+    EXPECT_EQ(WendlandC2::Gradient(h)(2.0 * h), 0.0);
+    EXPECT_EQ(CubicSpline::Gradient(h)(2.0 * h * 1.0001), 0.0);
+    EXPECT_EQ(WendlandC2::Value(h)(2.0 * h), 0.0);
+    EXPECT_EQ(CubicSpline::Value(h)(2.0 * h), 0.0);
   }
 }

@@ -3,6 +3,7 @@
 // velocity fields (u = (y^2, 0, 0): nu lap u = (2 nu, 0, 0); uniform and linear fields).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -28,6 +29,20 @@ TEST(SphPhysics, TaitEquationOfState) {
   eos.c0 = c0;
   const double p_bottom = 1000.0 * 9.81 * 0.1;
   EXPECT_LT(eos.density(p_bottom) / 1000.0 - 1.0, 0.005);
+  // gamma = 7 by products: std::pow's value to rounding; other exponents by std::pow.
+  double worst = 0.0;
+  for (double rho = 900.0; rho <= 1100.0; rho += 0.37) {
+    const double r = rho / eos.rho0;
+    worst = std::max(worst, std::abs(eos.ratio_pow(rho) / std::pow(r, 7.0) - 1.0));
+    worst = std::max(worst, std::abs(eos.sound_speed(rho) / (eos.c0 * std::pow(r, 3.0)) - 1.0));
+  }
+  std::printf("[tait] gamma 7 by products: largest relative difference from std::pow %.1e\n",
+              worst);
+  EXPECT_LT(worst, 1e-14);
+  Tait air = eos;
+  air.gamma = 1.4;
+  EXPECT_DOUBLE_EQ(air.ratio_pow(1100.0), std::pow(1.1, 1.4));
+  EXPECT_DOUBLE_EQ(air.sound_speed(1100.0), air.c0 * std::pow(1.1, 0.2));
 }
 
 namespace {
@@ -97,4 +112,23 @@ TEST(SphPhysics, ContinuityTermGivesTheDivergence) {
                 hdx, drho, -rho, err);
     EXPECT_LT(err, hdx < 1.5 ? 0.025 : 1e-3);
   }
+}
+
+// The pair loop's form of the Morris term (per-particle reciprocals, one division per pair) is
+// the paper's eq. 2 term to rounding, for unequal densities and any pair geometry.
+TEST(SphPhysics, PreparedMorrisTermEqualsTheReference) {
+  const double h = 0.005, nu = 1e-6, m = 0.02;
+  double worst = 0.0;
+  for (int k = 0; k < 200; ++k) {
+    const double rho_a = 990.0 + 0.17 * k, rho_b = 1010.0 - 0.11 * k;
+    const Vec3 r(0.001 * std::cos(0.3 * k), 0.002 * std::sin(0.7 * k), 0.0015 * std::cos(1.1 * k));
+    const Vec3 u(0.1 * std::sin(k), -0.2, 0.05 * k);
+    const Vec3 grad = r * CubicSpline::f(r.norm(), h);
+    const Vec3 ref = morris_viscous_term(m, nu, rho_a, rho_b, r, grad, u, h);
+    const Vec3 got = morris_viscous_term_prepared(m, nu, 1.0 / rho_a, 1.0 / rho_b, r.dot(grad),
+                                                  1.0 / (r.squaredNorm() + 0.01 * h * h), u);
+    if (ref.norm() > 0.0) worst = std::max(worst, (got - ref).norm() / ref.norm());
+  }
+  std::printf("[morris] prepared form: largest relative difference %.1e\n", worst);
+  EXPECT_LT(worst, 1e-14);
 }

@@ -7,8 +7,10 @@
 
 namespace wetsep {
 
-void CellGrid::setup(const Box& domain, double cell_size, std::array<bool, 3> periodic) {
+void CellGrid::setup(const Box& domain, double cell_size, std::array<bool, 3> periodic,
+                     double radius) {
   if (!(cell_size > 0.0)) throw Error("cell grid: cell size must be positive");
+  if (!(radius > 0.0)) radius = cell_size;
   periodic_ = periodic;
   const Vec3 extent = domain.size();
   origin_ = domain.min;
@@ -37,10 +39,10 @@ void CellGrid::setup(const Box& domain, double cell_size, std::array<bool, 3> pe
     if (periodic_[d]) {
       // The period is tiled exactly; at least two interaction radii, so that a pair is within
       // reach through one image only.
-      if (extent[d] < 2.0 * cell_size * (1.0 - 1e-9))
+      if (extent[d] < 2.0 * radius * (1.0 - 1e-9))
         throw Error("the periodic extent " + std::to_string(extent[d]) + " m along " +
                     std::string(1, "xyz"[d]) + " must be at least twice the interaction radius (" +
-                    std::to_string(2 * cell_size) + " m)");
+                    std::to_string(2 * radius) + " m)");
       width = extent[d] / dims_[d];
       period_[d] = extent[d];
       inv_period_[d] = 1.0 / extent[d];

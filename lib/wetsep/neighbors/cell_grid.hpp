@@ -22,8 +22,10 @@ class CellGrid {
   // cells, so no point is ever lost by the search).
   // Along a periodic axis the period is the domain's extent; it must be at least 2 cell_size
   // (wetsep::Error otherwise).
+  // `radius` is the interaction radius when the cells are smaller than it (for
+  // for_each_range_within); by default the cell size.
   void setup(const Box& domain, double cell_size,
-             std::array<bool, 3> periodic = {false, false, false});
+             std::array<bool, 3> periodic = {false, false, false}, double radius = 0.0);
 
   // Counting sort of the points into cells. After build(), cell_begin(c) .. cell_end(c) index
   // sorted(), which holds point indices in cell order (ascending index within a cell).
@@ -96,7 +98,78 @@ class CellGrid {
     }
   }
 
+  // Call f(begin, end) with ranges of sorted() that together hold every point within `radius`
+  // of p (and some farther ones), for cells of any size: per row of cells along x whose (y, z)
+  // box comes within the radius, the run of its cells the ball reaches, as one range (two where
+  // a periodic x wraps). Border cells of a non-periodic axis reach to infinity outward, as the
+  // points clamped into them do. With cells of half the radius this visits about a third of the
+  // points that the 27 radius-sized cells around p hold; at most 25 rows (50 ranges) then.
+  template <class F>
+  void for_each_range_within(const Vec3& p, double radius, F&& f) const {
+    const double reach = radius * (1.0 + 1e-9);  // rounding of the cell coordinates
+    double u[3];
+    int lo[3], hi[3];
+    bool all[3];
+    for (int a = 0; a < 3; ++a) {
+      double v = (p[a] - origin_[a]) * inv_width_[a];
+      if (periodic_[a] && (v < 0.0 || v >= dims_[a])) v -= dims_[a] * std::floor(v / dims_[a]);
+      u[a] = v;
+      axis_span(a, v, reach * inv_width_[a], lo[a], hi[a], all[a]);
+    }
+    const double reach2 = reach * reach;
+    for (int k = lo[2]; k <= hi[2]; ++k) {
+      const double gz = gap(2, u[2], k, all[2]);
+      if (gz * gz > reach2) continue;
+      const int kk = k < 0 ? k + dims_[2] : (k >= dims_[2] ? k - dims_[2] : k);
+      for (int j = lo[1]; j <= hi[1]; ++j) {
+        const double gy = gap(1, u[1], j, all[1]);
+        const double rest = reach2 - gy * gy - gz * gz;
+        if (rest < 0.0) continue;
+        const int jj = j < 0 ? j + dims_[1] : (j >= dims_[1] ? j - dims_[1] : j);
+        int i0, i1;
+        bool whole;
+        axis_span(0, u[0], std::sqrt(rest) * inv_width_[0], i0, i1, whole);
+        const int row = index(0, jj, kk);
+        if (i0 < 0) {  // periodic x, wrapping below 0
+          f(start_[row + i0 + dims_[0]], start_[row + dims_[0]]);
+          i0 = 0;
+        } else if (i1 >= dims_[0]) {  // periodic x, wrapping past the last cell
+          f(start_[row], start_[row + i1 - dims_[0] + 1]);
+          i1 = dims_[0] - 1;
+        }
+        f(start_[row + i0], start_[row + i1 + 1]);
+      }
+    }
+  }
+
  private:
+  // The cells along axis a that [v - r, v + r] (cell units) touches: clamped to the grid on a
+  // non-periodic axis; on a periodic one unwrapped (lo may be < 0, hi >= dims), or every cell
+  // once (all) when the span covers the period.
+  void axis_span(int a, double v, double r, int& lo, int& hi, bool& all) const {
+    const double l = std::floor(v - r), h = std::floor(v + r);
+    const int last = dims_[a] - 1;
+    all = false;
+    if (!periodic_[a]) {  // clamped in floating point (far-away or NaN points: border cells)
+      lo = !(l > 0.0) ? 0 : (l >= last ? last : static_cast<int>(l));
+      hi = !(h > 0.0) ? 0 : (h >= last ? last : static_cast<int>(h));
+    } else if (!(h - l + 1.0 < dims_[a])) {
+      lo = 0, hi = dims_[a] - 1, all = true;
+    } else {
+      lo = static_cast<int>(l), hi = static_cast<int>(h);
+    }
+  }
+  // Distance (m) along axis a from cell coordinate v to cell c (unwrapped), 0 inside it.
+  double gap(int a, double v, int c, bool all) const {
+    if (all) return 0.0;
+    double g = 0.0;
+    if (v < c && (periodic_[a] || c > 0))
+      g = c - v;
+    else if (v > c + 1 && (periodic_[a] || c < dims_[a] - 1))
+      g = v - (c + 1);
+    return g / inv_width_[a];
+  }
+
   Vec3 origin_ = Vec3::Zero();
   double cell_ = 1.0;
   Vec3 inv_width_ = Vec3::Ones();  // 1 / cell width per axis

@@ -1000,7 +1000,9 @@ int plot_speed_against_error(const std::vector<ErrorCurve>& curves, const std::s
     }
     t->AddColumn(x);
     t->AddColumn(y);
-    auto* line = vtkPlotPoints::SafeDownCast(cw.chart->AddPlot(vtkChart::LINE));
+    // A single measurement is a marker: a line plot of one point draws nothing (and VTK says so).
+    auto* line = vtkPlotPoints::SafeDownCast(
+        cw.chart->AddPlot(pts.size() > 1 ? vtkChart::LINE : vtkChart::POINTS));
     line->SetInputData(t, 0, 1);
     const Colour col = palette(i);
     line->SetColor(uc(col[0]), uc(col[1]), uc(col[2]), 255);

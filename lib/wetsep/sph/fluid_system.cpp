@@ -50,8 +50,15 @@ FluidSystem::FluidSystem(const FluidParams& params, const Vec3& gravity, const B
   else
     throw Error("fluid: kernel '" + params_.kernel + "' has no pair loop");
   support_ = k.support * params_.h;
-  grid_.setup(domain_, support_, periodic_);
-  wall_grid_.setup(domain_, support_, periodic_);
+  // Cells of half the support: the searches visit the rows of cells the support reaches
+  // (CellGrid::for_each_range_within), about a third of the points of 27 support-sized cells.
+  grid_.setup(domain_, 0.5 * support_, periodic_, support_);
+  wall_grid_.setup(domain_, 0.5 * support_, periodic_, support_);
+  // The pair loop's range buffer holds 64: enough while no cell is narrower than half the support
+  // (5 x 5 rows, each at most two ranges).
+  if (grid_.cell_size() < 0.5 * support_ * (1.0 - 1e-9) ||
+      wall_grid_.cell_size() < 0.5 * support_ * (1.0 - 1e-9))
+    throw Error("fluid: neighbour cells narrower than half the kernel support");
 }
 
 FluidSystem::~FluidSystem() = default;
@@ -238,36 +245,53 @@ void FluidSystem::compute_impl() {
   const auto& sorted = grid_.sorted();
   const auto& wsorted = wall_grid_.sorted();
   const Vec3 g = g_;
+  const bool volume_form = params_.pressure_form == FluidParams::PressureForm::volume;
   double t0 = now();
 
-  // Equation of state at every fluid particle.
+  // The equation of state at every fluid particle, and the per-particle factors of the pair
+  // terms, once per step, so that the pair loops divide once per pair: mass, density and its
+  // reciprocal, the pressure term (p / rho^2, or p in the volume form) and the true density
+  // rho_bar / eps (the equation of state's, the diffusion's and the wall extrapolation's).
+  aux_.resize(nf);
 #pragma omp parallel for schedule(static)
-  for (int a = 0; a < nf; ++a) p_.p[a] = eos.pressure(p_.rho[a] / p_.eps[a]);
+  for (int b = 0; b < nf; ++b) {
+    const double rho = p_.rho[b], inv = 1.0 / rho, rho_true = rho / p_.eps[b];
+    const double pb = eos.pressure(rho_true);
+    p_.p[b] = pb;
+    aux_[b] = {p_.mass[b], rho, inv, volume_form ? pb : pb * inv * inv, rho_true};
+  }
 
   // Wall particles: pressure and no-slip velocity from the fluid around them (Adami et al.).
   wsum_.resize(nw);
   w_.wet.resize(nw, 1.0);
   const double head = 0.1 * eos.rho0 * g.norm() * h;  // the pressure of 0.1 h of water
+  const typename K::Value value_w(h);
+  const bool one_sided = w_.one_sided > 0;
 #pragma omp parallel for schedule(dynamic, 256)
   for (int w = 0; w < nw; ++w) {
     const Vec3 xw = w_.x[w];
+    std::array<std::pair<int, int>, 64> ranges;  // see the pair loop below
+    int nr = 0;
+    grid_.for_each_range_within(xw, support_, [&](int begin, int end) {
+      if (begin < end) ranges[nr++] = {begin, end};
+    });
     double sw = 0.0, sp = 0.0;
     Vec3 srho = Vec3::Zero(), su = Vec3::Zero();
-    grid_.for_each_cell_near(grid_.coords_of(xw), [&](int begin, int end) {
-      for (int s = begin; s < end; ++s) {
+    for (int q = 0; q < nr; ++q) {
+      for (int s = ranges[q].first; s < ranges[q].second; ++s) {
         const int f = sorted[s];
         Vec3 r = xw - p_.x[f];
         if (periodic) r = grid_.periodic_delta(r);
         const double r2 = r.squaredNorm();
         if (r2 >= support2) continue;
-        if (w_.hidden(w, -r)) continue;  // behind a one-sided particle's face
-        const double wk = K::w(std::sqrt(r2), h);
+        if (one_sided && w_.hidden(w, -r)) continue;  // behind a one-sided particle's face
+        const double wk = value_w(std::sqrt(r2));
         sw += wk;
         sp += p_.p[f] * wk;
-        srho += (p_.rho[f] / p_.eps[f] * wk) * r;
+        srho += (aux_[f].rho_true * wk) * r;
         su += wk * p_.v[f];
       }
-    });
+    }
     wsum_[w] = sw;
     if (sw > 0.0) {
       const MeshWall& wall = *walls_[w_.wall[w]];
@@ -297,91 +321,128 @@ void FluidSystem::compute_impl() {
   const auto diffusion = params_.diffusion;
   const double diff_coef = 2.0 * params_.delta * h * eos.c0;
   const double alpha_c = params_.alpha * eos.c0 * h;
-  const double b_eos = eos.b();
+  const double inv_b = 1.0 / eos.b();
   const double inv_gamma = 1.0 / eos.gamma;
-  const bool volume_form = params_.pressure_form == FluidParams::PressureForm::volume;
   // The hydrostatic part of Fourtakas' diffusion: a periodic axis carries no hydrostatic
   // pressure difference (the pressure is periodic), so gravity along it does not count.
   Vec3 g_hydro = g;
   for (int d = 0; d < 3; ++d)
     if (periodic_[d]) g_hydro[d] = 0.0;
   p_.a_p.resize(nf);
+  // Wall particles: wet-weighted mass and volume, reciprocal density and pressure term.
+  wall_aux_.resize(nw);
+#pragma omp parallel for schedule(static)
+  for (int w = 0; w < nw; ++w) {
+    const double rho = w_.rho[w], inv = 1.0 / rho;
+    wall_aux_[w] = {rho * vol0 * w_.wet[w], rho, inv, volume_form ? w_.p[w] : w_.p[w] * inv * inv,
+                    vol0 * w_.wet[w]};
+  }
+  const typename K::Gradient grad_f(h);
+  const Vec3* const xs = p_.x.data();
+  const Vec3* const vs = p_.v.data();
+  const PairAux* const ax = aux_.data();
+  const Vec3* const wx = w_.x.data();
+  const Vec3* const wv = w_.v_wall.data();
+  const Vec3* const wg = w_.v_ghost.data();
+  const PairAux* const wa = wall_aux_.data();
+  const int* const fs = sorted.data();
+  const int* const ws = wsorted.data();
+  const bool fourtakas = diffusion == FluidParams::Diffusion::fourtakas;
+  const bool diffuse = diffusion != FluidParams::Diffusion::none;
+  const double rho0 = eos.rho0;
   double amax = 0.0, vmax = 0.0, cmax = 0.0;
   double fwx = 0.0, fwy = 0.0, fwz = 0.0;  // force of the walls on the fluid
 #pragma omp parallel for schedule(dynamic, 128) reduction(max : amax, vmax, cmax) \
     reduction(+ : fwx, fwy, fwz)
   for (int a = 0; a < nf; ++a) {
-    const Vec3 xa = p_.x[a], va = p_.v[a];
-    const double rhoa = p_.rho[a], pa = p_.p[a], epsa = p_.eps[a];
-    const double pa_r2 = pa / (rhoa * rhoa), inv_rhoa = 1.0 / rhoa;
+    const Vec3 xa = xs[a], va = vs[a];
+    const double rhoa = ax[a].rho, inv_rhoa = ax[a].inv_rho, epsa = p_.eps[a];
+    const double pa = p_.p[a], pa_term = ax[a].pterm, rho_true_a = ax[a].rho_true;
+    // The ranges of sorted() within the support (at most 50 with cells of half the support),
+    // collected first so that the sums below stay in registers.
+    std::array<std::pair<int, int>, 64> ranges;
+    int nr = 0;
+    auto collect = [&](int begin, int end) {
+      if (begin == end) return;
+      if (nr > 0 && ranges[nr - 1].second == begin)
+        ranges[nr - 1].second = end;
+      else
+        ranges[nr++] = {begin, end};
+    };
+    grid_.for_each_range_within(xa, support_, collect);
     double drho = 0.0;
     Vec3 acc = Vec3::Zero(), acc_p = Vec3::Zero();
-    const auto cell = grid_.coords_of(xa);
-    grid_.for_each_cell_near(cell, [&](int begin, int end) {
-      for (int s = begin; s < end; ++s) {
-        const int j = sorted[s];
+    for (int q = 0; q < nr; ++q) {
+      for (int s = ranges[q].first; s < ranges[q].second; ++s) {
+        const int j = fs[s];
         if (j == a) continue;
-        Vec3 r = xa - p_.x[j];
+        Vec3 r = xa - xs[j];
         if (periodic) r = grid_.periodic_delta(r);
         const double r2 = r.squaredNorm();
         if (r2 >= support2) continue;
-        const double dist = std::sqrt(r2);
-        const Vec3 gw = K::f(dist, h) * r;
-        const double rgw = r.dot(gw);
-        {
-          const double mb = p_.mass[j], rhob = p_.rho[j];
-          const Vec3 uab = va - p_.v[j];
-          drho += continuity_term(mb, uab, gw);
-          if (volume_form)
-            acc_p -= (mb / rhob * (pa + p_.p[j]) * inv_rhoa) * gw;
-          else
-            acc_p -= (mb * (pa_r2 + p_.p[j] / (rhob * rhob))) * gw;
-          acc += morris_viscous_term(mb, nu, rhoa, rhob, r, gw, uab, h);
-          if (alpha_c > 0.0) {
-            const double ur = uab.dot(r);
-            if (ur < 0.0) acc += (mb * alpha_c * ur / ((r2 + eta2) * 0.5 * (rhoa + rhob))) * gw;
+        const double fk = grad_f(std::sqrt(r2));
+        const Vec3 gw = fk * r;
+        const double rgw = fk * r2;
+        const PairAux& b = ax[j];
+        const Vec3 uab = va - vs[j];
+        // One division: 1 / ((r^2 + eta^2) (rho_a + rho_b)) gives both denominators.
+        const double rho_sum = rhoa + b.rho;
+        const double d = 1.0 / ((r2 + eta2) * rho_sum);
+        const double inv_q = d * rho_sum;
+        drho += b.m * uab.dot(gw);
+        if (volume_form)
+          acc_p -= (b.m * b.inv_rho * (pa + b.pterm) * inv_rhoa) * gw;
+        else
+          acc_p -= (b.m * (pa_term + b.pterm)) * gw;
+        acc += morris_viscous_term_prepared(b.m, nu, inv_rhoa, b.inv_rho, rgw, inv_q, uab);
+        if (alpha_c > 0.0) {
+          const double ur = uab.dot(r);
+          if (ur < 0.0) acc += (b.m * alpha_c * ur * 2.0 * d) * gw;
+        }
+        if (diffuse) {
+          // On the true density rho = rho_bar / eps: a varying fluid fraction is not a density
+          // difference to diffuse away. The rate of rho_bar is eps_a times that of rho.
+          double dd = (b.rho_true - rho_true_a) * epsa;
+          if (fourtakas) {
+            // Remove the hydrostatic density difference between b and a.
+            const double dp = rho0 * g_hydro.dot(-r);
+            dd -= epsa * rho0 * tait_density_ratio_minus_one(dp * inv_b, inv_gamma);
           }
-          if (diffusion != FluidParams::Diffusion::none) {
-            // On the true density rho = rho_bar / eps: a varying fluid fraction is not a density
-            // difference to diffuse away. The rate of rho_bar is eps_a times that of rho.
-            double d = (rhob / p_.eps[j] - rhoa / epsa) * epsa;
-            if (diffusion == FluidParams::Diffusion::fourtakas) {
-              // Remove the hydrostatic density difference between b and a.
-              const double dp = eos.rho0 * g_hydro.dot(-r);
-              d -= epsa * eos.rho0 * tait_density_ratio_minus_one(dp / b_eos, inv_gamma);
-            }
-            drho -= diff_coef * d * (rgw / (r2 + eta2)) * mb / rhob;
-          }
+          drho -= diff_coef * dd * rgw * inv_q * b.m * b.inv_rho;
         }
       }
-    });
+    }
     const Vec3 acc_fluid = acc, acc_p_fluid = acc_p;
-    wall_grid_.for_each_cell_near(cell, [&](int begin, int end) {
-      for (int s = begin; s < end; ++s) {
-        const int w = wsorted[s];
-        Vec3 r = xa - w_.x[w];
+    nr = 0;
+    wall_grid_.for_each_range_within(xa, support_, collect);
+    for (int q = 0; q < nr; ++q) {
+      for (int s = ranges[q].first; s < ranges[q].second; ++s) {
+        const int w = ws[s];
+        Vec3 r = xa - wx[w];
         if (periodic) r = grid_.periodic_delta(r);
         const double r2 = r.squaredNorm();
         if (r2 >= support2) continue;
-        if (w_.hidden(w, r)) continue;  // behind a one-sided particle's face
-        const Vec3 gw = K::f(std::sqrt(r2), h) * r;
-        {
-          const double rhob = w_.rho[w], mb = rhob * vol0 * w_.wet[w];
-          drho += continuity_term(mb, va - w_.v_wall[w], gw);
-          if (volume_form)
-            acc_p -= (vol0 * w_.wet[w] * (pa + w_.p[w]) * inv_rhoa) * gw;
-          else
-            acc_p -= (mb * (pa_r2 + w_.p[w] / (rhob * rhob))) * gw;
-          const Vec3 uab = va - w_.v_ghost[w];
-          acc += morris_viscous_term(mb, nu, rhoa, rhob, r, gw, uab, h);
-          if (alpha_c > 0.0) {
-            const double ur = (va - w_.v_wall[w]).dot(r);
-            if (ur < 0.0) acc += (mb * alpha_c * ur / ((r2 + eta2) * 0.5 * (rhoa + rhob))) * gw;
-          }
+        if (one_sided && w_.hidden(w, r)) continue;  // behind a one-sided particle's face
+        const double fk = grad_f(std::sqrt(r2));
+        const Vec3 gw = fk * r;
+        const PairAux& b = wa[w];  // m: wet-weighted mass; rho_true: wet-weighted volume
+        const double rho_sum = rhoa + b.rho;
+        const double d = 1.0 / ((r2 + eta2) * rho_sum);
+        drho += continuity_term(b.m, va - wv[w], gw);
+        if (volume_form)
+          acc_p -= (b.rho_true * (pa + b.pterm) * inv_rhoa) * gw;
+        else
+          acc_p -= (b.m * (pa_term + b.pterm)) * gw;
+        const Vec3 uab = va - wg[w];
+        acc +=
+            morris_viscous_term_prepared(b.m, nu, inv_rhoa, b.inv_rho, fk * r2, d * rho_sum, uab);
+        if (alpha_c > 0.0) {
+          const double ur = (va - wv[w]).dot(r);
+          if (ur < 0.0) acc += (b.m * alpha_c * ur * 2.0 * d) * gw;
         }
       }
-    });
-    const Vec3 f_wall = p_.mass[a] * ((acc - acc_fluid) + (acc_p - acc_p_fluid));
+    }
+    const Vec3 f_wall = ax[a].m * ((acc - acc_fluid) + (acc_p - acc_p_fluid));
     fwx += f_wall[0], fwy += f_wall[1], fwz += f_wall[2];
     p_.a_p[a] = acc_p;
     acc += acc_p + g;
@@ -389,7 +450,7 @@ void FluidSystem::compute_impl() {
     p_.drho[a] = drho;
     amax = std::max(amax, acc.squaredNorm());
     vmax = std::max(vmax, va.squaredNorm());
-    cmax = std::max(cmax, eos.sound_speed(rhoa / p_.eps[a]));
+    cmax = std::max(cmax, eos.sound_speed(rho_true_a));
   }
   wall_force_ = Vec3(fwx, fwy, fwz);
   max_accel_ = std::sqrt(amax);
@@ -523,7 +584,8 @@ std::size_t FluidSystem::memory_bytes() const {
       vector_bytes(p_.x, p_.v, p_.a, p_.a_p, p_.rho, p_.drho, p_.p, p_.mass, p_.eps, p_.id);
   b += vector_bytes(w_.x_ref, w_.x, w_.v_wall, w_.v_ghost, w_.p, w_.rho, w_.wet, w_.wall, w_.side_n,
                     w_.side_d, w_.side_n_ref, w_.side_foot_ref);
-  b += vector_bytes(margin_, a_ext_, v_half_, rho_half_, wsum_, perm_, tmp_v3_, tmp_d_, tmp_u_);
+  b += vector_bytes(margin_, a_ext_, v_half_, rho_half_, wsum_, perm_, tmp_v3_, tmp_d_, tmp_u_,
+                    aux_, wall_aux_);
   // The wall bands: a hash set node per cell (key, next pointer) and its bucket.
   for (const auto& band : wall_band_) b += band.size() * 24 + band.bucket_count() * 8;
   return b + grid_.memory_bytes() + wall_grid_.memory_bytes();

@@ -198,6 +198,12 @@ class FluidSystem {
   std::vector<Vec3> v_half_;  // integrator scratch
   std::vector<double> rho_half_;
   std::vector<double> wsum_;  // wall particles: Shepard sum of the kernel
+  // Per-particle factors of the pair terms (compute_impl): the fluid's, and the wall particles'
+  // (m wet-weighted, rho_true holding the wet-weighted volume).
+  struct PairAux {
+    double m, rho, inv_rho, pterm, rho_true;
+  };
+  std::vector<PairAux> aux_, wall_aux_;
   std::vector<int> perm_;
   std::vector<Vec3> tmp_v3_;
   std::vector<double> tmp_d_;

@@ -29,6 +29,29 @@ struct WendlandC2 {
     const double a = 1.0 - 0.5 * q;
     return -105.0 / (16.0 * kPi * h * h * h * h * h) * a * a * a;
   }
+  // w(r, h) for one h, its constants computed once (the pair loops' form: no division).
+  struct Value {
+    double inv_h, c;
+    explicit Value(double h) : inv_h(1.0 / h), c(21.0 / (16.0 * kPi * h * h * h)) {}
+    double operator()(double r) const {
+      const double q = r * inv_h;
+      if (q >= 2.0) return 0.0;
+      const double a = 1.0 - 0.5 * q;
+      const double a2 = a * a;
+      return c * a2 * a2 * (2.0 * q + 1.0);
+    }
+  };
+  // f(r, h) for one h, its constants computed once (the pair loops' form: no division).
+  struct Gradient {
+    double inv_h, c;
+    explicit Gradient(double h) : inv_h(1.0 / h), c(-105.0 / (16.0 * kPi * h * h * h * h * h)) {}
+    double operator()(double r) const {
+      const double q = r * inv_h;
+      if (q >= 2.0) return 0.0;
+      const double a = 1.0 - 0.5 * q;
+      return c * a * a * a;
+    }
+  };
 };
 
 // Cubic B-spline (Monaghan & Lattanzio 1985), support 2h:
@@ -54,6 +77,35 @@ struct CubicSpline {
     }
     return 0.0;
   }
+  // w(r, h) for one h, its constants computed once (the pair loops' form: no division).
+  struct Value {
+    double inv_h, s;
+    explicit Value(double h) : inv_h(1.0 / h), s(1.0 / (kPi * h * h * h)) {}
+    double operator()(double r) const {
+      const double q = r * inv_h;
+      if (q < 1.0) return s * (1.0 - 1.5 * q * q + 0.75 * q * q * q);
+      if (q < 2.0) {
+        const double b = 2.0 - q;
+        return s * 0.25 * b * b * b;
+      }
+      return 0.0;
+    }
+  };
+  // f(r, h) for one h, its constants computed once (the pair loops' form: one division, in the
+  // outer ring only).
+  struct Gradient {
+    double inv_h, s;
+    explicit Gradient(double h) : inv_h(1.0 / h), s(1.0 / (kPi * h * h * h * h * h)) {}
+    double operator()(double r) const {
+      const double q = r * inv_h;
+      if (q < 1.0) return s * (-3.0 + 2.25 * q);
+      if (q < 2.0) {
+        const double b = 2.0 - q;
+        return s * (-0.75 * b * b / q);
+      }
+      return 0.0;
+    }
+  };
 };
 
 // The registry: one line per kernel.

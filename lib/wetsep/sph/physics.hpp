@@ -19,11 +19,24 @@ struct Tait {
   double gamma = 7.0;
 
   double b() const { return c0 * c0 * rho0 / gamma; }
-  double pressure(double rho) const { return b() * (std::pow(rho / rho0, gamma) - 1.0); }
+  // (rho / rho0)^gamma; water's gamma = 7 by products (once per particle and step, ~10x cheaper
+  // than std::pow and equal to it to rounding).
+  double ratio_pow(double rho) const {
+    const double r = rho / rho0;
+    if (gamma == 7.0) {
+      const double r2 = r * r;
+      return r2 * r2 * r2 * r;
+    }
+    return std::pow(r, gamma);
+  }
+  double pressure(double rho) const { return b() * (ratio_pow(rho) - 1.0); }
   // Inverse, for hydrostatic initial states: rho(p) = rho0 (1 + p / B)^(1/gamma).
   double density(double p) const { return rho0 * std::pow(1.0 + p / b(), 1.0 / gamma); }
   // Local speed of sound c = sqrt(dp/drho).
-  double sound_speed(double rho) const { return c0 * std::pow(rho / rho0, 0.5 * (gamma - 1.0)); }
+  double sound_speed(double rho) const {
+    const double r = rho / rho0;
+    return gamma == 7.0 ? c0 * r * r * r : c0 * std::pow(r, 0.5 * (gamma - 1.0));
+  }
 };
 
 // Reference sound speed: `factor` (default 10, for density variations of ~1 %) times the largest
@@ -50,6 +63,15 @@ inline Vec3 morris_viscous_term(double m_b, double nu, double rho_a, double rho_
   const double s = m_b * nu * (rho_a + rho_b) / (rho_a * rho_b) * r_ab.dot(grad_w) /
                    (r_ab.squaredNorm() + 0.01 * h * h);
   return s * u_ab;
+}
+
+// The same Morris term as the pair loop evaluates it, from per-particle reciprocals and the
+// pair's 1 / (r_ab^2 + 0.01 h^2): (rho_a + rho_b) / (rho_a rho_b) = 1/rho_a + 1/rho_b, so the
+// loop divides once per pair instead of three times. Equal to morris_viscous_term() to rounding.
+inline Vec3 morris_viscous_term_prepared(double m_b, double nu, double inv_rho_a, double inv_rho_b,
+                                         double r_dot_grad_w, double inv_r2_eta2,
+                                         const Vec3& u_ab) {
+  return (m_b * nu * (inv_rho_a + inv_rho_b) * r_dot_grad_w * inv_r2_eta2) * u_ab;
 }
 
 // (1 + x)^(1/gamma) - 1: the relative density change of the Tait equation for a pressure change
