@@ -346,3 +346,45 @@ TEST(CellGrid, RangesWithinTheRadiusMatchBruteForce) {
   EXPECT_THROW(g.setup(Box{Vec3::Zero(), Vec3(1.5, 5, 5)}, 0.5, {true, false, false}, 1.0),
                wetsep::Error);
 }
+
+// occupied_within against brute force over the cells, on open and periodic axes: a cell is
+// marked exactly when a point lies in a cell at most `reach` away along each axis.
+TEST(CellGrid, OccupiedWithinMarksTheCellsNearPoints) {
+  std::mt19937_64 rng(5);
+  for (const std::array<bool, 3> periodic :
+       {std::array<bool, 3>{false, false, false}, std::array<bool, 3>{true, false, true}}) {
+    const Box domain{Vec3(0, 0, 0), Vec3(4.0, 6.0, 3.0)};
+    CellGrid grid;
+    grid.setup(domain, 0.25, periodic, 0.5);
+    const auto pts = random_points(rng, Box{Vec3(0.5, 1.0, 0.2), Vec3(1.5, 2.0, 0.8)}, 40);
+    grid.build(pts);
+    std::vector<unsigned char> near, scratch;
+    const int reach = 3;
+    grid.occupied_within(reach, near, scratch);
+    const auto d = grid.dims();
+    long long marked = 0, wrong = 0;
+    for (int k = 0; k < d[2]; ++k)
+      for (int j = 0; j < d[1]; ++j)
+        for (int i = 0; i < d[0]; ++i) {
+          const int c[3] = {i, j, k};
+          bool expect = false;
+          for (const Vec3& p : pts) {
+            const auto q = grid.coords_of(p);
+            bool in = true;
+            for (int a = 0; a < 3 && in; ++a) {
+              int dist = std::abs(q[a] - c[a]);
+              if (periodic[a]) dist = std::min(dist, d[a] - dist);
+              in = dist <= reach;
+            }
+            expect = expect || in;
+          }
+          marked += near[grid.index(i, j, k)];
+          wrong += (near[grid.index(i, j, k)] != 0) != expect;
+        }
+    std::printf("[occupied] periodic %d%d%d: %lld of %d cells marked, %lld wrong\n", periodic[0],
+                periodic[1], periodic[2], marked, d[0] * d[1] * d[2], wrong);
+    EXPECT_EQ(wrong, 0);
+    EXPECT_GT(marked, 0);
+    EXPECT_LT(marked, d[0] * d[1] * d[2]);
+  }
+}

@@ -86,4 +86,37 @@ void CellGrid::build(const std::vector<Vec3>& points) {
   for (int i = 0; i < n; ++i) sorted_[fill_[cell_of_point_[i]]++] = i;
 }
 
+void CellGrid::occupied_within(int reach, std::vector<unsigned char>& out,
+                               std::vector<unsigned char>& scratch) const {
+  const int ncell = static_cast<int>(start_.size()) - 1;
+  out.resize(ncell);
+  scratch.resize(ncell);
+  for (int c = 0; c < ncell; ++c) out[c] = start_[c + 1] > start_[c];
+  // One pass per axis: a cell is marked if a cell within `reach` along that axis is.
+  for (int a = 0; a < 3; ++a) {
+    std::swap(out, scratch);
+    const int n = dims_[a];
+    const int stride = a == 0 ? 1 : (a == 1 ? dims_[0] : dims_[0] * dims_[1]);
+    const bool all = periodic_[a] && 2 * reach + 1 >= n;
+    for (int c = 0; c < ncell; ++c) {
+      const int i = (c / stride) % n;
+      const int base = c - i * stride;
+      unsigned char m = 0;
+      if (all) {
+        for (int k = 0; k < n && !m; ++k) m = scratch[base + k * stride];
+      } else {
+        for (int d = -reach; d <= reach && !m; ++d) {
+          int k = i + d;
+          if (periodic_[a])
+            k = k < 0 ? k + n : (k >= n ? k - n : k);
+          else if (k < 0 || k >= n)
+            continue;
+          m = scratch[base + k * stride];
+        }
+      }
+      out[c] = m;
+    }
+  }
+}
+
 }  // namespace wetsep

@@ -31,6 +31,12 @@ class CellGrid {
   // sorted(), which holds point indices in cell order (ascending index within a cell).
   void build(const std::vector<Vec3>& points);
 
+  // For every cell: 1 if any point lies in a cell at most `reach` cells away along each axis
+  // (periodic axes wrapping), else 0. A query whose own cell is 0 can find no point in the
+  // cells up to `reach` away. By three separable passes; `out` and `scratch` are resized.
+  void occupied_within(int reach, std::vector<unsigned char>& out,
+                       std::vector<unsigned char>& scratch) const;
+
   int cell_of(const Vec3& p) const;
   std::array<int, 3> coords_of(const Vec3& p) const;
   int index(int i, int j, int k) const { return (k * dims_[1] + j) * dims_[0] + i; }

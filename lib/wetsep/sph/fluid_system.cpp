@@ -267,9 +267,20 @@ void FluidSystem::compute_impl() {
   const double head = 0.1 * eos.rho0 * g.norm() * h;  // the pressure of 0.1 h of water
   const typename K::Value value_w(h);
   const bool one_sided = w_.one_sided > 0;
+  // Cells with fluid within reach of the support (3 half-support cells, more than the search
+  // spans): a wall particle whose cell has none finds no fluid and is dry, without a search.
+  grid_.occupied_within(3, near_fluid_, near_scratch_);
 #pragma omp parallel for schedule(dynamic, 256)
   for (int w = 0; w < nw; ++w) {
     const Vec3 xw = w_.x[w];
+    if (!near_fluid_[grid_.cell_of(xw)]) {
+      wsum_[w] = 0.0;
+      w_.wet[w] = head > 0.0 ? 0.0 : 1.0;
+      w_.p[w] = 0.0;
+      w_.rho[w] = eos.rho0;
+      w_.v_ghost[w] = w_.v_wall[w];
+      continue;
+    }
     std::array<std::pair<int, int>, 64> ranges;  // see the pair loop below
     int nr = 0;
     grid_.for_each_range_within(xw, support_, [&](int begin, int end) {
@@ -585,7 +596,7 @@ std::size_t FluidSystem::memory_bytes() const {
   b += vector_bytes(w_.x_ref, w_.x, w_.v_wall, w_.v_ghost, w_.p, w_.rho, w_.wet, w_.wall, w_.side_n,
                     w_.side_d, w_.side_n_ref, w_.side_foot_ref);
   b += vector_bytes(margin_, a_ext_, v_half_, rho_half_, wsum_, perm_, tmp_v3_, tmp_d_, tmp_u_,
-                    aux_, wall_aux_);
+                    aux_, wall_aux_, near_fluid_, near_scratch_);
   // The wall bands: a hash set node per cell (key, next pointer) and its bucket.
   for (const auto& band : wall_band_) b += band.size() * 24 + band.bucket_count() * 8;
   return b + grid_.memory_bytes() + wall_grid_.memory_bytes();
