@@ -109,7 +109,8 @@ class CellGrid {
   // box comes within the radius, the run of its cells the ball reaches, as one range (two where
   // a periodic x wraps). Border cells of a non-periodic axis reach to infinity outward, as the
   // points clamped into them do. With cells of half the radius this visits about a third of the
-  // points that the 27 radius-sized cells around p hold; at most 25 rows (50 ranges) then.
+  // points that the 27 radius-sized cells around p hold; at most 6 x 6 rows (72 ranges) then
+  // (6 per axis where p lies on a cell boundary, the radius being padded for rounding).
   template <class F>
   void for_each_range_within(const Vec3& p, double radius, F&& f) const {
     const double reach = radius * (1.0 + 1e-9);  // rounding of the cell coordinates

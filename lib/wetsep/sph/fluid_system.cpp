@@ -54,8 +54,9 @@ FluidSystem::FluidSystem(const FluidParams& params, const Vec3& gravity, const B
   // (CellGrid::for_each_range_within), about a third of the points of 27 support-sized cells.
   grid_.setup(domain_, 0.5 * support_, periodic_, support_);
   wall_grid_.setup(domain_, 0.5 * support_, periodic_, support_);
-  // The pair loop's range buffer holds 64: enough while no cell is narrower than half the support
-  // (5 x 5 rows, each at most two ranges).
+  // The pair loops' range buffers hold 128: enough while no cell is narrower than half the
+  // support. The search pads the radius by 1e-9 for rounding, so a point on a cell boundary spans
+  // 6 cells per axis: at most 6 x 6 rows, each at most two ranges (72).
   if (grid_.cell_size() < 0.5 * support_ * (1.0 - 1e-9) ||
       wall_grid_.cell_size() < 0.5 * support_ * (1.0 - 1e-9))
     throw Error("fluid: neighbour cells narrower than half the kernel support");
@@ -281,7 +282,7 @@ void FluidSystem::compute_impl() {
       w_.v_ghost[w] = w_.v_wall[w];
       continue;
     }
-    std::array<std::pair<int, int>, 64> ranges;  // see the pair loop below
+    std::array<std::pair<int, int>, 128> ranges;  // see the pair loop below
     int nr = 0;
     grid_.for_each_range_within(xw, support_, [&](int begin, int end) {
       if (begin < end) ranges[nr++] = {begin, end};
@@ -369,9 +370,9 @@ void FluidSystem::compute_impl() {
     const Vec3 xa = xs[a], va = vs[a];
     const double rhoa = ax[a].rho, inv_rhoa = ax[a].inv_rho, epsa = p_.eps[a];
     const double pa = p_.p[a], pa_term = ax[a].pterm, rho_true_a = ax[a].rho_true;
-    // The ranges of sorted() within the support (at most 50 with cells of half the support),
+    // The ranges of sorted() within the support (at most 72 with cells of half the support),
     // collected first so that the sums below stay in registers.
-    std::array<std::pair<int, int>, 64> ranges;
+    std::array<std::pair<int, int>, 128> ranges;
     int nr = 0;
     auto collect = [&](int begin, int end) {
       if (begin == end) return;
