@@ -25,7 +25,10 @@ if(WETSEP_NATIVE AND CMAKE_BUILD_TYPE STREQUAL "Release")
   add_compile_options(-march=native)
 endif()
 # sqrt() need not set errno: lets the compiler drop the branch around every square root.
-add_compile_options(-fno-math-errno)
+# Floating-point exceptions are never trapped (no fenv use): a square root or division may be
+# computed in every lane of a vector and the result selected (the DEM contact batch). Neither
+# option changes a computed value.
+add_compile_options(-fno-math-errno -fno-trapping-math)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED)

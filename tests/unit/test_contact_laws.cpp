@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 
 #include "support/reference.hpp"
@@ -154,4 +155,103 @@ TEST(ContactLaw, ClippedNormalForceIsNeverAttractive) {
   const auto u = evaluate_contact<HertzTsuji, NoTangential, NoRolling>(
       p, geometry(Vec3::UnitZ(), 1e-9, Vec3(0, 0, 1.0)), xi, 1e-6);
   EXPECT_LT(u.fn, 0.0);
+}
+
+// The branch-free lane form used by the batched pair loop against evaluate_contact(): random
+// pairs that stick, slide, separate fast enough to clip, with and without history, for every
+// combination of pieces the dispatch table offers.
+namespace {
+template <class N, class T, class R>
+double lane_form_deviation(bool clip, int& sliding, int& clipped) {
+  std::uint64_t s = 88172645463325252ull;
+  auto uni = [&](double lo, double hi) {
+    s ^= s << 13;
+    s ^= s >> 7;
+    s ^= s << 17;
+    return lo + (hi - lo) * static_cast<double>(s >> 11) / 9007199254740992.0;
+  };
+  double worst = 0.0;
+  for (int c = 0; c < 4000; ++c) {
+    PairMaterial p;
+    p.e_star = uni(1e6, 1e10);
+    p.g_star = uni(0.3, 0.45) * p.e_star;
+    p.friction = uni(0.0, 0.8);
+    p.rolling_friction = uni(0.0, 0.1);
+    p.alpha_n = uni(0.0, 1.5);
+    p.beta_t = uni(0.0, 1.0);
+    p.k_linear = uni(1e3, 1e6);
+    p.kt_ratio = 2.0 / 7.0;
+    p.clip_attractive = clip;
+    p.finalize();
+    const double ri = uni(1e-3, 3e-3), rj = uni(1e-3, 3e-3);
+    const double mi = uni(1e-5, 1e-3), mj = uni(1e-5, 1e-3);
+    const Vec3 n = Vec3(uni(-1, 1), uni(-1, 1), uni(-1, 1)).normalized();
+    const double dist = (ri + rj) * (1.0 - uni(1e-6, 2e-2));
+    const Vec3 d = dist * n;
+    const Vec3 vi(uni(-2, 2), uni(-2, 2), uni(-2, 2)), vj(uni(-2, 2), uni(-2, 2), uni(-2, 2));
+    const Vec3 oi(uni(-500, 500), uni(-500, 500), uni(-500, 500));
+    const Vec3 oj(uni(-500, 500), uni(-500, 500), uni(-500, 500));
+    Vec3 xi =
+        c % 3 == 0 ? Vec3::Zero() : Vec3(uni(-1e-5, 1e-5), uni(-1e-5, 1e-5), uni(-1e-5, 1e-5));
+    Vec3 xl = xi;
+    const double dt = 1e-6;
+    // The reference, fed as the pair loop fed it before.
+    const double d2 = d.squaredNorm();
+    const double inv = 1.0 / std::sqrt(d2);
+    ContactGeometry g;
+    g.n = d * inv;
+    g.overlap = ri + rj - d2 * inv;
+    g.v_rel = (vi - vj) - (ri * oi + rj * oj).cross(g.n);
+    g.omega_rel = oi - oj;
+    g.r_eff = ri * rj / (ri + rj);
+    g.m_eff = mi * mj / (mi + mj);
+    const ContactResult ref = evaluate_contact<N, T, R>(p, g, xi, dt);
+    const Vec3 w = ri * oi + rj * oj;
+    const LaneContact l = evaluate_contact_lane<N, T, R>(
+        p, d.x(), d.y(), d.z(), d2, ri, rj, mi, mj, vi.x() - vj.x(), vi.y() - vj.y(),
+        vi.z() - vj.z(), w.x(), w.y(), w.z(), g.omega_rel.x(), g.omega_rel.y(), g.omega_rel.z(),
+        xl.x(), xl.y(), xl.z(), dt);
+    const Vec3 ft = ref.force - ref.fn * g.n;
+    const double fscale = ref.force.norm() + 1e-300;
+    worst = std::max(worst, (Vec3(l.fx, l.fy, l.fz) - ref.force).norm() / fscale);
+    if (T::active) {
+      worst = std::max(worst, (Vec3(l.cx, l.cy, l.cz) - ft.cross(g.n)).norm() / fscale);
+      worst = std::max(worst, (xl - xi).norm() / (xi.norm() + 1e-300));
+      sliding += ft.norm() >= p.friction * ref.fn * (1.0 - 1e-12) && ref.fn > 0.0;
+    }
+    if (R::active)
+      worst = std::max(worst, (Vec3(l.mx, l.my, l.mz) - ref.rolling_torque).norm() /
+                                  (ref.rolling_torque.norm() + 1e-300));
+    clipped += ref.fn == 0.0;
+  }
+  return worst;
+}
+}  // namespace
+
+TEST(ContactLaw, LaneFormEqualsTheReferenceForEveryCombination) {
+  double worst = 0.0;
+  int sliding = 0, clipped = 0;
+  for (bool clip : {true, false}) {
+    worst = std::max(worst,
+                     lane_form_deviation<HertzTsuji, Mindlin, NoRolling>(clip, sliding, clipped));
+    worst = std::max(worst, lane_form_deviation<HertzTsuji, Mindlin, RollingConstantTorque>(
+                                clip, sliding, clipped));
+    worst = std::max(worst, lane_form_deviation<HertzTsuji, LinearTangential, NoRolling>(
+                                clip, sliding, clipped));
+    worst = std::max(worst, lane_form_deviation<HertzTsuji, NoTangential, RollingConstantTorque>(
+                                clip, sliding, clipped));
+    worst = std::max(worst, lane_form_deviation<LinearSpringDashpot, Mindlin, NoRolling>(
+                                clip, sliding, clipped));
+    worst = std::max(
+        worst, lane_form_deviation<LinearSpringDashpot, LinearTangential, RollingConstantTorque>(
+                   clip, sliding, clipped));
+    worst = std::max(worst, lane_form_deviation<LinearSpringDashpot, NoTangential, NoRolling>(
+                                clip, sliding, clipped));
+  }
+  std::printf(
+      "[lane form] 56000 contacts (%d sliding, %d clipped): largest relative deviation %.2e\n",
+      sliding, clipped, worst);
+  EXPECT_GT(sliding, 1000);
+  EXPECT_GT(clipped, 100);
+  EXPECT_LT(worst, 1e-12);
 }

@@ -72,6 +72,7 @@ struct NormalForce {
 // Written with the contact radius a = sqrt(R* delta): k_n delta^(3/2) = (4/3) E* a delta and
 // eta_n = alpha sqrt((4/3) E*) sqrt(m* a), which needs two square roots per contact.
 struct HertzTsuji {
+  static constexpr bool gives_contact_radius = true;  // NormalForce::a and ::sqrt_ma are set
   static NormalForce force(const PairMaterial& p, double delta, double r_eff, double m_eff) {
     const double a = std::sqrt(r_eff * delta);
     const double sma = std::sqrt(m_eff * a);
@@ -87,6 +88,7 @@ struct HertzTsuji {
 // Linear spring-dashpot (Cundall & Strack 1979): F_n = k delta + eta delta_dot,
 // eta = alpha sqrt(m* k).
 struct LinearSpringDashpot {
+  static constexpr bool gives_contact_radius = false;
   static NormalForce force(const PairMaterial& p, double delta, double /*r_eff*/, double m_eff) {
     return {p.k_linear * delta, p.alpha_n * std::sqrt(m_eff * p.k_linear), p.k_linear, 0.0, 0.0};
   }
@@ -106,21 +108,26 @@ struct TangentialSpring {
 // With the linear normal law a is computed here.
 struct Mindlin {
   static constexpr bool active = true;
+  template <class Normal>
   static TangentialSpring spring(const PairMaterial& p, const NormalForce& nf, double delta,
                                  double r_eff, double m_eff) {
-    if (nf.a > 0.0) return {8.0 * p.g_star * nf.a, p.ct_damp * nf.sqrt_ma};
-    const double a = std::sqrt(r_eff * delta);
-    return {8.0 * p.g_star * a, p.ct_damp * std::sqrt(m_eff * a)};
+    if constexpr (Normal::gives_contact_radius) {
+      return {8.0 * p.g_star * nf.a, p.ct_damp * nf.sqrt_ma};
+    } else {
+      const double a = std::sqrt(r_eff * delta);
+      return {8.0 * p.g_star * a, p.ct_damp * std::sqrt(m_eff * a)};
+    }
   }
 };
 // Linear tangential spring k_t = ratio * k_n (with the linear normal law; with Hertz, k_n is
 // taken as the tangent stiffness 2 E* a).
 struct LinearTangential {
   static constexpr bool active = true;
-  static TangentialSpring spring(const PairMaterial& p, const NormalForce& nf, double delta,
-                                 double r_eff, double m_eff) {
-    const double kn = nf.a > 0.0 ? 2.0 * p.e_star * nf.a
-                                 : (nf.k > 0.0 ? nf.k : 2.0 * p.e_star * std::sqrt(r_eff * delta));
+  template <class Normal>
+  static TangentialSpring spring(const PairMaterial& p, const NormalForce& nf, double /*delta*/,
+                                 double /*r_eff*/, double m_eff) {
+    // The linear normal law's stiffness is > 0 (checked when the model is set up).
+    const double kn = Normal::gives_contact_radius ? 2.0 * p.e_star * nf.a : nf.k;
     const double kt = p.kt_ratio * kn;
     return {kt, p.beta_t * std::sqrt(m_eff * kt)};
   }
@@ -128,6 +135,7 @@ struct LinearTangential {
 // Frictionless.
 struct NoTangential {
   static constexpr bool active = false;
+  template <class Normal>
   static TangentialSpring spring(const PairMaterial&, const NormalForce&, double, double, double) {
     return {0.0, 0.0};
   }
@@ -140,11 +148,19 @@ struct NoTangential {
 struct RollingConstantTorque {
   static constexpr bool active = true;
   static Vec3 torque(const PairMaterial& p, const ContactGeometry& g, double fn) {
-    const Vec3 w = g.omega_rel - g.omega_rel.dot(g.n) * g.n;
-    const double wn = w.norm();
+    return torque_components(p, g.r_eff, fn, g.n.x(), g.n.y(), g.n.z(), g.omega_rel.x(),
+                             g.omega_rel.y(), g.omega_rel.z());
+  }
+  // The same without branches (a zero rolling rate gives a zero torque by itself).
+  [[gnu::always_inline]] static Vec3 torque_components(const PairMaterial& p, double r_eff,
+                                                       double fn, double nx, double ny, double nz,
+                                                       double ox, double oy, double oz) {
+    const double on = ox * nx + oy * ny + oz * nz;
+    const double wx = ox - on * nx, wy = oy - on * ny, wz = oz - on * nz;
+    const double wn = std::sqrt(wx * wx + wy * wy + wz * wz);
     constexpr double omega_reg = 1e-3;  // rad/s
-    if (wn == 0.0) return Vec3::Zero();
-    return (-p.rolling_friction * g.r_eff * fn / std::max(wn, omega_reg)) * w;
+    const double c = -p.rolling_friction * r_eff * fn / (wn > omega_reg ? wn : omega_reg);
+    return Vec3(c * wx, c * wy, c * wz);
   }
 };
 struct NoRolling {
@@ -181,7 +197,8 @@ template <class Normal, class Tangential, class Rolling>
       xi = xp2 > 0.0 ? Vec3(xp * std::sqrt(xi2 / xp2)) : Vec3(Vec3::Zero());
     }
     xi += vt * dt;
-    const TangentialSpring spring = Tangential::spring(p, nf, g.overlap, g.r_eff, g.m_eff);
+    const TangentialSpring spring =
+        Tangential::template spring<Normal>(p, nf, g.overlap, g.r_eff, g.m_eff);
     const double kt = spring.k, eta_t = spring.eta;
     Vec3 ft = -kt * xi - eta_t * vt;
     const double ft_max = p.friction * fn;
@@ -195,6 +212,100 @@ template <class Normal, class Tangential, class Rolling>
   }
   if constexpr (Rolling::active) out.rolling_torque = Rolling::torque(p, g, fn);
   return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The same contact as evaluate_contact(), written on scalar components without branches (each
+// `if` is a select; square roots and divisions are evaluated on safe values in every lane), so
+// that a loop over many contacts vectorises: the DEM evaluates its particle-particle and wall
+// contacts in batches with it (solid_system.cpp). It takes the unit normal n, the overlap, the
+// contact-point velocity v_rel and omega_rel as evaluate_contact() does, and returns the force on
+// i, ft x n (the torque on i is -r_i n x ft = r_i (ft x n)) and, with rolling resistance, the
+// rolling torque on i. The history xi is updated in place. Equal to evaluate_contact() to
+// round-off (tests/unit/test_contact_laws.cpp).
+struct LaneContact {
+  double fx, fy, fz;  // force on i
+  double cx, cy, cz;  // ft x n
+  double mx, my, mz;  // rolling torque on i (0 without rolling resistance)
+};
+template <class Normal, class Tangential, class Rolling>
+[[gnu::always_inline]] inline LaneContact contact_lane(const PairMaterial& p, double nx, double ny,
+                                                       double nz, double overlap, double vx,
+                                                       double vy, double vz, double omx, double omy,
+                                                       double omz, double r_eff, double m_eff,
+                                                       double& xix, double& xiy, double& xiz,
+                                                       double dt) {
+  const double vn = vx * nx + vy * ny + vz * nz;
+  const NormalForce nf = Normal::force(p, overlap, r_eff, m_eff);
+  double fn = nf.elastic - nf.eta * vn;
+  fn = (p.clip_attractive & (fn < 0.0)) ? 0.0 : fn;
+  LaneContact out{fn * nx, fn * ny, fn * nz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  if constexpr (Tangential::active) {
+    const double vtx = vx - vn * nx, vty = vy - vn * ny, vtz = vz - vn * nz;
+    // The history rotated onto the tangent plane, keeping its length, then incremented.
+    const double xi2 = xix * xix + xiy * xiy + xiz * xiz;
+    const double xn = xix * nx + xiy * ny + xiz * nz;
+    const double xpx = xix - xn * nx, xpy = xiy - xn * ny, xpz = xiz - xn * nz;
+    const double xp2 = xpx * xpx + xpy * xpy + xpz * xpz;
+    const double keep_all = std::sqrt(xi2 / (xp2 > 0.0 ? xp2 : 1.0));
+    const double keep = xp2 > 0.0 ? keep_all : 0.0;
+    double ex = xpx * keep + vtx * dt, ey = xpy * keep + vty * dt, ez = xpz * keep + vtz * dt;
+    const TangentialSpring spring =
+        Tangential::template spring<Normal>(p, nf, overlap, r_eff, m_eff);
+    const double kt = spring.k, eta_t = spring.eta;
+    double ftx = -kt * ex - eta_t * vtx, fty = -kt * ey - eta_t * vty, ftz = -kt * ez - eta_t * vtz;
+    const double ft_max = p.friction * fn;
+    const double ft2 = ftx * ftx + fty * fty + ftz * ftz;
+    // Sliding: Coulomb limit; the spring is set to what the limited force implies.
+    const bool slide = ft2 > ft_max * ft_max;
+    // 1/|ft| and 1/kt from one division.
+    const double ft_len = std::sqrt(ft2 > 0.0 ? ft2 : 1.0), kt_safe = kt > 0.0 ? kt : 1.0;
+    const double inv_both = 1.0 / (ft_len * kt_safe);
+    const double scale = slide ? ft_max * (inv_both * kt_safe) : 1.0;
+    ftx *= scale;
+    fty *= scale;
+    ftz *= scale;
+    const double inv_kt = kt > 0.0 ? -(inv_both * ft_len) : 0.0;
+    xix = slide ? (ftx + eta_t * vtx) * inv_kt : ex;
+    xiy = slide ? (fty + eta_t * vty) * inv_kt : ey;
+    xiz = slide ? (ftz + eta_t * vtz) * inv_kt : ez;
+    out.fx += ftx;
+    out.fy += fty;
+    out.fz += ftz;
+    out.cx = fty * nz - ftz * ny;
+    out.cy = ftz * nx - ftx * nz;
+    out.cz = ftx * ny - fty * nx;
+  }
+  if constexpr (Rolling::active) {
+    const Vec3 m = Rolling::torque_components(p, r_eff, fn, nx, ny, nz, omx, omy, omz);
+    out.mx = m.x();
+    out.my = m.y();
+    out.mz = m.z();
+  } else {
+    (void)omx, (void)omy, (void)omz;
+  }
+  return out;
+}
+
+// A particle pair in the same form: from the centre-line vector d = x_i - x_j with d2 = |d|^2,
+// the radii and masses, dv = v_i - v_j, w = r_i omega_i + r_j omega_j and omega_rel.
+template <class Normal, class Tangential, class Rolling>
+[[gnu::always_inline]] inline LaneContact evaluate_contact_lane(
+    const PairMaterial& p, double dx, double dy, double dz, double d2, double ri, double rj,
+    double mi, double mj, double dvx, double dvy, double dvz, double wx, double wy, double wz,
+    double omx, double omy, double omz, double& xix, double& xiy, double& xiz, double dt) {
+  const double inv = 1.0 / std::sqrt(d2);
+  const double nx = dx * inv, ny = dy * inv, nz = dz * inv;
+  const double rs = ri + rj;
+  // v_rel = dv - w x n
+  const double vx = dvx - (wy * nz - wz * ny);
+  const double vy = dvy - (wz * nx - wx * nz);
+  const double vz = dvz - (wx * ny - wy * nx);
+  const double ms = mi + mj;
+  const double inv_sums = 1.0 / (rs * ms);  // R* and m* from one division
+  return contact_lane<Normal, Tangential, Rolling>(p, nx, ny, nz, rs - d2 * inv, vx, vy, vz, omx,
+                                                   omy, omz, ri * rj * ms * inv_sums,
+                                                   mi * mj * rs * inv_sums, xix, xiy, xiz, dt);
 }
 
 }  // namespace wetsep

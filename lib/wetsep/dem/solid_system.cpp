@@ -29,6 +29,133 @@ struct WallHit {
 };
 constexpr int kMaxHits = 32;
 
+// The queues of one thread: touching particle pairs and wall contacts waiting for a batched
+// evaluation, one array per quantity (lanes).
+constexpr int kLanes = 32;
+struct LaneMaterials {  // per lane, when the lanes' pair materials differ
+  alignas(64) int index[kLanes];
+  alignas(64) double e_star[kLanes], g_star[kLanes], friction[kLanes], rolling[kLanes];
+  alignas(64) double alpha_n[kLanes], beta_t[kLanes], cn_damp[kLanes], ct_damp[kLanes];
+  // The common material when every contact of the step has the same one (decided for the whole
+  // step, not per batch, so that a contact is computed the same way in whatever batch it
+  // falls); otherwise fills the arrays.
+  const PairMaterial* gather(const std::vector<PairMaterial>& pair, bool one_material) {
+    if (one_material) return &pair[index[0]];
+    for (int a = 0; a < kLanes; ++a) {
+      const PairMaterial& pm = pair[index[a]];
+      e_star[a] = pm.e_star;
+      g_star[a] = pm.g_star;
+      friction[a] = pm.friction;
+      rolling[a] = pm.rolling_friction;
+      alpha_n[a] = pm.alpha_n;
+      beta_t[a] = pm.beta_t;
+      cn_damp[a] = pm.cn_damp;
+      ct_damp[a] = pm.ct_damp;
+    }
+    return nullptr;
+  }
+  // Lane a's material, member by member (a copy of the whole struct would not vectorise).
+  [[gnu::always_inline]] void lane(int a, const PairMaterial& common, PairMaterial& pm) const {
+    pm.clip_attractive = common.clip_attractive;
+    pm.k_linear = common.k_linear;
+    pm.kt_ratio = common.kt_ratio;
+    pm.e_star = e_star[a];
+    pm.g_star = g_star[a];
+    pm.friction = friction[a];
+    pm.rolling_friction = rolling[a];
+    pm.alpha_n = alpha_n[a];
+    pm.beta_t = beta_t[a];
+    pm.cn_damp = cn_damp[a];
+    pm.ct_damp = ct_damp[a];
+  }
+};
+struct LaneOutput {
+  alignas(64) double fx[kLanes], fy[kLanes], fz[kLanes], cx[kLanes], cy[kLanes], cz[kLanes];
+  alignas(64) double mx[kLanes], my[kLanes], mz[kLanes];
+  alignas(64) double hx[kLanes], hy[kLanes], hz[kLanes];  // the history, in and out
+  [[gnu::always_inline]] void store(int a, const LaneContact& c) {
+    fx[a] = c.fx;
+    fy[a] = c.fy;
+    fz[a] = c.fz;
+    cx[a] = c.cx;
+    cy[a] = c.cy;
+    cz[a] = c.cz;
+    mx[a] = c.mx;
+    my[a] = c.my;
+    mz[a] = c.mz;
+  }
+};
+struct PairBatch {
+  int k[kLanes], i[kLanes];
+  alignas(64) double d2[kLanes], dx[kLanes], dy[kLanes], dz[kLanes], ri[kLanes], rj[kLanes];
+  alignas(64) double mi[kLanes], mj[kLanes], dvx[kLanes], dvy[kLanes], dvz[kLanes];
+  alignas(64) double wx[kLanes], wy[kLanes], wz[kLanes], ox[kLanes], oy[kLanes], oz[kLanes];
+  LaneMaterials mat;
+  LaneOutput out;
+  void pad(int nb) {  // lanes nb.. as copies of lane 0 (nb > 0)
+    for (double* f : {d2,  dx, dy, dz, ri, rj, mi, mj,     dvx,    dvy,
+                      dvz, wx, wy, wz, ox, oy, oz, out.hx, out.hy, out.hz})
+      for (int a = nb; a < kLanes; ++a) f[a] = f[0];
+    for (int a = nb; a < kLanes; ++a) mat.index[a] = mat.index[0];
+  }
+};
+struct WallBatch {
+  int i[kLanes];
+  Vec3* xi[kLanes];  // the history in the particle's wall slot
+  alignas(64) double nx[kLanes], ny[kLanes], nz[kLanes], overlap[kLanes], r[kLanes], m[kLanes];
+  alignas(64) double vx[kLanes], vy[kLanes], vz[kLanes], ox[kLanes], oy[kLanes], oz[kLanes];
+  LaneMaterials mat;
+  LaneOutput out;
+  void pad(int nb) {  // lanes nb.. as copies of lane 0 (nb > 0)
+    for (double* f : {nx, ny, nz, overlap, r, m, vx, vy, vz, ox, oy, oz, out.hx, out.hy, out.hz})
+      for (int a = nb; a < kLanes; ++a) f[a] = f[0];
+    for (int a = nb; a < kLanes; ++a) mat.index[a] = mat.index[0];
+  }
+};
+
+// One vectorised loop over the lanes of a batch: with a common material or each lane's own.
+// It always runs over all kLanes lanes (a partly filled batch is padded with copies of its first
+// lane), so that every contact is computed by the same vector instructions wherever it falls in
+// a batch: the results do not depend on how the contacts were grouped (thread count, neighbour
+// list contents), which keeps restarts bit-identical.
+template <class N, class T, class R>
+void evaluate_pairs(PairBatch& b, const PairMaterial* common, const PairMaterial& any, double dt) {
+  if (common) {
+    for (int a = 0; a < kLanes; ++a)
+      b.out.store(a, evaluate_contact_lane<N, T, R>(
+                         *common, b.dx[a], b.dy[a], b.dz[a], b.d2[a], b.ri[a], b.rj[a], b.mi[a],
+                         b.mj[a], b.dvx[a], b.dvy[a], b.dvz[a], b.wx[a], b.wy[a], b.wz[a], b.ox[a],
+                         b.oy[a], b.oz[a], b.out.hx[a], b.out.hy[a], b.out.hz[a], dt));
+  } else {
+    for (int a = 0; a < kLanes; ++a) {
+      PairMaterial pm;
+      b.mat.lane(a, any, pm);
+      b.out.store(a, evaluate_contact_lane<N, T, R>(
+                         pm, b.dx[a], b.dy[a], b.dz[a], b.d2[a], b.ri[a], b.rj[a], b.mi[a], b.mj[a],
+                         b.dvx[a], b.dvy[a], b.dvz[a], b.wx[a], b.wy[a], b.wz[a], b.ox[a], b.oy[a],
+                         b.oz[a], b.out.hx[a], b.out.hy[a], b.out.hz[a], dt));
+    }
+  }
+}
+template <class N, class T, class R>
+void evaluate_walls(WallBatch& b, const PairMaterial* common, const PairMaterial& any, double dt) {
+  if (common) {
+    for (int a = 0; a < kLanes; ++a)
+      b.out.store(a,
+                  contact_lane<N, T, R>(*common, b.nx[a], b.ny[a], b.nz[a], b.overlap[a], b.vx[a],
+                                        b.vy[a], b.vz[a], b.ox[a], b.oy[a], b.oz[a], b.r[a], b.m[a],
+                                        b.out.hx[a], b.out.hy[a], b.out.hz[a], dt));
+  } else {
+    for (int a = 0; a < kLanes; ++a) {
+      PairMaterial pm;
+      b.mat.lane(a, any, pm);
+      b.out.store(a, contact_lane<N, T, R>(pm, b.nx[a], b.ny[a], b.nz[a], b.overlap[a], b.vx[a],
+                                           b.vy[a], b.vz[a], b.ox[a], b.oy[a], b.oz[a], b.r[a],
+                                           b.m[a], b.out.hx[a], b.out.hy[a], b.out.hz[a], dt));
+    }
+  }
+}
+
 }  // namespace
 
 const std::vector<ContactModelInfo>& contact_model_registry() {
@@ -146,6 +273,7 @@ void SolidSystem::add_wall(std::shared_ptr<MeshWall> wall) {
   wc_ref_.assign(p_.size() * walls_.size(), Vec3::Zero());
   wc_budget_.assign(p_.size() * walls_.size(), -1.0);
   wc_gap_.assign(p_.size() * walls_.size(), -1.0);
+  wc_plane_.assign(p_.size() * walls_.size(), -1);
   wc_tris_.assign(p_.size() * walls_.size(), {});
   wall_slots_.assign(p_.size() * walls_.size() * kWallSlots,
                      WallSlot{Vec3::Zero(), Vec3::Zero(), 0});
@@ -172,6 +300,7 @@ void SolidSystem::sync_sizes() {
   wc_ref_.resize(n * nw, Vec3::Zero());
   wc_budget_.resize(n * nw, -1.0);
   wc_gap_.resize(n * nw, -1.0);
+  wc_plane_.resize(n * nw, -1);
   wc_tris_.resize(n * nw);
   wall_slots_.resize(n * nw * kWallSlots, WallSlot{Vec3::Zero(), Vec3::Zero(), 0});
   need_rebuild_ = true;
@@ -220,6 +349,8 @@ void SolidSystem::rebuild_neighbors() {
   compute_mirrors();
   x_at_build_ = p_.x;
   need_rebuild_ = false;
+  one_particle_material_ = true;
+  for (int i = 1; i < n; ++i) one_particle_material_ &= p_.material[i] == p_.material[0];
   ++timings_.neighbor_builds;
   timings_.neighbor += now() - t0;
 }
@@ -300,6 +431,7 @@ void SolidSystem::move_particle_data(const std::vector<int>& new_index, std::siz
   if (nw > 0) {
     std::vector<Vec3> ref2(n_new * nw);
     std::vector<double> bud2(n_new * nw), gap2(n_new * nw);
+    std::vector<int> plane2(n_new * nw, -1);
     std::vector<std::vector<int>> tris2(n_new * nw);
     std::vector<WallSlot> slots2(n_new * nw * kWallSlots);
     for (std::size_t i = 0; i < new_index.size(); ++i) {
@@ -309,6 +441,7 @@ void SolidSystem::move_particle_data(const std::vector<int>& new_index, std::siz
         ref2[b] = wc_ref_[a];
         bud2[b] = wc_budget_[a];
         gap2[b] = wc_gap_[a];
+        plane2[b] = wc_plane_[a];
         tris2[b].swap(wc_tris_[a]);
         for (int s = 0; s < kWallSlots; ++s)
           slots2[b * kWallSlots + s] = wall_slots_[a * kWallSlots + s];
@@ -317,6 +450,7 @@ void SolidSystem::move_particle_data(const std::vector<int>& new_index, std::siz
     wc_ref_.swap(ref2);
     wc_budget_.swap(bud2);
     wc_gap_.swap(gap2);
+    wc_plane_.swap(plane2);
     wc_tris_.swap(tris2);
     wall_slots_.swap(slots2);
   }
@@ -343,9 +477,11 @@ void SolidSystem::compute_mirrors() {
   slot_on_.assign(nbr_j_.size(), 0);
   for (std::size_t k = 0; k < nbr_xi_.size(); ++k)
     if (nbr_xi_[k].squaredNorm() > 0.0) slot_on_[k] = 1;
-  slot_f_.resize(nbr_j_.size());
-  slot_c_.resize(nbr_j_.size());
-  slot_m_.resize(nbr_j_.size(), Vec3::Zero());
+  // An entry holds the pair's force while in contact and zero otherwise (the pair loop's
+  // invariant); the next force evaluation fills the contacts in.
+  slot_f_.assign(nbr_j_.size(), Vec3::Zero());
+  slot_c_.assign(nbr_j_.size(), Vec3::Zero());
+  slot_m_.assign(nbr_j_.size(), Vec3::Zero());
 }
 
 void SolidSystem::refresh_wall_cache(int i, int w) {
@@ -356,6 +492,7 @@ void SolidSystem::refresh_wall_cache(int i, int w) {
   const double reach = r + skin_;
   wc_ref_[k] = q;
   wc_tris_[k].clear();
+  wc_plane_[k] = -1;
   const double d2 = wall.tree().squared_distance(q);
   if (d2 > reach * reach) {
     // Too far to touch anything until it has moved (relative to the wall) by d - r.
@@ -384,13 +521,60 @@ void SolidSystem::refresh_wall_cache(int i, int w) {
     tris.resize(kept);
     std::sort(tris.begin(), tris.end());
     wc_budget_[k] = skin_;
+    wc_plane_[k] = plane_contact_triangle(wall, q, tris);
   }
+}
+
+int SolidSystem::plane_contact_triangle(const MeshWall& wall, const Vec3& q,
+                                        const std::vector<int>& tris) const {
+  if (tris.empty()) return -1;
+  const Vec3* pn = wall.plane_normals().data();
+  const double* pd = wall.plane_offsets().data();
+  const TriMesh& mesh = wall.reference_mesh();
+  // Every candidate in one plane (the general path would keep one contact of them: the others
+  // share its edges or lie in its plane)...
+  const int t0 = tris[0];
+  const double tol = 1e-9 * std::max(1.0, std::abs(pd[t0]));
+  for (int t : tris)
+    if ((pn[t] - pn[t0]).squaredNorm() > 1e-18 || std::abs(pd[t] - pd[t0]) > tol) return -1;
+  // ... and the foot of the perpendicular inside one of them, at least a skin from its edges:
+  // until the next refresh (a move of less than the skin) the closest point of the wall is that
+  // foot.
+  for (int t : tris) {
+    const auto& tri = mesh.triangles[t];
+    const Vec3 foot = q - (pn[t].dot(q) - pd[t]) * pn[t];
+    bool inside = true;
+    for (int e = 0; e < 3 && inside; ++e) {
+      const Vec3& a = mesh.vertices[tri[e]];
+      const Vec3& b = mesh.vertices[tri[(e + 1) % 3]];
+      const Vec3& c = mesh.vertices[tri[(e + 2) % 3]];
+      Vec3 m = pn[t].cross(b - a);
+      const double len = m.norm();
+      if (!(len > 0.0)) return -1;  // a degenerate triangle: the general path
+      m /= len;
+      if (m.dot(c - a) < 0.0) m = -m;  // towards the inside
+      inside = m.dot(foot - a) >= skin_;
+    }
+    if (inside) return t;
+  }
+  return -1;
 }
 
 int SolidSystem::wall_patches(int i, std::size_t w, const Vec3& q, WallPatch* out) const {
   const MeshWall& wall = *walls_[w];
-  const auto& cand = wc_tris_[static_cast<std::size_t>(i) * walls_.size() + w];
+  const std::size_t kw = static_cast<std::size_t>(i) * walls_.size() + w;
+  const auto& cand = wc_tris_[kw];
   const double r = p_.radius[i];
+  if (const int t = wc_plane_[kw]; t >= 0) {
+    // A flat region (see plane_contact_triangle): the contact is with the plane.
+    const Vec3& n = wall.plane_normals()[t];
+    const double sd = n.dot(q) - wall.plane_offsets()[t];
+    if (sd * sd >= r * r) return 0;
+    out[0].n_ref = sd >= 0.0 ? n : Vec3(-n);
+    out[0].c_ref = q - sd * n;
+    out[0].distance = std::abs(sd);
+    return 1;
+  }
   // Narrow phase: exact closest points on the candidate triangles.
   WallHit hits[kMaxHits];
   int nh = 0;
@@ -403,9 +587,17 @@ int SolidSystem::wall_patches(int i, std::size_t w, const Vec3& q, WallPatch* ou
     if (sd * sd >= r * r) continue;
     const auto& tri = mesh.triangles[t];
     ClosestFeature feat;
-    const Vec3 c = closest_point_on_triangle(q, mesh.vertices[tri[0]], mesh.vertices[tri[1]],
-                                             mesh.vertices[tri[2]], feat);
-    const double d2 = (q - c).squaredNorm();
+    Vec3 c = closest_point_on_triangle(q, mesh.vertices[tri[0]], mesh.vertices[tri[1]],
+                                       mesh.vertices[tri[2]], feat);
+    double d2;
+    if (feat.kind == ClosestFeature::Kind::face) {
+      // The foot of the perpendicular, computed as the flat-region path computes it (the two
+      // give the same bits).
+      c = q - sd * pn[t];
+      d2 = sd * sd;
+    } else {
+      d2 = (q - c).squaredNorm();
+    }
     if (d2 >= r * r) continue;
     if (nh < kMaxHits) {
       hits[nh++] = {d2, t, feat, c};
@@ -445,8 +637,12 @@ int SolidSystem::wall_patches(int i, std::size_t w, const Vec3& q, WallPatch* ou
       if (keep && (hit.c - acc.c).dot(out[a].n_ref) <= tol) keep = false;
     }
     if (!keep) continue;
-    const double d = std::sqrt(hit.d2);
-    const Vec3 nh_ref = d > 1e-12 * r ? Vec3((q - hit.c) / d) : mesh.normal(hit.tri);
+    const double d = std::sqrt(hit.d2);  // a face: sqrt(sd^2) = |sd| exactly
+    Vec3 nh_ref;
+    if (hit.feature.kind == ClosestFeature::Kind::face)
+      nh_ref = pn[hit.tri].dot(q) - pd[hit.tri] >= 0.0 ? pn[hit.tri] : Vec3(-pn[hit.tri]);
+    else
+      nh_ref = d > 1e-12 * r ? Vec3((q - hit.c) / d) : mesh.normal(hit.tri);
     // A finely meshed concave fillet: facets whose normals are within 30 degrees of an accepted
     // contact belong to the same patch.
     for (int a = 0; a < na && keep; ++a)
@@ -460,8 +656,8 @@ int SolidSystem::wall_patches(int i, std::size_t w, const Vec3& q, WallPatch* ou
   return na;
 }
 
-template <class N, class T, class R>
-void SolidSystem::wall_contacts(int i, double dt, Vec3& f, Vec3& torque, int& count) {
+template <class Push>
+void SolidSystem::wall_contacts(int i, Push&& push) {
   const std::size_t nw = walls_.size();
   const double r = p_.radius[i];
   for (std::size_t w = 0; w < nw; ++w) {
@@ -507,26 +703,19 @@ void SolidSystem::wall_contacts(int i, double dt, Vec3& f, Vec3& torque, int& co
         next[a].xi = slots[best].xi;
       }
     }
-    const PairMaterial& pm = pair(p_.material[i], wall.material());
-    for (int a = 0; a < na; ++a) {
-      ContactGeometry g;
-      g.n = wall.direction_to_world(patches[a].n_ref);
-      g.overlap = r - patches[a].distance;
-      const Vec3 cp = wall.to_world(patches[a].c_ref);
-      g.v_rel = p_.v[i] - r * p_.omega[i].cross(g.n) - wall.velocity_at(cp);
-      g.omega_rel = p_.omega[i] - wall.angular_velocity();
-      g.r_eff = r;
-      g.m_eff = p_.mass[i];
-      const ContactResult res = evaluate_contact<N, T, R>(pm, g, next[a].xi, dt);
-      f += res.force;
-      const Vec3 ft = res.force - res.fn * g.n;
-      torque += (-r * g.n).cross(ft) + res.rolling_torque;
-      ++count;
-    }
     int used_before = 0;
     while (used_before < kWallSlots && slots[used_before].used) ++used_before;
     for (int s = 0; s < na; ++s) slots[s] = next[s];
     for (int s = na; s < used_before; ++s) slots[s].used = 0;
+    // The contacts wait in the thread's queue; the slot keeps their history.
+    const int pm = p_.material[i] * n_mat_ + wall.material();
+    for (int a = 0; a < na; ++a) {
+      const Vec3 n = wall.direction_to_world(patches[a].n_ref);
+      const Vec3 cp = wall.to_world(patches[a].c_ref);
+      const Vec3 v_rel = p_.v[i] - r * p_.omega[i].cross(n) - wall.velocity_at(cp);
+      push(i, &slots[a].xi, n, r - patches[a].distance, v_rel,
+           Vec3(p_.omega[i] - wall.angular_velocity()), pm);
+    }
   }
 }
 
@@ -549,125 +738,217 @@ void SolidSystem::forces_impl(double dt, double kick) {
   Vec3* sc = slot_c_.data();
   Vec3* sm = slot_m_.data();
   unsigned char* on = slot_on_.data();
+  if (own_f_.size() < static_cast<std::size_t>(n)) {
+    own_f_.resize(n);
+    own_t_.resize(n);
+    own_c_.resize(n);
+  }
+  Vec3* own_f = own_f_.data();
+  Vec3* own_t = own_t_.data();
+  int* own_c = own_c_.data();
+  Vec3* force = p_.force.data();
+  Vec3* torque = p_.torque.data();
+  int* contacts = p_.contacts.data();
+  const int n_mat = n_mat_;
+  const PairMaterial& any_pm = pair_[0];  // the constants common to all pairs
+  // Do all particles (and all walls) share one material? (Known since the last neighbour build:
+  // particles are added and removed only with a rebuild.)
+  const bool one_pair_material = one_particle_material_;
+  bool one_wall_material = one_particle_material_;
+  for (const auto& w : walls_) one_wall_material &= w->material() == walls_[0]->material();
   const bool has_walls = !walls_.empty();
   const bool periodic = any_periodic_;
   // The wall part is timed on every kSample-th evaluation only (see below).
   constexpr int kSample = 64;
   const bool sample = has_walls && (++force_calls_ % kSample == 0);
   double t_pairs_done = t0;
-  // One parallel region: the pair loop, then (after its barrier) for each particle the sum of
-  // its entries, its wall contacts and the second half kick. Every particle stays with the
-  // same thread in every loop of the step (static schedule).
+  // One parallel region. Every particle stays with the same thread in every loop of the step
+  // (static schedules over the same count), so a thread's loops need no barrier between them
+  // where they touch only its own particles.
 #pragma omp parallel if (n > 200)
   {
-#pragma omp for schedule(static)
+    // 1. The owner (lower index) evaluates each pair: the entries with j > i, a suffix of i's
+    // sorted list. First the contact test of every owned entry, without branches (a pair is in
+    // or out of contact unpredictably); the touching ones are queued, and each full queue is
+    // evaluated by one loop over its lanes that the compiler vectorises. The owner's sums are
+    // kept as the results are stored; the force and ft x n go into the partner's entry for the
+    // pair (mirror), where the partner's sum reads them in step 2 from its own contiguous
+    // entries. A pair not in contact holds zero force and history (zeroed when it opens).
+    PairBatch pb;
+    int np = 0;
+    auto flush_pairs = [&]() {
+      if (np == 0) return;
+      const Vec3* const X = x;
+      const Vec3* const V = v;
+      const Vec3* const OM = om;
+      for (int a = 0; a < np; ++a) {
+        const int k = pb.k[a], i = pb.i[a], j = nj[k];
+        const Vec3 d = periodic ? grid_.periodic_delta(X[i] - X[j]) : Vec3(X[i] - X[j]);
+        pb.dx[a] = d.x();
+        pb.dy[a] = d.y();
+        pb.dz[a] = d.z();
+        const double ri = rad[i], rj = rad[j];
+        pb.ri[a] = ri;
+        pb.rj[a] = rj;
+        pb.mi[a] = mass[i];
+        pb.mj[a] = mass[j];
+        const Vec3 dv = V[i] - V[j];
+        const Vec3 w = ri * OM[i] + rj * OM[j];
+        pb.dvx[a] = dv.x();
+        pb.dvy[a] = dv.y();
+        pb.dvz[a] = dv.z();
+        pb.wx[a] = w.x();
+        pb.wy[a] = w.y();
+        pb.wz[a] = w.z();
+        if constexpr (R::active) {
+          const Vec3 orel = OM[i] - OM[j];
+          pb.ox[a] = orel.x();
+          pb.oy[a] = orel.y();
+          pb.oz[a] = orel.z();
+        } else {
+          pb.ox[a] = pb.oy[a] = pb.oz[a] = 0.0;
+        }
+        pb.out.hx[a] = hist[k].x();
+        pb.out.hy[a] = hist[k].y();
+        pb.out.hz[a] = hist[k].z();
+        pb.mat.index[a] = mat[i] * n_mat + mat[j];
+      }
+      pb.pad(np);
+      evaluate_pairs<N, T, R>(pb, pb.mat.gather(pair_, one_pair_material), any_pm, dt);
+      Vec3* const H = hist;
+      Vec3* const SF = sf;
+      Vec3* const SC = sc;
+      Vec3* const OF = own_f;
+      Vec3* const OT = own_t;
+      for (int a = 0; a < np; ++a) {
+        const int k = pb.k[a], i = pb.i[a], mk = mirror[k];
+        H[k] = Vec3(pb.out.hx[a], pb.out.hy[a], pb.out.hz[a]);
+        const Vec3 f(pb.out.fx[a], pb.out.fy[a], pb.out.fz[a]);
+        const Vec3 c(pb.out.cx[a], pb.out.cy[a], pb.out.cz[a]);
+        SF[mk] = f;  // in the partner's entry, where its sum reads it
+        SC[mk] = c;
+        OF[i] += f;
+        OT[i] += pb.ri[a] * c;
+        if constexpr (R::active) {
+          const Vec3 m(pb.out.mx[a], pb.out.my[a], pb.out.mz[a]);
+          sm[mk] = m;
+          OT[i] += m;
+        }
+        ++own_c[i];
+      }
+      np = 0;
+    };
+#pragma omp for schedule(static) nowait
     for (int i = 0; i < n; ++i) {
+      own_f[i].setZero();
+      own_t[i].setZero();
+      own_c[i] = 0;
       const Vec3 xi = x[i];
       const double ri = rad[i];
-      // The owner (lower index) evaluates the pair: entries with j > i, a suffix of the sorted
-      // list.
-      // In chunks of owned entries: first the contact test of each, without branches (a pair
-      // is in or out of contact unpredictably), then the contacts only, so that their
-      // evaluations follow one another and overlap in the processor.
-      constexpr int kChunk = 32;
-      for (int k0 = own_start[i]; k0 < start[i + 1]; k0 += kChunk) {
-        const int k_end = std::min(start[i + 1], k0 + kChunk);
-        int touching[kChunk];
-        double touching_d2[kChunk];
-        int nt = 0;
-        for (int k = k0; k < k_end; ++k) {
-          const int j = nj[k];
-          const double rs = ri + rad[j];
-          const Vec3 dij = periodic ? grid_.periodic_delta(xi - x[j]) : Vec3(xi - x[j]);
-          const double dist2 = dij.squaredNorm();
-          const bool c = dist2 < rs * rs;
-          touching[nt] = k;
-          touching_d2[nt] = dist2;  // the evaluation uses this very value (no second rounding)
-          nt += c;
-          if (!c) hist[k].setZero();  // an open pair has no history
-          on[k] = c;
+      for (int k = own_start[i]; k < start[i + 1]; ++k) {
+        const int j = nj[k];
+        const double rs = ri + rad[j];
+        const Vec3 dij = periodic ? grid_.periodic_delta(xi - x[j]) : Vec3(xi - x[j]);
+        const double dist2 = dij.squaredNorm();
+        const bool c = dist2 < rs * rs;
+        pb.k[np] = k;
+        pb.i[np] = i;
+        pb.d2[np] = dist2;  // the evaluation uses this very value (no second rounding)
+        np += c;
+        const int mk = mirror[k];
+        if (on[k] & !c) {  // a contact opens: no force, no history (rare, so predictable)
+          hist[k].setZero();
+          sf[mk].setZero();
+          sc[mk].setZero();
+          if constexpr (R::active) sm[mk].setZero();
         }
-        for (int a = 0; a < nt; ++a) {
-          const int k = touching[a];
-          const int j = nj[k];
-          const Vec3 d = periodic ? grid_.periodic_delta(xi - x[j]) : Vec3(xi - x[j]);
-          const double rs = ri + rad[j];
-          const double dist2 = touching_d2[a];
-          const double inv = 1.0 / std::sqrt(dist2);
-          const double dist = dist2 * inv;
-          ContactGeometry g;
-          g.n = d * inv;
-          g.overlap = rs - dist;
-          g.v_rel = (v[i] - v[j]) - (ri * om[i] + rad[j] * om[j]).cross(g.n);
-          g.omega_rel = om[i] - om[j];
-          const double ms = mass[i] + mass[j];
-          const double inv_sums = 1.0 / (rs * ms);  // R* and m* from one division
-          g.r_eff = ri * rad[j] * ms * inv_sums;
-          g.m_eff = mass[i] * mass[j] * rs * inv_sums;
-          const ContactResult res = evaluate_contact<N, T, R>(pair(mat[i], mat[j]), g, hist[k], dt);
-          // Torques: i's contact point is at -r_i n, j's at +r_j n; both feel r (ft x n).
-          // Rolling torques are opposite.
-          sf[k] = res.force;
-          sc[k] = (res.force - res.fn * g.n).cross(g.n);
-          if constexpr (R::active) sm[k] = res.rolling_torque;
-        }
+        on[k] = c;   // the owner's entry: in contact at this evaluation
+        on[mk] = c;  // and the partner's, for its count
+        if (np == kLanes) flush_pairs();
       }
     }
-    // The sum of each particle's pair entries, then its wall contacts, then the second half
-    // kick. Usually one fused loop; on sampled evaluations (every 64th) the wall part runs as
-    // a loop of its own so that it can be timed. Both give the same numbers: the wall forces are
-    // summed apart and added to the pair sum in either case.
-    auto pair_sum = [&](int i, Vec3& f, Vec3& tq, int& count) {
-      f = mass[i] * gravity_;
-      tq.setZero();
-      count = 0;
+    flush_pairs();
+#pragma omp barrier
+    // 2. Each particle's sum: its own pairs' sums, then the pairs its partners own (the entries
+    // with j < i, a prefix of its list), then its wall contacts.
+    auto pair_sum = [&](int i) {
+      Vec3 f = mass[i] * gravity_ + own_f[i];
+      Vec3 tq = own_t[i];
+      int count = own_c[i];
       const double ri = rad[i];
-      for (int k = start[i]; k < start[i + 1]; ++k) {
-        const bool own = nj[k] > i;
-        const int o = own ? k : mirror[k];  // the owner's entry
-        if (!on[o]) continue;
-        if (own) {
-          f += sf[o];
-          tq += ri * sc[o];
-          if constexpr (R::active) tq += sm[o];
-        } else {
-          f -= sf[o];
-          tq += ri * sc[o];
-          if constexpr (R::active) tq -= sm[o];
-        }
-        ++count;
+      for (int k = start[i]; k < own_start[i]; ++k) {  // stored here by the owner; zero if open
+        f -= sf[k];
+        tq += ri * sc[k];
+        if constexpr (R::active) tq -= sm[k];
+        count += on[k];
       }
+      force[i] = f;
+      torque[i] = tq;
+      contacts[i] = count;
     };
-    auto walls_and_kick = [&](int i, Vec3 f, Vec3 tq, int count) {
-      if (has_walls) {
-        Vec3 fw = Vec3::Zero(), tw = Vec3::Zero();
-        wall_contacts<N, T, R>(i, dt, fw, tw, count);
-        f += fw;
-        tq += tw;
+    // Wall contacts are queued too and evaluated in batches; their forces are added to the
+    // particle's sum.
+    WallBatch wb;
+    int nwb = 0;
+    auto flush_walls = [&]() {
+      if (nwb == 0) return;
+      wb.pad(nwb);
+      evaluate_walls<N, T, R>(wb, wb.mat.gather(pair_, one_wall_material), any_pm, dt);
+      for (int a = 0; a < nwb; ++a) {
+        const int i = wb.i[a];
+        *wb.xi[a] = Vec3(wb.out.hx[a], wb.out.hy[a], wb.out.hz[a]);
+        force[i] += Vec3(wb.out.fx[a], wb.out.fy[a], wb.out.fz[a]);
+        torque[i] += wb.r[a] * Vec3(wb.out.cx[a], wb.out.cy[a], wb.out.cz[a]);
+        if constexpr (R::active) torque[i] += Vec3(wb.out.mx[a], wb.out.my[a], wb.out.mz[a]);
+        ++contacts[i];
       }
-      p_.force[i] = f;
-      p_.torque[i] = tq;
-      p_.contacts[i] = count;
-      if (kick > 0.0) {
-        p_.v[i] += (kick * p_.inv_mass[i]) * (f + p_.f_ext[i]);
-        p_.omega[i] += (kick * p_.inv_inertia[i]) * tq;
-      }
+      nwb = 0;
+    };
+    auto push = [&](int i, Vec3* xi, const Vec3& nrm, double overlap, const Vec3& v_rel,
+                    const Vec3& omega_rel, int pm) {
+      wb.i[nwb] = i;
+      wb.xi[nwb] = xi;
+      wb.nx[nwb] = nrm.x();
+      wb.ny[nwb] = nrm.y();
+      wb.nz[nwb] = nrm.z();
+      wb.overlap[nwb] = overlap;
+      wb.r[nwb] = rad[i];
+      wb.m[nwb] = mass[i];
+      wb.vx[nwb] = v_rel.x();
+      wb.vy[nwb] = v_rel.y();
+      wb.vz[nwb] = v_rel.z();
+      wb.ox[nwb] = omega_rel.x();
+      wb.oy[nwb] = omega_rel.y();
+      wb.oz[nwb] = omega_rel.z();
+      wb.out.hx[nwb] = xi->x();
+      wb.out.hy[nwb] = xi->y();
+      wb.out.hz[nwb] = xi->z();
+      wb.mat.index[nwb] = pm;
+      if (++nwb == kLanes) flush_walls();
     };
     if (!sample) {
-#pragma omp for schedule(static)
+#pragma omp for schedule(static) nowait
       for (int i = 0; i < n; ++i) {
-        Vec3 f, tq;
-        int count;
-        pair_sum(i, f, tq, count);
-        walls_and_kick(i, f, tq, count);
+        pair_sum(i);
+        if (has_walls) wall_contacts(i, push);
       }
     } else {
+      // Sampled evaluations (every 64th) run the wall part as a loop of its own, to time it.
 #pragma omp for schedule(static)
-      for (int i = 0; i < n; ++i) pair_sum(i, p_.force[i], p_.torque[i], p_.contacts[i]);
+      for (int i = 0; i < n; ++i) pair_sum(i);
 #pragma omp master
       t_pairs_done = now();
-#pragma omp for schedule(static)
-      for (int i = 0; i < n; ++i) walls_and_kick(i, p_.force[i], p_.torque[i], p_.contacts[i]);
+#pragma omp for schedule(static) nowait
+      for (int i = 0; i < n; ++i) wall_contacts(i, push);
+    }
+    flush_walls();
+    // 3. The second half kick.
+    if (kick > 0.0) {
+#pragma omp for schedule(static) nowait
+      for (int i = 0; i < n; ++i) {
+        p_.v[i] += (kick * p_.inv_mass[i]) * (force[i] + p_.f_ext[i]);
+        p_.omega[i] += (kick * p_.inv_inertia[i]) * torque[i];
+      }
     }
   }
   const double t_end = now();
@@ -788,8 +1069,9 @@ std::size_t SolidSystem::memory_bytes() const {
   std::size_t b = vector_bytes(q.id, q.cls, q.material, q.radius, q.mass, q.inv_mass, q.inv_inertia,
                                q.x, q.v, q.omega, q.force, q.torque, q.f_ext, q.contacts);
   b += vector_bytes(nbr_start_, nbr_j_, nbr_xi_, nbr_mirror_, nbr_own_start_, slot_f_, slot_c_,
-                    slot_m_, slot_on_, x_at_build_, new_start_, new_j_, new_xi_);
-  b += vector_bytes(wc_ref_, wc_budget_, wc_gap_, wc_tris_, wall_slots_);
+                    slot_m_, slot_on_, x_at_build_, new_start_, new_j_, new_xi_, own_f_, own_t_,
+                    own_c_);
+  b += vector_bytes(wc_ref_, wc_budget_, wc_gap_, wc_plane_, wc_tris_, wall_slots_);
   for (const auto& t : wc_tris_) b += vector_bytes(t);
   return b + grid_.memory_bytes();
 }

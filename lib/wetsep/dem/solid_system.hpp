@@ -104,8 +104,10 @@ class SolidSystem {
  private:
   template <class N, class T, class R>
   void forces_impl(double dt, double kick);  // kick > 0: second half kick of that length
-  template <class N, class T, class R>
-  void wall_contacts(int i, double dt, Vec3& f, Vec3& t, int& count);
+  // Finds particle i's wall contacts and hands each to push(i, history, n, overlap, v_rel,
+  // omega_rel, pair material index) for a batched evaluation.
+  template <class Push>
+  void wall_contacts(int i, Push&& push);
   // The contact patches of particle i with wall w (its position q in the wall's frame), at most
   // kWallSlots, closest first. Uses the candidate cache, which must be fresh for q.
   struct WallPatch {
@@ -114,6 +116,9 @@ class SolidSystem {
     double distance;
   };
   int wall_patches(int i, std::size_t w, const Vec3& q, WallPatch* out) const;
+  // The triangle whose plane is the whole contact until the next refresh, or -1.
+  int plane_contact_triangle(const MeshWall& wall, const Vec3& q,
+                             const std::vector<int>& tris) const;
   void rebuild_neighbors();
   void refresh_wall_cache(int i, int w);
   double max_displacement2() const;
@@ -144,10 +149,15 @@ class SolidSystem {
   CellGrid grid_;
   std::array<bool, 3> periodic_{false, false, false};
   bool any_periodic_ = false;
-  std::vector<int> nbr_mirror_;                 // index of the same pair in the partner's list
-  std::vector<int> nbr_own_start_;              // first entry of i with j > i (the pairs i owns)
-  std::vector<Vec3> slot_f_, slot_c_, slot_m_;  // force on owner, ft x n, rolling torque
-  std::vector<unsigned char> slot_on_;          // 1 when the pair is in contact
+  std::vector<int> nbr_mirror_;     // index of the same pair in the partner's list
+  std::vector<int> nbr_own_start_;  // first entry of i with j > i (the pairs i owns)
+  // Per list entry of a pair i < j: in i's entry (the owner's) on = in contact; in j's entry
+  // (the partner's) the pair's force on i, ft x n and rolling torque, and on again.
+  std::vector<Vec3> slot_f_, slot_c_, slot_m_;
+  std::vector<unsigned char> slot_on_;
+  std::vector<Vec3> own_f_, own_t_;  // per particle: the sums over the pairs it owns
+  std::vector<int> own_c_;
+  bool one_particle_material_ = false;  // all particles of one material (set by a rebuild)
   void compute_mirrors();
   // Move (or drop, new_index < 0) every particle's arrays, wall caches and wall slots.
   void move_particle_data(const std::vector<int>& new_index, std::size_t n_new);
@@ -165,6 +175,7 @@ class SolidSystem {
   std::vector<Vec3> wc_ref_;
   std::vector<double> wc_budget_;
   std::vector<double> wc_gap_;  // distance to the nearest candidate minus the radius, at refresh
+  std::vector<int> wc_plane_;   // a flat region: the triangle whose plane is the contact, or -1
   std::vector<std::vector<int>> wc_tris_;
   std::vector<WallSlot> wall_slots_;  // [(i * walls + w) * kWallSlots + k]
 

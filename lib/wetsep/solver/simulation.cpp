@@ -730,11 +730,17 @@ void Simulation::apply_removal() {
   const double t0 = wall_now();
   SolidParticles& p = solids_->particles();
   const std::size_t n = p.size();
-  bool any = false;
-  for (std::size_t i = 0; i < n && !any; ++i) {
-    if (!domain_.contains(p.x[i])) any = true;
-    for (const auto& z : scene_.removal_zones) any = any || z.box.contains(p.x[i]);
+  // The particles' bounding box first: when it lies inside the domain and meets no removal
+  // zone, nothing is removed (the usual step).
+  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (std::size_t i = 0; i < n; ++i) {
+    lo = lo.cwiseMin(p.x[i]);
+    hi = hi.cwiseMax(p.x[i]);
   }
+  bool any = n > 0 && !(domain_.contains(lo) && domain_.contains(hi));
+  for (const auto& z : scene_.removal_zones)
+    any = any || (n > 0 && (lo.array() <= z.box.max.array()).all() &&
+                  (hi.array() >= z.box.min.array()).all());
   if (!any) {
     timings_.removal += wall_now() - t0;
     return;
@@ -1138,10 +1144,14 @@ void Simulation::check_stability() {
     const SolidParticles& p = solids_->particles();
     const int n = static_cast<int>(p.size());
     const double lim2 = speed_limit_solids_ * speed_limit_solids_;
-#pragma omp parallel for reduction(|| : bad) if (n > 2000)
-    for (int i = 0; i < n; ++i)
-      bad = bad || !(p.v[i].squaredNorm() <= lim2) || !std::isfinite(p.x[i].sum()) ||
-            !std::isfinite(p.omega[i].sum());
+    // Without branches: a sum with a non-finite term is not finite (t - t is then NaN).
+    int n_bad = 0;
+#pragma omp parallel for reduction(+ : n_bad) if (n > 2000)
+    for (int i = 0; i < n; ++i) {
+      const double t = p.x[i].sum() + p.v[i].sum() + p.omega[i].sum();
+      n_bad += !(p.v[i].squaredNorm() <= lim2) | !(t - t == 0.0);
+    }
+    bad = n_bad > 0;
   }
   if (fluid_) {
     const sph::FluidParticles& p = fluid_->particles();
