@@ -29,6 +29,17 @@ struct WallHit {
 };
 constexpr int kMaxHits = 32;
 
+// The signed distance of q from a triangle's plane and the foot of the perpendicular. Not
+// inlined on purpose: the flat-region path and the general path must get the same bits, and one
+// compiled copy cannot round differently in two places (inlined, the compiler may contract or
+// vectorise each use its own way).
+[[gnu::noinline]] double plane_distance(const Vec3& n, double offset, const Vec3& q) {
+  return n.dot(q) - offset;
+}
+[[gnu::noinline]] Vec3 plane_foot(const Vec3& q, double sd, const Vec3& n) {
+  return q - sd * n;
+}
+
 // The queues of one thread: touching particle pairs and wall contacts waiting for a batched
 // evaluation, one array per quantity (lanes).
 constexpr int kLanes = 32;
@@ -568,10 +579,10 @@ int SolidSystem::wall_patches(int i, std::size_t w, const Vec3& q, WallPatch* ou
   if (const int t = wc_plane_[kw]; t >= 0) {
     // A flat region (see plane_contact_triangle): the contact is with the plane.
     const Vec3& n = wall.plane_normals()[t];
-    const double sd = n.dot(q) - wall.plane_offsets()[t];
+    const double sd = plane_distance(n, wall.plane_offsets()[t], q);
     if (sd * sd >= r * r) return 0;
     out[0].n_ref = sd >= 0.0 ? n : Vec3(-n);
-    out[0].c_ref = q - sd * n;
+    out[0].c_ref = plane_foot(q, sd, n);
     out[0].distance = std::abs(sd);
     return 1;
   }
@@ -583,7 +594,7 @@ int SolidSystem::wall_patches(int i, std::size_t w, const Vec3& q, WallPatch* ou
   const double* pd = wall.plane_offsets().data();
   for (int t : cand) {
     // A triangle whose plane is at least r away cannot touch the sphere.
-    const double sd = pn[t].dot(q) - pd[t];
+    const double sd = plane_distance(pn[t], pd[t], q);
     if (sd * sd >= r * r) continue;
     const auto& tri = mesh.triangles[t];
     ClosestFeature feat;
@@ -593,7 +604,7 @@ int SolidSystem::wall_patches(int i, std::size_t w, const Vec3& q, WallPatch* ou
     if (feat.kind == ClosestFeature::Kind::face) {
       // The foot of the perpendicular, computed as the flat-region path computes it (the two
       // give the same bits).
-      c = q - sd * pn[t];
+      c = plane_foot(q, sd, pn[t]);
       d2 = sd * sd;
     } else {
       d2 = (q - c).squaredNorm();
@@ -640,7 +651,8 @@ int SolidSystem::wall_patches(int i, std::size_t w, const Vec3& q, WallPatch* ou
     const double d = std::sqrt(hit.d2);  // a face: sqrt(sd^2) = |sd| exactly
     Vec3 nh_ref;
     if (hit.feature.kind == ClosestFeature::Kind::face)
-      nh_ref = pn[hit.tri].dot(q) - pd[hit.tri] >= 0.0 ? pn[hit.tri] : Vec3(-pn[hit.tri]);
+      nh_ref =
+          plane_distance(pn[hit.tri], pd[hit.tri], q) >= 0.0 ? pn[hit.tri] : Vec3(-pn[hit.tri]);
     else
       nh_ref = d > 1e-12 * r ? Vec3((q - hit.c) / d) : mesh.normal(hit.tri);
     // A finely meshed concave fillet: facets whose normals are within 30 degrees of an accepted
@@ -684,14 +696,17 @@ void SolidSystem::wall_contacts(int i, Push&& push) {
     }
     WallPatch patches[kWallSlots];
     const int na = wall_patches(i, w, q, patches);
-    // Match the contacts with last step's history slots by their normal (same patch).
+    // Match the contacts with last step's history slots by their normal (same patch). Slots are
+    // packed: the used ones first.
+    int used_before = 0;
+    while (used_before < kWallSlots && slots[used_before].used) ++used_before;
     WallSlot next[kWallSlots];
     bool taken[kWallSlots] = {};
     for (int a = 0; a < na; ++a) {
       int best = -1;
       double best_dot = 0.5;
-      for (int s = 0; s < kWallSlots; ++s)
-        if (slots[s].used && !taken[s]) {
+      for (int s = 0; s < used_before; ++s)
+        if (!taken[s]) {
           const double dd = slots[s].normal_ref.dot(patches[a].n_ref);
           if (dd > best_dot) best_dot = dd, best = s;
         }
@@ -703,8 +718,6 @@ void SolidSystem::wall_contacts(int i, Push&& push) {
         next[a].xi = slots[best].xi;
       }
     }
-    int used_before = 0;
-    while (used_before < kWallSlots && slots[used_before].used) ++used_before;
     for (int s = 0; s < na; ++s) slots[s] = next[s];
     for (int s = na; s < used_before; ++s) slots[s].used = 0;
     // The contacts wait in the thread's queue; the slot keeps their history.
@@ -737,7 +750,7 @@ void SolidSystem::forces_impl(double dt, double kick) {
   Vec3* sf = slot_f_.data();
   Vec3* sc = slot_c_.data();
   Vec3* sm = slot_m_.data();
-  unsigned char* on = slot_on_.data();
+  int* on = slot_on_.data();
   if (own_f_.size() < static_cast<std::size_t>(n)) {
     own_f_.resize(n);
     own_t_.resize(n);
@@ -989,8 +1002,8 @@ void SolidSystem::step(double dt, double time) {
     }
   }
   for (auto& w : walls_) w->set_time(time);
+  timings_.integrate += now() - t0;  // a rebuild is timed as the neighbour phase
   if (need_rebuild_ || !have_build || max_d2 > 0.25 * skin_ * skin_) rebuild_neighbors();
-  timings_.integrate += now() - t0;
   (this->*forces_)(dt, h);  // forces, then the second half kick in the same pass
   if (any_rigid_) project_rigid(true);
 }
@@ -1145,7 +1158,11 @@ void SolidSystem::set_pair_history(const std::vector<PairHistory>& h) {
     const int i = find(e.id_i), j = find(e.id_j);
     if (i < 0 || j < 0) continue;
     for (int k = nbr_start_[i]; k < nbr_start_[i + 1]; ++k)
-      if (nbr_j_[k] == j) nbr_xi_[k] = e.xi;
+      if (nbr_j_[k] == j) {
+        nbr_xi_[k] = e.xi;
+        // A pair with history was in contact: the pair loop zeroes the history when it opens.
+        slot_on_[k] = e.xi.squaredNorm() > 0.0;
+      }
   }
 }
 

@@ -154,7 +154,7 @@ class SolidSystem {
   // Per list entry of a pair i < j: in i's entry (the owner's) on = in contact; in j's entry
   // (the partner's) the pair's force on i, ft x n and rolling torque, and on again.
   std::vector<Vec3> slot_f_, slot_c_, slot_m_;
-  std::vector<unsigned char> slot_on_;
+  std::vector<int> slot_on_;         // int, not char: a char store may alias anything
   std::vector<Vec3> own_f_, own_t_;  // per particle: the sums over the pairs it owns
   std::vector<int> own_c_;
   bool one_particle_material_ = false;  // all particles of one material (set by a rebuild)
