@@ -1,7 +1,12 @@
 // The pieces of a DEM contact, as pure functions of the pair state. This file is the model for
 // adding a contact law: each piece (normal elastic + damping, tangential, rolling) is a small
-// struct with static functions and no state; evaluate_contact() composes them and is the one
-// function used by particle-particle and particle-wall contacts alike (see solid_system.cpp).
+// struct with static functions and no state. Two compositions of the pieces follow:
+// evaluate_contact(), the readable reference with branches, on which the unit tests check the
+// physics (Coulomb limit, history rotation, energy, antisymmetry); and contact_lane(), the same
+// steps without branches, which the DEM runs for particle-particle and particle-wall contacts
+// alike, in vectorised batches (see solid_system.cpp). A test holds the two equal to 1e-12
+// (tests/unit/test_contact_laws.cpp); a change to one is a change to both. Pieces should be
+// branch-free themselves (a select, not an `if`), or the batched loop stops vectorising.
 //
 // Conventions. n is the unit normal pointing from the partner (particle j or the wall) to particle
 // i; overlap delta = r_i + r_j - |x_i - x_j| > 0 (walls: r_i - distance). v_rel is the velocity of
@@ -169,7 +174,8 @@ struct NoRolling {
 };
 
 // ---------------------------------------------------------------------------------------------
-// One contact: normal force, tangential spring with history and Coulomb limit, rolling torque.
+// One contact (the reference form): normal force, tangential spring with history and Coulomb
+// limit, rolling torque.
 // `xi` is the tangential spring displacement kept per contact (the history). Each step it is
 // first rotated onto the current tangent plane, keeping its length, so that it stays consistent
 // when the contact plane turns (LAMMPS' granular "history" update), then incremented by v_t dt.
