@@ -787,15 +787,24 @@ void SolidSystem::forces_impl(double dt, double kick) {
     // kept as the results are stored; the force and ft x n go into the partner's entry for the
     // pair (mirror), where the partner's sum reads them in step 2 from its own contiguous
     // entries. A pair not in contact holds zero force and history (zeroed when it opens).
+    // The touching entries found by the contact test wait in a queue (entry, owner, distance
+    // squared) and are evaluated kLanes at a time. The test loop over one particle's entries
+    // calls nothing, so that its pointers and counters stay in registers.
+    constexpr int kQueue = 256;
+    int qk[kQueue], qi[kQueue];
+    double qd2[kQueue];
+    int nq = 0;
     PairBatch pb;
-    int np = 0;
-    auto flush_pairs = [&]() {
-      if (np == 0) return;
+    // Evaluate the np queued contacts from position q0 (np <= kLanes).
+    auto evaluate_queued = [&](int q0, int np) {
       const Vec3* const X = x;
       const Vec3* const V = v;
       const Vec3* const OM = om;
       for (int a = 0; a < np; ++a) {
-        const int k = pb.k[a], i = pb.i[a], j = nj[k];
+        const int k = qk[q0 + a], i = qi[q0 + a], j = nj[k];
+        pb.k[a] = k;
+        pb.i[a] = i;
+        pb.d2[a] = qd2[q0 + a];  // the evaluation uses this very value (no second rounding)
         const Vec3 d = periodic ? grid_.periodic_delta(X[i] - X[j]) : Vec3(X[i] - X[j]);
         pb.dx[a] = d.x();
         pb.dy[a] = d.y();
@@ -849,8 +858,16 @@ void SolidSystem::forces_impl(double dt, double kick) {
         }
         ++own_c[i];
       }
-      np = 0;
     };
+    // Evaluate the queue in full batches (all: the rest too, padded); the rest moves to the front.
+    auto drain = [&](bool all) {
+      int q0 = 0;
+      for (; q0 + kLanes <= nq; q0 += kLanes) evaluate_queued(q0, kLanes);
+      if (all && q0 < nq) evaluate_queued(q0, nq - q0), q0 = nq;
+      for (int a = q0; a < nq; ++a) qk[a - q0] = qk[a], qi[a - q0] = qi[a], qd2[a - q0] = qd2[a];
+      nq -= q0;
+    };
+    const CellGrid& grid = grid_;
 #pragma omp for schedule(static) nowait
     for (int i = 0; i < n; ++i) {
       own_f[i].setZero();
@@ -858,29 +875,37 @@ void SolidSystem::forces_impl(double dt, double kick) {
       own_c[i] = 0;
       const Vec3 xi = x[i];
       const double ri = rad[i];
-      for (int k = own_start[i]; k < start[i + 1]; ++k) {
-        const int j = nj[k];
-        const double rs = ri + rad[j];
-        const Vec3 dij = periodic ? grid_.periodic_delta(xi - x[j]) : Vec3(xi - x[j]);
-        const double dist2 = dij.squaredNorm();
-        const bool c = dist2 < rs * rs;
-        pb.k[np] = k;
-        pb.i[np] = i;
-        pb.d2[np] = dist2;  // the evaluation uses this very value (no second rounding)
-        np += c;
-        const int mk = mirror[k];
-        if (on[k] & !c) {  // a contact opens: no force, no history (rare, so predictable)
-          hist[k].setZero();
-          sf[mk].setZero();
-          sc[mk].setZero();
-          if constexpr (R::active) sm[mk].setZero();
+      const int kend = start[i + 1];
+      int k = own_start[i];
+      while (k < kend) {
+        // As many entries as the queue has room for (all of them, unless the list is long).
+        const int chunk_end = std::min(kend, k + (kQueue - nq));
+        int nql = nq;
+        for (; k < chunk_end; ++k) {
+          const int j = nj[k];
+          const double rs = ri + rad[j];
+          const Vec3 dij = periodic ? grid.periodic_delta(xi - x[j]) : Vec3(xi - x[j]);
+          const double dist2 = dij.squaredNorm();
+          const int c = dist2 < rs * rs;
+          qk[nql] = k;
+          qi[nql] = i;
+          qd2[nql] = dist2;
+          nql += c;
+          const int mk = mirror[k];
+          if (on[k] & !c) {  // a contact opens: no force, no history (rare, so predictable)
+            hist[k].setZero();
+            sf[mk].setZero();
+            sc[mk].setZero();
+            if constexpr (R::active) sm[mk].setZero();
+          }
+          on[k] = c;   // the owner's entry: in contact at this evaluation
+          on[mk] = c;  // and the partner's, for its count
         }
-        on[k] = c;   // the owner's entry: in contact at this evaluation
-        on[mk] = c;  // and the partner's, for its count
-        if (np == kLanes) flush_pairs();
+        nq = nql;
+        if (nq >= kLanes) drain(false);
       }
     }
-    flush_pairs();
+    drain(true);
 #pragma omp barrier
     // 2. Each particle's sum: its own pairs' sums, then the pairs its partners own (the entries
     // with j < i, a prefix of its list), then its wall contacts.
