@@ -408,7 +408,6 @@ void FluidSystem::compute_impl() {
           acc_p -= (b.m * (pa_term + b.pterm)) * gw;
         acc += morris_viscous_term_prepared(b.m, nu, inv_rhoa, b.inv_rho, rgw, inv_q, uab);
         if (alpha_c > 0.0) {
-          // The no-slip ghost velocity, as in the Morris term: the wall resists sliding.
           const double ur = uab.dot(r);
           if (ur < 0.0) acc += (b.m * alpha_c * ur * 2.0 * d) * gw;
         }
