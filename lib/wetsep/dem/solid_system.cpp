@@ -284,6 +284,7 @@ void SolidSystem::add_wall(std::shared_ptr<MeshWall> wall) {
   wc_ref_.assign(p_.size() * walls_.size(), Vec3::Zero());
   wc_budget_.assign(p_.size() * walls_.size(), -1.0);
   wc_gap_.assign(p_.size() * walls_.size(), -1.0);
+  wc_skip2_.assign(p_.size() * walls_.size(), -1.0);
   wc_plane_.assign(p_.size() * walls_.size(), -1);
   wc_tris_.assign(p_.size() * walls_.size(), {});
   wall_slots_.assign(p_.size() * walls_.size() * kWallSlots,
@@ -311,6 +312,7 @@ void SolidSystem::sync_sizes() {
   wc_ref_.resize(n * nw, Vec3::Zero());
   wc_budget_.resize(n * nw, -1.0);
   wc_gap_.resize(n * nw, -1.0);
+  wc_skip2_.resize(n * nw, -1.0);
   wc_plane_.resize(n * nw, -1);
   wc_tris_.resize(n * nw);
   wall_slots_.resize(n * nw * kWallSlots, WallSlot{Vec3::Zero(), Vec3::Zero(), 0});
@@ -441,7 +443,7 @@ void SolidSystem::move_particle_data(const std::vector<int>& new_index, std::siz
   const std::size_t nw = walls_.size();
   if (nw > 0) {
     std::vector<Vec3> ref2(n_new * nw);
-    std::vector<double> bud2(n_new * nw), gap2(n_new * nw);
+    std::vector<double> bud2(n_new * nw), gap2(n_new * nw), skip2(n_new * nw);
     std::vector<int> plane2(n_new * nw, -1);
     std::vector<std::vector<int>> tris2(n_new * nw);
     std::vector<WallSlot> slots2(n_new * nw * kWallSlots);
@@ -452,6 +454,7 @@ void SolidSystem::move_particle_data(const std::vector<int>& new_index, std::siz
         ref2[b] = wc_ref_[a];
         bud2[b] = wc_budget_[a];
         gap2[b] = wc_gap_[a];
+        skip2[b] = wc_skip2_[a];
         plane2[b] = wc_plane_[a];
         tris2[b].swap(wc_tris_[a]);
         for (int s = 0; s < kWallSlots; ++s)
@@ -461,6 +464,7 @@ void SolidSystem::move_particle_data(const std::vector<int>& new_index, std::siz
     wc_ref_.swap(ref2);
     wc_budget_.swap(bud2);
     wc_gap_.swap(gap2);
+    wc_skip2_.swap(skip2);
     wc_plane_.swap(plane2);
     wc_tris_.swap(tris2);
     wall_slots_.swap(slots2);
@@ -509,6 +513,7 @@ void SolidSystem::refresh_wall_cache(int i, int w) {
     // Too far to touch anything until it has moved (relative to the wall) by d - r.
     wc_budget_[k] = std::sqrt(d2) - r;
     wc_gap_[k] = wc_budget_[k];
+    wc_skip2_[k] = wc_budget_[k] * wc_budget_[k];
   } else {
     auto& tris = wc_tris_[k];
     wall.tree().triangles_in_box(q - Vec3::Constant(reach), q + Vec3::Constant(reach), tris);
@@ -532,6 +537,7 @@ void SolidSystem::refresh_wall_cache(int i, int w) {
     tris.resize(kept);
     std::sort(tris.begin(), tris.end());
     wc_budget_[k] = skin_;
+    wc_skip2_[k] = wc_gap_[k] > 0.0 ? wc_gap_[k] * wc_gap_[k] : -1.0;
     wc_plane_[k] = plane_contact_triangle(wall, q, tris);
   }
 }
@@ -676,10 +682,16 @@ void SolidSystem::wall_contacts(int i, Push&& push) {
     const MeshWall& wall = *walls_[w];
     const std::size_t k = static_cast<std::size_t>(i) * nw + w;
     const Vec3 q = wall.to_reference(p_.x[i]);
+    double moved2 = (q - wc_ref_[k]).squaredNorm();
+    // Within the skip radius of the last refresh no contact is possible, and no slot is in use
+    // (the radius is -1 from the first contact on until the next refresh): nothing to do. Only
+    // this test reads the particle's cache when it is far from the wall.
+    if (moved2 < wc_skip2_[k]) continue;
     const double budget = wc_budget_[k];
-    if (budget < 0.0 || (q - wc_ref_[k]).squaredNorm() >= budget * budget) {
+    if (budget < 0.0 || moved2 >= budget * budget) {
       const double tr = now();
       refresh_wall_cache(i, static_cast<int>(w));
+      moved2 = 0.0;  // (q - q).squaredNorm()
       const double dtr = now() - tr;
 #pragma omp atomic
       ++timings_.wall_cache_refreshes;
@@ -687,10 +699,9 @@ void SolidSystem::wall_contacts(int i, Push&& push) {
       timings_.wall_cache_time += dtr;
     }
     WallSlot* slots = &wall_slots_[k * kWallSlots];
-    const auto& cand = wc_tris_[k];
-    const double gap = wc_gap_[k];
-    if (cand.empty() || (gap > 0.0 && (q - wc_ref_[k]).squaredNorm() < gap * gap)) {
-      // Slots are kept packed: the used ones first.
+    if (moved2 < wc_skip2_[k]) {
+      // Just refreshed, and out of reach: the contacts (if any) have ended. Slots are kept
+      // packed: the used ones first.
       for (int s = 0; s < kWallSlots && slots[s].used; ++s) slots[s].used = 0;
       continue;
     }
@@ -720,10 +731,16 @@ void SolidSystem::wall_contacts(int i, Push&& push) {
     }
     for (int s = 0; s < na; ++s) slots[s] = next[s];
     for (int s = na; s < used_before; ++s) slots[s].used = 0;
+    if (na > 0) wc_skip2_[k] = -1.0;  // a slot in use: tested at every step until the refresh
     // The contacts wait in the thread's queue; the slot keeps their history.
     const int pm = p_.material[i] * n_mat_ + wall.material();
     for (int a = 0; a < na; ++a) {
       const Vec3 n = wall.direction_to_world(patches[a].n_ref);
+      if (!wall.moving()) {  // the wall at rest: no wall velocity to subtract
+        push(i, &slots[a].xi, n, r - patches[a].distance, Vec3(p_.v[i] - r * p_.omega[i].cross(n)),
+             p_.omega[i], pm);
+        continue;
+      }
       const Vec3 cp = wall.to_world(patches[a].c_ref);
       const Vec3 v_rel = p_.v[i] - r * p_.omega[i].cross(n) - wall.velocity_at(cp);
       push(i, &slots[a].xi, n, r - patches[a].distance, v_rel,
@@ -1109,7 +1126,7 @@ std::size_t SolidSystem::memory_bytes() const {
   b += vector_bytes(nbr_start_, nbr_j_, nbr_xi_, nbr_mirror_, nbr_own_start_, slot_f_, slot_c_,
                     slot_m_, slot_on_, x_at_build_, new_start_, new_j_, new_xi_, own_f_, own_t_,
                     own_c_);
-  b += vector_bytes(wc_ref_, wc_budget_, wc_gap_, wc_plane_, wc_tris_, wall_slots_);
+  b += vector_bytes(wc_ref_, wc_budget_, wc_gap_, wc_skip2_, wc_plane_, wc_tris_, wall_slots_);
   for (const auto& t : wc_tris_) b += vector_bytes(t);
   return b + grid_.memory_bytes();
 }

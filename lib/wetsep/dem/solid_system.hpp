@@ -175,7 +175,10 @@ class SolidSystem {
   std::vector<Vec3> wc_ref_;
   std::vector<double> wc_budget_;
   std::vector<double> wc_gap_;  // distance to the nearest candidate minus the radius, at refresh
-  std::vector<int> wc_plane_;   // a flat region: the triangle whose plane is the contact, or -1
+  // Squared move from the refresh position within which nothing can touch: the budget with no
+  // candidates, gap^2 with a positive gap; -1 with a contact since the refresh (no skipping).
+  std::vector<double> wc_skip2_;
+  std::vector<int> wc_plane_;  // a flat region: the triangle whose plane is the contact, or -1
   std::vector<std::vector<int>> wc_tris_;
   std::vector<WallSlot> wall_slots_;  // [(i * walls + w) * kWallSlots + k]
 
