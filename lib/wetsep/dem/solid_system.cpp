@@ -705,6 +705,37 @@ void SolidSystem::wall_contacts(int i, Push&& push) {
       for (int s = 0; s < kWallSlots && slots[s].used; ++s) slots[s].used = 0;
       continue;
     }
+    const int pm = p_.material[i] * n_mat_ + wall.material();
+    // The contact with outward normal n_ref (wall frame) at distance d, closest point c_ref, its
+    // history in slot s, waits in the thread's queue.
+    auto emit = [&](const Vec3& n_ref, double d, const Vec3& c_ref, WallSlot& s) {
+      const Vec3 n = wall.direction_to_world(n_ref);
+      if (!wall.moving()) {  // the wall at rest: no wall velocity to subtract
+        push(i, &s.xi, n, r - d, Vec3(p_.v[i] - r * p_.omega[i].cross(n)), p_.omega[i], pm);
+        return;
+      }
+      const Vec3 cp = wall.to_world(c_ref);
+      const Vec3 v_rel = p_.v[i] - r * p_.omega[i].cross(n) - wall.velocity_at(cp);
+      push(i, &s.xi, n, r - d, v_rel, Vec3(p_.omega[i] - wall.angular_velocity()), pm);
+    };
+    if (const int t = wc_plane_[k]; t >= 0 && !slots[1].used) {
+      // A flat region (see plane_contact_triangle) and at most one slot in use: what
+      // wall_patches() and the matching below give for one patch, without their arrays.
+      const Vec3& pn = wall.plane_normals()[t];
+      const double sd = plane_distance(pn, wall.plane_offsets()[t], q);
+      if (sd * sd >= r * r) {
+        slots[0].used = 0;
+        continue;
+      }
+      const Vec3 n_ref = sd >= 0.0 ? pn : Vec3(-pn);
+      WallSlot& s0 = slots[0];
+      if (!(s0.used && s0.normal_ref.dot(n_ref) > 0.5)) s0.xi = Vec3::Zero();  // a new contact
+      s0.normal_ref = n_ref;
+      s0.used = 1;
+      wc_skip2_[k] = -1.0;  // a slot in use: tested at every step until the refresh
+      emit(n_ref, std::abs(sd), wall.moving() ? plane_foot(q, sd, pn) : q, s0);
+      continue;
+    }
     WallPatch patches[kWallSlots];
     const int na = wall_patches(i, w, q, patches);
     // Match the contacts with last step's history slots by their normal (same patch). Slots are
@@ -733,19 +764,8 @@ void SolidSystem::wall_contacts(int i, Push&& push) {
     for (int s = na; s < used_before; ++s) slots[s].used = 0;
     if (na > 0) wc_skip2_[k] = -1.0;  // a slot in use: tested at every step until the refresh
     // The contacts wait in the thread's queue; the slot keeps their history.
-    const int pm = p_.material[i] * n_mat_ + wall.material();
-    for (int a = 0; a < na; ++a) {
-      const Vec3 n = wall.direction_to_world(patches[a].n_ref);
-      if (!wall.moving()) {  // the wall at rest: no wall velocity to subtract
-        push(i, &slots[a].xi, n, r - patches[a].distance, Vec3(p_.v[i] - r * p_.omega[i].cross(n)),
-             p_.omega[i], pm);
-        continue;
-      }
-      const Vec3 cp = wall.to_world(patches[a].c_ref);
-      const Vec3 v_rel = p_.v[i] - r * p_.omega[i].cross(n) - wall.velocity_at(cp);
-      push(i, &slots[a].xi, n, r - patches[a].distance, v_rel,
-           Vec3(p_.omega[i] - wall.angular_velocity()), pm);
-    }
+    for (int a = 0; a < na; ++a)
+      emit(patches[a].n_ref, patches[a].distance, patches[a].c_ref, slots[a]);
   }
 }
 
