@@ -675,98 +675,91 @@ int SolidSystem::wall_patches(int i, std::size_t w, const Vec3& q, WallPatch* ou
 }
 
 template <class Push>
-void SolidSystem::wall_contacts(int i, Push&& push) {
+void SolidSystem::wall_contact(int i, std::size_t w, double moved2, Push&& push) {
   const std::size_t nw = walls_.size();
   const double r = p_.radius[i];
-  for (std::size_t w = 0; w < nw; ++w) {
-    const MeshWall& wall = *walls_[w];
-    const std::size_t k = static_cast<std::size_t>(i) * nw + w;
-    const Vec3 q = wall.to_reference(p_.x[i]);
-    double moved2 = (q - wc_ref_[k]).squaredNorm();
-    // Within the skip radius of the last refresh no contact is possible, and no slot is in use
-    // (the radius is -1 from the first contact on until the next refresh): nothing to do. Only
-    // this test reads the particle's cache when it is far from the wall.
-    if (moved2 < wc_skip2_[k]) continue;
-    const double budget = wc_budget_[k];
-    if (budget < 0.0 || moved2 >= budget * budget) {
-      const double tr = now();
-      refresh_wall_cache(i, static_cast<int>(w));
-      moved2 = 0.0;  // (q - q).squaredNorm()
-      const double dtr = now() - tr;
+  const MeshWall& wall = *walls_[w];
+  const std::size_t k = static_cast<std::size_t>(i) * nw + w;
+  const Vec3 q = wall.to_reference(p_.x[i]);
+  const double budget = wc_budget_[k];
+  if (budget < 0.0 || moved2 >= budget * budget) {
+    const double tr = now();
+    refresh_wall_cache(i, static_cast<int>(w));
+    moved2 = 0.0;  // (q - q).squaredNorm()
+    const double dtr = now() - tr;
 #pragma omp atomic
-      ++timings_.wall_cache_refreshes;
+    ++timings_.wall_cache_refreshes;
 #pragma omp atomic
-      timings_.wall_cache_time += dtr;
-    }
-    WallSlot* slots = &wall_slots_[k * kWallSlots];
-    if (moved2 < wc_skip2_[k]) {
-      // Just refreshed, and out of reach: the contacts (if any) have ended. Slots are kept
-      // packed: the used ones first.
-      for (int s = 0; s < kWallSlots && slots[s].used; ++s) slots[s].used = 0;
-      continue;
-    }
-    const int pm = p_.material[i] * n_mat_ + wall.material();
-    // The contact with outward normal n_ref (wall frame) at distance d, closest point c_ref, its
-    // history in slot s, waits in the thread's queue.
-    auto emit = [&](const Vec3& n_ref, double d, const Vec3& c_ref, WallSlot& s) {
-      const Vec3 n = wall.direction_to_world(n_ref);
-      if (!wall.moving()) {  // the wall at rest: no wall velocity to subtract
-        push(i, &s.xi, n, r - d, Vec3(p_.v[i] - r * p_.omega[i].cross(n)), p_.omega[i], pm);
-        return;
-      }
-      const Vec3 cp = wall.to_world(c_ref);
-      const Vec3 v_rel = p_.v[i] - r * p_.omega[i].cross(n) - wall.velocity_at(cp);
-      push(i, &s.xi, n, r - d, v_rel, Vec3(p_.omega[i] - wall.angular_velocity()), pm);
-    };
-    if (const int t = wc_plane_[k]; t >= 0 && !slots[1].used) {
-      // A flat region (see plane_contact_triangle) and at most one slot in use: what
-      // wall_patches() and the matching below give for one patch, without their arrays.
-      const Vec3& pn = wall.plane_normals()[t];
-      const double sd = plane_distance(pn, wall.plane_offsets()[t], q);
-      if (sd * sd >= r * r) {
-        slots[0].used = 0;
-        continue;
-      }
-      const Vec3 n_ref = sd >= 0.0 ? pn : Vec3(-pn);
-      WallSlot& s0 = slots[0];
-      if (!(s0.used && s0.normal_ref.dot(n_ref) > 0.5)) s0.xi = Vec3::Zero();  // a new contact
-      s0.normal_ref = n_ref;
-      s0.used = 1;
-      wc_skip2_[k] = -1.0;  // a slot in use: tested at every step until the refresh
-      emit(n_ref, std::abs(sd), wall.moving() ? plane_foot(q, sd, pn) : q, s0);
-      continue;
-    }
-    WallPatch patches[kWallSlots];
-    const int na = wall_patches(i, w, q, patches);
-    // Match the contacts with last step's history slots by their normal (same patch). Slots are
-    // packed: the used ones first.
-    int used_before = 0;
-    while (used_before < kWallSlots && slots[used_before].used) ++used_before;
-    WallSlot next[kWallSlots];
-    bool taken[kWallSlots] = {};
-    for (int a = 0; a < na; ++a) {
-      int best = -1;
-      double best_dot = 0.5;
-      for (int s = 0; s < used_before; ++s)
-        if (!taken[s]) {
-          const double dd = slots[s].normal_ref.dot(patches[a].n_ref);
-          if (dd > best_dot) best_dot = dd, best = s;
-        }
-      next[a].normal_ref = patches[a].n_ref;
-      next[a].used = 1;
-      next[a].xi = Vec3::Zero();
-      if (best >= 0) {
-        taken[best] = true;
-        next[a].xi = slots[best].xi;
-      }
-    }
-    for (int s = 0; s < na; ++s) slots[s] = next[s];
-    for (int s = na; s < used_before; ++s) slots[s].used = 0;
-    if (na > 0) wc_skip2_[k] = -1.0;  // a slot in use: tested at every step until the refresh
-    // The contacts wait in the thread's queue; the slot keeps their history.
-    for (int a = 0; a < na; ++a)
-      emit(patches[a].n_ref, patches[a].distance, patches[a].c_ref, slots[a]);
+    timings_.wall_cache_time += dtr;
   }
+  WallSlot* slots = &wall_slots_[k * kWallSlots];
+  if (moved2 < wc_skip2_[k]) {
+    // Just refreshed, and out of reach: the contacts (if any) have ended. Slots are kept
+    // packed: the used ones first.
+    for (int s = 0; s < kWallSlots && slots[s].used; ++s) slots[s].used = 0;
+    return;
+  }
+  const int pm = p_.material[i] * n_mat_ + wall.material();
+  // The contact with outward normal n_ref (wall frame) at distance d, closest point c_ref, its
+  // history in slot s, waits in the thread's queue.
+  auto emit = [&](const Vec3& n_ref, double d, const Vec3& c_ref, WallSlot& s) {
+    const Vec3 n = wall.direction_to_world(n_ref);
+    if (!wall.moving()) {  // the wall at rest: no wall velocity to subtract
+      push(i, &s.xi, n, r - d, Vec3(p_.v[i] - r * p_.omega[i].cross(n)), p_.omega[i], pm);
+      return;
+    }
+    const Vec3 cp = wall.to_world(c_ref);
+    const Vec3 v_rel = p_.v[i] - r * p_.omega[i].cross(n) - wall.velocity_at(cp);
+    push(i, &s.xi, n, r - d, v_rel, Vec3(p_.omega[i] - wall.angular_velocity()), pm);
+  };
+  if (const int t = wc_plane_[k]; t >= 0 && !slots[1].used) {
+    // A flat region (see plane_contact_triangle) and at most one slot in use: what
+    // wall_patches() and the matching below give for one patch, without their arrays.
+    const Vec3& pn = wall.plane_normals()[t];
+    const double sd = plane_distance(pn, wall.plane_offsets()[t], q);
+    if (sd * sd >= r * r) {
+      slots[0].used = 0;
+      return;
+    }
+    const Vec3 n_ref = sd >= 0.0 ? pn : Vec3(-pn);
+    WallSlot& s0 = slots[0];
+    if (!(s0.used && s0.normal_ref.dot(n_ref) > 0.5)) s0.xi = Vec3::Zero();  // a new contact
+    s0.normal_ref = n_ref;
+    s0.used = 1;
+    wc_skip2_[k] = -1.0;  // a slot in use: tested at every step until the refresh
+    emit(n_ref, std::abs(sd), wall.moving() ? plane_foot(q, sd, pn) : q, s0);
+    return;
+  }
+  WallPatch patches[kWallSlots];
+  const int na = wall_patches(i, w, q, patches);
+  // Match the contacts with last step's history slots by their normal (same patch). Slots are
+  // packed: the used ones first.
+  int used_before = 0;
+  while (used_before < kWallSlots && slots[used_before].used) ++used_before;
+  WallSlot next[kWallSlots];
+  bool taken[kWallSlots] = {};
+  for (int a = 0; a < na; ++a) {
+    int best = -1;
+    double best_dot = 0.5;
+    for (int s = 0; s < used_before; ++s)
+      if (!taken[s]) {
+        const double dd = slots[s].normal_ref.dot(patches[a].n_ref);
+        if (dd > best_dot) best_dot = dd, best = s;
+      }
+    next[a].normal_ref = patches[a].n_ref;
+    next[a].used = 1;
+    next[a].xi = Vec3::Zero();
+    if (best >= 0) {
+      taken[best] = true;
+      next[a].xi = slots[best].xi;
+    }
+  }
+  for (int s = 0; s < na; ++s) slots[s] = next[s];
+  for (int s = na; s < used_before; ++s) slots[s].used = 0;
+  if (na > 0) wc_skip2_[k] = -1.0;  // a slot in use: tested at every step until the refresh
+  // The contacts wait in the thread's queue; the slot keeps their history.
+  for (int a = 0; a < na; ++a)
+    emit(patches[a].n_ref, patches[a].distance, patches[a].c_ref, slots[a]);
 }
 
 template <class N, class T, class R>
@@ -1001,11 +994,35 @@ void SolidSystem::forces_impl(double dt, double kick) {
       wb.mat.index[nwb] = pm;
       if (++nwb == kLanes) flush_walls();
     };
+    // The wall broad phase: a particle within the skip radius of its last refresh (see
+    // wc_skip2_) can touch nothing. The test runs without branches and queues the others
+    // (particle, wall), which wall_contact() then handles one by one: a particle's walls keep
+    // their order, so its force sums in the same order.
+    constexpr int kWallQueue = 256;
+    int wq_i[kWallQueue], wq_w[kWallQueue];
+    double wq_m2[kWallQueue];
+    int nwq = 0;
+    const std::size_t nw = walls_.size();
+    auto drain_walls = [&]() {
+      for (int a = 0; a < nwq; ++a) wall_contact(wq_i[a], wq_w[a], wq_m2[a], push);
+      nwq = 0;
+    };
+    auto queue_walls = [&](int i) {
+      for (std::size_t w = 0; w < nw; ++w) {
+        const std::size_t k = static_cast<std::size_t>(i) * nw + w;
+        const double moved2 = (walls_[w]->to_reference(x[i]) - wc_ref_[k]).squaredNorm();
+        wq_i[nwq] = i;
+        wq_w[nwq] = static_cast<int>(w);
+        wq_m2[nwq] = moved2;
+        nwq += !(moved2 < wc_skip2_[k]);
+        if (nwq == kWallQueue) drain_walls();
+      }
+    };
     if (!sample) {
 #pragma omp for schedule(static) nowait
       for (int i = 0; i < n; ++i) {
         pair_sum(i);
-        if (has_walls) wall_contacts(i, push);
+        if (has_walls) queue_walls(i);
       }
     } else {
       // Sampled evaluations (every 64th) run the wall part as a loop of its own, to time it.
@@ -1014,8 +1031,9 @@ void SolidSystem::forces_impl(double dt, double kick) {
 #pragma omp master
       t_pairs_done = now();
 #pragma omp for schedule(static) nowait
-      for (int i = 0; i < n; ++i) wall_contacts(i, push);
+      for (int i = 0; i < n; ++i) queue_walls(i);
     }
+    drain_walls();
     flush_walls();
     // 3. The second half kick.
     if (kick > 0.0) {

@@ -104,10 +104,12 @@ class SolidSystem {
  private:
   template <class N, class T, class R>
   void forces_impl(double dt, double kick);  // kick > 0: second half kick of that length
-  // Finds particle i's wall contacts and hands each to push(i, history, n, overlap, v_rel,
-  // omega_rel, pair material index) for a batched evaluation.
+  // Finds particle i's contacts with wall w and hands each to push(i, history, n, overlap,
+  // v_rel, omega_rel, pair material index) for a batched evaluation. Called for the particles
+  // that the broad phase in forces_impl() did not skip; moved2 is the squared move (wall frame)
+  // since the last refresh of the wall cache.
   template <class Push>
-  void wall_contacts(int i, Push&& push);
+  void wall_contact(int i, std::size_t w, double moved2, Push&& push);
   // The contact patches of particle i with wall w (its position q in the wall's frame), at most
   // kWallSlots, closest first. Uses the candidate cache, which must be fresh for q.
   struct WallPatch {
