@@ -484,10 +484,21 @@ void SolidSystem::compute_mirrors() {
       nbr_mirror_[k] = static_cast<int>(it - nbr_j_.begin());
     }
   nbr_own_start_.resize(n);
+  owned_start_.assign(n + 1, 0);
+  owned_k_.clear();
+  owned_i_.clear();
   for (int i = 0; i < n; ++i)
     nbr_own_start_[i] = static_cast<int>(
         std::upper_bound(nbr_j_.begin() + nbr_start_[i], nbr_j_.begin() + nbr_start_[i + 1], i) -
         nbr_j_.begin());
+  for (int i = 0; i < n; ++i) {
+    owned_start_[i] = static_cast<int>(owned_k_.size());
+    for (int k = nbr_own_start_[i]; k < nbr_start_[i + 1]; ++k) {
+      owned_k_.push_back(k);
+      owned_i_.push_back(i);
+    }
+  }
+  owned_start_[n] = static_cast<int>(owned_k_.size());
   // A new list starts with every pair "open"; on[] says which had a contact last evaluation.
   slot_on_.assign(nbr_j_.size(), 0);
   for (std::size_t k = 0; k < nbr_xi_.size(); ++k)
@@ -777,6 +788,9 @@ void SolidSystem::forces_impl(double dt, double kick) {
   Vec3* hist = nbr_xi_.data();
   const int* mirror = nbr_mirror_.data();
   const int* own_start = nbr_own_start_.data();
+  const int* owned_start = owned_start_.data();
+  const int* owned_k = owned_k_.data();
+  const int* owned_i = owned_i_.data();
   Vec3* sf = slot_f_.data();
   Vec3* sc = slot_c_.data();
   Vec3* sm = slot_m_.data();
@@ -898,42 +912,46 @@ void SolidSystem::forces_impl(double dt, double kick) {
       nq -= q0;
     };
     const CellGrid& grid = grid_;
+    // The thread's particles (a static schedule gives each thread one contiguous range, the
+    // same in every loop over the n particles of this step): their sums start at zero.
+    int mine_begin = 0, mine_end = 0;
 #pragma omp for schedule(static) nowait
     for (int i = 0; i < n; ++i) {
       own_f[i].setZero();
       own_t[i].setZero();
       own_c[i] = 0;
-      const Vec3 xi = x[i];
-      const double ri = rad[i];
-      const int kend = start[i + 1];
-      int k = own_start[i];
-      while (k < kend) {
-        // As many entries as the queue has room for (all of them, unless the list is long).
-        const int chunk_end = std::min(kend, k + (kQueue - nq));
-        int nql = nq;
-        for (; k < chunk_end; ++k) {
-          const int j = nj[k];
-          const double rs = ri + rad[j];
-          const Vec3 dij = periodic ? grid.periodic_delta(xi - x[j]) : Vec3(xi - x[j]);
-          const double dist2 = dij.squaredNorm();
-          const int c = dist2 < rs * rs;
-          qk[nql] = k;
-          qi[nql] = i;
-          qd2[nql] = dist2;
-          nql += c;
-          const int mk = mirror[k];
-          if (on[k] & !c) {  // a contact opens: no force, no history (rare, so predictable)
-            hist[k].setZero();
-            sf[mk].setZero();
-            sc[mk].setZero();
-            if constexpr (R::active) sm[mk].setZero();
-          }
-          on[k] = c;   // the owner's entry: in contact at this evaluation
-          on[mk] = c;  // and the partner's, for its count
+      if (mine_begin == mine_end) mine_begin = i;
+      mine_end = i + 1;
+    }
+    // The contact test runs over the owned entries of those particles in one flat loop (owner
+    // and entry per owned entry, in the lists' order), without a loop per particle.
+    const int m_end = owned_start[mine_end];
+    for (int m = owned_start[mine_begin]; m < m_end;) {
+      // As many entries as the queue has room for.
+      const int chunk_end = std::min(m_end, m + (kQueue - nq));
+      int nql = nq;
+      for (; m < chunk_end; ++m) {
+        const int k = owned_k[m], i = owned_i[m], j = nj[k];
+        const double rs = rad[i] + rad[j];
+        const Vec3 dij = periodic ? grid.periodic_delta(x[i] - x[j]) : Vec3(x[i] - x[j]);
+        const double dist2 = dij.squaredNorm();
+        const int c = dist2 < rs * rs;
+        qk[nql] = k;
+        qi[nql] = i;
+        qd2[nql] = dist2;
+        nql += c;
+        const int mk = mirror[k];
+        if (on[k] & !c) {  // a contact opens: no force, no history (rare, so predictable)
+          hist[k].setZero();
+          sf[mk].setZero();
+          sc[mk].setZero();
+          if constexpr (R::active) sm[mk].setZero();
         }
-        nq = nql;
-        if (nq >= kLanes) drain(false);
+        on[k] = c;   // the owner's entry: in contact at this evaluation
+        on[mk] = c;  // and the partner's, for its count
       }
+      nq = nql;
+      if (nq >= kLanes) drain(false);
     }
     drain(true);
 #pragma omp barrier
@@ -1161,9 +1179,9 @@ std::size_t SolidSystem::memory_bytes() const {
   const SolidParticles& q = p_;
   std::size_t b = vector_bytes(q.id, q.cls, q.material, q.radius, q.mass, q.inv_mass, q.inv_inertia,
                                q.x, q.v, q.omega, q.force, q.torque, q.f_ext, q.contacts);
-  b += vector_bytes(nbr_start_, nbr_j_, nbr_xi_, nbr_mirror_, nbr_own_start_, slot_f_, slot_c_,
-                    slot_m_, slot_on_, x_at_build_, new_start_, new_j_, new_xi_, own_f_, own_t_,
-                    own_c_);
+  b += vector_bytes(nbr_start_, nbr_j_, nbr_xi_, nbr_mirror_, nbr_own_start_, owned_start_,
+                    owned_k_, owned_i_, slot_f_, slot_c_, slot_m_, slot_on_, x_at_build_,
+                    new_start_, new_j_, new_xi_, own_f_, own_t_, own_c_);
   b += vector_bytes(wc_ref_, wc_budget_, wc_gap_, wc_skip2_, wc_plane_, wc_tris_, wall_slots_);
   for (const auto& t : wc_tris_) b += vector_bytes(t);
   return b + grid_.memory_bytes();
