@@ -832,8 +832,8 @@ void SolidSystem::forces_impl(double dt, double kick) {
     // pair (mirror), where the partner's sum reads them in step 2 from its own contiguous
     // entries. A pair not in contact holds zero force and history (zeroed when it opens).
     // The touching entries found by the contact test wait in a queue (entry, owner, distance
-    // squared) and are evaluated kLanes at a time. The test loop over one particle's entries
-    // calls nothing, so that its pointers and counters stay in registers.
+    // squared) and are evaluated kLanes at a time. The test loop calls nothing, so that its
+    // pointers and counters stay in registers.
     constexpr int kQueue = 256;
     int qk[kQueue], qi[kQueue];
     double qd2[kQueue];
