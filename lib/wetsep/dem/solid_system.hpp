@@ -154,7 +154,7 @@ class SolidSystem {
   std::vector<int> nbr_mirror_;     // index of the same pair in the partner's list
   std::vector<int> nbr_own_start_;  // first entry of i with j > i (the pairs i owns)
   // The owned entries of all particles in one flat list: entry index and owner, and where each
-  // particle's start ([owned_start_[i], owned_start_[i + 1])).
+  // particle's entries start (i's are [owned_start_[i], owned_start_[i + 1])).
   std::vector<int> owned_start_, owned_k_, owned_i_;
   // Per list entry of a pair i < j: in i's entry (the owner's) on = in contact; in j's entry
   // (the partner's) the pair's force on i, ft x n and rolling torque, and on again.
