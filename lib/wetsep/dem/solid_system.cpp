@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include "wetsep/core/error.hpp"
 #include "wetsep/dem/damping.hpp"
@@ -819,6 +820,11 @@ void SolidSystem::forces_impl(double dt, double kick) {
   constexpr int kSample = 64;
   const bool sample = has_walls && (++force_calls_ % kSample == 0);
   double t_pairs_done = t0;
+  // The step summary, gathered in the second half kick.
+  int n_bad = 0;
+  double lo_x = std::numeric_limits<double>::infinity(), lo_y = lo_x, lo_z = lo_x;
+  double hi_x = -lo_x, hi_y = -lo_x, hi_z = -lo_x;
+  const double lim2 = speed_limit_ * speed_limit_;
   // One parallel region. Every particle stays with the same thread in every loop of the step
   // (static schedules over the same count), so a thread's loops need no barrier between them
   // where they touch only its own particles.
@@ -1053,14 +1059,41 @@ void SolidSystem::forces_impl(double dt, double kick) {
     }
     drain_walls();
     flush_walls();
-    // 3. The second half kick.
+    // 3. The second half kick, and the step summary of the particles as they leave the step.
     if (kick > 0.0) {
-#pragma omp for schedule(static) nowait
+      Vec3* const V = p_.v.data();
+      Vec3* const W = p_.omega.data();
+      const Vec3* const F_ext = p_.f_ext.data();
+      const double* const inv_m = p_.inv_mass.data();
+      const double* const inv_i = p_.inv_inertia.data();
+#pragma omp for schedule(static) nowait reduction(+ : n_bad) reduction(min : lo_x, lo_y, lo_z) \
+    reduction(max : hi_x, hi_y, hi_z)
       for (int i = 0; i < n; ++i) {
-        p_.v[i] += (kick * p_.inv_mass[i]) * (force[i] + p_.f_ext[i]);
-        p_.omega[i] += (kick * p_.inv_inertia[i]) * torque[i];
+        const Vec3 vi = V[i] + (kick * inv_m[i]) * (force[i] + F_ext[i]);
+        const Vec3 wi = W[i] + (kick * inv_i[i]) * torque[i];
+        V[i] = vi;
+        W[i] = wi;
+        const Vec3 xi = x[i];
+        lo_x = std::min(lo_x, xi.x());
+        lo_y = std::min(lo_y, xi.y());
+        lo_z = std::min(lo_z, xi.z());
+        hi_x = std::max(hi_x, xi.x());
+        hi_y = std::max(hi_y, xi.y());
+        hi_z = std::max(hi_z, xi.z());
+        // Without branches: a sum with a non-finite term is not finite (t - t is then NaN).
+        const double t = xi.sum() + vi.sum() + wi.sum();
+        n_bad += !(vi.squaredNorm() <= lim2) | !(t - t == 0.0);
       }
     }
+  }
+  if (kick > 0.0) {
+    summary_.valid = true;
+    summary_.n_bad = n_bad;
+    summary_.lo = Vec3(lo_x, lo_y, lo_z);
+    summary_.hi = Vec3(hi_x, hi_y, hi_z);
+    summary_.n = p_.size();
+  } else {
+    summary_.valid = false;
   }
   const double t_end = now();
   force_time_ += t_end - t0;
@@ -1081,14 +1114,35 @@ void SolidSystem::step(double dt, double time) {
   // whether the lists must be rebuilt (Verlet skin).
   const bool have_build = x_at_build_.size() == p_.size();
   double max_d2 = 0.0;
+  Vec3* const X = p_.x.data();
+  Vec3* const V = p_.v.data();
+  Vec3* const W = p_.omega.data();
+  const Vec3* const F = p_.force.data();
+  const Vec3* const F_ext = p_.f_ext.data();
+  const Vec3* const T = p_.torque.data();
+  const Vec3* const X0 = x_at_build_.data();
+  const double* const inv_m = p_.inv_mass.data();
+  const double* const inv_i = p_.inv_inertia.data();
+  if (!any_rigid_ && !any_periodic_ && have_build) {  // the usual step, without branches
 #pragma omp parallel for schedule(static) reduction(max : max_d2) if (n > 200)
-  for (int i = 0; i < n; ++i) {
-    p_.v[i] += (h * p_.inv_mass[i]) * (p_.force[i] + p_.f_ext[i]);
-    p_.omega[i] += (h * p_.inv_inertia[i]) * p_.torque[i];
-    if (any_rigid_ && rigid_[p_.cls[i]]) continue;  // drifts below, with its class
-    p_.x[i] += dt * p_.v[i];
-    if (any_periodic_) p_.x[i] = grid_.wrap(p_.x[i]);
-    if (have_build) max_d2 = std::max(max_d2, (p_.x[i] - x_at_build_[i]).squaredNorm());
+    for (int i = 0; i < n; ++i) {
+      const Vec3 vi = V[i] + (h * inv_m[i]) * (F[i] + F_ext[i]);
+      V[i] = vi;
+      W[i] += (h * inv_i[i]) * T[i];
+      const Vec3 xi = X[i] + dt * vi;
+      X[i] = xi;
+      max_d2 = std::max(max_d2, (xi - X0[i]).squaredNorm());
+    }
+  } else {
+#pragma omp parallel for schedule(static) reduction(max : max_d2) if (n > 200)
+    for (int i = 0; i < n; ++i) {
+      V[i] += (h * inv_m[i]) * (F[i] + F_ext[i]);
+      W[i] += (h * inv_i[i]) * T[i];
+      if (any_rigid_ && rigid_[p_.cls[i]]) continue;  // drifts below, with its class
+      X[i] += dt * V[i];
+      if (any_periodic_) X[i] = grid_.wrap(X[i]);
+      if (have_build) max_d2 = std::max(max_d2, (X[i] - X0[i]).squaredNorm());
+    }
   }
   if (any_rigid_) {
     project_rigid(true);
@@ -1103,7 +1157,10 @@ void SolidSystem::step(double dt, double time) {
   timings_.integrate += now() - t0;  // a rebuild is timed as the neighbour phase
   if (need_rebuild_ || !have_build || max_d2 > 0.25 * skin_ * skin_) rebuild_neighbors();
   (this->*forces_)(dt, h);  // forces, then the second half kick in the same pass
-  if (any_rigid_) project_rigid(true);
+  if (any_rigid_) {
+    project_rigid(true);
+    summary_.valid = false;  // the projection changed the velocities after the summary
+  }
 }
 
 void SolidSystem::set_rigid_classes(const std::vector<char>& rigid) {

@@ -69,6 +69,23 @@ class SolidSystem {
   // Mark the neighbour data stale (after insertion, removal or a restart).
   void invalidate_neighbors() { need_rebuild_ = true; }
 
+  // What the last step() found of the particles in its final pass, where it reads them anyway:
+  // how many are faster than the speed limit set here or not finite, and their bounding box.
+  // take_step_summary() hands it over once (valid = false after that, before the first step,
+  // and with rigid classes, whose projection follows the pass).
+  struct StepSummary {
+    bool valid = false;
+    int n_bad = 0;      // faster than the limit, or a non-finite position, velocity or spin
+    Vec3 lo, hi;        // bounding box of the positions
+    std::size_t n = 0;  // particles counted
+  };
+  void set_speed_limit(double v) { speed_limit_ = v; }
+  StepSummary take_step_summary() {
+    StepSummary s = summary_;
+    summary_.valid = false;
+    return s;
+  }
+
   // Energies (diagnostics): kinetic (translation + rotation), gravitational potential (relative
   // to z = 0 along -gravity), elastic energy stored in normal contacts (pairs once, walls).
   double kinetic_energy() const;
@@ -137,6 +154,8 @@ class SolidSystem {
   std::vector<PairMaterial> pair_;
   void (SolidSystem::*forces_)(double, double) = nullptr;
   long long force_calls_ = 0;
+  double speed_limit_ = 1e300;  // m/s, for the step summary
+  StepSummary summary_;
   double force_time_ = 0.0;  // wall time of all force evaluations
 
   SolidParticles p_;

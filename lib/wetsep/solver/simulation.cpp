@@ -733,10 +733,16 @@ void Simulation::apply_removal() {
   // The particles' bounding box first: when it lies inside the domain and meets no removal
   // zone, nothing is removed (the usual step).
   Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
-  for (std::size_t i = 0; i < n; ++i) {
-    lo = lo.cwiseMin(p.x[i]);
-    hi = hi.cwiseMax(p.x[i]);
+  if (solids_summary_.valid && solids_summary_.n == n) {  // from the DEM step's last pass
+    lo = solids_summary_.lo;
+    hi = solids_summary_.hi;
+  } else {
+    for (std::size_t i = 0; i < n; ++i) {
+      lo = lo.cwiseMin(p.x[i]);
+      hi = hi.cwiseMax(p.x[i]);
+    }
   }
+  solids_summary_.valid = false;
   bool any = n > 0 && !(domain_.contains(lo) && domain_.contains(hi));
   for (const auto& z : scene_.removal_zones)
     any = any || (n > 0 && (lo.array() <= z.box.max.array()).all() &&
@@ -1133,6 +1139,7 @@ void Simulation::set_speed_limits() {
       why << ", fluid faster than c0 = " << speed_limit_fluid_ << " m/s";
     }
   }
+  if (solids_) solids_->set_speed_limit(speed_limit_solids_);
   speed_limit_reason_ = why.str();
   log_.info(speed_limit_reason_);
 }
@@ -1141,6 +1148,13 @@ void Simulation::check_stability() {
   // A cheap parallel pass; the offender is looked for only when something is wrong.
   bool bad = false;
   if (solids_) {
+    // The DEM step counted them already in its last pass over the particles (the same test).
+    solids_summary_ = solids_->take_step_summary();
+    if (solids_summary_.n != solids_->particles().size()) solids_summary_.valid = false;
+  }
+  if (solids_ && solids_summary_.valid) {
+    bad = solids_summary_.n_bad > 0;
+  } else if (solids_) {
     const SolidParticles& p = solids_->particles();
     const int n = static_cast<int>(p.size());
     const double lim2 = speed_limit_solids_ * speed_limit_solids_;

@@ -120,6 +120,7 @@ class Simulation {
   // density and the first particle faster than its phase's limit stop the run (stop_unstable).
   void set_speed_limits();
   void check_stability();
+  SolidSystem::StepSummary solids_summary_;  // of the last step, from check_stability()
   [[noreturn]] void stop_unstable(const std::string& what);
   void collect_timings();
   void insert_due(double t);
