@@ -845,6 +845,11 @@ void SolidSystem::forces_impl(double dt, double kick) {
     double qd2[kQueue];
     int nq = 0;
     PairBatch pb;
+    // What the lanes hold but no law reads: zero once, not per contact.
+    if constexpr (!R::active)
+      for (int a = 0; a < kLanes; ++a) pb.ox[a] = pb.oy[a] = pb.oz[a] = 0.0;
+    if (one_pair_material && n > 0)  // every lane's material is that of the first particle
+      for (int a = 0; a < kLanes; ++a) pb.mat.index[a] = mat[0] * n_mat + mat[0];
     // Evaluate the np queued contacts from position q0 (np <= kLanes).
     auto evaluate_queued = [&](int q0, int np) {
       const Vec3* const X = x;
@@ -872,18 +877,16 @@ void SolidSystem::forces_impl(double dt, double kick) {
         pb.wx[a] = w.x();
         pb.wy[a] = w.y();
         pb.wz[a] = w.z();
-        if constexpr (R::active) {
+        if constexpr (R::active) {  // (without rolling resistance they stay zero, from below)
           const Vec3 orel = OM[i] - OM[j];
           pb.ox[a] = orel.x();
           pb.oy[a] = orel.y();
           pb.oz[a] = orel.z();
-        } else {
-          pb.ox[a] = pb.oy[a] = pb.oz[a] = 0.0;
         }
         pb.out.hx[a] = hist[k].x();
         pb.out.hy[a] = hist[k].y();
         pb.out.hz[a] = hist[k].z();
-        pb.mat.index[a] = mat[i] * n_mat + mat[j];
+        if (!one_pair_material) pb.mat.index[a] = mat[i] * n_mat + mat[j];
       }
       pb.pad(np);
       evaluate_pairs<N, T, R>(pb, pb.mat.gather(pair_, one_pair_material), any_pm, dt);
@@ -981,6 +984,10 @@ void SolidSystem::forces_impl(double dt, double kick) {
     // Wall contacts are queued too and evaluated in batches; their forces are added to the
     // particle's sum.
     WallBatch wb;
+    if constexpr (!R::active)
+      for (int a = 0; a < kLanes; ++a) wb.ox[a] = wb.oy[a] = wb.oz[a] = 0.0;
+    if (one_wall_material && n > 0)  // one material for every particle and every wall
+      for (int a = 0; a < kLanes; ++a) wb.mat.index[a] = mat[0] * n_mat + walls_[0]->material();
     int nwb = 0;
     auto flush_walls = [&]() {
       if (nwb == 0) return;
@@ -1009,13 +1016,15 @@ void SolidSystem::forces_impl(double dt, double kick) {
       wb.vx[nwb] = v_rel.x();
       wb.vy[nwb] = v_rel.y();
       wb.vz[nwb] = v_rel.z();
-      wb.ox[nwb] = omega_rel.x();
-      wb.oy[nwb] = omega_rel.y();
-      wb.oz[nwb] = omega_rel.z();
+      if constexpr (R::active) {
+        wb.ox[nwb] = omega_rel.x();
+        wb.oy[nwb] = omega_rel.y();
+        wb.oz[nwb] = omega_rel.z();
+      }
       wb.out.hx[nwb] = xi->x();
       wb.out.hy[nwb] = xi->y();
       wb.out.hz[nwb] = xi->z();
-      wb.mat.index[nwb] = pm;
+      if (!one_wall_material) wb.mat.index[nwb] = pm;
       if (++nwb == kLanes) flush_walls();
     };
     // The wall broad phase: a particle within the skip radius of its last refresh (see
