@@ -986,7 +986,7 @@ void SolidSystem::forces_impl(double dt, double kick) {
     WallBatch wb;
     if constexpr (!R::active)
       for (int a = 0; a < kLanes; ++a) wb.ox[a] = wb.oy[a] = wb.oz[a] = 0.0;
-    if (one_wall_material && n > 0)  // one material for every particle and every wall
+    if (one_wall_material && has_walls && n > 0)  // one material for all particles and walls
       for (int a = 0; a < kLanes; ++a) wb.mat.index[a] = mat[0] * n_mat + walls_[0]->material();
     int nwb = 0;
     auto flush_walls = [&]() {
