@@ -825,11 +825,37 @@ void SolidSystem::forces_impl(double dt, double kick) {
   double lo_x = std::numeric_limits<double>::infinity(), lo_y = lo_x, lo_z = lo_x;
   double hi_x = -lo_x, hi_y = -lo_x, hi_z = -lo_x;
   const double lim2 = speed_limit_ * speed_limit_;
-  // One parallel region. Every particle stays with the same thread in every loop of the step
-  // (static schedules over the same count), so a thread's loops need no barrier between them
-  // where they touch only its own particles.
-#pragma omp parallel if (n > 200)
+  // One parallel region in two phases (pairs; then sums, walls and the kick), with a barrier
+  // between them. In each phase every thread handles one contiguous range of particles, the
+  // same in every loop of the phase, so its loops need no barrier between them where they touch
+  // only its own particles. The ranges move between evaluations so that the threads finish a
+  // phase together (see rebalance()); what a particle gets does not depend on which thread
+  // computes it.
+  const int nt = n > 200 ? std::max(1, omp_get_max_threads()) : 1;
+  if (static_cast<int>(split_pairs_.size()) != nt + 1 || split_pairs_.back() != n) {
+    even_split(split_pairs_, nt, n);
+    even_split(split_sums_, nt, n);
+    busy_pairs_.assign(nt, 0.0);
+    busy_sums_.assign(nt, 0.0);
+    balance_calls_ = 0;
+  }
+  bool full_team = true;
+#pragma omp parallel num_threads(nt) reduction(+ : n_bad) reduction(min : lo_x, lo_y, lo_z) \
+    reduction(max : hi_x, hi_y, hi_z)
   {
+    const double t_start = now();
+    const int team = omp_get_num_threads(), tid = omp_get_thread_num();
+    // This thread's range in a phase (an even split if the team is smaller than asked for).
+    auto range = [&](const std::vector<int>& split, int& b, int& e) {
+      if (team == nt) {
+        b = split[tid];
+        e = split[tid + 1];
+      } else {
+        b = static_cast<int>(static_cast<long long>(n) * tid / team);
+        e = static_cast<int>(static_cast<long long>(n) * (tid + 1) / team);
+      }
+    };
+    if (team != nt && tid == 0) full_team = false;
     // 1. The owner (lower index) evaluates each pair: the entries with j > i, a suffix of i's
     // sorted list. First the contact test of every owned entry, without branches (a pair is in
     // or out of contact unpredictably); the touching ones are queued, and each full queue is
@@ -921,16 +947,13 @@ void SolidSystem::forces_impl(double dt, double kick) {
       nq -= q0;
     };
     const CellGrid& grid = grid_;
-    // The thread's particles (a static schedule gives each thread one contiguous range, the
-    // same in every loop over the n particles of this step): their sums start at zero.
+    // The thread's particles in the pair phase: their sums start at zero.
     int mine_begin = 0, mine_end = 0;
-#pragma omp for schedule(static) nowait
-    for (int i = 0; i < n; ++i) {
+    range(split_pairs_, mine_begin, mine_end);
+    for (int i = mine_begin; i < mine_end; ++i) {
       own_f[i].setZero();
       own_t[i].setZero();
       own_c[i] = 0;
-      if (mine_begin == mine_end) mine_begin = i;
-      mine_end = i + 1;
     }
     // The contact test runs over the owned entries of those particles in one flat loop (owner
     // and entry per owned entry, in the lists' order), without a loop per particle.
@@ -963,7 +986,12 @@ void SolidSystem::forces_impl(double dt, double kick) {
       if (nq >= kLanes) drain(false);
     }
     drain(true);
+    const double t_pairs_end = now();
+    busy_pairs_[tid] += t_pairs_end - t_start;
 #pragma omp barrier
+    const double t_sums_start = now();
+    int sum_begin = 0, sum_end = 0;  // the thread's particles in the second phase
+    range(split_sums_, sum_begin, sum_end);
     // 2. Each particle's sum: its own pairs' sums, then the pairs its partners own (the entries
     // with j < i, a prefix of its list), then its wall contacts.
     auto pair_sum = [&](int i) {
@@ -1052,19 +1080,17 @@ void SolidSystem::forces_impl(double dt, double kick) {
       }
     };
     if (!sample) {
-#pragma omp for schedule(static) nowait
-      for (int i = 0; i < n; ++i) {
+      for (int i = sum_begin; i < sum_end; ++i) {
         pair_sum(i);
         if (has_walls) queue_walls(i);
       }
     } else {
       // Sampled evaluations (every 64th) run the wall part as a loop of its own, to time it.
-#pragma omp for schedule(static)
-      for (int i = 0; i < n; ++i) pair_sum(i);
+      for (int i = sum_begin; i < sum_end; ++i) pair_sum(i);
+#pragma omp barrier
 #pragma omp master
       t_pairs_done = now();
-#pragma omp for schedule(static) nowait
-      for (int i = 0; i < n; ++i) queue_walls(i);
+      for (int i = sum_begin; i < sum_end; ++i) queue_walls(i);
     }
     drain_walls();
     flush_walls();
@@ -1075,9 +1101,7 @@ void SolidSystem::forces_impl(double dt, double kick) {
       const Vec3* const F_ext = p_.f_ext.data();
       const double* const inv_m = p_.inv_mass.data();
       const double* const inv_i = p_.inv_inertia.data();
-#pragma omp for schedule(static) nowait reduction(+ : n_bad) reduction(min : lo_x, lo_y, lo_z) \
-    reduction(max : hi_x, hi_y, hi_z)
-      for (int i = 0; i < n; ++i) {
+      for (int i = sum_begin; i < sum_end; ++i) {
         const Vec3 vi = V[i] + (kick * inv_m[i]) * (force[i] + F_ext[i]);
         const Vec3 wi = W[i] + (kick * inv_i[i]) * torque[i];
         V[i] = vi;
@@ -1094,6 +1118,12 @@ void SolidSystem::forces_impl(double dt, double kick) {
         n_bad += !(vi.squaredNorm() <= lim2) | !(t - t == 0.0);
       }
     }
+    // (A sampled evaluation's second phase holds a barrier: not a measure of its work.)
+    if (!sample) busy_sums_[tid] += now() - t_sums_start;
+  }
+  if (full_team && nt > 1 && ++balance_calls_ % kBalanceEvery == 0) {
+    rebalance(split_pairs_, busy_pairs_);
+    rebalance(split_sums_, busy_sums_);
   }
   if (kick > 0.0) {
     summary_.valid = true;
@@ -1108,6 +1138,40 @@ void SolidSystem::forces_impl(double dt, double kick) {
   force_time_ += t_end - t0;
   if (sample) timings_.wall_contacts += kSample * (t_end - t_pairs_done);
   timings_.pair_contacts = std::max(0.0, force_time_ - timings_.wall_contacts);
+}
+
+void SolidSystem::even_split(std::vector<int>& split, int nt, int n) {
+  split.resize(nt + 1);
+  for (int t = 0; t <= nt; ++t) split[t] = static_cast<int>(static_cast<long long>(n) * t / nt);
+}
+
+void SolidSystem::rebalance(std::vector<int>& split, std::vector<double>& busy) {
+  // Each thread's speed on its range (particles per busy second) over the last evaluations;
+  // the ranges move half way towards the sizes at which all would be equally busy. A range
+  // keeps at least a tenth of its even share, so that its speed stays measured.
+  const int nt = static_cast<int>(busy.size()), n = split[nt];
+  std::vector<double> speed(nt);
+  double total = 0.0;
+  for (int t = 0; t < nt; ++t) {
+    speed[t] = (split[t + 1] - split[t]) / std::max(busy[t], 1e-9);
+    total += speed[t];
+    busy[t] = 0.0;
+  }
+  if (!(total > 0.0)) return;
+  const double floor_size = 0.1 * n / nt;
+  std::vector<double> size(nt);
+  double sum = 0.0;
+  for (int t = 0; t < nt; ++t) {
+    const double now_size = split[t + 1] - split[t], target = n * speed[t] / total;
+    size[t] = std::max(floor_size, now_size + 0.5 * (target - now_size));
+    sum += size[t];
+  }
+  double acc = 0.0;
+  for (int t = 0; t < nt; ++t) {
+    split[t] = static_cast<int>(std::lround(n * acc / sum));
+    acc += size[t];
+  }
+  split[nt] = n;
 }
 
 void SolidSystem::compute_forces(double dt) {

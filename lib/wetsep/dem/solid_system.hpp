@@ -155,6 +155,16 @@ class SolidSystem {
   void (SolidSystem::*forces_)(double, double) = nullptr;
   long long force_calls_ = 0;
   double speed_limit_ = 1e300;  // m/s, for the step summary
+  // The threads' particle ranges in the two phases of a force evaluation (pairs; sums, walls
+  // and the kick): thread t has [split[t], split[t + 1]). Every kBalanceEvery evaluations they
+  // move towards equal busy times (summed per thread in busy_*), which a thread on a slower
+  // core or with more contacts would otherwise spend waiting. The results do not depend on them.
+  static constexpr int kBalanceEvery = 32;
+  std::vector<int> split_pairs_, split_sums_;
+  std::vector<double> busy_pairs_, busy_sums_;
+  long long balance_calls_ = 0;
+  static void even_split(std::vector<int>& split, int nt, int n);
+  static void rebalance(std::vector<int>& split, std::vector<double>& busy);
   StepSummary summary_;
   double force_time_ = 0.0;  // wall time of all force evaluations
 
