@@ -1183,10 +1183,13 @@ void SolidSystem::step(double dt, double time) {
   const double t0 = now();
   const int n = static_cast<int>(p_.size());
   const double h = 0.5 * dt;
-  // First half kick and drift; the largest displacement since the last neighbour build decides
-  // whether the lists must be rebuilt (Verlet skin).
+  // First half kick and drift; the displacements since the last neighbour build decide whether
+  // the lists must be rebuilt (Verlet skin, see below).
   const bool have_build = x_at_build_.size() == p_.size();
   double max_d2 = 0.0;
+  // The bounding box of the displacements (only in the usual step; infinite otherwise).
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  double dlo_x = -inf, dlo_y = -inf, dlo_z = -inf, dhi_x = inf, dhi_y = inf, dhi_z = inf;
   Vec3* const X = p_.x.data();
   Vec3* const V = p_.v.data();
   Vec3* const W = p_.omega.data();
@@ -1197,14 +1200,26 @@ void SolidSystem::step(double dt, double time) {
   const double* const inv_m = p_.inv_mass.data();
   const double* const inv_i = p_.inv_inertia.data();
   if (!any_rigid_ && !any_periodic_ && have_build) {  // the usual step, without branches
-#pragma omp parallel for schedule(static) reduction(max : max_d2) if (n > 200)
+    dlo_x = dlo_y = dlo_z = inf;
+    dhi_x = dhi_y = dhi_z = -inf;
+#pragma omp parallel for schedule(static) reduction(max                            \
+                                                    : max_d2, dhi_x, dhi_y, dhi_z) \
+    reduction(min                                                                  \
+              : dlo_x, dlo_y, dlo_z) if (n > 200)
     for (int i = 0; i < n; ++i) {
       const Vec3 vi = V[i] + (h * inv_m[i]) * (F[i] + F_ext[i]);
       V[i] = vi;
       W[i] += (h * inv_i[i]) * T[i];
       const Vec3 xi = X[i] + dt * vi;
       X[i] = xi;
-      max_d2 = std::max(max_d2, (xi - X0[i]).squaredNorm());
+      const Vec3 d = xi - X0[i];
+      max_d2 = std::max(max_d2, d.squaredNorm());
+      dlo_x = std::min(dlo_x, d.x());
+      dlo_y = std::min(dlo_y, d.y());
+      dlo_z = std::min(dlo_z, d.z());
+      dhi_x = std::max(dhi_x, d.x());
+      dhi_y = std::max(dhi_y, d.y());
+      dhi_z = std::max(dhi_z, d.z());
     }
   } else {
 #pragma omp parallel for schedule(static) reduction(max : max_d2) if (n > 200)
@@ -1228,7 +1243,15 @@ void SolidSystem::step(double dt, double time) {
   }
   for (auto& w : walls_) w->set_time(time);
   timings_.integrate += now() - t0;  // a rebuild is timed as the neighbour phase
-  if (need_rebuild_ || !have_build || max_d2 > 0.25 * skin_ * skin_) rebuild_neighbors();
+  // The lists hold every pair closer than r_i + r_j + skin at the build, and a pair has closed
+  // by at most |d_i - d_j| since (d: the displacements). That is bounded by twice the largest
+  // displacement, and by the diagonal of the displacements' bounding box, which stays near zero
+  // while the particles move together (a free fall). The lists hold while either is within the
+  // skin.
+  const double ex = dhi_x - dlo_x, ey = dhi_y - dlo_y, ez = dhi_z - dlo_z;
+  const bool moved_apart = !(ex * ex + ey * ey + ez * ez <= skin_ * skin_);
+  if (need_rebuild_ || !have_build || (max_d2 > 0.25 * skin_ * skin_ && moved_apart))
+    rebuild_neighbors();
   (this->*forces_)(dt, h);  // forces, then the second half kick in the same pass
   if (any_rigid_) {
     project_rigid(true);
