@@ -296,6 +296,7 @@ void SolidSystem::set_max_diameter(double d) {
   if (d <= max_d_ && grid_.dims()[0] > 0 && cutoff_ > 0.0) return;
   max_d_ = d;
   skin_ = 0.2 * d;
+  near_gap_ = 0.125 * skin_;
   cutoff_ = d + skin_;
   grid_.setup(domain_, cutoff_, periodic_);
   need_rebuild_ = true;
@@ -500,6 +501,7 @@ void SolidSystem::compute_mirrors() {
     }
   }
   owned_start_[n] = static_cast<int>(owned_k_.size());
+  near_stale_ = true;  // built from the final state by the next step (build_near_list())
   // A new list starts with every pair "open"; on[] says which had a contact last evaluation.
   slot_on_.assign(nbr_j_.size(), 0);
   for (std::size_t k = 0; k < nbr_xi_.size(); ++k)
@@ -789,9 +791,10 @@ void SolidSystem::forces_impl(double dt, double kick) {
   Vec3* hist = nbr_xi_.data();
   const int* mirror = nbr_mirror_.data();
   const int* own_start = nbr_own_start_.data();
-  const int* owned_start = owned_start_.data();
-  const int* owned_k = owned_k_.data();
-  const int* owned_i = owned_i_.data();
+  // The owned entries to test: all, or the near ones (see build_near_list()).
+  const int* owned_start = use_near_ ? near_start_.data() : owned_start_.data();
+  const int* owned_k = use_near_ ? near_k_.data() : owned_k_.data();
+  const int* owned_i = use_near_ ? near_i_.data() : owned_i_.data();
   Vec3* sf = slot_f_.data();
   Vec3* sc = slot_c_.data();
   Vec3* sm = slot_m_.data();
@@ -1140,6 +1143,34 @@ void SolidSystem::forces_impl(double dt, double kick) {
   timings_.pair_contacts = std::max(0.0, force_time_ - timings_.wall_contacts);
 }
 
+void SolidSystem::build_near_list() {
+  // The owned entries whose pair is within the near gap now, or was in contact at the last
+  // evaluation. The others are in the open state (no force, no history, not in contact): they
+  // were left out of the last near list as well (or were tested then and found apart), and they
+  // stay so until the particles have moved by enough to close the gap: testing them would
+  // change nothing.
+  const int n = static_cast<int>(owned_start_.size()) - 1;
+  near_start_.assign(n + 1, 0);
+  near_k_.clear();
+  near_i_.clear();
+  const Vec3* x = p_.x.data();
+  const double* r = p_.radius.data();
+  for (int i = 0; i < n; ++i) {
+    near_start_[i] = static_cast<int>(near_k_.size());
+    for (int m = owned_start_[i]; m < owned_start_[i + 1]; ++m) {
+      const int k = owned_k_[m], j = nbr_j_[k];
+      const Vec3 d = any_periodic_ ? grid_.periodic_delta(x[i] - x[j]) : Vec3(x[i] - x[j]);
+      if (slot_on_[k] || d.norm() - r[i] - r[j] < near_gap_) {
+        near_k_.push_back(k);
+        near_i_.push_back(i);
+      }
+    }
+  }
+  near_start_[n] = static_cast<int>(near_k_.size());
+  x_near_ = p_.x;
+  near_stale_ = false;
+}
+
 void SolidSystem::even_split(std::vector<int>& split, int nt, int n) {
   split.resize(nt + 1);
   for (int t = 0; t <= nt; ++t) split[t] = static_cast<int>(static_cast<long long>(n) * t / nt);
@@ -1176,6 +1207,7 @@ void SolidSystem::rebalance(std::vector<int>& split, std::vector<double>& busy) 
 
 void SolidSystem::compute_forces(double dt) {
   if (need_rebuild_ || nbr_start_.size() != p_.size() + 1) rebuild_neighbors();
+  use_near_ = false;  // every owned entry
   (this->*forces_)(dt, 0.0);
 }
 
@@ -1187,9 +1219,13 @@ void SolidSystem::step(double dt, double time) {
   // the lists must be rebuilt (Verlet skin, see below).
   const bool have_build = x_at_build_.size() == p_.size();
   double max_d2 = 0.0;
-  // The bounding box of the displacements (only in the usual step; infinite otherwise).
+  // The bounding box of the displacements (only in the usual step; infinite otherwise), and
+  // the same since the near list's positions (x_near_, see build_near_list()).
   constexpr double inf = std::numeric_limits<double>::infinity();
   double dlo_x = -inf, dlo_y = -inf, dlo_z = -inf, dhi_x = inf, dhi_y = inf, dhi_z = inf;
+  double max_n2 = inf, nlo_x = -inf, nlo_y = -inf, nlo_z = -inf, nhi_x = inf, nhi_y = inf,
+         nhi_z = inf;
+  const Vec3* const XN = x_near_.data();
   Vec3* const X = p_.x.data();
   Vec3* const V = p_.v.data();
   Vec3* const W = p_.omega.data();
@@ -1199,13 +1235,16 @@ void SolidSystem::step(double dt, double time) {
   const Vec3* const X0 = x_at_build_.data();
   const double* const inv_m = p_.inv_mass.data();
   const double* const inv_i = p_.inv_inertia.data();
-  if (!any_rigid_ && !any_periodic_ && have_build) {  // the usual step, without branches
-    dlo_x = dlo_y = dlo_z = inf;
-    dhi_x = dhi_y = dhi_z = -inf;
-#pragma omp parallel for schedule(static) reduction(max                            \
-                                                    : max_d2, dhi_x, dhi_y, dhi_z) \
-    reduction(min                                                                  \
-              : dlo_x, dlo_y, dlo_z) if (n > 200)
+  if (!any_rigid_ && !any_periodic_ && have_build && x_near_.size() == p_.size()) {
+    // The usual step, without branches.
+    dlo_x = dlo_y = dlo_z = nlo_x = nlo_y = nlo_z = inf;
+    dhi_x = dhi_y = dhi_z = nhi_x = nhi_y = nhi_z = -inf;
+    max_n2 = 0.0;
+    // clang-format off
+#pragma omp parallel for schedule(static) if (n > 200) \
+    reduction(max : max_d2, dhi_x, dhi_y, dhi_z, max_n2, nhi_x, nhi_y, nhi_z) \
+    reduction(min : dlo_x, dlo_y, dlo_z, nlo_x, nlo_y, nlo_z)
+    // clang-format on
     for (int i = 0; i < n; ++i) {
       const Vec3 vi = V[i] + (h * inv_m[i]) * (F[i] + F_ext[i]);
       V[i] = vi;
@@ -1220,6 +1259,14 @@ void SolidSystem::step(double dt, double time) {
       dhi_x = std::max(dhi_x, d.x());
       dhi_y = std::max(dhi_y, d.y());
       dhi_z = std::max(dhi_z, d.z());
+      const Vec3 e = xi - XN[i];
+      max_n2 = std::max(max_n2, e.squaredNorm());
+      nlo_x = std::min(nlo_x, e.x());
+      nlo_y = std::min(nlo_y, e.y());
+      nlo_z = std::min(nlo_z, e.z());
+      nhi_x = std::max(nhi_x, e.x());
+      nhi_y = std::max(nhi_y, e.y());
+      nhi_z = std::max(nhi_z, e.z());
     }
   } else {
 #pragma omp parallel for schedule(static) reduction(max : max_d2) if (n > 200)
@@ -1252,6 +1299,21 @@ void SolidSystem::step(double dt, double time) {
   const bool moved_apart = !(ex * ex + ey * ey + ez * ez <= skin_ * skin_);
   if (need_rebuild_ || !have_build || (max_d2 > 0.25 * skin_ * skin_ && moved_apart))
     rebuild_neighbors();
+  // The same bound since the near list was made: once some pair can have closed by the near
+  // gap, the list is made again from the positions now.
+  const double fx = nhi_x - nlo_x, fy = nhi_y - nlo_y, fz = nhi_z - nlo_z;
+  const double closed = std::min(2.0 * std::sqrt(max_n2), std::sqrt(fx * fx + fy * fy + fz * fz));
+  if (any_rigid_ || any_periodic_) {  // (their drift is not the usual one above)
+    use_near_ = false;
+    near_stale_ = true;
+  } else {
+    if (near_stale_ || !(closed < near_gap_)) {
+      const double tn = now();
+      build_near_list();
+      timings_.neighbor += now() - tn;  // timed with the builds
+    }
+    use_near_ = true;
+  }
   (this->*forces_)(dt, h);  // forces, then the second half kick in the same pass
   if (any_rigid_) {
     project_rigid(true);

@@ -185,6 +185,15 @@ class SolidSystem {
   // The owned entries of all particles in one flat list: entry index and owner, and where each
   // particle's entries start (i's are [owned_start_[i], owned_start_[i + 1])).
   std::vector<int> owned_start_, owned_k_, owned_i_;
+  // The same for the near entries only: pairs within near_gap_ at the positions x_near_, or in
+  // contact at the evaluation before. The contact test of a step runs over these (use_near_;
+  // all owned entries in compute_forces()); the list is made again from the positions of the
+  // step once some pair can have closed by near_gap_ since x_near_ (and after every build).
+  std::vector<int> near_start_, near_k_, near_i_;
+  std::vector<Vec3> x_near_;
+  double near_gap_ = 0.0;
+  bool near_stale_ = true, use_near_ = false;
+  void build_near_list();
   // Per list entry of a pair i < j: in i's entry (the owner's) on = in contact; in j's entry
   // (the partner's) the pair's force on i, ft x n and rolling torque, and on again.
   std::vector<Vec3> slot_f_, slot_c_, slot_m_;
