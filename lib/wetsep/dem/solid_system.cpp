@@ -1220,11 +1220,10 @@ void SolidSystem::step(double dt, double time) {
   const bool have_build = x_at_build_.size() == p_.size();
   double max_d2 = 0.0;
   // The bounding box of the displacements (only in the usual step; infinite otherwise), and
-  // the same since the near list's positions (x_near_, see build_near_list()).
+  // the largest displacement since the near list's positions (x_near_, see build_near_list()).
   constexpr double inf = std::numeric_limits<double>::infinity();
   double dlo_x = -inf, dlo_y = -inf, dlo_z = -inf, dhi_x = inf, dhi_y = inf, dhi_z = inf;
-  double max_n2 = inf, nlo_x = -inf, nlo_y = -inf, nlo_z = -inf, nhi_x = inf, nhi_y = inf,
-         nhi_z = inf;
+  double max_n2 = inf;
   const Vec3* const XN = x_near_.data();
   Vec3* const X = p_.x.data();
   Vec3* const V = p_.v.data();
@@ -1237,13 +1236,12 @@ void SolidSystem::step(double dt, double time) {
   const double* const inv_i = p_.inv_inertia.data();
   if (!any_rigid_ && !any_periodic_ && have_build && x_near_.size() == p_.size()) {
     // The usual step, without branches.
-    dlo_x = dlo_y = dlo_z = nlo_x = nlo_y = nlo_z = inf;
-    dhi_x = dhi_y = dhi_z = nhi_x = nhi_y = nhi_z = -inf;
+    dlo_x = dlo_y = dlo_z = inf;
+    dhi_x = dhi_y = dhi_z = -inf;
     max_n2 = 0.0;
     // clang-format off
 #pragma omp parallel for schedule(static) if (n > 200) \
-    reduction(max : max_d2, dhi_x, dhi_y, dhi_z, max_n2, nhi_x, nhi_y, nhi_z) \
-    reduction(min : dlo_x, dlo_y, dlo_z, nlo_x, nlo_y, nlo_z)
+    reduction(max : max_d2, dhi_x, dhi_y, dhi_z, max_n2) reduction(min : dlo_x, dlo_y, dlo_z)
     // clang-format on
     for (int i = 0; i < n; ++i) {
       const Vec3 vi = V[i] + (h * inv_m[i]) * (F[i] + F_ext[i]);
@@ -1259,14 +1257,7 @@ void SolidSystem::step(double dt, double time) {
       dhi_x = std::max(dhi_x, d.x());
       dhi_y = std::max(dhi_y, d.y());
       dhi_z = std::max(dhi_z, d.z());
-      const Vec3 e = xi - XN[i];
-      max_n2 = std::max(max_n2, e.squaredNorm());
-      nlo_x = std::min(nlo_x, e.x());
-      nlo_y = std::min(nlo_y, e.y());
-      nlo_z = std::min(nlo_z, e.z());
-      nhi_x = std::max(nhi_x, e.x());
-      nhi_y = std::max(nhi_y, e.y());
-      nhi_z = std::max(nhi_z, e.z());
+      max_n2 = std::max(max_n2, (xi - XN[i]).squaredNorm());
     }
   } else {
 #pragma omp parallel for schedule(static) reduction(max : max_d2) if (n > 200)
@@ -1299,10 +1290,10 @@ void SolidSystem::step(double dt, double time) {
   const bool moved_apart = !(ex * ex + ey * ey + ez * ez <= skin_ * skin_);
   if (need_rebuild_ || !have_build || (max_d2 > 0.25 * skin_ * skin_ && moved_apart))
     rebuild_neighbors();
-  // The same bound since the near list was made: once some pair can have closed by the near
-  // gap, the list is made again from the positions now.
-  const double fx = nhi_x - nlo_x, fy = nhi_y - nlo_y, fz = nhi_z - nlo_z;
-  const double closed = std::min(2.0 * std::sqrt(max_n2), std::sqrt(fx * fx + fy * fy + fz * fz));
+  // Since the near list was made, a pair has closed by at most twice the largest displacement:
+  // once that may be the near gap, the list is made again from the positions now (a cheap pass
+  // over the owned entries).
+  const double closed = 2.0 * std::sqrt(max_n2);
   if (any_rigid_ || any_periodic_) {  // (their drift is not the usual one above)
     use_near_ = false;
     near_stale_ = true;
