@@ -1388,6 +1388,7 @@ std::size_t SolidSystem::memory_bytes() const {
   b += vector_bytes(nbr_start_, nbr_j_, nbr_xi_, nbr_mirror_, nbr_own_start_, owned_start_,
                     owned_k_, owned_i_, slot_f_, slot_c_, slot_m_, slot_on_, x_at_build_,
                     new_start_, new_j_, new_xi_, own_f_, own_t_, own_c_);
+  b += vector_bytes(near_start_, near_k_, near_i_, x_near_);
   b += vector_bytes(wc_ref_, wc_budget_, wc_gap_, wc_skip2_, wc_plane_, wc_tris_, wall_slots_);
   for (const auto& t : wc_tris_) b += vector_bytes(t);
   return b + grid_.memory_bytes();
