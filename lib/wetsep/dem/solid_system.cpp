@@ -4,6 +4,10 @@
 
 #include <omp.h>
 
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -40,6 +44,30 @@ constexpr int kMaxHits = 32;
 [[gnu::noinline]] Vec3 plane_foot(const Vec3& q, double sd, const Vec3& n) {
   return q - sd * n;
 }
+
+#if defined(__AVX2__)
+// The gathers into the lanes, four contacts at a time: a vector as (x, y, z, 0), and four of them
+// (rows) stored as the lanes' x, y and z (columns, 32-byte aligned).
+inline __m256d load3(const Vec3& v) {
+  return _mm256_maskload_pd(v.data(), _mm256_setr_epi64x(-1, -1, -1, 0));
+}
+// A product the compiler must round before it is used (no contraction into a fused
+// multiply-add), as in the scalar code it stands for.
+inline __m256d rounded_product(__m256d a, __m256d b) {
+  __m256d p = _mm256_mul_pd(a, b);
+  asm("" : "+x"(p));
+  return p;
+}
+inline void store_columns(const __m256d* r, double* cx, double* cy, double* cz) {
+  const __m256d t0 = _mm256_unpacklo_pd(r[0], r[1]);  // x0 x1 z0 z1
+  const __m256d t1 = _mm256_unpackhi_pd(r[0], r[1]);  // y0 y1 0 0
+  const __m256d t2 = _mm256_unpacklo_pd(r[2], r[3]);  // x2 x3 z2 z3
+  const __m256d t3 = _mm256_unpackhi_pd(r[2], r[3]);  // y2 y3 0 0
+  _mm256_store_pd(cx, _mm256_permute2f128_pd(t0, t2, 0x20));
+  _mm256_store_pd(cy, _mm256_permute2f128_pd(t1, t3, 0x20));
+  _mm256_store_pd(cz, _mm256_permute2f128_pd(t0, t2, 0x31));
+}
+#endif
 
 // The queues of one thread: touching particle pairs and wall contacts waiting for a batched
 // evaluation, one array per quantity (lanes).
@@ -98,7 +126,7 @@ struct LaneOutput {
   }
 };
 struct PairBatch {
-  int k[kLanes], i[kLanes];
+  int k[kLanes], i[kLanes], mk[kLanes];
   alignas(64) double d2[kLanes], dx[kLanes], dy[kLanes], dz[kLanes], ri[kLanes], rj[kLanes];
   alignas(64) double mi[kLanes], mj[kLanes], dvx[kLanes], dvy[kLanes], dvz[kLanes];
   alignas(64) double wx[kLanes], wy[kLanes], wz[kLanes], ox[kLanes], oy[kLanes], oz[kLanes];
@@ -487,20 +515,24 @@ void SolidSystem::compute_mirrors() {
     }
   nbr_own_start_.resize(n);
   owned_start_.assign(n + 1, 0);
-  owned_k_.clear();
-  owned_i_.clear();
+  owned_.clear();
   for (int i = 0; i < n; ++i)
     nbr_own_start_[i] = static_cast<int>(
         std::upper_bound(nbr_j_.begin() + nbr_start_[i], nbr_j_.begin() + nbr_start_[i + 1], i) -
         nbr_j_.begin());
   for (int i = 0; i < n; ++i) {
-    owned_start_[i] = static_cast<int>(owned_k_.size());
-    for (int k = nbr_own_start_[i]; k < nbr_start_[i + 1]; ++k) {
-      owned_k_.push_back(k);
-      owned_i_.push_back(i);
-    }
+    owned_start_[i] = static_cast<int>(owned_.size());
+    for (int k = nbr_own_start_[i]; k < nbr_start_[i + 1]; ++k)
+      owned_.push_back({k, i, nbr_j_[k], nbr_mirror_[k]});
   }
-  owned_start_[n] = static_cast<int>(owned_k_.size());
+  owned_start_[n] = static_cast<int>(owned_.size());
+  partner_start_.resize(n + 1);
+  partner_k_.clear();
+  for (int i = 0; i < n; ++i) {
+    partner_start_[i] = static_cast<int>(partner_k_.size());
+    for (int k = nbr_start_[i]; k < nbr_own_start_[i]; ++k) partner_k_.push_back(k);
+  }
+  partner_start_[n] = static_cast<int>(partner_k_.size());
   near_stale_ = true;  // built from the final state by the next step (build_near_list())
   // A new list starts with every pair "open"; on[] says which had a contact last evaluation.
   slot_on_.assign(nbr_j_.size(), 0);
@@ -508,8 +540,7 @@ void SolidSystem::compute_mirrors() {
     if (nbr_xi_[k].squaredNorm() > 0.0) slot_on_[k] = 1;
   // An entry holds the pair's force while in contact and zero otherwise (the pair loop's
   // invariant); the next force evaluation fills the contacts in.
-  slot_f_.assign(nbr_j_.size(), Vec3::Zero());
-  slot_c_.assign(nbr_j_.size(), Vec3::Zero());
+  slot_fc_.assign(nbr_j_.size(), SlotForce{Vec3::Zero(), Vec3::Zero()});
   slot_m_.assign(nbr_j_.size(), Vec3::Zero());
 }
 
@@ -740,8 +771,13 @@ void SolidSystem::wall_contact(int i, std::size_t w, double moved2, Push&& push)
     if (!(s0.used && s0.normal_ref.dot(n_ref) > 0.5)) s0.xi = Vec3::Zero();  // a new contact
     s0.normal_ref = n_ref;
     s0.used = 1;
-    wc_skip2_[k] = -1.0;  // a slot in use: tested at every step until the refresh
-    emit(n_ref, std::abs(sd), wall.moving() ? plane_foot(q, sd, pn) : q, s0);
+    wc_skip2_[k] = -1.0;   // a slot in use: tested at every step until the refresh
+    if (!wall.moving()) {  // (emit() for a wall at rest, without the call)
+      push(i, &s0.xi, n_ref, r - std::abs(sd), Vec3(p_.v[i] - r * p_.omega[i].cross(n_ref)),
+           p_.omega[i], pm);
+      return;
+    }
+    emit(n_ref, std::abs(sd), plane_foot(q, sd, pn), s0);
     return;
   }
   WallPatch patches[kWallSlots];
@@ -786,17 +822,14 @@ void SolidSystem::forces_impl(double dt, double kick) {
   const double* rad = p_.radius.data();
   const double* mass = p_.mass.data();
   const int* mat = p_.material.data();
-  const int* start = nbr_start_.data();
-  const int* nj = nbr_j_.data();
   Vec3* hist = nbr_xi_.data();
-  const int* mirror = nbr_mirror_.data();
-  const int* own_start = nbr_own_start_.data();
   // The owned entries to test: all, or the near ones (see build_near_list()).
   const int* owned_start = use_near_ ? near_start_.data() : owned_start_.data();
-  const int* owned_k = use_near_ ? near_k_.data() : owned_k_.data();
-  const int* owned_i = use_near_ ? near_i_.data() : owned_i_.data();
-  Vec3* sf = slot_f_.data();
-  Vec3* sc = slot_c_.data();
+  const OwnedEntry* owned = use_near_ ? near_.data() : owned_.data();
+  // The partners' entries to sum: all, or those of the near pairs (the others hold zero).
+  const int* partner_start = use_near_ ? near_partner_start_.data() : partner_start_.data();
+  const int* partner_k = use_near_ ? near_partner_k_.data() : partner_k_.data();
+  SlotForce* sfc = slot_fc_.data();
   Vec3* sm = slot_m_.data();
   int* on = slot_on_.data();
   if (own_f_.size() < static_cast<std::size_t>(n)) {
@@ -870,7 +903,7 @@ void SolidSystem::forces_impl(double dt, double kick) {
     // squared) and are evaluated kLanes at a time. The test loop calls nothing, so that its
     // pointers and counters stay in registers.
     constexpr int kQueue = 256;
-    int qk[kQueue], qi[kQueue];
+    OwnedEntry qe[kQueue];
     double qd2[kQueue];
     int nq = 0;
     PairBatch pb;
@@ -884,10 +917,50 @@ void SolidSystem::forces_impl(double dt, double kick) {
       const Vec3* const X = x;
       const Vec3* const V = v;
       const Vec3* const OM = om;
-      for (int a = 0; a < np; ++a) {
-        const int k = qk[q0 + a], i = qi[q0 + a], j = nj[k];
+      int a = 0;
+#if defined(__AVX2__)
+      if (!periodic)
+        for (; a + 4 <= np; a += 4) {  // the vectors four contacts at a time, as columns
+          __m256d d[4], dv[4], w[4], h[4];
+          for (int l = 0; l < 4; ++l) {
+            const OwnedEntry& e = qe[q0 + a + l];
+            const int k = e.k, i = e.i, j = e.j;
+            pb.k[a + l] = k;
+            pb.i[a + l] = i;
+            pb.mk[a + l] = e.mk;
+            pb.d2[a + l] = qd2[q0 + a + l];
+            const double ri = rad[i], rj = rad[j];
+            pb.ri[a + l] = ri;
+            pb.rj[a + l] = rj;
+            pb.mi[a + l] = mass[i];
+            pb.mj[a + l] = mass[j];
+            d[l] = _mm256_sub_pd(load3(X[i]), load3(X[j]));
+            dv[l] = _mm256_sub_pd(load3(V[i]), load3(V[j]));
+            w[l] = _mm256_fmadd_pd(_mm256_set1_pd(rj), load3(OM[j]),  // rj wj + (ri wi)
+                                   rounded_product(_mm256_set1_pd(ri), load3(OM[i])));
+            h[l] = load3(hist[k]);
+            if (!one_pair_material) pb.mat.index[a + l] = mat[i] * n_mat + mat[j];
+          }
+          store_columns(d, pb.dx + a, pb.dy + a, pb.dz + a);
+          store_columns(dv, pb.dvx + a, pb.dvy + a, pb.dvz + a);
+          store_columns(w, pb.wx + a, pb.wy + a, pb.wz + a);
+          store_columns(h, pb.out.hx + a, pb.out.hy + a, pb.out.hz + a);
+          if constexpr (R::active)
+            for (int l = 0; l < 4; ++l) {
+              const OwnedEntry& e = qe[q0 + a + l];
+              const Vec3 orel = OM[e.i] - OM[e.j];
+              pb.ox[a + l] = orel.x();
+              pb.oy[a + l] = orel.y();
+              pb.oz[a + l] = orel.z();
+            }
+        }
+#endif
+      for (; a < np; ++a) {
+        const OwnedEntry& e = qe[q0 + a];
+        const int k = e.k, i = e.i, j = e.j;
         pb.k[a] = k;
         pb.i[a] = i;
+        pb.mk[a] = e.mk;
         pb.d2[a] = qd2[q0 + a];  // the evaluation uses this very value (no second rounding)
         const Vec3 d = periodic ? grid_.periodic_delta(X[i] - X[j]) : Vec3(X[i] - X[j]);
         pb.dx[a] = d.x();
@@ -899,7 +972,14 @@ void SolidSystem::forces_impl(double dt, double kick) {
         pb.mi[a] = mass[i];
         pb.mj[a] = mass[j];
         const Vec3 dv = V[i] - V[j];
+#if defined(__AVX2__)
+        // As the four-lane path computes it (one rounding fewer in the rj term).
+        const Vec3 w(std::fma(rj, OM[j].x(), ri * OM[i].x()),
+                     std::fma(rj, OM[j].y(), ri * OM[i].y()),
+                     std::fma(rj, OM[j].z(), ri * OM[i].z()));
+#else
         const Vec3 w = ri * OM[i] + rj * OM[j];
+#endif
         pb.dvx[a] = dv.x();
         pb.dvy[a] = dv.y();
         pb.dvz[a] = dv.z();
@@ -920,17 +1000,15 @@ void SolidSystem::forces_impl(double dt, double kick) {
       pb.pad(np);
       evaluate_pairs<N, T, R>(pb, pb.mat.gather(pair_, one_pair_material), any_pm, dt);
       Vec3* const H = hist;
-      Vec3* const SF = sf;
-      Vec3* const SC = sc;
+      SlotForce* const SFC = sfc;
       Vec3* const OF = own_f;
       Vec3* const OT = own_t;
       for (int a = 0; a < np; ++a) {
-        const int k = pb.k[a], i = pb.i[a], mk = mirror[k];
+        const int k = pb.k[a], i = pb.i[a], mk = pb.mk[a];
         H[k] = Vec3(pb.out.hx[a], pb.out.hy[a], pb.out.hz[a]);
         const Vec3 f(pb.out.fx[a], pb.out.fy[a], pb.out.fz[a]);
         const Vec3 c(pb.out.cx[a], pb.out.cy[a], pb.out.cz[a]);
-        SF[mk] = f;  // in the partner's entry, where its sum reads it
-        SC[mk] = c;
+        SFC[mk] = {f, c};  // in the partner's entry, where its sum reads it
         OF[i] += f;
         OT[i] += pb.ri[a] * c;
         if constexpr (R::active) {
@@ -946,7 +1024,7 @@ void SolidSystem::forces_impl(double dt, double kick) {
       int q0 = 0;
       for (; q0 + kLanes <= nq; q0 += kLanes) evaluate_queued(q0, kLanes);
       if (all && q0 < nq) evaluate_queued(q0, nq - q0), q0 = nq;
-      for (int a = q0; a < nq; ++a) qk[a - q0] = qk[a], qi[a - q0] = qi[a], qd2[a - q0] = qd2[a];
+      for (int a = q0; a < nq; ++a) qe[a - q0] = qe[a], qd2[a - q0] = qd2[a];
       nq -= q0;
     };
     const CellGrid& grid = grid_;
@@ -965,25 +1043,51 @@ void SolidSystem::forces_impl(double dt, double kick) {
       // As many entries as the queue has room for.
       const int chunk_end = std::min(m_end, m + (kQueue - nq));
       int nql = nq;
+      // The entry's result: queued if touching; its state updated when it changes.
+      auto tested = [&](const OwnedEntry& e, double dist2, int c) {
+        qe[nql] = e;
+        qd2[nql] = dist2;
+        nql += c;
+        if (on[e.k] != c) {  // a contact closes or opens (rare, so predictable)
+          on[e.k] = c;       // the owner's entry: in contact at this evaluation
+          on[e.mk] = c;      // and the partner's, for its count
+          if (!c) {          // opens: no force, no history
+            hist[e.k].setZero();
+            sfc[e.mk].f.setZero();
+            sfc[e.mk].c.setZero();
+            if constexpr (R::active) sm[e.mk].setZero();
+          }
+        }
+      };
+#if defined(__AVX2__)
+      if (!periodic)  // four entries at a time, the distances as Eigen's squaredNorm() has them
+        for (; m + 4 <= chunk_end; m += 4) {
+          const OwnedEntry* e = owned + m;
+          __m256d r[4];
+          for (int l = 0; l < 4; ++l) r[l] = _mm256_sub_pd(load3(x[e[l].i]), load3(x[e[l].j]));
+          const __m256d t0 = _mm256_unpacklo_pd(r[0], r[1]), t1 = _mm256_unpackhi_pd(r[0], r[1]);
+          const __m256d t2 = _mm256_unpacklo_pd(r[2], r[3]), t3 = _mm256_unpackhi_pd(r[2], r[3]);
+          const __m256d dx = _mm256_permute2f128_pd(t0, t2, 0x20);
+          const __m256d dy = _mm256_permute2f128_pd(t1, t3, 0x20);
+          const __m256d dz = _mm256_permute2f128_pd(t0, t2, 0x31);
+          const __m256d d2 = _mm256_fmadd_pd(
+              dz, dz, _mm256_add_pd(rounded_product(dx, dx), rounded_product(dy, dy)));
+          const __m256d rs = _mm256_setr_pd(rad[e[0].i] + rad[e[0].j], rad[e[1].i] + rad[e[1].j],
+                                            rad[e[2].i] + rad[e[2].j], rad[e[3].i] + rad[e[3].j]);
+          const int touch =
+              _mm256_movemask_pd(_mm256_cmp_pd(d2, _mm256_mul_pd(rs, rs), _CMP_LT_OQ));
+          alignas(32) double d2a[4];
+          _mm256_store_pd(d2a, d2);
+          for (int l = 0; l < 4; ++l) tested(e[l], d2a[l], (touch >> l) & 1);
+        }
+#endif
       for (; m < chunk_end; ++m) {
-        const int k = owned_k[m], i = owned_i[m], j = nj[k];
+        const OwnedEntry e = owned[m];
+        const int i = e.i, j = e.j;
         const double rs = rad[i] + rad[j];
         const Vec3 dij = periodic ? grid.periodic_delta(x[i] - x[j]) : Vec3(x[i] - x[j]);
         const double dist2 = dij.squaredNorm();
-        const int c = dist2 < rs * rs;
-        qk[nql] = k;
-        qi[nql] = i;
-        qd2[nql] = dist2;
-        nql += c;
-        const int mk = mirror[k];
-        if (on[k] & !c) {  // a contact opens: no force, no history (rare, so predictable)
-          hist[k].setZero();
-          sf[mk].setZero();
-          sc[mk].setZero();
-          if constexpr (R::active) sm[mk].setZero();
-        }
-        on[k] = c;   // the owner's entry: in contact at this evaluation
-        on[mk] = c;  // and the partner's, for its count
+        tested(e, dist2, dist2 < rs * rs);
       }
       nq = nql;
       if (nq >= kLanes) drain(false);
@@ -1002,9 +1106,12 @@ void SolidSystem::forces_impl(double dt, double kick) {
       Vec3 tq = own_t[i];
       int count = own_c[i];
       const double ri = rad[i];
-      for (int k = start[i]; k < own_start[i]; ++k) {  // stored here by the owner; zero if open
-        f -= sf[k];
-        tq += ri * sc[k];
+      int a = partner_start[i];
+      const int a_end = partner_start[i + 1];
+      for (; a < a_end; ++a) {
+        const int k = partner_k[a];  // stored here by the owner; zero if open
+        f -= sfc[k].f;
+        tq += ri * sfc[k].c;
         if constexpr (R::active) tq -= sm[k];
         count += on[k];
       }
@@ -1071,30 +1178,31 @@ void SolidSystem::forces_impl(double dt, double kick) {
       for (int a = 0; a < nwq; ++a) wall_contact(wq_i[a], wq_w[a], wq_m2[a], push);
       nwq = 0;
     };
-    auto queue_walls = [&](int i) {
+    // The particles [b, e) queued wall by wall: a particle's walls keep their order.
+    auto queue_walls = [&](int b, int e) {
       for (std::size_t w = 0; w < nw; ++w) {
-        const std::size_t k = static_cast<std::size_t>(i) * nw + w;
-        const double moved2 = (walls_[w]->to_reference(x[i]) - wc_ref_[k]).squaredNorm();
-        wq_i[nwq] = i;
-        wq_w[nwq] = static_cast<int>(w);
-        wq_m2[nwq] = moved2;
-        nwq += !(moved2 < wc_skip2_[k]);
-        if (nwq == kWallQueue) drain_walls();
+        const MeshWall& wall = *walls_[w];
+        const bool moving = wall.moving();
+        const Vec3* const ref = wc_ref_.data();
+        const double* const skip2 = wc_skip2_.data();
+        for (int i = b; i < e; ++i) {
+          const std::size_t k = static_cast<std::size_t>(i) * nw + w;
+          const double moved2 = ((moving ? wall.to_reference(x[i]) : x[i]) - ref[k]).squaredNorm();
+          wq_i[nwq] = i;
+          wq_w[nwq] = static_cast<int>(w);
+          wq_m2[nwq] = moved2;
+          nwq += !(moved2 < skip2[k]);
+          if (nwq == kWallQueue) drain_walls();
+        }
       }
     };
-    if (!sample) {
-      for (int i = sum_begin; i < sum_end; ++i) {
-        pair_sum(i);
-        if (has_walls) queue_walls(i);
-      }
-    } else {
-      // Sampled evaluations (every 64th) run the wall part as a loop of its own, to time it.
-      for (int i = sum_begin; i < sum_end; ++i) pair_sum(i);
+    for (int i = sum_begin; i < sum_end; ++i) pair_sum(i);
+    if (sample) {  // sampled evaluations (every 64th) time the wall part
 #pragma omp barrier
 #pragma omp master
       t_pairs_done = now();
-      for (int i = sum_begin; i < sum_end; ++i) queue_walls(i);
     }
+    if (has_walls) queue_walls(sum_begin, sum_end);
     drain_walls();
     flush_walls();
     // 3. The second half kick, and the step summary of the particles as they leave the step.
@@ -1151,22 +1259,26 @@ void SolidSystem::build_near_list() {
   // change nothing.
   const int n = static_cast<int>(owned_start_.size()) - 1;
   near_start_.assign(n + 1, 0);
-  near_k_.clear();
-  near_i_.clear();
+  near_.clear();
   const Vec3* x = p_.x.data();
   const double* r = p_.radius.data();
   for (int i = 0; i < n; ++i) {
-    near_start_[i] = static_cast<int>(near_k_.size());
+    near_start_[i] = static_cast<int>(near_.size());
     for (int m = owned_start_[i]; m < owned_start_[i + 1]; ++m) {
-      const int k = owned_k_[m], j = nbr_j_[k];
-      const Vec3 d = any_periodic_ ? grid_.periodic_delta(x[i] - x[j]) : Vec3(x[i] - x[j]);
-      if (slot_on_[k] || d.norm() - r[i] - r[j] < near_gap_) {
-        near_k_.push_back(k);
-        near_i_.push_back(i);
-      }
+      const OwnedEntry& e = owned_[m];
+      const Vec3 d = any_periodic_ ? grid_.periodic_delta(x[i] - x[e.j]) : Vec3(x[i] - x[e.j]);
+      if (slot_on_[e.k] || d.norm() - r[i] - r[e.j] < near_gap_) near_.push_back(e);
     }
   }
-  near_start_[n] = static_cast<int>(near_k_.size());
+  near_start_[n] = static_cast<int>(near_.size());
+  // The partners' entries, per partner: counted, then filled in the order of the owners (which
+  // is the order of the partner's list).
+  near_partner_start_.assign(n + 1, 0);
+  for (const OwnedEntry& e : near_) ++near_partner_start_[e.j + 1];
+  for (int i = 0; i < n; ++i) near_partner_start_[i + 1] += near_partner_start_[i];
+  near_partner_k_.resize(near_.size());
+  new_start_.assign(near_partner_start_.begin(), near_partner_start_.end() - 1);  // scratch
+  for (const OwnedEntry& e : near_) near_partner_k_[new_start_[e.j]++] = e.mk;
   x_near_ = p_.x;
   near_stale_ = false;
 }
@@ -1385,10 +1497,11 @@ std::size_t SolidSystem::memory_bytes() const {
   const SolidParticles& q = p_;
   std::size_t b = vector_bytes(q.id, q.cls, q.material, q.radius, q.mass, q.inv_mass, q.inv_inertia,
                                q.x, q.v, q.omega, q.force, q.torque, q.f_ext, q.contacts);
-  b += vector_bytes(nbr_start_, nbr_j_, nbr_xi_, nbr_mirror_, nbr_own_start_, owned_start_,
-                    owned_k_, owned_i_, slot_f_, slot_c_, slot_m_, slot_on_, x_at_build_,
-                    new_start_, new_j_, new_xi_, own_f_, own_t_, own_c_);
-  b += vector_bytes(near_start_, near_k_, near_i_, x_near_);
+  b += vector_bytes(nbr_start_, nbr_j_, nbr_xi_, nbr_mirror_, nbr_own_start_, owned_start_, owned_,
+                    slot_fc_, slot_m_, slot_on_, x_at_build_, new_start_, new_j_, new_xi_, own_f_,
+                    own_t_, own_c_);
+  b += vector_bytes(near_start_, near_, near_partner_start_, near_partner_k_, partner_start_,
+                    partner_k_, x_near_);
   b += vector_bytes(wc_ref_, wc_budget_, wc_gap_, wc_skip2_, wc_plane_, wc_tris_, wall_slots_);
   for (const auto& t : wc_tris_) b += vector_bytes(t);
   return b + grid_.memory_bytes();

@@ -182,21 +182,36 @@ class SolidSystem {
   bool any_periodic_ = false;
   std::vector<int> nbr_mirror_;     // index of the same pair in the partner's list
   std::vector<int> nbr_own_start_;  // first entry of i with j > i (the pairs i owns)
-  // The owned entries of all particles in one flat list: entry index and owner, and where each
-  // particle's entries start (i's are [owned_start_[i], owned_start_[i + 1])).
-  std::vector<int> owned_start_, owned_k_, owned_i_;
+  // The owned entries of all particles in one flat list (entry, owner, partner and the partner's
+  // entry, side by side for the contact test), and where each particle's entries start (i's are
+  // [owned_start_[i], owned_start_[i + 1])).
+  struct OwnedEntry {
+    int k, i, j, mk;
+  };
+  std::vector<int> owned_start_;
+  std::vector<OwnedEntry> owned_;
   // The same for the near entries only: pairs within near_gap_ at the positions x_near_, or in
   // contact at the evaluation before. The contact test of a step runs over these (use_near_;
   // all owned entries in compute_forces()); the list is made again from the positions of the
   // step once some pair can have closed by near_gap_ since x_near_ (and after every build).
-  std::vector<int> near_start_, near_k_, near_i_;
+  std::vector<int> near_start_;
+  std::vector<OwnedEntry> near_;
+  // The partners' entries of the near pairs, per particle in list order (i's are
+  // near_partner_k_[near_partner_start_[i] ...]): its sum reads only these (the others hold
+  // zero).
+  std::vector<int> near_partner_start_, near_partner_k_;
+  std::vector<int> partner_start_, partner_k_;  // the same for all the pairs
   std::vector<Vec3> x_near_;
   double near_gap_ = 0.0;
   bool near_stale_ = true, use_near_ = false;
   void build_near_list();
   // Per list entry of a pair i < j: in i's entry (the owner's) on = in contact; in j's entry
   // (the partner's) the pair's force on i, ft x n and rolling torque, and on again.
-  std::vector<Vec3> slot_f_, slot_c_, slot_m_;
+  struct SlotForce {  // written together by the owner, read together by the partner
+    Vec3 f, c;
+  };
+  std::vector<SlotForce> slot_fc_;
+  std::vector<Vec3> slot_m_;
   std::vector<int> slot_on_;         // int, not char: a char store may alias anything
   std::vector<Vec3> own_f_, own_t_;  // per particle: the sums over the pairs it owns
   std::vector<int> own_c_;
