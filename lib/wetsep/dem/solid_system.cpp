@@ -1,6 +1,7 @@
 #include "wetsep/dem/solid_system.hpp"
 
 #include "wetsep/core/memory.hpp"
+#include "wetsep/core/spin_barrier.hpp"
 
 #include <omp.h>
 
@@ -269,7 +270,7 @@ SolidSystem::SolidSystem(const ContactModel& model, const std::vector<Material>&
       pair_[a * n_mat_ + b] = pm;
     }
 
-  using F = void (SolidSystem::*)(double, double);
+  using F = void (SolidSystem::*)(double, double, const Drift*);
   struct Entry {
     const char *n, *t, *r;
     F f;
@@ -813,25 +814,42 @@ void SolidSystem::wall_contact(int i, std::size_t w, double moved2, Push&& push)
 }
 
 template <class N, class T, class R>
-void SolidSystem::forces_impl(double dt, double kick) {
+void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
   const int n = static_cast<int>(p_.size());
-  const double t0 = now();
+  double t0 = now();  // the start of the force evaluation (after the drift, if any)
   const Vec3* x = p_.x.data();
   const Vec3* v = p_.v.data();
   const Vec3* om = p_.omega.data();
   const double* rad = p_.radius.data();
   const double* mass = p_.mass.data();
   const int* mat = p_.material.data();
-  Vec3* hist = nbr_xi_.data();
-  // The owned entries to test: all, or the near ones (see build_near_list()).
-  const int* owned_start = use_near_ ? near_start_.data() : owned_start_.data();
-  const OwnedEntry* owned = use_near_ ? near_.data() : owned_.data();
-  // The partners' entries to sum: all, or those of the near pairs (the others hold zero).
-  const int* partner_start = use_near_ ? near_partner_start_.data() : partner_start_.data();
-  const int* partner_k = use_near_ ? near_partner_k_.data() : partner_k_.data();
-  SlotForce* sfc = slot_fc_.data();
-  Vec3* sm = slot_m_.data();
-  int* on = slot_on_.data();
+  if (drift) use_near_ = true;  // (the usual step: see step())
+  // The lists, as they are now (again after a remake that follows the drift).
+  Vec3* hist;
+  const int *owned_start, *partner_start, *partner_k;
+  const OwnedEntry* owned;
+  SlotForce* sfc;
+  Vec3* sm;
+  int* on;
+  bool one_pair_material, one_wall_material;
+  auto load_lists = [&]() {
+    hist = nbr_xi_.data();
+    // The owned entries to test: all, or the near ones (see build_near_list()).
+    owned_start = use_near_ ? near_start_.data() : owned_start_.data();
+    owned = use_near_ ? near_.data() : owned_.data();
+    // The partners' entries to sum: all, or those of the near pairs (the others hold zero).
+    partner_start = use_near_ ? near_partner_start_.data() : partner_start_.data();
+    partner_k = use_near_ ? near_partner_k_.data() : partner_k_.data();
+    sfc = slot_fc_.data();
+    sm = slot_m_.data();
+    on = slot_on_.data();
+    // Do all particles (and all walls) share one material? (Known since the last neighbour
+    // build: particles are added and removed only with a rebuild.)
+    one_pair_material = one_particle_material_;
+    one_wall_material = one_particle_material_;
+    for (const auto& w : walls_) one_wall_material &= w->material() == walls_[0]->material();
+  };
+  load_lists();
   if (own_f_.size() < static_cast<std::size_t>(n)) {
     own_f_.resize(n);
     own_t_.resize(n);
@@ -845,11 +863,6 @@ void SolidSystem::forces_impl(double dt, double kick) {
   int* contacts = p_.contacts.data();
   const int n_mat = n_mat_;
   const PairMaterial& any_pm = pair_[0];  // the constants common to all pairs
-  // Do all particles (and all walls) share one material? (Known since the last neighbour build:
-  // particles are added and removed only with a rebuild.)
-  const bool one_pair_material = one_particle_material_;
-  bool one_wall_material = one_particle_material_;
-  for (const auto& w : walls_) one_wall_material &= w->material() == walls_[0]->material();
   const bool has_walls = !walls_.empty();
   const bool periodic = any_periodic_;
   // The wall part is timed on every kSample-th evaluation only (see below).
@@ -876,10 +889,12 @@ void SolidSystem::forces_impl(double dt, double kick) {
     balance_calls_ = 0;
   }
   bool full_team = true;
+  if (drift) drift_parts_.resize(nt);
+  SpinBarrier barrier;  // (libgomp's costs more than the work between two of them: see there)
 #pragma omp parallel num_threads(nt) reduction(+ : n_bad) reduction(min : lo_x, lo_y, lo_z) \
     reduction(max : hi_x, hi_y, hi_z)
   {
-    const double t_start = now();
+    double t_start = now();
     const int team = omp_get_num_threads(), tid = omp_get_thread_num();
     // This thread's range in a phase (an even split if the team is smaller than asked for).
     auto range = [&](const std::vector<int>& split, int& b, int& e) {
@@ -892,6 +907,72 @@ void SolidSystem::forces_impl(double dt, double kick) {
       }
     };
     if (team != nt && tid == 0) full_team = false;
+    // 0. The usual step's first half kick and drift, each thread on its particles of the second
+    // phase, with the bounds on the displacements that decide whether the lists still hold.
+    if (drift) {
+      int b = 0, e = 0;
+      range(split_sums_, b, e);
+      Vec3* const X = p_.x.data();
+      Vec3* const V = p_.v.data();
+      Vec3* const W = p_.omega.data();
+      const Vec3* const F = p_.force.data();
+      const Vec3* const F_ext = p_.f_ext.data();
+      const Vec3* const TQ = p_.torque.data();
+      const Vec3* const X0 = x_at_build_.data();
+      const Vec3* const XN = x_near_.data();
+      const double* const inv_m = p_.inv_mass.data();
+      const double* const inv_i = p_.inv_inertia.data();
+      const double h = kick, dt_drift = drift->dt;
+      constexpr double inf = std::numeric_limits<double>::infinity();
+      double max_d2 = 0.0, max_n2 = 0.0;
+      double dlo_x = inf, dlo_y = inf, dlo_z = inf, dhi_x = -inf, dhi_y = -inf, dhi_z = -inf;
+      for (int i = b; i < e; ++i) {  // without branches
+        const Vec3 vi = V[i] + (h * inv_m[i]) * (F[i] + F_ext[i]);
+        V[i] = vi;
+        W[i] += (h * inv_i[i]) * TQ[i];
+        const Vec3 xi = X[i] + dt_drift * vi;
+        X[i] = xi;
+        const Vec3 d = xi - X0[i];
+        max_d2 = std::max(max_d2, d.squaredNorm());
+        dlo_x = std::min(dlo_x, d.x());
+        dlo_y = std::min(dlo_y, d.y());
+        dlo_z = std::min(dlo_z, d.z());
+        dhi_x = std::max(dhi_x, d.x());
+        dhi_y = std::max(dhi_y, d.y());
+        dhi_z = std::max(dhi_z, d.z());
+        max_n2 = std::max(max_n2, (xi - XN[i]).squaredNorm());
+      }
+      drift_parts_[tid] = {max_d2, max_n2, {dlo_x, dlo_y, dlo_z}, {dhi_x, dhi_y, dhi_z}};
+      // (Read before the barrier: after it the master may remake the lists.)
+      const bool rebuild_asked = need_rebuild_, near_stale = near_stale_;
+      if (tid == 0)
+        for (auto& w : walls_) w->set_time(drift->time);
+      barrier.wait(team);
+      // Every thread combines the bounds and decides alike.
+      DriftBounds all = drift_parts_[0];
+      for (int t = 1; t < team; ++t) {
+        const DriftBounds& p = drift_parts_[t];
+        all.max_d2 = std::max(all.max_d2, p.max_d2);
+        all.max_n2 = std::max(all.max_n2, p.max_n2);
+        for (int c = 0; c < 3; ++c) {
+          all.lo[c] = std::min(all.lo[c], p.lo[c]);
+          all.hi[c] = std::max(all.hi[c], p.hi[c]);
+        }
+      }
+      const bool remake = lists_to_remake(all, true, rebuild_asked, near_stale) > 0;
+#pragma omp master
+      {
+        timings_.integrate += now() - drift->t_step;  // a remake is timed as the neighbour phase
+        if (remake) {
+          remake_lists(all, true);
+          load_lists();
+        }
+        t0 = now();
+        t_pairs_done = t0;
+      }
+      if (remake) barrier.wait(team);
+      t_start = now();
+    }
     // 1. The owner (lower index) evaluates each pair: the entries with j > i, a suffix of i's
     // sorted list. First the contact test of every owned entry, without branches (a pair is in
     // or out of contact unpredictably); the touching ones are queued, and each full queue is
@@ -1095,7 +1176,7 @@ void SolidSystem::forces_impl(double dt, double kick) {
     drain(true);
     const double t_pairs_end = now();
     busy_pairs_[tid] += t_pairs_end - t_start;
-#pragma omp barrier
+    barrier.wait(team);
     const double t_sums_start = now();
     int sum_begin = 0, sum_end = 0;  // the thread's particles in the second phase
     range(split_sums_, sum_begin, sum_end);
@@ -1198,9 +1279,8 @@ void SolidSystem::forces_impl(double dt, double kick) {
     };
     for (int i = sum_begin; i < sum_end; ++i) pair_sum(i);
     if (sample) {  // sampled evaluations (every 64th) time the wall part
-#pragma omp barrier
-#pragma omp master
-      t_pairs_done = now();
+      barrier.wait(team);
+      if (tid == 0) t_pairs_done = now();
     }
     if (has_walls) queue_walls(sum_begin, sum_end);
     drain_walls();
@@ -1320,23 +1400,58 @@ void SolidSystem::rebalance(std::vector<int>& split, std::vector<double>& busy) 
 void SolidSystem::compute_forces(double dt) {
   if (need_rebuild_ || nbr_start_.size() != p_.size() + 1) rebuild_neighbors();
   use_near_ = false;  // every owned entry
-  (this->*forces_)(dt, 0.0);
+  (this->*forces_)(dt, 0.0, nullptr);
+}
+
+int SolidSystem::lists_to_remake(const DriftBounds& b, bool have_build, bool rebuild_asked,
+                                 bool near_stale) const {
+  // The lists hold every pair closer than r_i + r_j + skin at the build, and a pair has closed
+  // by at most |d_i - d_j| since (d: the displacements). That is bounded by twice the largest
+  // displacement, and by the diagonal of the displacements' bounding box, which stays near zero
+  // while the particles move together (a free fall). The lists hold while either is within the
+  // skin.
+  const double ex = b.hi[0] - b.lo[0], ey = b.hi[1] - b.lo[1], ez = b.hi[2] - b.lo[2];
+  const bool moved_apart = !(ex * ex + ey * ey + ez * ez <= skin_ * skin_);
+  if (rebuild_asked || !have_build || (b.max_d2 > 0.25 * skin_ * skin_ && moved_apart)) return 2;
+  // Since the near list was made, a pair has closed by at most twice the largest displacement:
+  // once that may be the near gap, the list is made again from the positions now (a cheap pass
+  // over the owned entries).
+  const double closed = 2.0 * std::sqrt(b.max_n2);
+  return near_stale || !(closed < near_gap_) ? 1 : 0;
+}
+
+void SolidSystem::remake_lists(const DriftBounds& b, bool have_build) {
+  const int what = lists_to_remake(b, have_build, need_rebuild_, near_stale_);
+  if (what == 2) rebuild_neighbors();  // (which leaves the near list stale)
+  if (any_rigid_ || any_periodic_) {   // (their drift is not the usual one)
+    use_near_ = false;
+    near_stale_ = true;
+    return;
+  }
+  if (what > 0) {
+    const double tn = now();
+    build_near_list();
+    timings_.neighbor += now() - tn;  // timed with the builds
+  }
+  use_near_ = true;
 }
 
 void SolidSystem::step(double dt, double time) {
   const double t0 = now();
   const int n = static_cast<int>(p_.size());
   const double h = 0.5 * dt;
-  // First half kick and drift; the displacements since the last neighbour build decide whether
-  // the lists must be rebuilt (Verlet skin, see below).
   const bool have_build = x_at_build_.size() == p_.size();
-  double max_d2 = 0.0;
-  // The bounding box of the displacements (only in the usual step; infinite otherwise), and
-  // the largest displacement since the near list's positions (x_near_, see build_near_list()).
+  if (!any_rigid_ && !any_periodic_ && have_build && x_near_.size() == p_.size()) {
+    // The usual step: the first half kick and the drift in the parallel region of the force
+    // evaluation (one region per step), which remakes the lists where needed in between.
+    const Drift drift{dt, time, t0};
+    (this->*forces_)(dt, h, &drift);
+    return;
+  }
+  // Otherwise: first half kick and drift; the displacements since the last neighbour build
+  // decide whether the lists must be rebuilt (Verlet skin, see lists_to_remake()).
   constexpr double inf = std::numeric_limits<double>::infinity();
-  double dlo_x = -inf, dlo_y = -inf, dlo_z = -inf, dhi_x = inf, dhi_y = inf, dhi_z = inf;
-  double max_n2 = inf;
-  const Vec3* const XN = x_near_.data();
+  double max_d2 = 0.0;
   Vec3* const X = p_.x.data();
   Vec3* const V = p_.v.data();
   Vec3* const W = p_.omega.data();
@@ -1346,41 +1461,14 @@ void SolidSystem::step(double dt, double time) {
   const Vec3* const X0 = x_at_build_.data();
   const double* const inv_m = p_.inv_mass.data();
   const double* const inv_i = p_.inv_inertia.data();
-  if (!any_rigid_ && !any_periodic_ && have_build && x_near_.size() == p_.size()) {
-    // The usual step, without branches.
-    dlo_x = dlo_y = dlo_z = inf;
-    dhi_x = dhi_y = dhi_z = -inf;
-    max_n2 = 0.0;
-    // clang-format off
-#pragma omp parallel for schedule(static) if (n > 200) \
-    reduction(max : max_d2, dhi_x, dhi_y, dhi_z, max_n2) reduction(min : dlo_x, dlo_y, dlo_z)
-    // clang-format on
-    for (int i = 0; i < n; ++i) {
-      const Vec3 vi = V[i] + (h * inv_m[i]) * (F[i] + F_ext[i]);
-      V[i] = vi;
-      W[i] += (h * inv_i[i]) * T[i];
-      const Vec3 xi = X[i] + dt * vi;
-      X[i] = xi;
-      const Vec3 d = xi - X0[i];
-      max_d2 = std::max(max_d2, d.squaredNorm());
-      dlo_x = std::min(dlo_x, d.x());
-      dlo_y = std::min(dlo_y, d.y());
-      dlo_z = std::min(dlo_z, d.z());
-      dhi_x = std::max(dhi_x, d.x());
-      dhi_y = std::max(dhi_y, d.y());
-      dhi_z = std::max(dhi_z, d.z());
-      max_n2 = std::max(max_n2, (xi - XN[i]).squaredNorm());
-    }
-  } else {
 #pragma omp parallel for schedule(static) reduction(max : max_d2) if (n > 200)
-    for (int i = 0; i < n; ++i) {
-      V[i] += (h * inv_m[i]) * (F[i] + F_ext[i]);
-      W[i] += (h * inv_i[i]) * T[i];
-      if (any_rigid_ && rigid_[p_.cls[i]]) continue;  // drifts below, with its class
-      X[i] += dt * V[i];
-      if (any_periodic_) X[i] = grid_.wrap(X[i]);
-      if (have_build) max_d2 = std::max(max_d2, (X[i] - X0[i]).squaredNorm());
-    }
+  for (int i = 0; i < n; ++i) {
+    V[i] += (h * inv_m[i]) * (F[i] + F_ext[i]);
+    W[i] += (h * inv_i[i]) * T[i];
+    if (any_rigid_ && rigid_[p_.cls[i]]) continue;  // drifts below, with its class
+    X[i] += dt * V[i];
+    if (any_periodic_) X[i] = grid_.wrap(X[i]);
+    if (have_build) max_d2 = std::max(max_d2, (X[i] - X0[i]).squaredNorm());
   }
   if (any_rigid_) {
     project_rigid(true);
@@ -1393,31 +1481,9 @@ void SolidSystem::step(double dt, double time) {
   }
   for (auto& w : walls_) w->set_time(time);
   timings_.integrate += now() - t0;  // a rebuild is timed as the neighbour phase
-  // The lists hold every pair closer than r_i + r_j + skin at the build, and a pair has closed
-  // by at most |d_i - d_j| since (d: the displacements). That is bounded by twice the largest
-  // displacement, and by the diagonal of the displacements' bounding box, which stays near zero
-  // while the particles move together (a free fall). The lists hold while either is within the
-  // skin.
-  const double ex = dhi_x - dlo_x, ey = dhi_y - dlo_y, ez = dhi_z - dlo_z;
-  const bool moved_apart = !(ex * ex + ey * ey + ez * ez <= skin_ * skin_);
-  if (need_rebuild_ || !have_build || (max_d2 > 0.25 * skin_ * skin_ && moved_apart))
-    rebuild_neighbors();
-  // Since the near list was made, a pair has closed by at most twice the largest displacement:
-  // once that may be the near gap, the list is made again from the positions now (a cheap pass
-  // over the owned entries).
-  const double closed = 2.0 * std::sqrt(max_n2);
-  if (any_rigid_ || any_periodic_) {  // (their drift is not the usual one above)
-    use_near_ = false;
-    near_stale_ = true;
-  } else {
-    if (near_stale_ || !(closed < near_gap_)) {
-      const double tn = now();
-      build_near_list();
-      timings_.neighbor += now() - tn;  // timed with the builds
-    }
-    use_near_ = true;
-  }
-  (this->*forces_)(dt, h);  // forces, then the second half kick in the same pass
+  // No bounding box of the displacements here, and the near list's bound is unknown.
+  remake_lists({max_d2, inf, {-inf, -inf, -inf}, {inf, inf, inf}}, have_build);
+  (this->*forces_)(dt, h, nullptr);  // forces, then the second half kick in the same pass
   if (any_rigid_) {
     project_rigid(true);
     summary_.valid = false;  // the projection changed the velocities after the summary

@@ -119,8 +119,29 @@ class SolidSystem {
   void sync_sizes();
 
  private:
+  // The displacements of a drift: the largest since the neighbour build (squared), their
+  // bounding box, and the largest since the near list's positions (squared). One per thread,
+  // a cache line each.
+  struct alignas(64) DriftBounds {
+    double max_d2, max_n2, lo[3], hi[3];
+  };
+  // The first half kick and the drift of the usual step (no rigid classes, no periodic
+  // boundaries), which forces_impl() does in its parallel region before the contacts.
+  struct Drift {
+    double dt, time;  // the step and the time at its end (the walls')
+    double t_step;    // when the step began (clock), for the integration timing
+  };
+  // kick > 0: the second half kick of that length follows the forces. drift: the step's first
+  // half kick (of length kick) and drift come first, then the lists are remade where needed.
   template <class N, class T, class R>
-  void forces_impl(double dt, double kick);  // kick > 0: second half kick of that length
+  void forces_impl(double dt, double kick, const Drift* drift);
+  // After a drift: remakes the neighbour lists (and the near list) if the displacements b may
+  // have closed a pair that they leave out. have_build: lists were built before the drift.
+  void remake_lists(const DriftBounds& b, bool have_build);
+  // What a drift with displacements b leaves to remake: 2 the neighbour lists (and with them
+  // the near list), 1 the near list, 0 nothing. rebuild_asked, near_stale: as the flags are.
+  int lists_to_remake(const DriftBounds& b, bool have_build, bool rebuild_asked,
+                      bool near_stale) const;
   // Finds particle i's contacts with wall w and hands each to push(i, history, n, overlap,
   // v_rel, omega_rel, pair material index) for a batched evaluation. Called for the particles
   // that the broad phase in forces_impl() did not skip; moved2 is the squared move (wall frame)
@@ -152,7 +173,8 @@ class SolidSystem {
   Box domain_;
   int n_mat_ = 0;
   std::vector<PairMaterial> pair_;
-  void (SolidSystem::*forces_)(double, double) = nullptr;
+  void (SolidSystem::*forces_)(double, double, const Drift*) = nullptr;
+  std::vector<DriftBounds> drift_parts_;  // per thread
   long long force_calls_ = 0;
   double speed_limit_ = 1e300;  // m/s, for the step summary
   // The threads' particle ranges in the two phases of a force evaluation (pairs; sums, walls
