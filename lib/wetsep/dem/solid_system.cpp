@@ -505,22 +505,27 @@ void SolidSystem::move_particle_data(const std::vector<int>& new_index, std::siz
 
 void SolidSystem::compute_mirrors() {
   const int n = static_cast<int>(nbr_start_.size()) - 1;
-  nbr_mirror_.assign(nbr_j_.size(), -1);
-  for (int i = 0; i < n; ++i)
-    for (int k = nbr_start_[i]; k < nbr_start_[i + 1]; ++k) {
-      const int j = nbr_j_[k];
-      const auto b = nbr_j_.begin() + nbr_start_[j], e = nbr_j_.begin() + nbr_start_[j + 1];
-      const auto it = std::lower_bound(b, e, i);
-      if (it == e || *it != i) throw Error("DEM: neighbour lists are not symmetric");
-      nbr_mirror_[k] = static_cast<int>(it - nbr_j_.begin());
-    }
+  nbr_mirror_.resize(nbr_j_.size());
   nbr_own_start_.resize(n);
+  // The lists are sorted: going through the owners i in order, the entry of i in j's list is
+  // the next one not yet taken (cursor[j]), if the lists are symmetric.
+  std::vector<int>& cursor = new_start_;  // (scratch)
+  cursor.assign(nbr_start_.begin(), nbr_start_.end() - 1);
+  for (int i = 0; i < n; ++i) {
+    const int k_end = nbr_start_[i + 1];
+    int own = k_end;  // the first entry with j > i
+    for (int k = k_end - 1; k >= nbr_start_[i] && nbr_j_[k] > i; --k) own = k;
+    nbr_own_start_[i] = own;
+    for (int k = nbr_start_[i]; k < k_end; ++k) {
+      const int j = nbr_j_[k];
+      const int c = cursor[j]++;
+      if (c >= nbr_start_[j + 1] || nbr_j_[c] != i)
+        throw Error("DEM: neighbour lists are not symmetric");
+      nbr_mirror_[k] = c;
+    }
+  }
   owned_start_.assign(n + 1, 0);
   owned_.clear();
-  for (int i = 0; i < n; ++i)
-    nbr_own_start_[i] = static_cast<int>(
-        std::upper_bound(nbr_j_.begin() + nbr_start_[i], nbr_j_.begin() + nbr_start_[i + 1], i) -
-        nbr_j_.begin());
   for (int i = 0; i < n; ++i) {
     owned_start_[i] = static_cast<int>(owned_.size());
     for (int k = nbr_own_start_[i]; k < nbr_start_[i + 1]; ++k)
@@ -959,18 +964,25 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
           all.hi[c] = std::max(all.hi[c], p.hi[c]);
         }
       }
-      const bool remake = lists_to_remake(all, true, rebuild_asked, near_stale) > 0;
-#pragma omp master
-      {
-        timings_.integrate += now() - drift->t_step;  // a remake is timed as the neighbour phase
-        if (remake) {
-          remake_lists(all, true);
-          load_lists();
+      const int what = lists_to_remake(all, true, rebuild_asked, near_stale);
+      if (tid == 0) timings_.integrate += now() - drift->t_step;
+      if (what > 0) {  // (timed as the neighbour phase)
+        if (what == 2) {
+          if (tid == 0) rebuild_neighbors();  // (timed there; it leaves the near list stale)
+          barrier.wait(team);
         }
+        const double tn = tid == 0 ? now() : 0.0;
+        build_near_list(tid, team, &barrier);  // (ends with a barrier)
+        if (tid == 0) {
+          load_lists();
+          timings_.neighbor += now() - tn;
+        }
+        barrier.wait(team);
+      }
+      if (tid == 0) {
         t0 = now();
         t_pairs_done = t0;
       }
-      if (remake) barrier.wait(team);
       t_start = now();
     }
     // 1. The owner (lower index) evaluates each pair: the entries with j > i, a suffix of i's
@@ -1331,36 +1343,75 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
   timings_.pair_contacts = std::max(0.0, force_time_ - timings_.wall_contacts);
 }
 
-void SolidSystem::build_near_list() {
+void SolidSystem::build_near_list(int tid, int team, SpinBarrier* barrier) {
   // The owned entries whose pair is within the near gap now, or was in contact at the last
   // evaluation. The others are in the open state (no force, no history, not in contact): they
   // were left out of the last near list as well (or were tested then and found apart), and they
   // stay so until the particles have moved by enough to close the gap: testing them would
   // change nothing.
+  auto wait = [&]() {
+    if (team > 1) barrier->wait(team);
+  };
   const int n = static_cast<int>(owned_start_.size()) - 1;
-  near_start_.assign(n + 1, 0);
-  near_.clear();
+  if (tid == 0) {
+    near_start_.resize(n + 1);
+    near_partner_start_.resize(n + 1);
+    near_flag_.resize(nbr_j_.size());
+    x_near_.resize(n);
+  }
+  wait();
+  const int b = static_cast<int>(static_cast<long long>(n) * tid / team);
+  const int e = static_cast<int>(static_cast<long long>(n) * (tid + 1) / team);
   const Vec3* x = p_.x.data();
   const double* r = p_.radius.data();
-  for (int i = 0; i < n; ++i) {
-    near_start_[i] = static_cast<int>(near_.size());
+  // 1. Each owner's entries: near or not, and how many are (in near_start_[i + 1] until the
+  // prefix sum). Within the gap: |d| - r_i - r_j < gap, tested on the squares with a margin of
+  // 1e-9 (so that no rounding leaves out a pair within it; a pair kept in excess is tested and
+  // found apart, which changes nothing).
+  const double widen = 1.0 + 1e-9;
+  for (int i = b; i < e; ++i) {
+    int count = 0;
     for (int m = owned_start_[i]; m < owned_start_[i + 1]; ++m) {
-      const OwnedEntry& e = owned_[m];
-      const Vec3 d = any_periodic_ ? grid_.periodic_delta(x[i] - x[e.j]) : Vec3(x[i] - x[e.j]);
-      if (slot_on_[e.k] || d.norm() - r[i] - r[e.j] < near_gap_) near_.push_back(e);
+      const OwnedEntry& oe = owned_[m];
+      const Vec3 d = any_periodic_ ? grid_.periodic_delta(x[i] - x[oe.j]) : Vec3(x[i] - x[oe.j]);
+      const double reach = (r[i] + r[oe.j] + near_gap_) * widen;
+      const int near = slot_on_[oe.k] || d.squaredNorm() < reach * reach;
+      near_flag_[oe.k] = static_cast<unsigned char>(near);
+      count += near;
     }
+    near_start_[i + 1] = count;
   }
-  near_start_[n] = static_cast<int>(near_.size());
-  // The partners' entries, per partner: counted, then filled in the order of the owners (which
-  // is the order of the partner's list).
-  near_partner_start_.assign(n + 1, 0);
-  for (const OwnedEntry& e : near_) ++near_partner_start_[e.j + 1];
-  for (int i = 0; i < n; ++i) near_partner_start_[i + 1] += near_partner_start_[i];
-  near_partner_k_.resize(near_.size());
-  new_start_.assign(near_partner_start_.begin(), near_partner_start_.end() - 1);  // scratch
-  for (const OwnedEntry& e : near_) near_partner_k_[new_start_[e.j]++] = e.mk;
-  x_near_ = p_.x;
-  near_stale_ = false;
+  wait();
+  // 2. Each partner's entries of near pairs (the pairs with a lower index, in the order of its
+  // list, which is the order of the owners), counted.
+  for (int j = b; j < e; ++j) {
+    int count = 0;
+    for (int k = nbr_start_[j]; k < nbr_own_start_[j]; ++k) count += near_flag_[nbr_mirror_[k]];
+    near_partner_start_[j + 1] = count;
+  }
+  wait();
+  if (tid == 0) {
+    near_start_[0] = near_partner_start_[0] = 0;
+    for (int i = 0; i < n; ++i) {
+      near_start_[i + 1] += near_start_[i];
+      near_partner_start_[i + 1] += near_partner_start_[i];
+    }
+    near_.resize(near_start_[n]);
+    near_partner_k_.resize(near_partner_start_[n]);
+  }
+  wait();
+  // 3. Filled.
+  for (int i = b; i < e; ++i) {
+    int o = near_start_[i];
+    for (int m = owned_start_[i]; m < owned_start_[i + 1]; ++m)
+      if (near_flag_[owned_[m].k]) near_[o++] = owned_[m];
+    o = near_partner_start_[i];
+    for (int k = nbr_start_[i]; k < nbr_own_start_[i]; ++k)
+      if (near_flag_[nbr_mirror_[k]]) near_partner_k_[o++] = k;
+    x_near_[i] = x[i];
+  }
+  wait();
+  if (tid == 0) near_stale_ = false;
 }
 
 void SolidSystem::even_split(std::vector<int>& split, int nt, int n) {
@@ -1567,7 +1618,7 @@ std::size_t SolidSystem::memory_bytes() const {
                     slot_fc_, slot_m_, slot_on_, x_at_build_, new_start_, new_j_, new_xi_, own_f_,
                     own_t_, own_c_);
   b += vector_bytes(near_start_, near_, near_partner_start_, near_partner_k_, partner_start_,
-                    partner_k_, x_near_);
+                    partner_k_, x_near_, near_flag_);
   b += vector_bytes(wc_ref_, wc_budget_, wc_gap_, wc_skip2_, wc_plane_, wc_tris_, wall_slots_);
   for (const auto& t : wc_tris_) b += vector_bytes(t);
   return b + grid_.memory_bytes();
