@@ -508,7 +508,7 @@ void SolidSystem::compute_mirrors() {
   nbr_mirror_.resize(nbr_j_.size());
   nbr_own_start_.resize(n);
   // The lists are sorted: going through the owners i in order, the entry of i in j's list is
-  // the next one not yet taken (cursor[j]), if the lists are symmetric.
+  // the next one not yet taken there (cursor[j]), if the lists are symmetric.
   std::vector<int>& cursor = new_start_;  // (scratch)
   cursor.assign(nbr_start_.begin(), nbr_start_.end() - 1);
   for (int i = 0; i < n; ++i) {
@@ -964,25 +964,18 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
           all.hi[c] = std::max(all.hi[c], p.hi[c]);
         }
       }
-      const int what = lists_to_remake(all, true, rebuild_asked, near_stale);
-      if (tid == 0) timings_.integrate += now() - drift->t_step;
-      if (what > 0) {  // (timed as the neighbour phase)
-        if (what == 2) {
-          if (tid == 0) rebuild_neighbors();  // (timed there; it leaves the near list stale)
-          barrier.wait(team);
-        }
-        const double tn = tid == 0 ? now() : 0.0;
-        build_near_list(tid, team, &barrier);  // (ends with a barrier)
-        if (tid == 0) {
+      const bool remake = lists_to_remake(all, true, rebuild_asked, near_stale) > 0;
+#pragma omp master
+      {
+        timings_.integrate += now() - drift->t_step;  // a remake is timed as the neighbour phase
+        if (remake) {
+          remake_lists(all, true);
           load_lists();
-          timings_.neighbor += now() - tn;
         }
-        barrier.wait(team);
-      }
-      if (tid == 0) {
         t0 = now();
         t_pairs_done = t0;
       }
+      if (remake) barrier.wait(team);
       t_start = now();
     }
     // 1. The owner (lower index) evaluates each pair: the entries with j > i, a suffix of i's
@@ -1343,75 +1336,41 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
   timings_.pair_contacts = std::max(0.0, force_time_ - timings_.wall_contacts);
 }
 
-void SolidSystem::build_near_list(int tid, int team, SpinBarrier* barrier) {
+void SolidSystem::build_near_list() {
   // The owned entries whose pair is within the near gap now, or was in contact at the last
   // evaluation. The others are in the open state (no force, no history, not in contact): they
   // were left out of the last near list as well (or were tested then and found apart), and they
   // stay so until the particles have moved by enough to close the gap: testing them would
   // change nothing.
-  auto wait = [&]() {
-    if (team > 1) barrier->wait(team);
-  };
   const int n = static_cast<int>(owned_start_.size()) - 1;
-  if (tid == 0) {
-    near_start_.resize(n + 1);
-    near_partner_start_.resize(n + 1);
-    near_flag_.resize(nbr_j_.size());
-    x_near_.resize(n);
-  }
-  wait();
-  const int b = static_cast<int>(static_cast<long long>(n) * tid / team);
-  const int e = static_cast<int>(static_cast<long long>(n) * (tid + 1) / team);
+  near_start_.assign(n + 1, 0);
+  near_.clear();
   const Vec3* x = p_.x.data();
   const double* r = p_.radius.data();
-  // 1. Each owner's entries: near or not, and how many are (in near_start_[i + 1] until the
-  // prefix sum). Within the gap: |d| - r_i - r_j < gap, tested on the squares with a margin of
-  // 1e-9 (so that no rounding leaves out a pair within it; a pair kept in excess is tested and
-  // found apart, which changes nothing).
+  // Within the gap: |d| - r_i - r_j < gap, tested on the squares with a margin of 1e-9 (so that
+  // no rounding can leave out a pair within it; a pair kept in excess is tested and found
+  // apart, which changes nothing).
   const double widen = 1.0 + 1e-9;
-  for (int i = b; i < e; ++i) {
-    int count = 0;
+  for (int i = 0; i < n; ++i) {
+    near_start_[i] = static_cast<int>(near_.size());
     for (int m = owned_start_[i]; m < owned_start_[i + 1]; ++m) {
-      const OwnedEntry& oe = owned_[m];
-      const Vec3 d = any_periodic_ ? grid_.periodic_delta(x[i] - x[oe.j]) : Vec3(x[i] - x[oe.j]);
-      const double reach = (r[i] + r[oe.j] + near_gap_) * widen;
-      const int near = slot_on_[oe.k] || d.squaredNorm() < reach * reach;
-      near_flag_[oe.k] = static_cast<unsigned char>(near);
-      count += near;
+      const OwnedEntry& e = owned_[m];
+      const Vec3 d = any_periodic_ ? grid_.periodic_delta(x[i] - x[e.j]) : Vec3(x[i] - x[e.j]);
+      const double reach = (r[i] + r[e.j] + near_gap_) * widen;
+      if (slot_on_[e.k] || d.squaredNorm() < reach * reach) near_.push_back(e);
     }
-    near_start_[i + 1] = count;
   }
-  wait();
-  // 2. Each partner's entries of near pairs (the pairs with a lower index, in the order of its
-  // list, which is the order of the owners), counted.
-  for (int j = b; j < e; ++j) {
-    int count = 0;
-    for (int k = nbr_start_[j]; k < nbr_own_start_[j]; ++k) count += near_flag_[nbr_mirror_[k]];
-    near_partner_start_[j + 1] = count;
-  }
-  wait();
-  if (tid == 0) {
-    near_start_[0] = near_partner_start_[0] = 0;
-    for (int i = 0; i < n; ++i) {
-      near_start_[i + 1] += near_start_[i];
-      near_partner_start_[i + 1] += near_partner_start_[i];
-    }
-    near_.resize(near_start_[n]);
-    near_partner_k_.resize(near_partner_start_[n]);
-  }
-  wait();
-  // 3. Filled.
-  for (int i = b; i < e; ++i) {
-    int o = near_start_[i];
-    for (int m = owned_start_[i]; m < owned_start_[i + 1]; ++m)
-      if (near_flag_[owned_[m].k]) near_[o++] = owned_[m];
-    o = near_partner_start_[i];
-    for (int k = nbr_start_[i]; k < nbr_own_start_[i]; ++k)
-      if (near_flag_[nbr_mirror_[k]]) near_partner_k_[o++] = k;
-    x_near_[i] = x[i];
-  }
-  wait();
-  if (tid == 0) near_stale_ = false;
+  near_start_[n] = static_cast<int>(near_.size());
+  // The partners' entries, per partner: counted, then filled in the order of the owners (which
+  // is the order of the partner's list).
+  near_partner_start_.assign(n + 1, 0);
+  for (const OwnedEntry& e : near_) ++near_partner_start_[e.j + 1];
+  for (int i = 0; i < n; ++i) near_partner_start_[i + 1] += near_partner_start_[i];
+  near_partner_k_.resize(near_.size());
+  new_start_.assign(near_partner_start_.begin(), near_partner_start_.end() - 1);  // scratch
+  for (const OwnedEntry& e : near_) near_partner_k_[new_start_[e.j]++] = e.mk;
+  x_near_ = p_.x;
+  near_stale_ = false;
 }
 
 void SolidSystem::even_split(std::vector<int>& split, int nt, int n) {
@@ -1618,7 +1577,7 @@ std::size_t SolidSystem::memory_bytes() const {
                     slot_fc_, slot_m_, slot_on_, x_at_build_, new_start_, new_j_, new_xi_, own_f_,
                     own_t_, own_c_);
   b += vector_bytes(near_start_, near_, near_partner_start_, near_partner_k_, partner_start_,
-                    partner_k_, x_near_, near_flag_);
+                    partner_k_, x_near_);
   b += vector_bytes(wc_ref_, wc_budget_, wc_gap_, wc_skip2_, wc_plane_, wc_tris_, wall_slots_);
   for (const auto& t : wc_tris_) b += vector_bytes(t);
   return b + grid_.memory_bytes();

@@ -7,7 +7,6 @@
 #include <string>
 #include <vector>
 
-#include "wetsep/core/spin_barrier.hpp"
 #include "wetsep/dem/contact.hpp"
 #include "wetsep/dem/particles.hpp"
 #include "wetsep/geometry/mesh_wall.hpp"
@@ -227,10 +226,7 @@ class SolidSystem {
   std::vector<Vec3> x_near_;
   double near_gap_ = 0.0;
   bool near_stale_ = true, use_near_ = false;
-  std::vector<unsigned char> near_flag_;  // per owner's entry: near at the last build
-  // Made by every thread of a team (tid of team; team 1: alone, no barrier needed), each on a
-  // range of the particles, with barriers between the passes.
-  void build_near_list(int tid = 0, int team = 1, SpinBarrier* barrier = nullptr);
+  void build_near_list();
   // Per list entry of a pair i < j: in i's entry (the owner's) on = in contact; in j's entry
   // (the partner's) the pair's force on i, ft x n and rolling torque, and on again.
   struct SlotForce {  // written together by the owner, read together by the partner
