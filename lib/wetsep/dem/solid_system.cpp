@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <limits>
 
 #include "wetsep/core/error.hpp"
@@ -895,6 +896,8 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
   }
   bool full_team = true;
   if (drift) drift_parts_.resize(nt);
+  std::exception_ptr remake_error;  // from the lists remade after the drift, if any
+  bool remake_failed = false;
   SpinBarrier barrier;  // (libgomp's costs more than the work between two of them: see there)
 #pragma omp parallel num_threads(nt) reduction(+ : n_bad) reduction(min : lo_x, lo_y, lo_z) \
     reduction(max : hi_x, hi_y, hi_z)
@@ -903,7 +906,9 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
     const int team = omp_get_num_threads(), tid = omp_get_thread_num();
     // This thread's range in a phase (an even split if the team is smaller than asked for).
     auto range = [&](const std::vector<int>& split, int& b, int& e) {
-      if (team == nt) {
+      if (remake_failed) {  // (nothing more to do in this evaluation: see below)
+        b = e = 0;
+      } else if (team == nt) {
         b = split[tid];
         e = split[tid + 1];
       } else {
@@ -969,8 +974,15 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
       {
         timings_.integrate += now() - drift->t_step;  // a remake is timed as the neighbour phase
         if (remake) {
-          remake_lists(all, true);
-          load_lists();
+          // An exception cannot leave the team: the phases below then run over no particles,
+          // and it is thrown after the region.
+          try {
+            remake_lists(all, true);
+            load_lists();
+          } catch (...) {
+            remake_error = std::current_exception();
+            remake_failed = true;
+          }
         }
         t0 = now();
         t_pairs_done = t0;
@@ -1124,8 +1136,9 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
     }
     // The contact test runs over the owned entries of those particles in one flat loop (owner
     // and entry per owned entry, in the lists' order), without a loop per particle.
-    const int m_end = owned_start[mine_end];
-    for (int m = owned_start[mine_begin]; m < m_end;) {
+    const bool any_mine = mine_begin < mine_end;  // (none after a failed remake)
+    const int m_end = any_mine ? owned_start[mine_end] : 0;
+    for (int m = any_mine ? owned_start[mine_begin] : 0; m < m_end;) {
       // As many entries as the queue has room for.
       const int chunk_end = std::min(m_end, m + (kQueue - nq));
       int nql = nq;
@@ -1317,6 +1330,7 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
     // (A sampled evaluation's second phase holds a barrier: not a measure of its work.)
     if (!sample) busy_sums_[tid] += now() - t_sums_start;
   }
+  if (remake_failed) std::rethrow_exception(remake_error);
   if (full_team && nt > 1 && ++balance_calls_ % kBalanceEvery == 0) {
     rebalance(split_pairs_, busy_pairs_);
     rebalance(split_sums_, busy_sums_);
