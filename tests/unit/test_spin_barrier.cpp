@@ -35,7 +35,7 @@ TEST(SpinBarrier, EveryThreadSeesTheWritesBeforeIt) {
 }
 
 TEST(SpinBarrier, MoreThreadsThanCores) {
-  // Waiting threads must give their cores up, or this would take minutes.
+  // Waiting threads must give their cores up, so that the threads they wait for can arrive.
   const int threads = 2 * omp_get_num_procs() + 1;
   const long errors = rounds_with_errors(threads, 300);
   std::printf("%d threads, 300 rounds: %ld wrong reads\n", threads, errors);

@@ -1,8 +1,9 @@
-// A barrier for the threads of one OpenMP team that spins on a shared counter. Between two cores
-// it costs about 0.07 us, where `#pragma omp barrier` (libgomp) costs about 1.1 us: that matters
-// for the barriers of a DEM step, which takes 30-60 us for a thousand spheres. After a short
-// spin a waiting thread yields its core, so that a machine with more threads than cores still
-// makes progress.
+// A barrier for the threads of one OpenMP team that spins on a shared counter. Between the two
+// cores of the development machine it cost 0.06-0.09 us, or 0.3-0.5 us when the host placed them
+// far apart, where `#pragma omp barrier` (libgomp) cost 1.1-1.6 us: that matters for the
+// barriers of a DEM step, which takes 30-60 us for a thousand spheres. After a short spin a
+// waiting thread yields its core, so that a machine with more threads than cores still makes
+// progress.
 #pragma once
 
 #include <atomic>
@@ -35,7 +36,7 @@ class SpinBarrier {
   }
 
  private:
-  static constexpr int kSpins = 1 << 14;  // about 0.5 ms
+  static constexpr int kSpins = 1 << 14;  // a fraction of a millisecond
   static void pause() {
 #if defined(__x86_64__) || defined(__i386__)
     _mm_pause();

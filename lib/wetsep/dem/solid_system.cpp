@@ -898,7 +898,7 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
   if (drift) drift_parts_.resize(nt);
   std::exception_ptr remake_error;  // from the lists remade after the drift, if any
   bool remake_failed = false;
-  SpinBarrier barrier;  // (libgomp's costs more than the work between two of them: see there)
+  SpinBarrier barrier;  // (several times cheaper than libgomp's: see there)
 #pragma omp parallel num_threads(nt) reduction(+ : n_bad) reduction(min : lo_x, lo_y, lo_z) \
     reduction(max : hi_x, hi_y, hi_z)
   {
