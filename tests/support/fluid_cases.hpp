@@ -21,9 +21,11 @@ inline std::string validation_case_path(const std::string& name) {
 }
 
 // Load cases/validation/<name>.toml with `key = value` lines replaced (the key must be present,
-// as `key = ...` at the start of a line, exactly once).
-inline Scene load_validation_case(
-    const std::string& name, const std::vector<std::pair<std::string, std::string>>& set = {}) {
+// as `key = ...` at the start of a line, exactly once), and the file's [profiles.<profile>]
+// laid over it when `profile` is not empty.
+inline Scene load_validation_case(const std::string& name,
+                                  const std::vector<std::pair<std::string, std::string>>& set = {},
+                                  const std::string& profile = "") {
   const std::string path = validation_case_path(name);
   std::ifstream f(path);
   std::stringstream ss;
@@ -39,7 +41,7 @@ inline Scene load_validation_case(
     text = std::regex_replace(text, re, "$1" + key + " = " + value,
                               std::regex_constants::format_first_only);
   }
-  return load_case_from_string(text, path);
+  return load_case_from_string(text, path, profile);
 }
 
 }  // namespace wetsep::test

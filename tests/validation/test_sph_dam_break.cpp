@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <string>
 
 #include "support/fluid_cases.hpp"
 #include "support/reference.hpp"
@@ -39,10 +40,10 @@ analysis::FrontCurve run_front(const Scene& scene, double t_end) {
   return f;
 }
 
-}  // namespace
-
-TEST(DamBreak, SurgeFrontFollowsMartinMoyce) {
-  const Scene scene = test::load_validation_case("dam_break");
+// The front of `profile`'s settings against MM Table 2 up to T = 3: the raw mean deviation at
+// most 8 %, and the front still accelerating at T = 3.
+void check_front(const std::string& profile) {
+  const Scene scene = test::load_validation_case("dam_break", {}, profile);
   const double t3 = 3.0 / std::sqrt(2.0 * 9.81 / kA);  // T = 3
   const analysis::FrontCurve f = run_front(scene, t3 + 0.002);
   const auto exp =
@@ -50,13 +51,25 @@ TEST(DamBreak, SurgeFrontFollowsMartinMoyce) {
   const auto raw = analysis::front_deviation(f, exp, 3.0, 0.0);
   const auto lag = analysis::front_deviation(f, exp, 3.0, 0.175);
   std::printf(
-      "dam break (dx = a/%.0f, %d points of MM Table 2, T <= 3): raw mean %.2f%% max "
-      "%.2f%%; with gate lag +0.175: mean %.2f%% max %.2f%%\n",
-      kA / scene.fluid->spacing, raw.points, 100 * raw.mean, 100 * raw.max, 100 * lag.mean,
-      100 * lag.max);
+      "dam break (%s settings, dx = a/%.0f, %d points of MM Table 2, T <= 3): raw mean %.2f%% "
+      "max %.2f%%; with gate lag +0.175: mean %.2f%% max %.2f%%\n",
+      profile.empty() ? "default" : profile.c_str(), kA / scene.fluid->spacing, raw.points,
+      100 * raw.mean, 100 * raw.max, 100 * lag.mean, 100 * lag.max);
   for (double T : {0.5, 1.0, 1.5, 2.0, 2.5, 3.0}) std::printf("  T = %.1f: Z = %.3f\n", T, f.at(T));
   ASSERT_GE(raw.points, 10);
   EXPECT_LE(raw.mean, 0.08);
   // The front moves out and keeps accelerating towards the experiment's slope.
   EXPECT_GT(f.at(3.0), 3.0);
+}
+
+}  // namespace
+
+TEST(DamBreak, SurgeFrontFollowsMartinMoyce) {
+  check_front("");
+}
+
+// The `fast` profile (cubic spline, h = 1.3 dx), which the throughput comparison with PySPH uses:
+// its accuracy is held to the same bound.
+TEST(DamBreak, FastProfileSurgeFrontFollowsMartinMoyce) {
+  check_front("fast");
 }

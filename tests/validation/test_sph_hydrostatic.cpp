@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <string>
 
 #include "support/fluid_cases.hpp"
 #include "wetsep/analysis/fluid_checks.hpp"
@@ -18,8 +19,10 @@
 
 using namespace wetsep;
 
-TEST(Hydrostatic, TankAtRestKeepsHydrostaticPressure) {
-  const Scene scene = test::load_validation_case("hydrostatic");
+namespace {
+
+void check_tank(const std::string& profile) {
+  const Scene scene = test::load_validation_case("hydrostatic", {}, profile);
   Logger log;
   Simulation sim(scene, log);
   RunOptions opt;
@@ -48,17 +51,30 @@ TEST(Hydrostatic, TankAtRestKeepsHydrostaticPressure) {
   int behind = 0;
   for (const Vec3& x : f.x) behind += sd(x) <= 0.0;
   std::printf(
-      "hydrostatic tank (dx = %.4g m, %zu particles, %lld steps to t = %.2f s): pressure "
+      "hydrostatic tank (%s settings, dx = %.4g m, %zu particles, %lld steps to t = %.2f s): "
+      "pressure "
       "at %d probes within %.2f%% of rho g (H - z) (worst at z = %.3f m; %.2f%% of rho g "
       "H); max speed %.3g m/s = %.2f%% of sqrt(gH) (at t = %.3f s), after 0.1 s %.3g m/s = "
       "%.2f%% (at t = %.3f s); %d particles behind the wall, %lld lost\n",
-      scene.fluid->spacing, f.size(), sim.steps(), sim.time(), probes, 100 * worst, worst_z,
-      100 * worst_bottom, vmax, 100 * vmax / u_ref, t_vmax, vmax_settled,
-      100 * vmax_settled / u_ref, t_settled, behind, sim.fluid().removed());
+      profile.empty() ? "default" : profile.c_str(), scene.fluid->spacing, f.size(), sim.steps(),
+      sim.time(), probes, 100 * worst, worst_z, 100 * worst_bottom, vmax, 100 * vmax / u_ref,
+      t_vmax, vmax_settled, 100 * vmax_settled / u_ref, t_settled, behind, sim.fluid().removed());
   EXPECT_LE(worst, 0.02);
   EXPECT_LE(vmax, 0.01 * u_ref);
   EXPECT_LE(vmax_settled, 0.01 * u_ref);
   EXPECT_EQ(behind, 0);
   EXPECT_EQ(sim.fluid().removed(), 0);
   EXPECT_GE(sim.time(), 1.0);
+}
+
+}  // namespace
+
+TEST(Hydrostatic, TankAtRestKeepsHydrostaticPressure) {
+  check_tank("");
+}
+
+// The `fast` profile (cubic spline, h = 1.3 dx), which the throughput comparison with PySPH uses,
+// held to the same bounds.
+TEST(Hydrostatic, FastProfileKeepsHydrostaticPressure) {
+  check_tank("fast");
 }
