@@ -146,3 +146,23 @@ TEST(SphKernels, PairLoopGradientMatchesTheKernel) {
     EXPECT_EQ(CubicSpline::Value(h)(2.0 * h), 0.0);
   }
 }
+
+// The vectorised pair loops take K::Gradient::lane(), the branch-free form: the same bits as the
+// scalar operator() at every distance, inside the support (both rings of the cubic spline, and
+// r = 0), on its edge and beyond it.
+template <class K>
+int lane_mismatches(double h) {
+  const typename K::Gradient g(h);
+  int bad = 0;
+  auto check = [&](double r) { bad += g.lane(r) != g(r); };
+  for (int i = 0; i <= 3000; ++i) check(i * 1e-3 * h);
+  for (double r : {h, 2.0 * h, std::nextafter(2.0 * h, 0.0), std::nextafter(h, 0.0)}) check(r);
+  return bad;
+}
+
+TEST(SphKernels, BranchFreeGradientIsTheScalarOne) {
+  for (double h : {0.0017 * 1.3, 0.0028575 * 1.7, 0.7, 3.0}) {
+    EXPECT_EQ(lane_mismatches<WendlandC2>(h), 0) << "h = " << h;
+    EXPECT_EQ(lane_mismatches<CubicSpline>(h), 0) << "h = " << h;
+  }
+}

@@ -35,6 +35,152 @@ void permute(std::vector<T>& v, const std::vector<int>& perm, std::vector<T>& tm
   v.swap(tmp);
 }
 
+// The lanes of the fluid pair loop: a batch of one particle's neighbours within the support
+// (index, separation) and their data, as arrays the vectorised loops read (compute_impl).
+constexpr int kFluidLanes = 64;
+struct alignas(64) FluidLanes {
+  int j[kFluidLanes];
+  double rx[kFluidLanes], ry[kFluidLanes], rz[kFluidLanes], r2[kFluidLanes];
+  double ux[kFluidLanes], uy[kFluidLanes], uz[kFluidLanes];  // u_ab (walls: against the ghost)
+  double wx[kFluidLanes], wy[kFluidLanes], wz[kFluidLanes];  // walls: u_a - v_wall
+  double m[kFluidLanes], rho[kFluidLanes], inv_rho[kFluidLanes], pterm[kFluidLanes];
+  double rho_true[kFluidLanes];
+  double xh[kFluidLanes], diff[kFluidLanes];  // Fourtakas: x of the series, and the term
+};
+
+// What the pair terms of particle a need besides its neighbours' lanes.
+struct PairConstants {
+  double rhoa, inv_rhoa, pa, pa_term, rho_true_a, epsa;  // particle a
+  double eta2, nu, alpha_c, diff_coef, rho0, inv_b, inv_gamma;
+  Vec3 g_hydro;
+};
+
+// Particle a's sums over the pairs: d rho_bar / dt, the viscous and the pressure accelerations.
+struct PairSums {
+  double drho = 0.0, ax = 0.0, ay = 0.0, az = 0.0, px = 0.0, py = 0.0, pz = 0.0;
+};
+
+enum class DiffusionLane { none, molteni_colagrossi, fourtakas };
+
+// The pair terms of the lanes [0, n) of a batch (FluidLanes), summed into s by one loop without
+// branches that the compiler vectorises (partial sums per vector lane, added at the end: the
+// order of the additions is that of the vector width, fixed for a build). The choices are
+// template arguments: a select on a run-time bool stops the vectoriser.
+template <bool kVolumeForm, DiffusionLane kDiffusion, class G>
+void fluid_pair_terms(FluidLanes& L, int n, const G& grad_f, const PairConstants& c, PairSums& s) {
+  const double rhoa = c.rhoa, inv_rhoa = c.inv_rhoa, pa = c.pa, pa_term = c.pa_term;
+  const double rho_true_a = c.rho_true_a, epsa = c.epsa, eta2 = c.eta2, nu = c.nu;
+  const double alpha_c = c.alpha_c, diff_coef = c.diff_coef, rho0 = c.rho0, inv_b = c.inv_b;
+  const double inv_gamma = c.inv_gamma;
+  const double ghx = c.g_hydro.x(), ghy = c.g_hydro.y(), ghz = c.g_hydro.z();
+  double drho = 0.0, ax = 0.0, ay = 0.0, az = 0.0, px = 0.0, py = 0.0, pz = 0.0;
+#pragma omp simd reduction(+ : drho, ax, ay, az, px, py, pz)
+  for (int q = 0; q < n; ++q) {
+    const double r2 = L.r2[q], rx = L.rx[q], ry = L.ry[q], rz = L.rz[q];
+    const double fk = grad_f.lane(std::sqrt(r2));
+    const double gx = fk * rx, gy = fk * ry, gz = fk * rz;
+    const double rgw = fk * r2;
+    const double ux = L.ux[q], uy = L.uy[q], uz = L.uz[q];
+    const double m = L.m[q], inv_rho = L.inv_rho[q];
+    // One division: 1 / ((r^2 + eta^2) (rho_a + rho_b)) gives both denominators.
+    const double rho_sum = rhoa + L.rho[q];
+    const double d = 1.0 / ((r2 + eta2) * rho_sum);
+    const double inv_q = d * rho_sum;
+    double dr = m * (ux * gx + uy * gy + uz * gz);  // continuity
+    double pc;
+    if constexpr (kVolumeForm)
+      pc = m * inv_rho * (pa + L.pterm[q]) * inv_rhoa;
+    else
+      pc = m * (pa_term + L.pterm[q]);
+    px -= pc * gx;
+    py -= pc * gy;
+    pz -= pc * gz;
+    // Morris, and the artificial viscosity of approaching pairs.
+    const double ur = ux * rx + uy * ry + uz * rz;
+    const double sa = ur < 0.0 ? m * alpha_c * ur * 2.0 * d : 0.0;
+    const double sv = m * nu * (inv_rhoa + inv_rho) * rgw * inv_q;
+    ax += sv * ux + sa * gx;
+    ay += sv * uy + sa * gy;
+    az += sv * uz + sa * gz;
+    if constexpr (kDiffusion != DiffusionLane::none) {
+      // On the true density rho = rho_bar / eps: a varying fluid fraction is not a density
+      // difference to diffuse away. The rate of rho_bar is eps_a times that of rho. Fourtakas:
+      // less the hydrostatic density difference between b and a (by the series; the rare
+      // larger differences are corrected after this loop).
+      double dd = (L.rho_true[q] - rho_true_a) * epsa;
+      if constexpr (kDiffusion == DiffusionLane::fourtakas) {
+        const double xh = rho0 * -(ghx * rx + ghy * ry + ghz * rz) * inv_b;
+        dd -= epsa * rho0 * tait_density_ratio_series(xh, inv_gamma);
+        L.xh[q] = xh;
+      }
+      const double diff = diff_coef * dd * rgw * inv_q * m * inv_rho;
+      L.diff[q] = diff;
+      dr -= diff;
+    }
+    drho += dr;
+  }
+  if constexpr (kDiffusion == DiffusionLane::fourtakas)
+    for (int q = 0; q < n; ++q)
+      if (std::abs(L.xh[q]) > 0.01) {  // beyond the series' range: std::pow
+        const double r2 = L.r2[q];
+        const double rgw = grad_f.lane(std::sqrt(r2)) * r2;
+        const double inv_q = 1.0 / (r2 + eta2);
+        const double dd = (L.rho_true[q] - rho_true_a) * epsa -
+                          epsa * rho0 * tait_density_ratio_minus_one(L.xh[q], inv_gamma);
+        drho -= diff_coef * dd * rgw * inv_q * L.m[q] * L.inv_rho[q] - L.diff[q];
+      }
+  s.drho += drho;
+  s.ax += ax;
+  s.ay += ay;
+  s.az += az;
+  s.px += px;
+  s.py += py;
+  s.pz += pz;
+}
+
+// The same for the lanes of wall particles: continuity against the wall's velocity (wx, wy, wz),
+// the Morris term and the artificial viscosity against the no-slip ghost velocity (ux, uy, uz);
+// m is the wet-weighted mass and rho_true the wet-weighted volume.
+template <bool kVolumeForm, class G>
+void wall_pair_terms(FluidLanes& L, int n, const G& grad_f, const PairConstants& c, PairSums& s) {
+  const double rhoa = c.rhoa, inv_rhoa = c.inv_rhoa, pa = c.pa, pa_term = c.pa_term;
+  const double eta2 = c.eta2, nu = c.nu, alpha_c = c.alpha_c;
+  double drho = 0.0, ax = 0.0, ay = 0.0, az = 0.0, px = 0.0, py = 0.0, pz = 0.0;
+#pragma omp simd reduction(+ : drho, ax, ay, az, px, py, pz)
+  for (int q = 0; q < n; ++q) {
+    const double r2 = L.r2[q], rx = L.rx[q], ry = L.ry[q], rz = L.rz[q];
+    const double fk = grad_f.lane(std::sqrt(r2));
+    const double gx = fk * rx, gy = fk * ry, gz = fk * rz;
+    const double m = L.m[q];
+    const double rho_sum = rhoa + L.rho[q];
+    const double d = 1.0 / ((r2 + eta2) * rho_sum);
+    drho += m * (L.wx[q] * gx + L.wy[q] * gy + L.wz[q] * gz);
+    double pc;
+    if constexpr (kVolumeForm)
+      pc = L.rho_true[q] * (pa + L.pterm[q]) * inv_rhoa;
+    else
+      pc = m * (pa_term + L.pterm[q]);
+    px -= pc * gx;
+    py -= pc * gy;
+    pz -= pc * gz;
+    const double ux = L.ux[q], uy = L.uy[q], uz = L.uz[q];
+    const double sv = m * nu * (inv_rhoa + L.inv_rho[q]) * (fk * r2) * (d * rho_sum);  // Morris
+    // The no-slip ghost velocity, as in the Morris term: the wall resists sliding.
+    const double ur = ux * rx + uy * ry + uz * rz;
+    const double sa = ur < 0.0 ? m * alpha_c * ur * 2.0 * d : 0.0;
+    ax += sv * ux + sa * gx;
+    ay += sv * uy + sa * gy;
+    az += sv * uz + sa * gz;
+  }
+  s.drho += drho;
+  s.ax += ax;
+  s.ay += ay;
+  s.az += az;
+  s.px += px;
+  s.py += py;
+  s.pz += pz;
+}
+
 }  // namespace
 
 FluidSystem::FluidSystem(const FluidParams& params, const Vec3& gravity, const Box& domain,
@@ -367,6 +513,7 @@ void FluidSystem::compute_impl() {
 #pragma omp parallel for schedule(dynamic, 128) reduction(max : amax, vmax, cmax) \
     reduction(+ : fwx, fwy, fwz)
   for (int a = 0; a < nf; ++a) {
+    FluidLanes lanes;  // (on the stack, not initialised)
     const Vec3 xa = xs[a], va = vs[a];
     const double rhoa = ax[a].rho, inv_rhoa = ax[a].inv_rho, epsa = p_.eps[a];
     const double pa = p_.p[a], pa_term = ax[a].pterm, rho_true_a = ax[a].rho_true;
@@ -382,49 +529,87 @@ void FluidSystem::compute_impl() {
         ranges[nr++] = {begin, end};
     };
     grid_.for_each_range_within(xa, support_, collect);
-    double drho = 0.0;
-    Vec3 acc = Vec3::Zero(), acc_p = Vec3::Zero();
+    const PairConstants c{rhoa, inv_rhoa, pa,        pa_term, rho_true_a, epsa,      eta2,
+                          nu,   alpha_c,  diff_coef, rho0,    inv_b,      inv_gamma, g_hydro};
+    PairSums sums, wall_sums;  // over the fluid and over the wall particles
+    // The fluid neighbours in batches: the candidates within the support are kept by a test
+    // without branches, their data gathered into lanes, the pair terms computed by one loop
+    // that the compiler vectorises, and the terms summed in the candidates' order.
+    FluidLanes& L = lanes;
+    int nl = 0;
+    auto evaluate = [&]() {
+      for (int q = 0; q < nl; ++q) {
+        const int j = L.j[q];
+        const PairAux& b = ax[j];
+        L.m[q] = b.m;
+        L.rho[q] = b.rho;
+        L.inv_rho[q] = b.inv_rho;
+        L.pterm[q] = b.pterm;
+        L.rho_true[q] = b.rho_true;
+        const Vec3 uab = va - vs[j];
+        L.ux[q] = uab.x();
+        L.uy[q] = uab.y();
+        L.uz[q] = uab.z();
+      }
+      using D = DiffusionLane;
+      if (volume_form) {
+        if (fourtakas)
+          fluid_pair_terms<true, D::fourtakas>(L, nl, grad_f, c, sums);
+        else if (diffuse)
+          fluid_pair_terms<true, D::molteni_colagrossi>(L, nl, grad_f, c, sums);
+        else
+          fluid_pair_terms<true, D::none>(L, nl, grad_f, c, sums);
+      } else {
+        if (fourtakas)
+          fluid_pair_terms<false, D::fourtakas>(L, nl, grad_f, c, sums);
+        else if (diffuse)
+          fluid_pair_terms<false, D::molteni_colagrossi>(L, nl, grad_f, c, sums);
+        else
+          fluid_pair_terms<false, D::none>(L, nl, grad_f, c, sums);
+      }
+      nl = 0;
+    };
     for (int q = 0; q < nr; ++q) {
       for (int s = ranges[q].first; s < ranges[q].second; ++s) {
         const int j = fs[s];
-        if (j == a) continue;
         Vec3 r = xa - xs[j];
         if (periodic) r = grid_.periodic_delta(r);
         const double r2 = r.squaredNorm();
-        if (r2 >= support2) continue;
-        const double fk = grad_f(std::sqrt(r2));
-        const Vec3 gw = fk * r;
-        const double rgw = fk * r2;
-        const PairAux& b = ax[j];
-        const Vec3 uab = va - vs[j];
-        // One division: 1 / ((r^2 + eta^2) (rho_a + rho_b)) gives both denominators.
-        const double rho_sum = rhoa + b.rho;
-        const double d = 1.0 / ((r2 + eta2) * rho_sum);
-        const double inv_q = d * rho_sum;
-        drho += b.m * uab.dot(gw);
-        if (volume_form)
-          acc_p -= (b.m * b.inv_rho * (pa + b.pterm) * inv_rhoa) * gw;
-        else
-          acc_p -= (b.m * (pa_term + b.pterm)) * gw;
-        acc += morris_viscous_term_prepared(b.m, nu, inv_rhoa, b.inv_rho, rgw, inv_q, uab);
-        if (alpha_c > 0.0) {
-          const double ur = uab.dot(r);
-          if (ur < 0.0) acc += (b.m * alpha_c * ur * 2.0 * d) * gw;
-        }
-        if (diffuse) {
-          // On the true density rho = rho_bar / eps: a varying fluid fraction is not a density
-          // difference to diffuse away. The rate of rho_bar is eps_a times that of rho.
-          double dd = (b.rho_true - rho_true_a) * epsa;
-          if (fourtakas) {
-            // Remove the hydrostatic density difference between b and a.
-            const double dp = rho0 * g_hydro.dot(-r);
-            dd -= epsa * rho0 * tait_density_ratio_minus_one(dp * inv_b, inv_gamma);
-          }
-          drho -= diff_coef * dd * rgw * inv_q * b.m * b.inv_rho;
-        }
+        L.j[nl] = j;
+        L.rx[nl] = r.x();
+        L.ry[nl] = r.y();
+        L.rz[nl] = r.z();
+        L.r2[nl] = r2;
+        nl += (r2 < support2) & (j != a);
+        if (nl == kFluidLanes) evaluate();
       }
     }
-    const Vec3 acc_fluid = acc, acc_p_fluid = acc_p;
+    evaluate();
+    // The wall particles the same way (their lanes: the wet-weighted mass and volume, the
+    // velocity against the wall's and against the no-slip ghost velocity).
+    auto evaluate_walls = [&]() {
+      for (int q = 0; q < nl; ++q) {
+        const int w = L.j[q];
+        const PairAux& b = wa[w];  // m: wet-weighted mass; rho_true: wet-weighted volume
+        L.m[q] = b.m;
+        L.rho[q] = b.rho;
+        L.inv_rho[q] = b.inv_rho;
+        L.pterm[q] = b.pterm;
+        L.rho_true[q] = b.rho_true;
+        const Vec3 uw = va - wv[w], ug = va - wg[w];
+        L.wx[q] = uw.x();
+        L.wy[q] = uw.y();
+        L.wz[q] = uw.z();
+        L.ux[q] = ug.x();
+        L.uy[q] = ug.y();
+        L.uz[q] = ug.z();
+      }
+      if (volume_form)
+        wall_pair_terms<true>(L, nl, grad_f, c, wall_sums);
+      else
+        wall_pair_terms<false>(L, nl, grad_f, c, wall_sums);
+      nl = 0;
+    };
     nr = 0;
     wall_grid_.for_each_range_within(xa, support_, collect);
     for (int q = 0; q < nr; ++q) {
@@ -433,29 +618,24 @@ void FluidSystem::compute_impl() {
         Vec3 r = xa - wx[w];
         if (periodic) r = grid_.periodic_delta(r);
         const double r2 = r.squaredNorm();
-        if (r2 >= support2) continue;
-        if (one_sided && w_.hidden(w, r)) continue;  // behind a one-sided particle's face
-        const double fk = grad_f(std::sqrt(r2));
-        const Vec3 gw = fk * r;
-        const PairAux& b = wa[w];  // m: wet-weighted mass; rho_true: wet-weighted volume
-        const double rho_sum = rhoa + b.rho;
-        const double d = 1.0 / ((r2 + eta2) * rho_sum);
-        drho += continuity_term(b.m, va - wv[w], gw);
-        if (volume_form)
-          acc_p -= (b.rho_true * (pa + b.pterm) * inv_rhoa) * gw;
-        else
-          acc_p -= (b.m * (pa_term + b.pterm)) * gw;
-        const Vec3 uab = va - wg[w];
-        acc +=
-            morris_viscous_term_prepared(b.m, nu, inv_rhoa, b.inv_rho, fk * r2, d * rho_sum, uab);
-        if (alpha_c > 0.0) {
-          // The no-slip ghost velocity, as in the Morris term: the wall resists sliding.
-          const double ur = uab.dot(r);
-          if (ur < 0.0) acc += (b.m * alpha_c * ur * 2.0 * d) * gw;
-        }
+        L.j[nl] = w;
+        L.rx[nl] = r.x();
+        L.ry[nl] = r.y();
+        L.rz[nl] = r.z();
+        L.r2[nl] = r2;
+        int keep = r2 < support2;
+        if (one_sided && keep) keep = !w_.hidden(w, r);  // behind a one-sided particle's face
+        nl += keep;
+        if (nl == kFluidLanes) evaluate_walls();
       }
     }
-    const Vec3 f_wall = ax[a].m * ((acc - acc_fluid) + (acc_p - acc_p_fluid));
+    evaluate_walls();
+    const Vec3 acc_w(wall_sums.ax, wall_sums.ay, wall_sums.az);
+    const Vec3 acc_p_w(wall_sums.px, wall_sums.py, wall_sums.pz);
+    const Vec3 acc_p = Vec3(sums.px, sums.py, sums.pz) + acc_p_w;
+    Vec3 acc = Vec3(sums.ax, sums.ay, sums.az) + acc_w;
+    const double drho = sums.drho + wall_sums.drho;
+    const Vec3 f_wall = ax[a].m * (acc_w + acc_p_w);
     fwx += f_wall[0], fwy += f_wall[1], fwz += f_wall[2];
     p_.a_p[a] = acc_p;
     acc += acc_p + g;

@@ -4,6 +4,7 @@
 // grad W(r_vec) = r_vec F(|r_vec|) needs no division by r in the pair loop.
 #pragma once
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -49,6 +50,12 @@ struct WendlandC2 {
       const double q = r * inv_h;
       if (q >= 2.0) return 0.0;
       const double a = 1.0 - 0.5 * q;
+      return c * a * a * a;
+    }
+    // The same without branches, for the pair loops' vectorised lanes: equal to operator()
+    // for every r >= 0 (beyond the support a is clamped at zero).
+    double lane(double r) const {
+      const double a = std::max(1.0 - 0.5 * (r * inv_h), 0.0);
       return c * a * a * a;
     }
   };
@@ -104,6 +111,16 @@ struct CubicSpline {
         return s * (-0.75 * b * b / q);
       }
       return 0.0;
+    }
+    // The same without branches, for the pair loops' vectorised lanes: equal to operator()
+    // for every r >= 0 (both rings computed, the outer one's division kept finite inside the
+    // inner one, and b clamped at zero beyond the support).
+    double lane(double r) const {
+      const double q = r * inv_h;
+      const double b = std::max(2.0 - q, 0.0);
+      const double outer = s * (-0.75 * b * b / std::max(q, 1.0));
+      const double inner = s * (-3.0 + 2.25 * q);
+      return q < 1.0 ? inner : outer;
     }
   };
 };

@@ -78,10 +78,14 @@ inline Vec3 morris_viscous_term_prepared(double m_b, double nu, double inv_rho_a
 // x b (Fourtakas' hydrostatic correction). Over a kernel support x is small (|x| <~ 1e-2 in
 // water with c0 >= 10 v_max), where four terms of the binomial series are exact to 1.5e-9 of the
 // value and ~20x cheaper than std::pow; larger |x| takes std::pow.
-inline double tait_density_ratio_minus_one(double x, double inv_gamma) {
-  if (std::abs(x) > 0.01) return std::pow(1.0 + x, inv_gamma) - 1.0;
+// The four terms alone, without a branch (the pair loops' vectorised lanes; |x| <= 0.01).
+inline double tait_density_ratio_series(double x, double inv_gamma) {
   const double a = inv_gamma;
   return x * a * (1.0 + x * (a - 1.0) * (0.5 + x * (a - 2.0) * (1.0 / 6.0 + x * (a - 3.0) / 24.0)));
+}
+inline double tait_density_ratio_minus_one(double x, double inv_gamma) {
+  if (std::abs(x) > 0.01) return std::pow(1.0 + x, inv_gamma) - 1.0;
+  return tait_density_ratio_series(x, inv_gamma);
 }
 
 }  // namespace wetsep::sph
