@@ -108,6 +108,10 @@ struct Setting {
   FluidParams::PressureForm form;
   FluidParams::Diffusion diffusion;
   double alpha;
+  double c0;  // (a low one takes Fourtakas' term beyond its series, to std::pow)
+  // Within the pair loop's rounding; with a low c0 the series (exact to 1.5e-9 of the value
+  // for |x| <= 0.01, physics.hpp) differs from the direct sum's std::pow by more.
+  double tolerance;
 };
 
 // The largest difference of the pair loop's accelerations and density rates from the direct
@@ -118,7 +122,7 @@ std::pair<double, double> difference(const Setting& c) {
   P.h = c.h_ratio * kDx;
   P.kernel = c.kernel;
   P.eos.rho0 = 1000.0;
-  P.eos.c0 = 20.0;
+  P.eos.c0 = c.c0;
   P.pressure_form = c.form;
   P.diffusion = c.diffusion;
   P.alpha = c.alpha;
@@ -178,18 +182,20 @@ std::pair<double, double> difference(const Setting& c) {
 TEST(SphPairLoop, EqualsTheDirectSumOverAllPairs) {
   using F = FluidParams;
   const std::vector<Setting> settings = {
-      {"wendland_c2", 1.7, F::PressureForm::density, F::Diffusion::fourtakas, 0.1},
-      {"wendland_c2", 1.7, F::PressureForm::volume, F::Diffusion::molteni_colagrossi, 0.0},
-      {"cubic_spline", 1.3, F::PressureForm::density, F::Diffusion::none, 0.05},
-      {"cubic_spline", 1.3, F::PressureForm::volume, F::Diffusion::fourtakas, 0.1},
+      {"wendland_c2", 1.7, F::PressureForm::density, F::Diffusion::fourtakas, 0.1, 20.0, 1e-12},
+      {"wendland_c2", 1.7, F::PressureForm::volume, F::Diffusion::molteni_colagrossi, 0.0, 20.0,
+       1e-12},
+      {"cubic_spline", 1.3, F::PressureForm::density, F::Diffusion::none, 0.05, 20.0, 1e-12},
+      {"cubic_spline", 1.3, F::PressureForm::volume, F::Diffusion::fourtakas, 0.1, 20.0, 1e-12},
+      {"wendland_c2", 1.7, F::PressureForm::volume, F::Diffusion::fourtakas, 0.1, 3.0, 1e-9},
   };
   for (const Setting& c : settings) {
     const auto [da, dr] = difference(c);
     std::printf(
-        "[pair loop] %s, h = %.1f dx: accelerations within %.1e, density rates within %.1e "
-        "of the direct sums (relative to the largest)\n",
-        c.kernel.c_str(), c.h_ratio, da, dr);
-    EXPECT_LT(da, 1e-12) << c.kernel;
-    EXPECT_LT(dr, 1e-12) << c.kernel;
+        "[pair loop] %s, h = %.1f dx, c0 = %g m/s: accelerations within %.1e, density rates "
+        "within %.1e of the direct sums (relative to the largest)\n",
+        c.kernel.c_str(), c.h_ratio, c.c0, da, dr);
+    EXPECT_LT(da, c.tolerance) << c.kernel;
+    EXPECT_LT(dr, c.tolerance) << c.kernel;
   }
 }
