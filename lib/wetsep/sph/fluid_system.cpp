@@ -58,6 +58,11 @@ struct PairConstants {
 // Particle a's sums over the pairs: d rho_bar / dt, the viscous and the pressure accelerations.
 struct PairSums {
   double drho = 0.0, ax = 0.0, ay = 0.0, az = 0.0, px = 0.0, py = 0.0, pz = 0.0;
+  void add(double d, double x, double y, double z, double qx, double qy, double qz) {
+    drho += d;
+    ax += x, ay += y, az += z;
+    px += qx, py += qy, pz += qz;
+  }
 };
 
 enum class DiffusionLane { none, molteni_colagrossi, fourtakas };
@@ -129,13 +134,7 @@ void fluid_pair_terms(FluidLanes& L, int n, const G& grad_f, const PairConstants
                           epsa * rho0 * tait_density_ratio_minus_one(L.xh[q], inv_gamma);
         drho -= diff_coef * dd * rgw * inv_q * L.m[q] * L.inv_rho[q] - L.diff[q];
       }
-  s.drho += drho;
-  s.ax += ax;
-  s.ay += ay;
-  s.az += az;
-  s.px += px;
-  s.py += py;
-  s.pz += pz;
+  s.add(drho, ax, ay, az, px, py, pz);
 }
 
 // The same for the lanes of wall particles: continuity against the wall's velocity (wx, wy, wz),
@@ -172,13 +171,7 @@ void wall_pair_terms(FluidLanes& L, int n, const G& grad_f, const PairConstants&
     ay += sv * uy + sa * gy;
     az += sv * uz + sa * gz;
   }
-  s.drho += drho;
-  s.ax += ax;
-  s.ay += ay;
-  s.az += az;
-  s.px += px;
-  s.py += py;
-  s.pz += pz;
+  s.add(drho, ax, ay, az, px, py, pz);
 }
 
 }  // namespace
