@@ -71,8 +71,12 @@ enum class DiffusionLane { none, molteni_colagrossi, fourtakas };
 // branches that the compiler vectorises (partial sums per vector lane, added at the end: the
 // order of the additions is that of the vector width, fixed for a build). The choices are
 // template arguments: a select on a run-time bool stops the vectoriser.
-template <bool kVolumeForm, DiffusionLane kDiffusion, class G>
-void fluid_pair_terms(FluidLanes& L, int n, const G& grad_f, const PairConstants& c, PairSums& s) {
+// For wall particles (kWall): continuity against the wall's velocity (wx, wy, wz), the Morris
+// term and the artificial viscosity against the no-slip ghost velocity (ux, uy, uz); m is the
+// wet-weighted mass and rho_true the wet-weighted volume; no diffusion.
+template <bool kWall, bool kVolumeForm, DiffusionLane kDiffusion, class G>
+void pair_terms(FluidLanes& L, int n, const G& grad_f, const PairConstants& c, PairSums& s) {
+  static_assert(!kWall || kDiffusion == DiffusionLane::none, "no diffusion against walls");
   const double rhoa = c.rhoa, inv_rhoa = c.inv_rhoa, pa = c.pa, pa_term = c.pa_term;
   const double rho_true_a = c.rho_true_a, epsa = c.epsa, eta2 = c.eta2, nu = c.nu;
   const double alpha_c = c.alpha_c, diff_coef = c.diff_coef, rho0 = c.rho0, inv_b = c.inv_b;
@@ -91,9 +95,15 @@ void fluid_pair_terms(FluidLanes& L, int n, const G& grad_f, const PairConstants
     const double rho_sum = rhoa + L.rho[q];
     const double d = 1.0 / ((r2 + eta2) * rho_sum);
     const double inv_q = d * rho_sum;
-    double dr = m * (ux * gx + uy * gy + uz * gz);  // continuity
+    double dr;  // continuity
+    if constexpr (kWall)
+      dr = m * (L.wx[q] * gx + L.wy[q] * gy + L.wz[q] * gz);
+    else
+      dr = m * (ux * gx + uy * gy + uz * gz);
     double pc;
-    if constexpr (kVolumeForm)
+    if constexpr (kVolumeForm && kWall)
+      pc = L.rho_true[q] * (pa + L.pterm[q]) * inv_rhoa;
+    else if constexpr (kVolumeForm)
       pc = m * inv_rho * (pa + L.pterm[q]) * inv_rhoa;
     else
       pc = m * (pa_term + L.pterm[q]);
@@ -134,43 +144,6 @@ void fluid_pair_terms(FluidLanes& L, int n, const G& grad_f, const PairConstants
                           epsa * rho0 * tait_density_ratio_minus_one(L.xh[q], inv_gamma);
         drho -= diff_coef * dd * rgw * inv_q * L.m[q] * L.inv_rho[q] - L.diff[q];
       }
-  s.add(drho, ax, ay, az, px, py, pz);
-}
-
-// The same for the lanes of wall particles: continuity against the wall's velocity (wx, wy, wz),
-// the Morris term and the artificial viscosity against the no-slip ghost velocity (ux, uy, uz);
-// m is the wet-weighted mass and rho_true the wet-weighted volume.
-template <bool kVolumeForm, class G>
-void wall_pair_terms(FluidLanes& L, int n, const G& grad_f, const PairConstants& c, PairSums& s) {
-  const double rhoa = c.rhoa, inv_rhoa = c.inv_rhoa, pa = c.pa, pa_term = c.pa_term;
-  const double eta2 = c.eta2, nu = c.nu, alpha_c = c.alpha_c;
-  double drho = 0.0, ax = 0.0, ay = 0.0, az = 0.0, px = 0.0, py = 0.0, pz = 0.0;
-#pragma omp simd reduction(+ : drho, ax, ay, az, px, py, pz)
-  for (int q = 0; q < n; ++q) {
-    const double r2 = L.r2[q], rx = L.rx[q], ry = L.ry[q], rz = L.rz[q];
-    const double fk = grad_f.lane(std::sqrt(r2));
-    const double gx = fk * rx, gy = fk * ry, gz = fk * rz;
-    const double m = L.m[q];
-    const double rho_sum = rhoa + L.rho[q];
-    const double d = 1.0 / ((r2 + eta2) * rho_sum);
-    drho += m * (L.wx[q] * gx + L.wy[q] * gy + L.wz[q] * gz);
-    double pc;
-    if constexpr (kVolumeForm)
-      pc = L.rho_true[q] * (pa + L.pterm[q]) * inv_rhoa;
-    else
-      pc = m * (pa_term + L.pterm[q]);
-    px -= pc * gx;
-    py -= pc * gy;
-    pz -= pc * gz;
-    const double ux = L.ux[q], uy = L.uy[q], uz = L.uz[q];
-    const double sv = m * nu * (inv_rhoa + L.inv_rho[q]) * (fk * r2) * (d * rho_sum);  // Morris
-    // The no-slip ghost velocity, as in the Morris term: the wall resists sliding.
-    const double ur = ux * rx + uy * ry + uz * rz;
-    const double sa = ur < 0.0 ? m * alpha_c * ur * 2.0 * d : 0.0;
-    ax += sv * ux + sa * gx;
-    ay += sv * uy + sa * gy;
-    az += sv * uz + sa * gz;
-  }
   s.add(drho, ax, ay, az, px, py, pz);
 }
 
@@ -547,18 +520,18 @@ void FluidSystem::compute_impl() {
       using D = DiffusionLane;
       if (volume_form) {
         if (fourtakas)
-          fluid_pair_terms<true, D::fourtakas>(L, nl, grad_f, c, sums);
+          pair_terms<false, true, D::fourtakas>(L, nl, grad_f, c, sums);
         else if (diffuse)
-          fluid_pair_terms<true, D::molteni_colagrossi>(L, nl, grad_f, c, sums);
+          pair_terms<false, true, D::molteni_colagrossi>(L, nl, grad_f, c, sums);
         else
-          fluid_pair_terms<true, D::none>(L, nl, grad_f, c, sums);
+          pair_terms<false, true, D::none>(L, nl, grad_f, c, sums);
       } else {
         if (fourtakas)
-          fluid_pair_terms<false, D::fourtakas>(L, nl, grad_f, c, sums);
+          pair_terms<false, false, D::fourtakas>(L, nl, grad_f, c, sums);
         else if (diffuse)
-          fluid_pair_terms<false, D::molteni_colagrossi>(L, nl, grad_f, c, sums);
+          pair_terms<false, false, D::molteni_colagrossi>(L, nl, grad_f, c, sums);
         else
-          fluid_pair_terms<false, D::none>(L, nl, grad_f, c, sums);
+          pair_terms<false, false, D::none>(L, nl, grad_f, c, sums);
       }
       nl = 0;
     };
@@ -598,9 +571,9 @@ void FluidSystem::compute_impl() {
         L.uz[q] = ug.z();
       }
       if (volume_form)
-        wall_pair_terms<true>(L, nl, grad_f, c, wall_sums);
+        pair_terms<true, true, DiffusionLane::none>(L, nl, grad_f, c, wall_sums);
       else
-        wall_pair_terms<false>(L, nl, grad_f, c, wall_sums);
+        pair_terms<true, false, DiffusionLane::none>(L, nl, grad_f, c, wall_sums);
       nl = 0;
     };
     nr = 0;
