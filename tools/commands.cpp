@@ -159,8 +159,11 @@ int bench(const BenchArgs& args, const Common& common) {
                (sim.has_fluid() ? sim.fluid().particles().size() : 0);
       };
       while (sim.time() < sim.scene().run.end_time - 0.5 * sim.time_step()) {
-        sim.advance();
-        ps += static_cast<double>(count());
+        // As run() does: the steps between the driver's tasks in one go. Particles are
+        // removed after the last of them only, so the others had as many as before.
+        const double before = static_cast<double>(count());
+        const long long k = sim.advance_up_to(Simulation::kMaxBatch);
+        ps += static_cast<double>(k - 1) * before + static_cast<double>(count());
       }
       const double wall =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();

@@ -96,6 +96,23 @@ TEST(DryDrop, OneAndTwoThreadsGiveTheSameResult) {
   expect_identical(one.solids().particles(), two.solids().particles());
 }
 
+// run() takes the steps between the driver's tasks in runs of up to 500 (one parallel region
+// each): the same as advance() step by step.
+TEST(DryDrop, RunsOfStepsGiveTheStepByStepResult) {
+  Logger log;
+  RunOptions opt;
+  opt.write_output = false;
+  opt.threads = 2;
+  Simulation runs(small_case(150, 0.15, 0.0), log);
+  runs.run(opt);
+  Simulation single(small_case(150, 0.15, 0.0), log);
+  single.initialize(opt);
+  while (single.time() < 0.15 - 0.5 * single.time_step()) single.advance();
+  EXPECT_EQ(runs.steps(), single.steps());
+  EXPECT_GT(runs.steps(), 5000);
+  expect_identical(runs.solids().particles(), single.solids().particles());
+}
+
 TEST(DryDrop, ShippedCaseSettlesInTheTankAndOutputReadsBack) {
   Logger log;
   const fs::path dir = temp_dir("regression_settle");

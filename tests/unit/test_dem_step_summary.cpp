@@ -9,6 +9,8 @@
 #include <limits>
 #include <random>
 
+#include <omp.h>
+
 #include "support/dem_driver.hpp"
 
 using namespace wetsep;
@@ -119,4 +121,117 @@ TEST(DemStepSummary, NoneWhereTheStepCannotGatherIt) {
   sys.set_rigid_classes({1});
   sys.step(sc.dt, 2 * sc.dt);
   EXPECT_FALSE(sys.take_step_summary().valid);
+}
+
+// A run of steps (SolidSystem::steps(), one parallel region for many steps) is the same as as
+// many step() calls, bit for bit, on one thread and on two, and it stops after the very step
+// after which the driver has to act: a particle leaves the domain, meets a removal zone, or is
+// too fast.
+namespace {
+
+void expect_same_state(const SolidParticles& a, const SolidParticles& b, const char* what) {
+  ASSERT_EQ(a.size(), b.size()) << what;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    for (int c = 0; c < 3; ++c) {
+      ASSERT_EQ(a.x[i][c], b.x[i][c]) << what << ": particle " << i;
+      ASSERT_EQ(a.v[i][c], b.v[i][c]) << what << ": particle " << i;
+      ASSERT_EQ(a.omega[i][c], b.omega[i][c]) << what << ": particle " << i;
+    }
+}
+
+// Restores the thread count on leaving.
+struct Threads {
+  int before = omp_get_max_threads();
+  explicit Threads(int n) { omp_set_num_threads(n); }
+  ~Threads() { omp_set_num_threads(before); }
+};
+
+Box wide_box() {
+  return {Vec3::Constant(-1.0), Vec3::Constant(1.0)};
+}
+
+// The first step k (1-based, stepping one by one from t = 0) after which `halts` holds of the
+// summary, or 0 if none within max_steps.
+template <class Halts>
+int first_step_where(Spheres& sc, int max_steps, Halts&& halts) {
+  for (int k = 1; k <= max_steps; ++k) {
+    sc.sys->step(sc.dt, k * sc.dt);
+    if (halts(sc.sys->take_step_summary())) return k;
+  }
+  return 0;
+}
+
+}  // namespace
+
+TEST(DemSteps, ARunOfStepsIsStepByStepBitForBit) {
+  for (int threads : {1, 2}) {
+    const Threads use(threads);
+    Spheres a = make_spheres(), b = make_spheres();
+    for (int k = 1; k <= 600; ++k) a.sys->step(a.dt, k * a.dt);
+    const SolidSystem::BatchStop stop{wide_box(), {}};
+    int done = 0;
+    for (int count : {250, 250, 100}) {
+      const int k = b.sys->steps(b.dt, done, count, stop);
+      EXPECT_EQ(k, count) << "nothing asks it to stop";
+      done += k;
+    }
+    ASSERT_EQ(done, 600);
+    expect_same_state(a.sys->particles(), b.sys->particles(),
+                      threads == 1 ? "one thread" : "two threads");
+    std::printf(
+        "[steps] %d thread(s): 600 steps in runs of 250, 250 and 100 equal step() bit "
+        "for bit\n",
+        threads);
+  }
+}
+
+TEST(DemSteps, StopsAfterTheStepAfterWhichTheDriverMustAct) {
+  const Threads use(2);
+  // The spheres' bounding box at the start, a little larger.
+  Spheres probe = make_spheres();
+  const Pass start = own_pass(probe.sys->particles(), 1e9);
+  const Vec3 margin = Vec3::Constant(0.0005);
+  struct Case {
+    const char* name;
+    SolidSystem::BatchStop stop;
+    double limit;  // m/s; 0: one sphere pushed past the fastest start speed
+  };
+  const std::vector<Case> cases = {
+      {"a sphere leaves the domain", {{start.lo - margin, start.hi + margin}, {}}, 1e9},
+      {"a sphere meets a removal zone",
+       {wide_box(), {{Vec3(start.hi.x() + 0.0003, -1.0, -1.0), Vec3::Constant(1.0)}}},
+       1e9},
+      {"a sphere is too fast", {wide_box(), {}}, 0.0},  // (limit: see below)
+  };
+  // One sphere is pushed upwards (500 m/s^2) until it is faster than all were at the start.
+  const int pushed = 17;
+  double v_start = 0.0;
+  for (const Vec3& v : probe.sys->particles().v) v_start = std::max(v_start, v.norm());
+  for (const Case& c : cases) {
+    Spheres a = make_spheres(), b = make_spheres();
+    const bool push = c.limit == 0.0;
+    for (Spheres* sc : {&a, &b}) {
+      sc->sys->set_speed_limit(push ? v_start + 0.2 : c.limit);
+      if (push) {
+        SolidParticles& p = sc->sys->particles();
+        p.f_ext[pushed] = p.mass[pushed] * Vec3(0.0, 0.0, 500.0);
+      }
+    }
+    const Box& keep = c.stop.keep;
+    const int expected = first_step_where(a, 3000, [&](const SolidSystem::StepSummary& s) {
+      bool halt = s.n_bad > 0 || !(keep.contains(s.lo) && keep.contains(s.hi));
+      for (const Box& z : c.stop.zones)
+        halt = halt ||
+               ((s.lo.array() <= z.max.array()).all() && (s.hi.array() >= z.min.array()).all());
+      return halt;
+    });
+    ASSERT_GT(expected, 10) << c.name << ": the case must stop within the run, not at once";
+    const int done = b.sys->steps(b.dt, 0, 3000, c.stop);
+    EXPECT_EQ(done, expected) << c.name;
+    expect_same_state(a.sys->particles(), b.sys->particles(), c.name);
+    const SolidSystem::StepSummary s = b.sys->take_step_summary();
+    EXPECT_TRUE(s.valid) << c.name << ": the summary is the last step's";
+    std::printf("[steps] %s: the run of 3000 stopped after step %d, as step by step\n", c.name,
+                done);
+  }
 }

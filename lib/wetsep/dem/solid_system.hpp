@@ -60,6 +60,18 @@ class SolidSystem {
   void compute_forces(double dt);
   // One velocity-Verlet step of length dt; `time` is the time at the end of the step.
   void step(double dt, double time);
+  // Where a run of steps() must stop early: after a step whose particles' bounding box is not
+  // inside `keep` or meets one of `zones` (the caller then removes particles), or whose summary
+  // counts a particle that is too fast or not finite.
+  struct BatchStop {
+    Box keep;
+    std::vector<Box> zones;
+  };
+  // Up to `count` steps of length dt, the k-th (k = 1 ... count) ending at time (first + k) dt,
+  // the same as as many step() calls, bit for bit, but the usual steps in one parallel region
+  // (no fork and join per step). Returns the steps done: fewer than count where `stop` asked for
+  // it; the step summary is then that step's.
+  int steps(double dt, long long first, int count, const BatchStop& stop);
   // Particles whose flag is true are removed (arrays compacted, contact history kept for the rest).
   void remove(const std::vector<char>& remove_flag);
   // Renumber the particles in cell order (memory locality; neighbours then mostly share a
@@ -130,7 +142,27 @@ class SolidSystem {
   struct Drift {
     double dt, time;  // the step and the time at its end (the walls')
     double t_step;    // when the step began (clock), for the integration timing
+    // n_steps > 1: so many steps in the region, the k-th ending at (first + k) dt (k >= 1),
+    // stopped early after a step that `stop` names (the steps done go to batch_done_).
+    int n_steps = 1;
+    long long first = 0;
+    const BatchStop* stop = nullptr;
   };
+  int batch_done_ = 0;
+  // The first half kick (h) and the drift (dt) of particles [b, e), with their displacements.
+  void drift_range(int b, int e, double h, double dt, DriftBounds& out);
+  // A thread's part of a step's summary in a run of steps (a cache line each).
+  struct alignas(64) StepPart {
+    int n_bad;
+    double lo[3], hi[3];
+  };
+  std::vector<StepPart> step_parts_;
+  // The second half kick of particles [b, e), with their summary (lim2: the speed limit squared).
+  void kick_range(int b, int e, double kick, double lim2, StepPart& out);
+  // Whether a run of steps stops after a step with these summaries (out of line: the force
+  // evaluation's code is large enough already).
+  [[gnu::noinline]] static bool batch_stops(const StepPart* parts, int n_parts,
+                                            const BatchStop& stop);
   // kick > 0: the second half kick of that length follows the forces. drift: the step's first
   // half kick (of length kick) and drift come first, then the lists are remade where needed.
   template <class N, class T, class R>

@@ -1023,6 +1023,9 @@ void Simulation::initialize(const RunOptions& options) {
     omp_set_num_threads(scene_.run.threads);
   wall_start_ = wall_now();
   cpu_start_ = cpu_now();
+  dem_batch_stop_.keep = domain_;
+  dem_batch_stop_.zones.clear();
+  for (const auto& z : scene_.removal_zones) dem_batch_stop_.zones.push_back(z.box);
   log_.info("case " + scene_.name + " (" + scene_.source_path + ")");
   log_.info(dt_reason_);
   if (solids_)
@@ -1268,15 +1271,40 @@ void Simulation::stop_unstable(const std::string& what) {
   throw InstabilityError(msg);
 }
 
-void Simulation::advance() {
+int Simulation::dem_batch_length(long long sort_interval) const {
+  // Classes still being inserted: one step at a time (insert_due() looks at every step).
+  for (std::size_t c = 0; c < scene_.classes.size(); ++c)
+    if (inserted_[c] < scene_.classes[c].count) return 1;
+  long long n = sort_interval - step_ % sort_interval;  // the next sort is at a multiple
+  // The fewest steps k >= 1 after which (step_ + k) dt_ >= t, the driver's test for a due time.
+  auto steps_to = [&](double t) {
+    const double k0 = std::ceil(t / dt_) - static_cast<double>(step_);
+    if (!(k0 < static_cast<double>(n))) return n;  // (also for an infinite t)
+    long long k = std::max<long long>(1, static_cast<long long>(k0) - 1);
+    while (k > 1 && (step_ + k - 1) * dt_ >= t) --k;
+    while ((step_ + k) * dt_ < t) ++k;
+    return k;
+  };
+  if (options_.write_output) n = std::min(n, steps_to(next_output_ - 0.5 * dt_));
+  n = std::min(n, steps_to(next_checkpoint_ - 0.5 * dt_));
+  n = std::min(n, steps_to(scene_.run.end_time - 0.5 * dt_));
+  return static_cast<int>(std::max<long long>(1, n));
+}
+
+long long Simulation::advance_up_to(long long max_steps) {
+  const long long step_before = step_;
   insert_due(time_);
   // Renumber particles in cell order on a fixed schedule (a restart then reproduces the order).
   constexpr long long kSortInterval = 500;
   if (solids_ && step_ % kSortInterval == 0) solids_->sort_by_cell();
   if (!fluid_) {
-    ++step_;
+    // The steps until the next thing the driver does between steps (a sort, an insertion, an
+    // output or checkpoint time, the end), in one parallel region; it stops early after a step
+    // whose particles must be removed or are unstable.
+    const int n = static_cast<int>(
+        std::min<long long>(std::max<long long>(1, max_steps), dem_batch_length(kSortInterval)));
+    step_ += solids_->steps(dt_, step_, n, dem_batch_stop_);
     time_ = step_ * dt_;
-    solids_->step(dt_, time_);
   } else {
     constexpr long long kFluidSortInterval = 50;
     if (step_ % kFluidSortInterval == 0) fluid_->sort_by_cell();
@@ -1332,6 +1360,7 @@ void Simulation::advance() {
     next_checkpoint_ += scene_.checkpoint.interval;
     if (options_.write_output) write_checkpoint();
   }
+  return step_ - step_before;
 }
 
 void Simulation::finish() {
@@ -1354,7 +1383,7 @@ RunStatus Simulation::run(const RunOptions& options) {
   double last_report = wall_now();
   const double run_start = last_report;
   while (time_ < end - 0.5 * dt_) {
-    advance();
+    advance_up_to(kMaxBatch);
     if (options.stop && options.stop->load()) {
       const std::string path = write_checkpoint();
       log_.info("stopped at t = " + std::to_string(time_) + " s; checkpoint " + path);

@@ -73,8 +73,19 @@ class Simulation {
 
   // Lower-level control (tests, benchmarks): initialise, then advance step by step.
   void initialize(const RunOptions& options);
-  void advance();  // one step: insertion, DEM step, removal, output and checkpoint if due
-  void finish();   // final output, run.json
+  void advance() {
+    advance_up_to(1);
+  }  // one step: insertion, DEM step, removal, output and
+     // checkpoint if due
+  // Up to max_steps steps, fewer where the driver has something to do between steps (a sort,
+  // an insertion, an output or checkpoint time, the end time; a coupled or fluid scene always
+  // takes one). The solids' steps then run in one parallel region. Returns the steps taken;
+  // the result is the same as that of as many advance() calls, bit for bit.
+  long long advance_up_to(long long max_steps);
+  // The most steps that run() takes in one advance_up_to(): a stop asked for by a signal waits
+  // for at most so many.
+  static constexpr long long kMaxBatch = 500;
+  void finish();  // final output, run.json
 
   double time() const { return time_; }
   long long steps() const { return step_; }
@@ -152,6 +163,9 @@ class Simulation {
   std::string speed_limit_reason_;
   std::unique_ptr<io::VtkSeries> series_;
   Box domain_;
+  SolidSystem::BatchStop dem_batch_stop_;  // the domain and the removal zones
+  // The solids-only steps that advance_up_to() may take in one run (at least 1).
+  int dem_batch_length(long long sort_interval) const;
   double dt_ = 0.0;
   std::string dt_reason_;
   double time_ = 0.0;
