@@ -358,33 +358,77 @@ double SolidSystem::max_displacement2() const {
   return m;
 }
 
+void SolidSystem::search_row(int i, std::vector<int>& js, std::vector<Vec3>& xis) const {
+  const int s0 = static_cast<int>(js.size());
+  const double* r = p_.radius.data();
+  const Vec3 xi = p_.x[i];
+  grid_.for_each_near(xi, [&](int j) {
+    if (j == i) return;
+    const double reach = r[i] + r[j] + skin_;
+    const Vec3 d = any_periodic_ ? grid_.periodic_delta(xi - p_.x[j]) : Vec3(xi - p_.x[j]);
+    if (d.squaredNorm() < reach * reach) js.push_back(j);
+  });
+  std::sort(js.begin() + s0, js.end());
+  // Carry the contact history over (both lists are sorted by j).
+  xis.resize(js.size(), Vec3::Zero());
+  if (i + 1 < static_cast<int>(nbr_start_.size())) {
+    int a = nbr_start_[i];
+    const int a_end = nbr_start_[i + 1];
+    for (int b = s0; b < static_cast<int>(js.size()) && a < a_end; ++b) {
+      while (a < a_end && nbr_j_[a] < js[b]) ++a;
+      if (a < a_end && nbr_j_[a] == js[b]) xis[b] = nbr_xi_[a];
+    }
+  }
+}
+
+void SolidSystem::search_rows(int tid, int team, SpinBarrier& barrier) {
+  if (tid == 0) {
+    grid_.build(p_.x);
+    row_parts_.resize(team);
+    rows_by_team_ = true;
+  }
+  barrier.wait(team);
+  RowPart& part = row_parts_[tid];
+  part.start.clear();
+  part.j.clear();
+  part.xi.clear();
+  part.error = nullptr;
+  const int n = static_cast<int>(p_.size());
+  const int b = static_cast<int>(static_cast<long long>(n) * tid / team);
+  const int e = static_cast<int>(static_cast<long long>(n) * (tid + 1) / team);
+  try {  // (an exception cannot leave the team: the master throws it in rebuild_neighbors())
+    for (int i = b; i < e; ++i) {
+      part.start.push_back(static_cast<int>(part.j.size()));
+      search_row(i, part.j, part.xi);
+    }
+  } catch (...) {
+    part.error = std::current_exception();
+  }
+  barrier.wait(team);
+}
+
 void SolidSystem::rebuild_neighbors() {
   const double t0 = now();
   const int n = static_cast<int>(p_.size());
-  grid_.build(p_.x);
   new_start_.assign(n + 1, 0);
   new_j_.clear();
   new_xi_.clear();
-  const double* r = p_.radius.data();
-  for (int i = 0; i < n; ++i) {
-    new_start_[i] = static_cast<int>(new_j_.size());
-    const Vec3 xi = p_.x[i];
-    grid_.for_each_near(xi, [&](int j) {
-      if (j == i) return;
-      const double reach = r[i] + r[j] + skin_;
-      const Vec3 d = any_periodic_ ? grid_.periodic_delta(xi - p_.x[j]) : Vec3(xi - p_.x[j]);
-      if (d.squaredNorm() < reach * reach) new_j_.push_back(j);
-    });
-    std::sort(new_j_.begin() + new_start_[i], new_j_.end());
-    // Carry the contact history over (both lists are sorted by j).
-    new_xi_.resize(new_j_.size(), Vec3::Zero());
-    if (i + 1 < static_cast<int>(nbr_start_.size())) {
-      int a = nbr_start_[i];
-      const int a_end = nbr_start_[i + 1];
-      for (int b = new_start_[i]; b < static_cast<int>(new_j_.size()) && a < a_end; ++b) {
-        while (a < a_end && nbr_j_[a] < new_j_[b]) ++a;
-        if (a < a_end && nbr_j_[a] == new_j_[b]) new_xi_[b] = nbr_xi_[a];
-      }
+  if (rows_by_team_) {  // the rows searched by the team (search_rows()), in order
+    rows_by_team_ = false;
+    int i = 0;
+    for (RowPart& part : row_parts_) {
+      if (part.error) std::rethrow_exception(part.error);
+      const int offset = static_cast<int>(new_j_.size());
+      for (const int s : part.start) new_start_[i++] = offset + s;
+      new_j_.insert(new_j_.end(), part.j.begin(), part.j.end());
+      new_xi_.insert(new_xi_.end(), part.xi.begin(), part.xi.end());
+    }
+    if (i != n) throw Error("DEM: the neighbour search did not cover every particle");
+  } else {
+    grid_.build(p_.x);
+    for (int i = 0; i < n; ++i) {
+      new_start_[i] = static_cast<int>(new_j_.size());
+      search_row(i, new_j_, new_xi_);
     }
   }
   new_start_[n] = static_cast<int>(new_j_.size());
@@ -896,7 +940,9 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
   if (drift) use_near_ = true;  // (the usual step: see step())
   // The lists, as they are now (again after a remake that follows the drift).
   Vec3* hist;
-  const int *owned_start, *partner_start, *partner_k;
+  // (A particle's entries are [start[i], end[i]); those of consecutive particles follow one
+  // another within the range of one thread.)
+  const int *owned_start, *owned_end, *partner_start, *partner_end, *partner_k;
   const OwnedEntry* owned;
   SlotForce* sfc;
   Vec3* sm;
@@ -906,9 +952,11 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
     hist = nbr_xi_.data();
     // The owned entries to test: all, or the near ones (see build_near_list()).
     owned_start = use_near_ ? near_start_.data() : owned_start_.data();
+    owned_end = use_near_ ? near_end_.data() : owned_start_.data() + 1;
     owned = use_near_ ? near_.data() : owned_.data();
     // The partners' entries to sum: all, or those of the near pairs (the others hold zero).
     partner_start = use_near_ ? near_partner_start_.data() : partner_start_.data();
+    partner_end = use_near_ ? near_partner_end_.data() : partner_start_.data() + 1;
     partner_k = use_near_ ? near_partner_k_.data() : partner_k_.data();
     sfc = slot_fc_.data();
     sm = slot_m_.data();
@@ -954,6 +1002,7 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
   if (static_cast<int>(split_pairs_.size()) != nt + 1 || split_pairs_.back() != n) {
     even_split(split_pairs_, nt, n);
     even_split(split_sums_, nt, n);
+    near_stale_ = true;
     busy_pairs_.assign(nt, 0.0);
     busy_sums_.assign(nt, 0.0);
     balance_calls_ = 0;
@@ -1000,7 +1049,8 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
         range(split_sums_, b, e);
         drift_range(b, e, kick, drift->dt, drift_parts_[tid]);
         // (Read before the barrier: after it the master may remake the lists.)
-        const bool rebuild_asked = need_rebuild_, near_stale = near_stale_;
+        // (A near list made by a team of another size, or for other splits, is stale.)
+        const bool rebuild_asked = need_rebuild_, near_stale = near_stale_ || near_team_ != team;
         if (tid == 0)
           for (auto& w : walls_) w->set_time(step_time);
         barrier.wait(team);
@@ -1015,7 +1065,11 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
             all.hi[c] = std::max(all.hi[c], p.hi[c]);
           }
         }
-        const bool remake = lists_to_remake(all, true, rebuild_asked, near_stale) > 0;
+        const int what = lists_to_remake(all, true, rebuild_asked, near_stale);
+        const bool remake = what > 0;
+        // A neighbour build: its search, row by row, by the whole team (the master puts the rows
+        // together below).
+        if (what == 2 && team > 1) search_rows(tid, team, barrier);
 #pragma omp master
         {
           timings_.integrate += now() - t_step;  // a remake is timed as the neighbour phase
@@ -1023,7 +1077,9 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
             // An exception cannot leave the team: the phases below then run over no particles,
             // and it is thrown after the region.
             try {
-              remake_lists(all, true);
+              if (near_team_ != team) near_stale_ = true;  // (as every thread decided above)
+              remake_lists(all, true, true);               // (the near list below, by the team)
+              near_team_ = team;
               load_lists();
             } catch (...) {
               remake_error = std::current_exception();
@@ -1033,8 +1089,21 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
           t0 = now();
           t_pairs_done = t0;
         }
-        if (remake) barrier.wait(team);
-        if (remake_failed) break;  // (the same in every thread, after the barrier)
+        if (remake) {
+          barrier.wait(team);
+          if (remake_failed) break;  // (the same in every thread, after the barrier)
+          // The near list: each thread makes the entries of its particles in the two phases,
+          // where it reads them (they stay in its cache).
+          const double tn = now();
+          int bp = 0, ep = 0, bs = 0, es = 0;
+          range(split_pairs_, bp, ep);
+          range(split_sums_, bs, es);
+          build_near_owned(bp, ep);
+          barrier.wait(team);  // (a partner's entry may be another thread's)
+          build_near_partners(bs, es);
+          barrier.wait(team);
+          if (tid == 0) timings_.neighbor += now() - tn;
+        }
         t_start = now();
       }
       // 1. The owner (lower index) evaluates each pair: the entries with j > i, a suffix of i's
@@ -1185,7 +1254,7 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
       // The contact test runs over the owned entries of those particles in one flat loop (owner
       // and entry per owned entry, in the lists' order), without a loop per particle.
       const bool any_mine = mine_begin < mine_end;  // (none after a failed remake)
-      const int m_end = any_mine ? owned_start[mine_end] : 0;
+      const int m_end = any_mine ? owned_end[mine_end - 1] : 0;
       for (int m = any_mine ? owned_start[mine_begin] : 0; m < m_end;) {
         // As many entries as the queue has room for.
         const int chunk_end = std::min(m_end, m + (kQueue - nq));
@@ -1254,7 +1323,7 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
         int count = own_c[i];
         const double ri = rad[i];
         int a = partner_start[i];
-        const int a_end = partner_start[i + 1];
+        const int a_end = partner_end[i];
         for (; a < a_end; ++a) {
           const int k = partner_k[a];  // stored here by the owner; zero if open
           f -= sfc[k].f;
@@ -1385,6 +1454,7 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
   if (full_team && nt > 1 && balance_calls_ / kBalanceEvery > calls_before / kBalanceEvery) {
     rebalance(split_pairs_, busy_pairs_);
     rebalance(split_sums_, busy_sums_);
+    near_stale_ = true;  // (its pieces are the threads' old ranges)
   }
   if (kick > 0.0) {
     summary_.valid = true;
@@ -1398,41 +1468,79 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
   timings_.pair_contacts = std::max(0.0, force_time_ - timings_.wall_contacts);
 }
 
+void SolidSystem::size_near_list() {
+  // Room for every owned entry and every partner entry: a particle's near entries start where
+  // its entries start in the full lists (less the ones before it that are not near), so a
+  // thread can write those of its particles without knowing how many the others have.
+  const int n = static_cast<int>(owned_start_.size()) - 1;
+  near_.resize(owned_.size());
+  near_partner_k_.resize(partner_k_.size());
+  near_start_.resize(n);
+  near_end_.resize(n);
+  near_partner_start_.resize(n);
+  near_partner_end_.resize(n);
+  near_flag_.resize(nbr_j_.size());
+  x_near_.resize(n);
+}
+
 void SolidSystem::build_near_list() {
+  size_near_list();
+  const int n = static_cast<int>(owned_start_.size()) - 1;
+  build_near_owned(0, n);
+  build_near_partners(0, n);
+  near_stale_ = false;
+}
+
+void SolidSystem::build_near_owned(int b, int e) {
   // The owned entries whose pair is within the near gap now, or was in contact at the last
   // evaluation. The others are in the open state (no force, no history, not in contact): they
   // were left out of the last near list as well (or were tested then and found apart), and they
   // stay so until the particles have moved by enough to close the gap: testing them would
-  // change nothing.
-  const int n = static_cast<int>(owned_start_.size()) - 1;
-  near_start_.assign(n + 1, 0);
-  near_.clear();
+  // change nothing. The entries of particles [b, e) follow one another from owned_start_[b] on;
+  // the partner's entry of each pair records whether it is near (for build_near_partners()).
   const Vec3* x = p_.x.data();
   const double* r = p_.radius.data();
+  const int* on = slot_on_.data();
+  int* flag = near_flag_.data();
+  OwnedEntry* out = near_.data();
   // Within the gap: |d| - r_i - r_j < gap, tested on the squares with a margin of 1e-9 (so that
   // no rounding can leave out a pair within it; a pair kept in excess is tested and found
   // apart, which changes nothing).
   const double widen = 1.0 + 1e-9;
-  for (int i = 0; i < n; ++i) {
-    near_start_[i] = static_cast<int>(near_.size());
+  int m_out = b < e ? owned_start_[b] : 0;
+  for (int i = b; i < e; ++i) {
+    near_start_[i] = m_out;
     for (int m = owned_start_[i]; m < owned_start_[i + 1]; ++m) {
-      const OwnedEntry& e = owned_[m];
-      const Vec3 d = any_periodic_ ? grid_.periodic_delta(x[i] - x[e.j]) : Vec3(x[i] - x[e.j]);
-      const double reach = (r[i] + r[e.j] + near_gap_) * widen;
-      if (slot_on_[e.k] || d.squaredNorm() < reach * reach) near_.push_back(e);
+      const OwnedEntry& en = owned_[m];
+      const Vec3 d = any_periodic_ ? grid_.periodic_delta(x[i] - x[en.j]) : Vec3(x[i] - x[en.j]);
+      const double reach = (r[i] + r[en.j] + near_gap_) * widen;
+      const int c = on[en.k] || d.squaredNorm() < reach * reach;
+      out[m_out] = en;
+      m_out += c;
+      flag[en.mk] = c;
     }
+    near_end_[i] = m_out;
   }
-  near_start_[n] = static_cast<int>(near_.size());
-  // The partners' entries, per partner: counted, then filled in the order of the owners (which
-  // is the order of the partner's list).
-  near_partner_start_.assign(n + 1, 0);
-  for (const OwnedEntry& e : near_) ++near_partner_start_[e.j + 1];
-  for (int i = 0; i < n; ++i) near_partner_start_[i + 1] += near_partner_start_[i];
-  near_partner_k_.resize(near_.size());
-  new_start_.assign(near_partner_start_.begin(), near_partner_start_.end() - 1);  // scratch
-  for (const OwnedEntry& e : near_) near_partner_k_[new_start_[e.j]++] = e.mk;
-  x_near_ = p_.x;
-  near_stale_ = false;
+}
+
+void SolidSystem::build_near_partners(int b, int e) {
+  // The partners' entries of the near pairs: j's entries of the pairs it does not own (a prefix
+  // of its list, in the order of the owners) that the owner found near. Those of particles
+  // [b, e) follow one another from partner_start_[b] on.
+  const int* flag = near_flag_.data();
+  const int* pk = partner_k_.data();
+  int* out = near_partner_k_.data();
+  int a_out = b < e ? partner_start_[b] : 0;
+  for (int j = b; j < e; ++j) {
+    near_partner_start_[j] = a_out;
+    for (int a = partner_start_[j]; a < partner_start_[j + 1]; ++a) {
+      const int k = pk[a];
+      out[a_out] = k;
+      a_out += flag[k];
+    }
+    near_partner_end_[j] = a_out;
+    x_near_[j] = p_.x[j];
+  }
 }
 
 void SolidSystem::even_split(std::vector<int>& split, int nt, int n) {
@@ -1492,7 +1600,7 @@ int SolidSystem::lists_to_remake(const DriftBounds& b, bool have_build, bool reb
   return near_stale || !(closed < near_gap_) ? 1 : 0;
 }
 
-void SolidSystem::remake_lists(const DriftBounds& b, bool have_build) {
+void SolidSystem::remake_lists(const DriftBounds& b, bool have_build, bool near_by_team) {
   const int what = lists_to_remake(b, have_build, need_rebuild_, near_stale_);
   if (what == 2) rebuild_neighbors();  // (which leaves the near list stale)
   if (any_rigid_ || any_periodic_) {   // (their drift is not the usual one)
@@ -1500,9 +1608,13 @@ void SolidSystem::remake_lists(const DriftBounds& b, bool have_build) {
     near_stale_ = true;
     return;
   }
-  if (what > 0) {
+  if (what > 0 && near_by_team) {
+    size_near_list();  // (the team fills it in)
+    near_stale_ = false;
+  } else if (what > 0) {
     const double tn = now();
     build_near_list();
+    near_team_ = 0;  // (one piece: right for any split, but made again by the first team)
     timings_.neighbor += now() - tn;  // timed with the builds
   }
   use_near_ = true;

@@ -3,10 +3,12 @@
 #pragma once
 
 #include <array>
+#include <exception>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "wetsep/core/spin_barrier.hpp"
 #include "wetsep/dem/contact.hpp"
 #include "wetsep/dem/particles.hpp"
 #include "wetsep/geometry/mesh_wall.hpp"
@@ -169,7 +171,8 @@ class SolidSystem {
   void forces_impl(double dt, double kick, const Drift* drift);
   // After a drift: remakes the neighbour lists (and the near list) if the displacements b may
   // have closed a pair that they leave out. have_build: lists were built before the drift.
-  void remake_lists(const DriftBounds& b, bool have_build);
+  // near_by_team: the near list is only sized here, and the team fills it in (build_near_rows()).
+  void remake_lists(const DriftBounds& b, bool have_build, bool near_by_team = false);
   // What a drift with displacements b leaves to remake: 2 the neighbour lists (and with them
   // the near list), 1 the near list, 0 nothing. rebuild_asked, near_stale: as the flags are.
   int lists_to_remake(const DriftBounds& b, bool have_build, bool rebuild_asked,
@@ -192,6 +195,20 @@ class SolidSystem {
   int plane_contact_triangle(const MeshWall& wall, const Vec3& q,
                              const std::vector<int>& tris) const;
   void rebuild_neighbors();
+  // The neighbours of particle i within the skin, sorted, appended to js, with the contact
+  // history carried over from the lists before (xis).
+  void search_row(int i, std::vector<int>& js, std::vector<Vec3>& xis) const;
+  // The search of a neighbour build by the team: thread tid of `team` searches its share of the
+  // rows into row_parts_[tid]; the next rebuild_neighbors() (by one thread, after this) puts
+  // them together instead of searching. Every thread of the team calls it.
+  void search_rows(int tid, int team, SpinBarrier& barrier);
+  struct RowPart {
+    std::vector<int> start, j;  // row starts within j, and the rows
+    std::vector<Vec3> xi;
+    std::exception_ptr error;
+  };
+  std::vector<RowPart> row_parts_;
+  bool rows_by_team_ = false;
   void refresh_wall_cache(int i, int w);
   double max_displacement2() const;
 
@@ -258,7 +275,15 @@ class SolidSystem {
   std::vector<Vec3> x_near_;
   double near_gap_ = 0.0;
   bool near_stale_ = true, use_near_ = false;
-  void build_near_list();
+  void build_near_list();  // by one thread, in one piece
+  // Room for the near list, then its rows: the owned entries of the owners, then the partners'
+  // entries (each thread those of its particles in a team).
+  void size_near_list();
+  void build_near_owned(int b, int e);     // the owned entries of particles [b, e)
+  void build_near_partners(int b, int e);  // their partners' entries (after all owners')
+  std::vector<int> near_flag_;  // per partner entry: its pair is near (int: see slot_on_)
+  std::vector<int> near_end_, near_partner_end_;  // a particle's entries: [start, end)
+  int near_team_ = 0;  // the team that made the near list in pieces (0: in one piece)
   // Per list entry of a pair i < j: in i's entry (the owner's) on = in contact; in j's entry
   // (the partner's) the pair's force on i, ft x n and rolling torque, and on again.
   struct SlotForce {  // written together by the owner, read together by the partner
