@@ -382,6 +382,7 @@ void SolidSystem::search_row(int i, std::vector<int>& js, std::vector<Vec3>& xis
 }
 
 void SolidSystem::search_rows(int tid, int team, SpinBarrier& barrier) {
+  const double t0 = now();
   if (tid == 0) {
     grid_.build(p_.x);
     row_parts_.resize(team);
@@ -405,6 +406,7 @@ void SolidSystem::search_rows(int tid, int team, SpinBarrier& barrier) {
     part.error = std::current_exception();
   }
   barrier.wait(team);
+  if (tid == 0) timings_.neighbor += now() - t0;
 }
 
 void SolidSystem::rebuild_neighbors() {
@@ -1067,15 +1069,15 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
         }
         const int what = lists_to_remake(all, true, rebuild_asked, near_stale);
         const bool remake = what > 0;
+        if (tid == 0) timings_.integrate += now() - t_step;  // (a remake: the neighbour phase)
         // A neighbour build: its search, row by row, by the whole team (the master puts the rows
         // together below).
         if (what == 2 && team > 1) search_rows(tid, team, barrier);
 #pragma omp master
         {
-          timings_.integrate += now() - t_step;  // a remake is timed as the neighbour phase
           if (remake) {
-            // An exception cannot leave the team: the phases below then run over no particles,
-            // and it is thrown after the region.
+            // An exception cannot leave the team: the team leaves the loop of steps after the
+            // barrier below, and it is thrown after the region.
             try {
               if (near_team_ != team) near_stale_ = true;  // (as every thread decided above)
               remake_lists(all, true, true);               // (the near list below, by the team)
@@ -1102,7 +1104,11 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
           barrier.wait(team);  // (a partner's entry may be another thread's)
           build_near_partners(bs, es);
           barrier.wait(team);
-          if (tid == 0) timings_.neighbor += now() - tn;
+          if (tid == 0) {
+            t0 = now();  // (the force evaluation starts here)
+            t_pairs_done = t0;
+            timings_.neighbor += t0 - tn;
+          }
         }
         t_start = now();
       }
