@@ -171,7 +171,8 @@ class SolidSystem {
   void forces_impl(double dt, double kick, const Drift* drift);
   // After a drift: remakes the neighbour lists (and the near list) if the displacements b may
   // have closed a pair that they leave out. have_build: lists were built before the drift.
-  // near_by_team: the near list is only sized here, and the team fills it in (build_near_rows()).
+  // near_by_team: the near list is only sized here, and the team fills it in
+  // (build_near_owned(), then build_near_partners()).
   void remake_lists(const DriftBounds& b, bool have_build, bool near_by_team = false);
   // What a drift with displacements b leaves to remake: 2 the neighbour lists (and with them
   // the near list), 1 the near list, 0 nothing. rebuild_asked, near_stale: as the flags are.

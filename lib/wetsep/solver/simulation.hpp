@@ -73,10 +73,8 @@ class Simulation {
 
   // Lower-level control (tests, benchmarks): initialise, then advance step by step.
   void initialize(const RunOptions& options);
-  void advance() {
-    advance_up_to(1);
-  }  // one step: insertion, DEM step, removal, output and
-     // checkpoint if due
+  // One step: insertion, DEM step, removal, output and checkpoint if due.
+  void advance() { advance_up_to(1); }
   // Up to max_steps steps, fewer where the driver has something to do between steps (a sort,
   // an insertion, an output or checkpoint time, the end time; a coupled or fluid scene always
   // takes one). The solids' steps then run in one parallel region. Returns the steps taken;
