@@ -510,7 +510,7 @@ void SolidSystem::sort_by_cell() {
         nbr_xi_[nbr_mirror_[k]] = -nbr_xi_[k];
         nbr_xi_[k].setZero();
       }
-  for (std::size_t k = 0; k < nbr_xi_.size(); ++k) slot_on_[k] = nbr_xi_[k].squaredNorm() > 0.0;
+  mark_contacts_on();
   std::vector<Vec3> xb(n);
   for (int i = 0; i < n; ++i) xb[new_index[i]] = x_at_build_[i];
   x_at_build_.swap(xb);
@@ -589,12 +589,20 @@ void SolidSystem::compute_mirrors() {
   near_stale_ = true;  // built from the final state by the next step (build_near_list())
   // A new list starts with every pair "open"; on[] says which had a contact last evaluation.
   slot_on_.assign(nbr_j_.size(), 0);
-  for (std::size_t k = 0; k < nbr_xi_.size(); ++k)
-    if (nbr_xi_[k].squaredNorm() > 0.0) slot_on_[k] = 1;
+  mark_contacts_on();
   // An entry holds the pair's force while in contact and zero otherwise (the pair loop's
   // invariant); the next force evaluation fills the contacts in.
   slot_fc_.assign(nbr_j_.size(), SlotForce{Vec3::Zero(), Vec3::Zero()});
   slot_m_.assign(nbr_j_.size(), Vec3::Zero());
+}
+
+void SolidSystem::mark_contacts_on() {
+  // A pair with history (in its owner's entry) was in contact: both entries say so, the
+  // partner's for its count (the pair loop updates them only where the contact opens or
+  // closes, so a contact that goes on through a new list would otherwise not be counted).
+  for (std::size_t k = 0; k < nbr_xi_.size(); ++k) slot_on_[k] = nbr_xi_[k].squaredNorm() > 0.0;
+  for (std::size_t k = 0; k < nbr_xi_.size(); ++k)
+    if (slot_on_[k]) slot_on_[nbr_mirror_[k]] = 1;
 }
 
 void SolidSystem::refresh_wall_cache(int i, int w) {
@@ -1875,7 +1883,7 @@ void SolidSystem::set_pair_history(const std::vector<PairHistory>& h) {
       if (nbr_j_[k] == j) {
         nbr_xi_[k] = e.xi;
         // A pair with history was in contact: the pair loop zeroes the history when it opens.
-        slot_on_[k] = e.xi.squaredNorm() > 0.0;
+        slot_on_[k] = slot_on_[nbr_mirror_[k]] = e.xi.squaredNorm() > 0.0;
       }
   }
 }

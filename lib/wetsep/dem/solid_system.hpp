@@ -297,6 +297,7 @@ class SolidSystem {
   std::vector<int> own_c_;
   bool one_particle_material_ = false;  // all particles of one material (set by a rebuild)
   void compute_mirrors();
+  void mark_contacts_on();  // slot_on_ from the history, in both entries of a pair
   // Move (or drop, new_index < 0) every particle's arrays, wall caches and wall slots.
   void move_particle_data(const std::vector<int>& new_index, std::size_t n_new);
   double skin_ = 0.0, cutoff_ = 0.0, max_d_ = 0.0;
