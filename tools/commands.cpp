@@ -4,12 +4,14 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
+#include <thread>
 
 #include "wetsep/core/error.hpp"
 #include "wetsep/scene/case_file.hpp"
@@ -125,6 +127,43 @@ void print_memory(const MemoryReport& m) {
               m.resident_at_start / 1e6, m.resident_now / 1e6, m.peak_resident / 1e6);
 }
 
+// A cache line's round trip (us) between the cores of the team's first two threads: a flag
+// passed back and forth, up to 100 000 times or for 0.2 s. The two-thread speed-up depends on it
+// (see docs/performance.md). 0 where there are not two cores.
+double core_round_trip_us() {
+  if (omp_get_num_procs() < 2) return 0.0;
+  constexpr int kTrips = 100000;
+  alignas(64) std::atomic<int> flag{0};  // 2i + 1: trip i asked; 2i + 2: answered; -1: done
+  auto await = [&](auto&& ready) {
+    for (int spins = 0; !ready(flag.load(std::memory_order_acquire)); ++spins)
+      if (spins > 4096) std::this_thread::yield();
+  };
+  double us = 0.0;
+#pragma omp parallel num_threads(2)
+  {
+    if (omp_get_num_threads() == 2 && omp_get_thread_num() == 0) {
+      const auto t0 = std::chrono::steady_clock::now();
+      auto elapsed = [&]() {
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      };
+      int trips = 0;
+      for (; trips < kTrips && ((trips & 1023) != 0 || elapsed() < 0.2); ++trips) {
+        flag.store(2 * trips + 1, std::memory_order_release);
+        await([&](int f) { return f == 2 * trips + 2; });
+      }
+      us = trips > 0 ? 1e6 * elapsed() / trips : 0.0;
+      flag.store(-1, std::memory_order_release);
+    } else if (omp_get_num_threads() == 2) {
+      for (int i = 0;; ++i) {
+        await([&](int f) { return f == 2 * i + 1 || f == -1; });
+        if (flag.load(std::memory_order_acquire) == -1) break;
+        flag.store(2 * i + 2, std::memory_order_release);
+      }
+    }
+  }
+  return us;
+}
+
 }  // namespace
 
 int bench(const BenchArgs& args, const Common& common) {
@@ -197,6 +236,11 @@ int bench(const BenchArgs& args, const Common& common) {
     std::printf("%-8d %-10zu %-9lld %-10.2f %-10.2f %-14.3e %-14.3e speed-up %.2f\n", threads,
                 particles, steps, best_wall, best_cpu, psteps / best_cpu, psteps / best_wall,
                 base_wall / best_wall);
+    // (Where the host may place the cores near or far apart, this says which it was.)
+    if (threads > 1 && !common.quiet)
+      if (const double rt = core_round_trip_us(); rt > 0.0)
+        std::printf("# %d threads: a cache line's round trip between the first two cores %.2f us\n",
+                    threads, rt);
     std::fflush(stdout);
   }
   print_memory(last_memory);
