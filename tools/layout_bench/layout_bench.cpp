@@ -6,6 +6,8 @@
 //   shared     one array per quantity, the halves next to each other (as the DEM has them);
 //   private    each thread its own copy of every array;
 //   gap        shared, with unused elements between the halves and around each array;
+//   between    shared, with unused elements between the halves only;
+//   around     shared, with unused elements around each array only;
 //   downwards  shared, with unused elements around each array, thread 0 going downwards.
 // It prints the microseconds per step of each thread's drift. Then, with private copies and ten
 // drifts per step (a step's worth of work), what one or three barriers per step cost, with and
@@ -149,10 +151,9 @@ int main() {
     int gap, around;
     bool down;
   };
-  const Layout layouts[] = {{"shared", false, 0, 0, false},
-                            {"private", true, 0, 0, false},
-                            {"gap", false, 342, 2048, false},
-                            {"downwards", false, 0, 2048, true}};
+  const Layout layouts[] = {{"shared", false, 0, 0, false},    {"private", true, 0, 0, false},
+                            {"gap", false, 342, 2048, false},  {"between", false, 342, 0, false},
+                            {"around", false, 0, 2048, false}, {"downwards", false, 0, 2048, true}};
   std::printf("drift of %d spheres, %d steps, two spin barriers per step (us per step)\n", kSpheres,
               kSteps);
   std::printf("%-10s %12s %20s\n", "layout", "one thread", "two threads (0 / 1)");
