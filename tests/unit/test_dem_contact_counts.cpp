@@ -19,9 +19,9 @@ namespace {
 
 constexpr double kR = 0.002, kRho = 1000.0, kE = 1e7, kNu = 0.3, kBox = 0.03;
 
-// 400 spheres in a loose lattice with random velocities of up to ~2 m/s, under gravity, in a
-// closed 30 mm box: they collide with each other and the walls at once, and many contacts last
-// longer than the ~40 steps between two neighbour builds.
+// 396 spheres (6 x 6 x 11) in a loose lattice with random velocities of up to ~2 m/s, under
+// gravity, in a closed 30 mm box: they collide with each other and the walls at once, and many
+// contacts last longer than the ~20 steps between two neighbour builds.
 std::unique_ptr<SolidSystem> make_spheres(double& dt) {
   DemSetup s;
   s.materials = {material("p", kE, kNu, 0.5, 0.5), material("w", kE, kNu, 0.5, 0.5)};
@@ -36,10 +36,9 @@ std::unique_ptr<SolidSystem> make_spheres(double& dt) {
   for (int i = 0; i < 6; ++i)
     for (int j = 0; j < 6; ++j)
       for (int k = 0; k < 11; ++k)
-        if (id < 400)
-          sys->particles().add(id++, 0, 0, kR, kRho,
-                               Vec3(0.0025 + 0.0049 * i, 0.0025 + 0.0049 * j, 0.0025 + 0.0026 * k),
-                               1.2 * Vec3(u(rng), u(rng), u(rng)));
+        sys->particles().add(id++, 0, 0, kR, kRho,
+                             Vec3(0.0025 + 0.0049 * i, 0.0025 + 0.0049 * j, 0.0025 + 0.0026 * k),
+                             1.2 * Vec3(u(rng), u(rng), u(rng)));
   sys->sync_sizes();
   dt = 0.1 * SolidSystem::rayleigh_time(kR, kRho, kE, kNu);
   sys->compute_forces(dt);
