@@ -235,3 +235,68 @@ TEST(DemSteps, StopsAfterTheStepAfterWhichTheDriverMustAct) {
                 done);
   }
 }
+
+// Every array of the particles that a step goes through keeps room after its end (see
+// SolidSystem::kArrayRoomBytes), also after the renumbering by cell, a removal and an insertion
+// made the arrays anew, from the next step on; and the threads' order of going through their
+// particles leaves a step's results as one thread has them.
+TEST(DemSteps, TheParticleArraysKeepRoomAfterTheirEnds) {
+  const Threads use(2);
+  Spheres sc = make_spheres();
+  SolidSystem& sys = *sc.sys;
+  const SolidParticles& p = sys.particles();
+  auto expect_room = [&](const char* when) {
+    auto room = [](const auto& v) { return (v.capacity() - v.size()) * sizeof(v[0]); };
+    const std::pair<const char*, std::size_t> rooms[] = {{"x", room(p.x)},
+                                                         {"v", room(p.v)},
+                                                         {"omega", room(p.omega)},
+                                                         {"force", room(p.force)},
+                                                         {"torque", room(p.torque)},
+                                                         {"f_ext", room(p.f_ext)},
+                                                         {"radius", room(p.radius)},
+                                                         {"mass", room(p.mass)},
+                                                         {"inv_mass", room(p.inv_mass)},
+                                                         {"inv_inertia", room(p.inv_inertia)},
+                                                         {"contacts", room(p.contacts)},
+                                                         {"material", room(p.material)}};
+    std::size_t least = rooms[0].second;
+    for (const auto& [name, bytes] : rooms) {
+      EXPECT_GE(bytes, SolidSystem::kArrayRoomBytes) << when << ": " << name;
+      least = std::min(least, bytes);
+    }
+    std::printf("[layout] %s: at least %zu bytes of room after each of the %zu arrays\n", when,
+                least, std::size(rooms));
+  };
+  double t = 0.0;
+  for (int k = 0; k < 200; ++k) sys.step(sc.dt, t += sc.dt);
+  expect_room("after 200 steps");
+  sys.sort_by_cell();  // (the arrays made anew, in the new order)
+  sys.step(sc.dt, t += sc.dt);
+  expect_room("after the renumbering by cell and a step");
+  std::vector<char> gone(p.size(), 0);
+  for (std::size_t i = 0; i < gone.size(); i += 3) gone[i] = 1;
+  sys.remove(gone);
+  sys.step(sc.dt, t += sc.dt);
+  expect_room("after removing a third and a step");
+  sys.particles().add(9999, 0, 0, 0.002, 1000.0, Vec3(0.03, 0.03, 0.05), Vec3::Zero());
+  sys.sync_sizes();
+  sys.invalidate_neighbors();
+  sys.step(sc.dt, t += sc.dt);
+  expect_room("after an insertion and a step");
+  // The same steps on one thread give the same state, bit for bit.
+  Spheres one = make_spheres();
+  {
+    const Threads single(1);
+    double t1 = 0.0;
+    for (int k = 0; k < 200; ++k) one.sys->step(one.dt, t1 += one.dt);
+    one.sys->sort_by_cell();
+    one.sys->step(one.dt, t1 += one.dt);
+    one.sys->remove(gone);
+    one.sys->step(one.dt, t1 += one.dt);
+    one.sys->particles().add(9999, 0, 0, 0.002, 1000.0, Vec3(0.03, 0.03, 0.05), Vec3::Zero());
+    one.sys->sync_sizes();
+    one.sys->invalidate_neighbors();
+    one.sys->step(one.dt, t1 += one.dt);
+  }
+  expect_same_state(one.sys->particles(), p, "one thread against two");
+}

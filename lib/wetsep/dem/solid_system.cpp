@@ -47,6 +47,21 @@ constexpr int kMaxHits = 32;
   return q - sd * n;
 }
 
+// Unused room kept after every array the DEM step goes through (capacity beyond the size). Two
+// threads share each array, a range each, and a core's hardware prefetchers run on past the end
+// of the range it goes through: at the end of an array, into whatever follows it in memory,
+// often the first lines of another array, which the other thread writes in the same step. That
+// thread must then win those lines back in every loop, at a cache line's round trip between the
+// cores each (0.3-0.5 us where the host places them far apart). Measured on the box bench in
+// that placement: two threads 2.05 s without the room, 1.96 s with 4 KiB and 1.94-1.98 s with
+// 16 KiB. See docs/performance.md.
+template <class T>
+void keep_room_after(std::vector<T>& v) {
+  constexpr std::size_t room = SolidSystem::kArrayRoomBytes;
+  const std::size_t want = v.size() + (room + sizeof(T) - 1) / sizeof(T);
+  if (v.capacity() < want) v.reserve(want);
+}
+
 #if defined(__AVX2__)
 // The gathers into the lanes, four contacts at a time: a vector as (x, y, z, 0), and four of them
 // (rows) stored as the lanes' x, y and z (columns, 32-byte aligned).
@@ -873,6 +888,27 @@ void SolidSystem::wall_contact(int i, std::size_t w, double moved2, Push&& push)
     emit(patches[a].n_ref, patches[a].distance, patches[a].c_ref, slots[a]);
 }
 
+void SolidSystem::keep_room_after_arrays() {
+  SolidParticles& p = p_;
+  keep_room_after(p.id), keep_room_after(p.cls), keep_room_after(p.material);
+  keep_room_after(p.radius), keep_room_after(p.mass), keep_room_after(p.inv_mass);
+  keep_room_after(p.inv_inertia), keep_room_after(p.x), keep_room_after(p.v);
+  keep_room_after(p.omega), keep_room_after(p.force), keep_room_after(p.torque);
+  keep_room_after(p.f_ext), keep_room_after(p.contacts);
+  keep_room_after(x_at_build_), keep_room_after(x_near_);
+  keep_room_after(own_f_), keep_room_after(own_t_), keep_room_after(own_c_);
+  keep_room_after(nbr_start_), keep_room_after(nbr_j_), keep_room_after(nbr_xi_);
+  keep_room_after(nbr_mirror_), keep_room_after(nbr_own_start_);
+  keep_room_after(owned_start_), keep_room_after(owned_);
+  keep_room_after(partner_start_), keep_room_after(partner_k_);
+  keep_room_after(near_start_), keep_room_after(near_end_), keep_room_after(near_);
+  keep_room_after(near_partner_start_), keep_room_after(near_partner_end_);
+  keep_room_after(near_partner_k_), keep_room_after(near_flag_);
+  keep_room_after(slot_fc_), keep_room_after(slot_m_), keep_room_after(slot_on_);
+  keep_room_after(wc_ref_), keep_room_after(wc_budget_), keep_room_after(wc_gap_);
+  keep_room_after(wc_skip2_), keep_room_after(wc_plane_), keep_room_after(wall_slots_);
+}
+
 void SolidSystem::drift_range(int b, int e, double h, double dt, DriftBounds& out) {
   Vec3* const X = p_.x.data();
   Vec3* const V = p_.v.data();
@@ -940,7 +976,8 @@ void SolidSystem::kick_range(int b, int e, double kick, double lim2, StepPart& o
 template <class N, class T, class R>
 void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
   const int n = static_cast<int>(p_.size());
-  double t0 = now();  // the start of the force evaluation (after the drift, if any)
+  keep_room_after_arrays();  // (before the pointers are taken)
+  double t0 = now();         // the start of the force evaluation (after the drift, if any)
   const Vec3* x = p_.x.data();
   const Vec3* v = p_.v.data();
   const Vec3* om = p_.omega.data();
@@ -1089,6 +1126,7 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
             try {
               if (near_team_ != team) near_stale_ = true;  // (as every thread decided above)
               remake_lists(all, true, true);               // (the near list below, by the team)
+              keep_room_after_arrays();  // (before load_lists() takes the pointers again)
               near_team_ = team;
               load_lists();
             } catch (...) {

@@ -112,6 +112,11 @@ class SolidSystem {
   const DemTimings& timings() const { return timings_; }
   // Bytes held by the particles, neighbour lists, contact histories and wall caches.
   std::size_t memory_bytes() const;
+  // Unused room that a force evaluation keeps after the end of every array it goes through, the
+  // particles' included (their capacity beyond their size): what the hardware prefetchers of a
+  // thread running off the end of one array fetch is then not another thread's data. Reserved
+  // again where an array was made anew (renumbering, removal, a neighbour build).
+  static constexpr std::size_t kArrayRoomBytes = 16384;
 
   // Contact history, for checkpoints: (id_i, id_j, xi) of particle pairs with non-zero history,
   // and per particle and wall the history slots.
@@ -297,6 +302,9 @@ class SolidSystem {
   std::vector<int> own_c_;
   bool one_particle_material_ = false;  // all particles of one material (set by a rebuild)
   void compute_mirrors();
+  // Room after every array the step goes through (see kArrayRoomBytes); call before taking
+  // pointers into them.
+  void keep_room_after_arrays();
   void mark_contacts_on();  // slot_on_ from the history, in both entries of a pair
   // Move (or drop, new_index < 0) every particle's arrays, wall caches and wall slots.
   void move_particle_data(const std::vector<int>& new_index, std::size_t n_new);
