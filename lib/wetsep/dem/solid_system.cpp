@@ -53,8 +53,8 @@ constexpr int kMaxHits = 32;
 // often the first lines of another array, which the other thread writes in the same step. That
 // thread must then win those lines back in every loop, at a cache line's round trip between the
 // cores each (0.3-0.5 us where the host places them far apart). Measured on the box bench in
-// that placement: two threads 2.05 s without the room, 1.96 s with 4 KiB and 1.94-1.98 s with
-// 16 KiB. See docs/performance.md.
+// that placement: two threads 2.05 s without the room, 1.96-2.00 s with 4 KiB and 1.95-1.98 s
+// with 16 KiB; one thread as fast as without. See docs/performance.md.
 template <class T>
 void keep_room_after(std::vector<T>& v) {
   constexpr std::size_t room = SolidSystem::kArrayRoomBytes;
