@@ -238,8 +238,8 @@ TEST(DemSteps, StopsAfterTheStepAfterWhichTheDriverMustAct) {
 
 // Every array of the particles that a step goes through keeps room after its end (see
 // SolidSystem::kArrayRoomBytes), also after the renumbering by cell, a removal and an insertion
-// made the arrays anew, from the next step on; and the threads' order of going through their
-// particles leaves a step's results as one thread has them.
+// made the arrays anew, from the next step on; and the arrays moved to make room change no
+// result: two threads end where the same steps on one thread do, bit for bit.
 TEST(DemSteps, TheParticleArraysKeepRoomAfterTheirEnds) {
   const Threads use(2);
   Spheres sc = make_spheres();
