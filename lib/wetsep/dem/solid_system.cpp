@@ -59,7 +59,10 @@ template <class T>
 void keep_room_after(std::vector<T>& v) {
   constexpr std::size_t room = SolidSystem::kArrayRoomBytes;
   const std::size_t want = v.size() + (room + sizeof(T) - 1) / sizeof(T);
-  if (v.capacity() < want) v.reserve(want);
+  // An eighth more where it must move anyway: the lists grow from build to build while the
+  // spheres settle, and each move is a copy of the array made just before (box bench: 0.029 s
+  // of moves without it, 0.006 s with it).
+  if (v.capacity() < want) v.reserve(want + v.size() / 8);
 }
 
 #if defined(__AVX2__)
