@@ -178,6 +178,7 @@ int bench(const BenchArgs& args, const Common& common) {
   MemoryReport last_memory;
   for (int threads : args.threads) {
     double best_wall = 1e300, best_cpu = 1e300, psteps = 0.0;
+    std::vector<SolidSystem::ShardSize> shards;  // (of the last run of steps by shards)
     std::size_t particles = 0;
     long long steps = 0;
     for (int rep = 0; rep < std::max(args.repeat, 1); ++rep) {
@@ -214,6 +215,7 @@ int bench(const BenchArgs& args, const Common& common) {
         psteps = ps;
         particles = count();
         steps = sim.steps();
+        shards = sim.has_solids() ? sim.solids().shard_sizes() : decltype(shards){};
       }
       if (!common.quiet && rep == 0 && threads == args.threads.front() && sim.has_fluid()) {
         const sph::FluidTimings& t = sim.fluid().timings();
@@ -241,6 +243,15 @@ int bench(const BenchArgs& args, const Common& common) {
       if (const double rt = core_round_trip_us(); rt > 0.0)
         std::printf("# %d threads: a cache line's round trip between the first two cores %.2f us\n",
                     threads, rt);
+    if (!shards.empty() && !common.quiet) {
+      std::string owned, ghosts;
+      for (const auto& sh : shards) {
+        owned += (owned.empty() ? "" : " + ") + std::to_string(sh.owned);
+        ghosts += (ghosts.empty() ? "" : " + ") + std::to_string(sh.ghosts);
+      }
+      std::printf("# %d threads: the DEM steps by %zu shards of %s particles, with %s ghosts\n",
+                  threads, shards.size(), owned.c_str(), ghosts.c_str());
+    }
     std::fflush(stdout);
   }
   print_memory(last_memory);

@@ -185,6 +185,55 @@ TEST(DemSteps, ARunOfStepsIsStepByStepBitForBit) {
   }
 }
 
+// On two threads a run of steps goes by shards (SolidSystem::steps_by_shards()): each thread
+// steps the particles it owns, with copies of their neighbours that the other owns, in memory of
+// its own. Through neighbour builds inside the run (after which the shards are made again), it
+// ends where one thread does, bit for bit: positions, velocities, spins, forces, contact counts
+// and the pairs' history handed back.
+TEST(DemSteps, ARunOfStepsByShardsEndsWhereOneThreadDoes) {
+  const SolidSystem::BatchStop stop{wide_box(), {}};
+  Spheres one = make_spheres(), two = make_spheres();
+  {
+    const Threads single(1);
+    ASSERT_EQ(one.sys->steps(one.dt, 0, 3000, stop), 3000);
+    EXPECT_TRUE(one.sys->shard_sizes().empty()) << "one thread needs no shards";
+  }
+  const Threads use(2);
+  const long long builds_before = two.sys->timings().neighbor_builds;
+  ASSERT_EQ(two.sys->steps(two.dt, 0, 3000, stop), 3000);
+  const long long builds = two.sys->timings().neighbor_builds - builds_before;
+  EXPECT_GE(builds, 2) << "the run must make its shards again after a build";
+  const auto shards = two.sys->shard_sizes();
+  ASSERT_EQ(shards.size(), 2u);
+  const int n = static_cast<int>(two.sys->particles().size());
+  EXPECT_EQ(shards[0].owned + shards[1].owned, n) << "every particle has one owner";
+  for (const auto& sh : shards) {  // a slab's boundary, not the other thread's whole range
+    EXPECT_GT(sh.ghosts, 0);
+    EXPECT_LT(sh.ghosts, sh.owned / 2);
+  }
+  const SolidParticles &a = one.sys->particles(), &b = two.sys->particles();
+  expect_same_state(a, b, "by shards");
+  for (int i = 0; i < n; ++i) {
+    for (int c = 0; c < 3; ++c) {
+      ASSERT_EQ(a.force[i][c], b.force[i][c]) << "particle " << i;
+      ASSERT_EQ(a.torque[i][c], b.torque[i][c]) << "particle " << i;
+    }
+    ASSERT_EQ(a.contacts[i], b.contacts[i]) << "particle " << i;
+  }
+  const auto ha = one.sys->pair_history(), hb = two.sys->pair_history();
+  ASSERT_EQ(ha.size(), hb.size());
+  ASSERT_GT(ha.size(), 0u) << "the spheres must have settled into contacts";
+  for (std::size_t k = 0; k < ha.size(); ++k) {
+    ASSERT_EQ(ha[k].id_i, hb[k].id_i);
+    ASSERT_EQ(ha[k].id_j, hb[k].id_j);
+    for (int c = 0; c < 3; ++c) ASSERT_EQ(ha[k].xi[c], hb[k].xi[c]);
+  }
+  std::printf(
+      "[shards] 3000 steps by 2 shards (%d + %d owned, %d + %d ghosts, %lld builds) end where "
+      "one thread does, bit for bit (%zu pairs' history)\n",
+      shards[0].owned, shards[1].owned, shards[0].ghosts, shards[1].ghosts, builds, ha.size());
+}
+
 TEST(DemSteps, StopsAfterTheStepAfterWhichTheDriverMustAct) {
   const Threads use(2);
   // The spheres' bounding box at the start, a little larger.

@@ -292,35 +292,37 @@ SolidSystem::SolidSystem(const ContactModel& model, const std::vector<Material>&
   using F = void (SolidSystem::*)(double, double, const Drift*);
   struct Entry {
     const char *n, *t, *r;
-    F f;
+    F f, shard;  // the evaluation, and a shard's (see steps_by_shards())
   };
   // The contact-law dispatch table: one line per combination of pieces.
+#define WETSEP_LAWS(N, T, R) \
+  &SolidSystem::forces_impl<N, T, R>, &SolidSystem::forces_impl<N, T, R, true>
   static const Entry table[] = {
-      {"hertz", "mindlin", "none", &SolidSystem::forces_impl<HertzTsuji, Mindlin, NoRolling>},
+      {"hertz", "mindlin", "none", WETSEP_LAWS(HertzTsuji, Mindlin, NoRolling)},
       {"hertz", "mindlin", "constant_torque",
-       &SolidSystem::forces_impl<HertzTsuji, Mindlin, RollingConstantTorque>},
-      {"hertz", "linear", "none",
-       &SolidSystem::forces_impl<HertzTsuji, LinearTangential, NoRolling>},
+       WETSEP_LAWS(HertzTsuji, Mindlin, RollingConstantTorque)},
+      {"hertz", "linear", "none", WETSEP_LAWS(HertzTsuji, LinearTangential, NoRolling)},
       {"hertz", "linear", "constant_torque",
-       &SolidSystem::forces_impl<HertzTsuji, LinearTangential, RollingConstantTorque>},
-      {"hertz", "none", "none", &SolidSystem::forces_impl<HertzTsuji, NoTangential, NoRolling>},
+       WETSEP_LAWS(HertzTsuji, LinearTangential, RollingConstantTorque)},
+      {"hertz", "none", "none", WETSEP_LAWS(HertzTsuji, NoTangential, NoRolling)},
       {"hertz", "none", "constant_torque",
-       &SolidSystem::forces_impl<HertzTsuji, NoTangential, RollingConstantTorque>},
-      {"linear", "mindlin", "none",
-       &SolidSystem::forces_impl<LinearSpringDashpot, Mindlin, NoRolling>},
+       WETSEP_LAWS(HertzTsuji, NoTangential, RollingConstantTorque)},
+      {"linear", "mindlin", "none", WETSEP_LAWS(LinearSpringDashpot, Mindlin, NoRolling)},
       {"linear", "mindlin", "constant_torque",
-       &SolidSystem::forces_impl<LinearSpringDashpot, Mindlin, RollingConstantTorque>},
-      {"linear", "linear", "none",
-       &SolidSystem::forces_impl<LinearSpringDashpot, LinearTangential, NoRolling>},
+       WETSEP_LAWS(LinearSpringDashpot, Mindlin, RollingConstantTorque)},
+      {"linear", "linear", "none", WETSEP_LAWS(LinearSpringDashpot, LinearTangential, NoRolling)},
       {"linear", "linear", "constant_torque",
-       &SolidSystem::forces_impl<LinearSpringDashpot, LinearTangential, RollingConstantTorque>},
-      {"linear", "none", "none",
-       &SolidSystem::forces_impl<LinearSpringDashpot, NoTangential, NoRolling>},
+       WETSEP_LAWS(LinearSpringDashpot, LinearTangential, RollingConstantTorque)},
+      {"linear", "none", "none", WETSEP_LAWS(LinearSpringDashpot, NoTangential, NoRolling)},
       {"linear", "none", "constant_torque",
-       &SolidSystem::forces_impl<LinearSpringDashpot, NoTangential, RollingConstantTorque>},
+       WETSEP_LAWS(LinearSpringDashpot, NoTangential, RollingConstantTorque)},
   };
+#undef WETSEP_LAWS
   for (const auto& e : table)
-    if (model.normal == e.n && model.tangential == e.t && model.rolling == e.r) forces_ = e.f;
+    if (model.normal == e.n && model.tangential == e.t && model.rolling == e.r) {
+      forces_ = e.f;
+      shard_forces_ = e.shard;
+    }
   if (!forces_)
     throw Error("DEM: unknown contact model combination normal='" + model.normal +
                 "', tangential='" + model.tangential + "', rolling='" + model.rolling + "'");
@@ -427,7 +429,7 @@ void SolidSystem::search_rows(int tid, int team, SpinBarrier& barrier) {
   if (tid == 0) timings_.neighbor += now() - t0;
 }
 
-void SolidSystem::rebuild_neighbors() {
+void SolidSystem::rebuild_neighbors(bool mirrors) {
   const double t0 = now();
   const int n = static_cast<int>(p_.size());
   new_start_.assign(n + 1, 0);
@@ -455,7 +457,10 @@ void SolidSystem::rebuild_neighbors() {
   nbr_start_.swap(new_start_);
   nbr_j_.swap(new_j_);
   nbr_xi_.swap(new_xi_);
-  compute_mirrors();
+  if (mirrors)
+    compute_mirrors();
+  else
+    mirrors_stale_ = true;
   x_at_build_ = p_.x;
   need_rebuild_ = false;
   one_particle_material_ = true;
@@ -612,6 +617,7 @@ void SolidSystem::compute_mirrors() {
   // invariant); the next force evaluation fills the contacts in.
   slot_fc_.assign(nbr_j_.size(), SlotForce{Vec3::Zero(), Vec3::Zero()});
   slot_m_.assign(nbr_j_.size(), Vec3::Zero());
+  mirrors_stale_ = false;
 }
 
 void SolidSystem::mark_contacts_on() {
@@ -945,7 +951,9 @@ void SolidSystem::drift_range(int b, int e, double h, double dt, DriftBounds& ou
   out = {max_d2, max_n2, {dlo_x, dlo_y, dlo_z}, {dhi_x, dhi_y, dhi_z}};
 }
 
-void SolidSystem::kick_range(int b, int e, double kick, double lim2, StepPart& out) {
+template <bool Speeds>
+void SolidSystem::kick_range(int b, int e, double kick, double lim2, StepPart& out,
+                             double* speeds) {
   Vec3* const V = p_.v.data();
   Vec3* const W = p_.omega.data();
   const Vec3* const x = p_.x.data();
@@ -957,8 +965,13 @@ void SolidSystem::kick_range(int b, int e, double kick, double lim2, StepPart& o
   int n_bad = 0;
   double lo_x = std::numeric_limits<double>::infinity(), lo_y = lo_x, lo_z = lo_x;
   double hi_x = -lo_x, hi_y = -lo_x, hi_z = -lo_x;
+  double max_v2 = 0.0, max_a2 = 0.0;  // (Speeds)
   for (int i = b; i < e; ++i) {
     const Vec3 vi = V[i] + (kick * inv_m[i]) * (force[i] + F_ext[i]);
+    if constexpr (Speeds) {
+      max_v2 = std::max(max_v2, vi.squaredNorm());
+      max_a2 = std::max(max_a2, (inv_m[i] * (force[i] + F_ext[i])).squaredNorm());
+    }
     const Vec3 wi = W[i] + (kick * inv_i[i]) * torque[i];
     V[i] = vi;
     W[i] = wi;
@@ -974,10 +987,12 @@ void SolidSystem::kick_range(int b, int e, double kick, double lim2, StepPart& o
     n_bad += !(vi.squaredNorm() <= lim2) | !(t - t == 0.0);
   }
   out = {n_bad, {lo_x, lo_y, lo_z}, {hi_x, hi_y, hi_z}};
+  if constexpr (Speeds) speeds[0] = max_v2, speeds[1] = max_a2;
 }
 
-template <class N, class T, class R>
+template <class N, class T, class R, bool Shard>
 void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
+  if (!Shard && mirrors_stale_) compute_mirrors();
   const int n = static_cast<int>(p_.size());
   keep_room_after_arrays();  // (before the pointers are taken)
   double t0 = now();         // the start of the force evaluation (after the drift, if any)
@@ -1048,8 +1063,9 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
   // only its own particles. The ranges move between evaluations so that the threads finish a
   // phase together (see rebalance()); what a particle gets does not depend on which thread
   // computes it.
-  const int nt = n > 200 ? std::max(1, omp_get_max_threads()) : 1;
-  if (static_cast<int>(split_pairs_.size()) != nt + 1 || split_pairs_.back() != n) {
+  // (A shard is one thread's: its ranges are set by make_shard().)
+  const int nt = n > 200 && !Shard ? std::max(1, omp_get_max_threads()) : 1;
+  if (!Shard && (static_cast<int>(split_pairs_.size()) != nt + 1 || split_pairs_.back() != n)) {
     even_split(split_pairs_, nt, n);
     even_split(split_sums_, nt, n);
     near_stale_ = true;
@@ -1094,7 +1110,14 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
       if (team != nt && tid == 0) full_team = false;
       // 0. The usual step's first half kick and drift, each thread on its particles of the second
       // phase, with the bounds on the displacements that decide whether the lists still hold.
-      if (drift) {
+      if constexpr (Shard) {  // (see steps_by_shards())
+        const int what = shard_step_start(*drift, s, kick, step_time, t_step);
+        if (what < 0) break;  // (a neighbour build: the step goes on after it)
+        if (what == 1) load_lists();
+        t0 = now();  // (the force evaluation starts here)
+        t_pairs_done = t0;
+        t_start = t0;
+      } else if (drift) {
         int b = 0, e = 0;
         range(split_sums_, b, e);
         drift_range(b, e, kick, drift->dt, drift_parts_[tid]);
@@ -1479,7 +1502,11 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
       // 3. The second half kick, and the step summary of the particles as they leave the step.
       if (kick > 0.0) {
         StepPart q;
-        kick_range(sum_begin, sum_end, kick, lim2, q);
+        if constexpr (Shard)  // (and the bounds of the next step's drift)
+          kick_predict_range(sum_begin, sum_end, kick, drift->dt, lim2, q,
+                             drift->team->bounds[((s + 1) % 2) * drift->team->size + shard_index_]);
+        else
+          kick_range<false>(sum_begin, sum_end, kick, lim2, q, nullptr);
         n_bad = q.n_bad;  // (this step's summary only)
         lo_x = q.lo[0], lo_y = q.lo[1], lo_z = q.lo[2];
         hi_x = q.hi[0], hi_y = q.hi[1], hi_z = q.hi[2];
@@ -1496,6 +1523,10 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
       if (s + 1 == n_steps) break;
       // Where the region of a single step would end: every thread's summary of the step, and
       // the decision whether to go on.
+      if constexpr (Shard) {  // every shard's summary
+        if (shard_step_end(*drift, s, {n_bad, {lo_x, lo_y, lo_z}, {hi_x, hi_y, hi_z}})) break;
+        continue;
+      }
       step_parts_[tid] = {n_bad, {lo_x, lo_y, lo_z}, {hi_x, hi_y, hi_z}};
       barrier.wait(team);
       if (batch_stops(step_parts_.data(), team, *drift->stop)) break;
@@ -1575,6 +1606,21 @@ void SolidSystem::build_near_owned(int b, int e) {
       flag[en.mk] = c;
     }
     near_end_[i] = m_out;
+  }
+  if (!is_shard_) return;
+  // A shard leaves out the pairs of two ghosts (nothing it hands back depends on them): those
+  // owned by the ghosts before its own particles (the ghosts after them are never tested).
+  const int own_b = split_sums_[0], own_e = split_sums_[1];
+  for (int i = b; i < std::min(e, own_b); ++i) {
+    int kept = near_start_[i];
+    for (int a = near_start_[i]; a < near_end_[i]; ++a) {
+      const OwnedEntry en = out[a];
+      const int c = en.j >= own_b && en.j < own_e;
+      out[kept] = en;
+      kept += c;
+      flag[en.mk] = c;
+    }
+    near_end_[i] = kept;
   }
 }
 
@@ -1696,6 +1742,10 @@ int SolidSystem::steps(double dt, long long first, int count, const BatchStop& s
   while (done < count) {
     const bool usual = !any_rigid_ && !any_periodic_ && x_at_build_.size() == p_.size() &&
                        x_near_.size() == p_.size();
+    const int nt = omp_get_max_threads();
+    if (usual && count - done > 1 && nt > 1 && p_.size() > 200 && !need_rebuild_ &&
+        nbr_start_.size() == p_.size() + 1)
+      return done + steps_by_shards(dt, first + done, count - done, stop);
     if (usual && count - done > 1) {  // the rest in one region
       Drift drift{dt, static_cast<double>(first + done + 1) * dt, now()};
       drift.n_steps = count - done;
@@ -1712,6 +1762,440 @@ int SolidSystem::steps(double dt, long long first, int count, const BatchStop& s
     const StepPart part{s.n_bad, {s.lo.x(), s.lo.y(), s.lo.z()}, {s.hi.x(), s.hi.y(), s.hi.z()}};
     if (batch_stops(&part, 1, stop)) return done;
   }
+  return done;
+}
+
+SolidSystem::SolidSystem(const SolidSystem& parent, int index)
+    : model_(parent.model_),
+      gravity_(parent.gravity_),
+      domain_(parent.domain_),
+      n_mat_(parent.n_mat_),
+      pair_(parent.pair_),
+      forces_(parent.shard_forces_),
+      speed_limit_(parent.speed_limit_),
+      walls_(parent.walls_),
+      near_gap_(parent.near_gap_),
+      skin_(parent.skin_),
+      cutoff_(parent.cutoff_),
+      max_d_(parent.max_d_) {
+  is_shard_ = true;
+  shard_index_ = index;
+}
+
+void SolidSystem::make_shard(SolidSystem& parent, const std::vector<int>& own, double dt,
+                             DriftBounds* first_bounds) {
+  const int n = static_cast<int>(parent.p_.size()), ns = static_cast<int>(own.size()) - 1;
+  const int me = shard_index_, ob = own[me], oe = own[me + 1];
+  const int* const pj = parent.nbr_j_.data();
+  const int* const ps = parent.nbr_start_.data();
+  // The particles: those owned, and their neighbours as ghosts, in the parent's order.
+  sh_local_.assign(n, -1);
+  for (int g = ob; g < oe; ++g) {
+    sh_local_[g] = 0;
+    for (int k = ps[g]; k < ps[g + 1]; ++k) sh_local_[pj[k]] = 0;
+  }
+  sh_parent_.clear();
+  for (int g = 0; g < n; ++g)
+    if (sh_local_[g] == 0) {
+      sh_local_[g] = static_cast<int>(sh_parent_.size());
+      sh_parent_.push_back(g);
+    }
+  const int m = static_cast<int>(sh_parent_.size());
+  const SolidParticles& q = parent.p_;
+  SolidParticles& p = p_;
+  auto take = [&](auto& to, const auto& from) {
+    to.resize(m);
+    for (int l = 0; l < m; ++l) to[l] = from[sh_parent_[l]];
+  };
+  take(p.id, q.id), take(p.cls, q.cls), take(p.material, q.material);
+  take(p.radius, q.radius), take(p.mass, q.mass), take(p.inv_mass, q.inv_mass);
+  take(p.inv_inertia, q.inv_inertia), take(p.x, q.x), take(p.v, q.v), take(p.omega, q.omega);
+  take(p.force, q.force), take(p.torque, q.torque), take(p.f_ext, q.f_ext);
+  take(p.contacts, q.contacts), take(x_at_build_, parent.x_at_build_);
+  take(x_near_, parent.x_near_);  // (the near list is made anew at the first step)
+  // The lists: the parent's rows among these particles (an owned particle's row whole).
+  nbr_start_.resize(m + 1);
+  nbr_j_.clear();
+  nbr_xi_.clear();
+  sh_entry_.clear();
+  for (int l = 0; l < m; ++l) {
+    const int g = sh_parent_[l];
+    nbr_start_[l] = static_cast<int>(nbr_j_.size());
+    for (int k = ps[g]; k < ps[g + 1]; ++k)
+      if (const int lj = sh_local_[pj[k]]; lj >= 0) {
+        nbr_j_.push_back(lj);
+        nbr_xi_.push_back(parent.nbr_xi_[k]);
+        sh_entry_.push_back(k);
+      }
+  }
+  nbr_start_[m] = static_cast<int>(nbr_j_.size());
+  compute_mirrors();
+  one_particle_material_ = parent.one_particle_material_;
+  need_rebuild_ = false;
+  near_stale_ = true;
+  use_near_ = true;
+  // The walls' caches and history slots of the owned particles (the ghosts meet no wall here).
+  const std::size_t nw = walls_.size();
+  wc_ref_.assign(m * nw, Vec3::Zero());
+  wc_budget_.assign(m * nw, -1.0);
+  wc_gap_.assign(m * nw, -1.0);
+  wc_skip2_.assign(m * nw, -1.0);
+  wc_plane_.assign(m * nw, -1);
+  wc_tris_.resize(m * nw);
+  wall_slots_.resize(m * nw * kWallSlots);
+  const int lb = sh_local_[ob], le = lb + (oe - ob);
+  for (int l = lb; l < le; ++l)
+    for (std::size_t w = 0; w < nw; ++w) {
+      const std::size_t a = static_cast<std::size_t>(sh_parent_[l]) * nw + w, b = l * nw + w;
+      wc_ref_[b] = parent.wc_ref_[a];
+      wc_budget_[b] = parent.wc_budget_[a];
+      wc_gap_[b] = parent.wc_gap_[a];
+      wc_skip2_[b] = parent.wc_skip2_[a];
+      wc_plane_[b] = parent.wc_plane_[a];
+      wc_tris_[b].swap(parent.wc_tris_[a]);  // (handed back by hand_back())
+      for (int k = 0; k < kWallSlots; ++k)
+        wall_slots_[b * kWallSlots + k] = parent.wall_slots_[a * kWallSlots + k];
+    }
+  // The phases' ranges: the owned particles, and for the pairs also the ghosts before them,
+  // which own their pairs with the owned ones (the ghosts after them own none of those).
+  split_pairs_ = {0, le};
+  split_sums_ = {lb, le};
+  busy_pairs_.assign(1, 0.0);
+  busy_sums_.assign(1, 0.0);
+  // What each other shard takes: the owned particles with a neighbour it owns; and what this
+  // one takes from it: the ghosts it owns (both in the parent's order).
+  sh_send_.resize(ns);
+  sh_recv_.resize(ns);
+  for (auto& out : sh_out_) out.resize(ns);
+  auto owner = [&](int g) {
+    int t = 0;
+    while (g >= own[t + 1]) ++t;
+    return t;
+  };
+  for (int u = 0; u < ns; ++u) {
+    sh_send_[u].clear();
+    sh_recv_[u].clear();
+  }
+  for (int l = 0; l < m; ++l) {
+    const int g = sh_parent_[l];
+    if (l < lb || l >= le) {
+      sh_recv_[owner(g)].push_back(l);
+      continue;
+    }
+    int last = -1;  // (the row is sorted: each shard once)
+    for (int k = ps[g]; k < ps[g + 1]; ++k) {
+      const int j = pj[k];
+      if (j >= ob && j < oe) continue;
+      const int u = owner(j);
+      if (u != last) {
+        if (sh_send_[u].empty() || sh_send_[u].back() != l) sh_send_[u].push_back(l);
+        last = u;
+      }
+    }
+  }
+  for (auto& out : sh_out_)
+    for (int u = 0; u < ns; ++u) out[u].resize(sh_send_[u].size());
+  // The bounds of the first drift (its first half kick uses the forces handed over).
+  if (first_bounds) predict_drift(lb, le, 0.5 * dt, dt, *first_bounds);
+}
+
+void SolidSystem::hand_back(SolidSystem& parent) {
+  const int lb = split_sums_[0], le = split_sums_[1];
+  SolidParticles& q = parent.p_;
+  for (int l = lb; l < le; ++l) {
+    const int g = sh_parent_[l];
+    q.x[g] = p_.x[l];
+    q.v[g] = p_.v[l];
+    q.omega[g] = p_.omega[l];
+    q.force[g] = p_.force[l];
+    q.torque[g] = p_.torque[l];
+    q.contacts[g] = p_.contacts[l];
+    // The pairs' history (held in the owner's entry: those of the owned pairs are here).
+    for (int k = nbr_start_[l]; k < nbr_start_[l + 1]; ++k)
+      parent.nbr_xi_[sh_entry_[k]] = nbr_xi_[k];
+  }
+  const std::size_t nw = walls_.size();
+  for (int l = lb; l < le; ++l)
+    for (std::size_t w = 0; w < nw; ++w) {
+      const std::size_t a = static_cast<std::size_t>(sh_parent_[l]) * nw + w, b = l * nw + w;
+      parent.wc_ref_[a] = wc_ref_[b];
+      parent.wc_budget_[a] = wc_budget_[b];
+      parent.wc_gap_[a] = wc_gap_[b];
+      parent.wc_skip2_[a] = wc_skip2_[b];
+      parent.wc_plane_[a] = wc_plane_[b];
+      parent.wc_tris_[a].swap(wc_tris_[b]);
+      for (int k = 0; k < kWallSlots; ++k)
+        parent.wall_slots_[a * kWallSlots + k] = wall_slots_[b * kWallSlots + k];
+    }
+}
+
+void SolidSystem::kick_predict_range(int b, int e, double kick, double dt, double lim2,
+                                     StepPart& out, DriftBounds& next) {
+  // The next drift moves each particle by dt v', v' = v + kick a, from where this step's drift
+  // left it: its displacements are those bounds, widened by dt |v'| (|v'| <= |v| + kick |a|,
+  // v and a the largest here), and a little more for the rounding.
+  double speeds[2];
+  kick_range<true>(b, e, kick, lim2, out, speeds);
+  const double step = dt * (std::sqrt(speeds[0]) + kick * std::sqrt(speeds[1]));
+  const DriftBounds& d = sh_drift_;
+  constexpr double widen = 1.0 + 1e-9, pad = 1e-12;  // (pad in metres)
+  const double md = (std::sqrt(d.max_d2) + step) * widen + pad;
+  const double mn = (std::sqrt(d.max_n2) + step) * widen + pad;
+  next = {md * md, mn * mn, {}, {}};
+  for (int c = 0; c < 3; ++c) {
+    next.lo[c] = d.lo[c] - step * widen - pad;
+    next.hi[c] = d.hi[c] + step * widen + pad;
+  }
+}
+
+void SolidSystem::predict_drift(int b, int e, double h, double dt, DriftBounds& out) const {
+  // As drift_range() computes them, without storing: the same operations in the same order.
+  const Vec3* const X = p_.x.data();
+  const Vec3* const V = p_.v.data();
+  const Vec3* const F = p_.force.data();
+  const Vec3* const F_ext = p_.f_ext.data();
+  const Vec3* const X0 = x_at_build_.data();
+  const Vec3* const XN = x_near_.data();
+  const double* const inv_m = p_.inv_mass.data();
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  double max_d2 = 0.0, max_n2 = 0.0;
+  double dlo_x = inf, dlo_y = inf, dlo_z = inf, dhi_x = -inf, dhi_y = -inf, dhi_z = -inf;
+  for (int i = b; i < e; ++i) {
+    const Vec3 vi = V[i] + (h * inv_m[i]) * (F[i] + F_ext[i]);
+    const Vec3 xi = X[i] + dt * vi;
+    const Vec3 d = xi - X0[i];
+    max_d2 = std::max(max_d2, d.squaredNorm());
+    dlo_x = std::min(dlo_x, d.x());
+    dlo_y = std::min(dlo_y, d.y());
+    dlo_z = std::min(dlo_z, d.z());
+    dhi_x = std::max(dhi_x, d.x());
+    dhi_y = std::max(dhi_y, d.y());
+    dhi_z = std::max(dhi_z, d.z());
+    max_n2 = std::max(max_n2, (xi - XN[i]).squaredNorm());
+  }
+  // Widened a little, so that no rounding of another compiled copy of the drift can make a
+  // displacement larger than its bound (a bound in excess only remakes a list earlier).
+  constexpr double widen = 1.0 + 1e-9, pad = 1e-12;  // (pad in metres)
+  out = {max_d2 * widen,
+         max_n2 * widen,
+         {dlo_x - pad, dlo_y - pad, dlo_z - pad},
+         {dhi_x + pad, dhi_y + pad, dhi_z + pad}};
+}
+
+int SolidSystem::shard_step_start(const Drift& drift, int s, double kick, double step_time,
+                                  double t_step) {
+  const ShardTeam& st = *drift.team;
+  const int m = static_cast<int>(p_.size()), lb = split_sums_[0], le = split_sums_[1];
+  int what = 1;  // (resumed after a neighbour build: the near list is to be made)
+  if (!(st.resume && s == 0)) {
+    StepPart unused;
+    DriftBounds unused_bounds;
+    // The ghosts' forces of the step before, from their owners: asked for first, used after
+    // this shard's own drift (while they arrive).
+    const int parity = (s + 1) % 2;  // (that of step s - 1)
+    auto ghost_forces = [&](int u) {
+      return (*st.shards)[u]->sh_out_[parity][shard_index_].data();
+    };
+    if (s > 0)
+      for (int u = 0; u < st.size; ++u) {
+        if (u == shard_index_) continue;
+        const char* in = reinterpret_cast<const char*>(ghost_forces(u));
+        const std::size_t bytes = sh_recv_[u].size() * sizeof(GhostForce);
+        for (std::size_t o = 0; o < bytes; o += 64) __builtin_prefetch(in + o);
+      }
+    // Whether the lists hold, by the bounds every shard predicted for this drift.
+    const DriftBounds* bounds = st.bounds + (s % 2) * st.size;
+    DriftBounds all = bounds[0];
+    for (int t = 1; t < st.size; ++t) {
+      const DriftBounds& p = bounds[t];
+      all.max_d2 = std::max(all.max_d2, p.max_d2);
+      all.max_n2 = std::max(all.max_n2, p.max_n2);
+      for (int c = 0; c < 3; ++c) {
+        all.lo[c] = std::min(all.lo[c], p.lo[c]);
+        all.hi[c] = std::max(all.hi[c], p.hi[c]);
+      }
+    }
+    what = lists_to_remake(all, true, false, near_stale_);
+    if (st.moving_walls) {  // (the walls move once every shard is done with the last step's)
+      if (shard_index_ == 0)
+        for (auto& w : walls_) w->set_time(step_time);
+      st.barrier->wait(shard_index_);
+    }
+    drift_range(lb, le, kick, drift.dt, sh_drift_);  // (the next bounds start from these)
+    // The ghosts: the second half kick of the step before with their owners' forces, and this
+    // step's drift, as their owners do theirs.
+    if (s > 0) {
+      Vec3* const F = p_.force.data();
+      Vec3* const T = p_.torque.data();
+      for (int u = 0; u < st.size; ++u) {
+        if (u == shard_index_) continue;
+        const GhostForce* in = ghost_forces(u);
+        const std::vector<int>& recv = sh_recv_[u];
+        for (std::size_t a = 0; a < recv.size(); ++a) {
+          F[recv[a]] = in[a].f;
+          T[recv[a]] = in[a].t;
+        }
+      }
+      kick_range<false>(0, lb, kick, 1e300, unused, nullptr);
+      kick_range<false>(le, m, kick, 1e300, unused, nullptr);
+    }
+    drift_range(0, lb, kick, drift.dt, unused_bounds);
+    drift_range(le, m, kick, drift.dt, unused_bounds);
+    timings_.integrate += now() - t_step;
+    if (what == 2) {  // the parent builds; this step goes on after it (resume)
+      if (shard_index_ == 0) *st.build_asked = 1;
+      return -1;
+    }
+  }
+  if (st.resume && s == 0) sh_drift_ = {};  // (lists made at these positions)
+  if (what == 1) {
+    const double tn = now();
+    build_near_list();
+    near_team_ = 0;
+    use_near_ = true;
+    sh_drift_.max_n2 = 0.0;  // (the near list's positions are these)
+    timings_.neighbor += now() - tn;
+  }
+  return what;
+}
+
+bool SolidSystem::shard_step_end(const Drift& drift, int s, const StepPart& part) {
+  const ShardTeam& st = *drift.team;
+  const int parity = s % 2;
+  const Vec3* const F = p_.force.data();
+  const Vec3* const T = p_.torque.data();
+  for (int u = 0; u < st.size; ++u) {  // the forces that the others' ghosts of ours need
+    GhostForce* out = sh_out_[parity][u].data();
+    const std::vector<int>& send = sh_send_[u];
+    for (std::size_t a = 0; a < send.size(); ++a) out[a] = {F[send[a]], T[send[a]]};
+  }
+  StepPart* parts = st.parts + parity * st.size;
+  parts[shard_index_] = part;
+  st.barrier->wait(shard_index_);
+  return batch_stops(parts, st.size, *drift.stop);
+}
+
+std::vector<SolidSystem::ShardSize> SolidSystem::shard_sizes() const {
+  std::vector<ShardSize> out;
+  for (const auto& sh : shards_) {
+    const int owned = sh->split_sums_.size() == 2 ? sh->split_sums_[1] - sh->split_sums_[0] : 0;
+    out.push_back({owned, static_cast<int>(sh->p_.size()) - owned});
+  }
+  return out;
+}
+
+int SolidSystem::steps_by_shards(double dt, long long first, int count, const BatchStop& stop) {
+  const int n = static_cast<int>(p_.size()), nt = omp_get_max_threads();
+  if (static_cast<int>(shards_.size()) != nt) {
+    shards_.clear();
+    for (int t = 0; t < nt; ++t)
+      shards_.push_back(std::unique_ptr<SolidSystem>(new SolidSystem(*this, t)));
+  }
+  for (auto& sh : shards_) sh->speed_limit_ = speed_limit_;
+  if (static_cast<int>(split_sums_.size()) != nt + 1 || split_sums_.back() != n) {
+    even_split(split_sums_, nt, n);
+    busy_sums_.assign(nt, 0.0);
+    balance_calls_ = 0;
+  }
+  std::vector<DriftBounds> bounds(2 * nt);  // (two steps' worth: see ShardTeam)
+  std::vector<StepPart> parts(2 * nt);
+  bool moving_walls = false;
+  for (const auto& w : walls_) moving_walls = moving_walls || w->moving();
+  SpinBarrier barrier;
+  FlagBarrier step_barrier(nt);  // (the steps')
+  int build_asked = 0, done = 0, team_size = 0;
+  bool resume = false;
+  std::exception_ptr error;
+#pragma omp parallel num_threads(nt)
+  {
+    const int tid = omp_get_thread_num(), team = omp_get_num_threads();
+    if (tid == 0) team_size = team;
+    SolidSystem& sh = *shards_[tid];
+    while (team == nt) {
+      sh.make_shard(*this, split_sums_, dt, resume ? nullptr : &bounds[tid]);
+      barrier.wait(team);
+      const ShardTeam st{&step_barrier, team,   bounds.data(), parts.data(),
+                         &shards_,      resume, moving_walls,  &build_asked};
+      Drift drift{dt, static_cast<double>(first + done + 1) * dt, now()};
+      drift.n_steps = count - done;
+      drift.first = first + done;
+      drift.stop = &stop;
+      drift.team = &st;
+      (sh.*sh.forces_)(dt, 0.5 * dt, &drift);
+      barrier.wait(team);
+      sh.hand_back(*this);
+      barrier.wait(team);
+      if (tid == 0) done += sh.batch_done_;
+      if (!build_asked) break;  // (the same in every thread: read after a barrier)
+      barrier.wait(team);       // (done is read above)
+      // A neighbour build: the search by the team, then the master puts the rows together.
+      search_rows(tid, team, barrier);
+      if (tid == 0) {
+        try {
+          rebuild_neighbors(false);  // (the shards make their own lists from the rows)
+        } catch (...) {
+          error = std::current_exception();
+        }
+        build_asked = 0;
+        resume = true;
+      }
+      barrier.wait(team);
+      if (error) break;
+    }
+  }
+  if (error) std::rethrow_exception(error);
+  if (team_size != nt) {  // (a smaller team than asked for: one region for the steps)
+    Drift drift{dt, static_cast<double>(first + 1) * dt, now()};
+    drift.n_steps = count;
+    drift.first = first;
+    drift.stop = &stop;
+    (this->*forces_)(dt, 0.5 * dt, &drift);
+    return batch_done_;
+  }
+  // This system's lists: every pair in the open state, but for the history handed back, made
+  // where this system evaluates forces itself next (as after a build, which fills the contacts
+  // in).
+  mirrors_stale_ = true;
+  near_stale_ = true;
+  force_calls_ += done;
+  batch_done_ = done;
+  summary_.valid = true;
+  summary_.n_bad = 0;
+  summary_.n = p_.size();
+  summary_.lo = Vec3::Constant(std::numeric_limits<double>::infinity());
+  summary_.hi = -summary_.lo;
+  for (auto& sh : shards_) {
+    const StepSummary& q = sh->summary_;
+    summary_.valid = summary_.valid && q.valid;
+    summary_.n_bad += q.n_bad;
+    summary_.lo = summary_.lo.cwiseMin(q.lo);
+    summary_.hi = summary_.hi.cwiseMax(q.hi);
+  }
+  // The phases' times: the first shard's (each thread's are much the same).
+  SolidSystem& s0 = *shards_[0];
+  DemTimings& a = timings_;
+  const DemTimings& b = s0.timings_;
+  a.wall_contacts += b.wall_contacts;
+  a.integrate += b.integrate;
+  a.neighbor += b.neighbor;
+  a.wall_cache_time += b.wall_cache_time;
+  for (auto& sh : shards_) {  // (the counts of all)
+    a.wall_cache_refreshes += sh->timings_.wall_cache_refreshes;
+    sh->timings_.wall_cache_refreshes = 0;
+  }
+  force_time_ += s0.force_time_;
+  a.pair_contacts = std::max(0.0, force_time_ - a.wall_contacts);
+  s0.timings_ = DemTimings{};
+  s0.force_time_ = 0.0;
+  // Each thread's busy time (the work of its shard's phases, without the waits).
+  for (int t = 0; t < nt; ++t) {
+    SolidSystem& sh = *shards_[t];
+    busy_sums_[t] += sh.busy_pairs_[0] + sh.busy_sums_[0];
+  }
+  const long long calls_before = balance_calls_;
+  balance_calls_ += done;
+  if (balance_calls_ / kBalanceEvery > calls_before / kBalanceEvery)
+    rebalance(split_sums_, busy_sums_);
   return done;
 }
 
@@ -1849,6 +2333,8 @@ std::size_t SolidSystem::memory_bytes() const {
                     partner_k_, x_near_);
   b += vector_bytes(wc_ref_, wc_budget_, wc_gap_, wc_skip2_, wc_plane_, wc_tris_, wall_slots_);
   for (const auto& t : wc_tris_) b += vector_bytes(t);
+  for (const auto& sh : shards_)
+    b += sh->memory_bytes() + vector_bytes(sh->sh_parent_, sh->sh_entry_, sh->sh_local_);
   return b + grid_.memory_bytes();
 }
 

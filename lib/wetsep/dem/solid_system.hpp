@@ -110,6 +110,13 @@ class SolidSystem {
   static double rayleigh_time(double radius, double density, double young, double poisson);
 
   const DemTimings& timings() const { return timings_; }
+  // The shards of the last run of steps that went by shards (two or more threads; see
+  // steps_by_shards()): per thread, the particles it owned and its ghosts, the particles of
+  // other threads that it copied. Empty where no run went by shards.
+  struct ShardSize {
+    int owned, ghosts;
+  };
+  std::vector<ShardSize> shard_sizes() const;
   // Bytes held by the particles, neighbour lists, contact histories and wall caches.
   std::size_t memory_bytes() const;
   // Unused room that a force evaluation keeps after the end of every array it goes through, the
@@ -144,6 +151,7 @@ class SolidSystem {
   struct alignas(64) DriftBounds {
     double max_d2, max_n2, lo[3], hi[3];
   };
+  struct ShardTeam;  // (below)
   // The first half kick and the drift of the usual step (no rigid classes, no periodic
   // boundaries), which forces_impl() does in its parallel region before the contacts.
   struct Drift {
@@ -154,6 +162,8 @@ class SolidSystem {
     int n_steps = 1;
     long long first = 0;
     const BatchStop* stop = nullptr;
+    // Set where this system is a shard of a run of steps by shards (see steps_by_shards()).
+    const ShardTeam* team = nullptr;
   };
   int batch_done_ = 0;
   // The first half kick (h) and the drift (dt) of particles [b, e), with their displacements.
@@ -165,14 +175,77 @@ class SolidSystem {
   };
   std::vector<StepPart> step_parts_;
   // The second half kick of particles [b, e), with their summary (lim2: the speed limit squared).
-  void kick_range(int b, int e, double kick, double lim2, StepPart& out);
+  // Speeds: also the largest squared speed after the kick and squared acceleration, into
+  // speeds[0] and [1].
+  template <bool Speeds>
+  void kick_range(int b, int e, double kick, double lim2, StepPart& out, double* speeds);
+  // A run of steps by shards (two or more threads, the usual step): each thread steps a shard
+  // of its own, a SolidSystem that holds the particles the thread owns (its range of this
+  // system's, which is in cell order) and, as ghosts, their list neighbours that other threads
+  // own, all in this system's order. A shard's memory is its own: no thread goes through
+  // another's arrays, where the far placement of two cores made every loop over shared arrays
+  // pay (docs/performance.md). A pair of an owned particle and a ghost is evaluated by both
+  // shards alike, so that no force crosses between them; what crosses, once per step, are the
+  // forces and torques of the particles that are another's ghosts, with which each shard kicks
+  // and drifts its ghosts as their owner does its own, bit for bit. The step's one barrier is
+  // at its end (with moving walls, another after the walls have moved): there each shard hands
+  // its summary over, for whether the run stops, and the bounds of its next drift, for whether
+  // the lists hold. A neighbour build is this system's, by the team, after the shards handed
+  // their particles back; then the shards are made again. The results are those of one thread,
+  // bit for bit.
+  struct GhostForce {
+    Vec3 f, t;
+  };
+  struct ShardTeam {
+    FlagBarrier* barrier;  // (wait(shard index))
+    int size;
+    // Two steps' worth, by the parity of the step in the run (a shard that is a step ahead
+    // writes the other half): a shard's bounds of the drift [parity * size + shard], and its
+    // summary of the step.
+    DriftBounds* bounds;
+    StepPart* parts;
+    std::vector<std::unique_ptr<SolidSystem>>* shards;
+    bool resume;        // the first step's drift was done before a neighbour build
+    bool moving_walls;  // a barrier after the walls have moved
+    int* build_asked;   // set where a drift asked for a neighbour build (the step stops there)
+  };
+  int steps_by_shards(double dt, long long first, int count, const BatchStop& stop);
+  SolidSystem(const SolidSystem& parent, int index);  // an empty shard of parent
+  // As a shard: made from the parent's particles, lists and wall caches (own: the threads'
+  // ranges; first_bounds: where to put the bounds of the first drift, which dt makes), and
+  // handed back (its owned particles', and their walls' and pairs' history).
+  void make_shard(SolidSystem& parent, const std::vector<int>& own, double dt,
+                  DriftBounds* first_bounds);
+  void hand_back(SolidSystem& parent);
+  // As a shard, a step's start (the ghosts' kick, the drift, the lists; -1: a neighbour build
+  // is due, and the step goes on after it; 1: the near list was made anew) and its end (the
+  // forces handed over; whether the run stops, by every shard's summary). Out of line, as
+  // batch_stops().
+  [[gnu::noinline]] int shard_step_start(const Drift& drift, int s, double kick, double step_time,
+                                         double t_step);
+  [[gnu::noinline]] bool shard_step_end(const Drift& drift, int s, const StepPart& part);
+  // The second half kick with the bounds of the next step's drift (as drift_range() would find
+  // them, a little wider), and those bounds alone.
+  void kick_predict_range(int b, int e, double kick, double dt, double lim2, StepPart& out,
+                          DriftBounds& next);
+  void predict_drift(int b, int e, double h, double dt, DriftBounds& out) const;
+  DriftBounds sh_drift_{};  // as a shard, the bounds of its owned particles' last drift
+  std::vector<std::unique_ptr<SolidSystem>> shards_;
+  bool is_shard_ = false;
+  int shard_index_ = 0;
+  std::vector<int> sh_parent_;  // per particle: its index in the parent
+  std::vector<int> sh_entry_;   // per list entry: the parent's entry
+  std::vector<int> sh_local_;   // per parent particle: its index here, or -1 (scratch)
+  std::vector<std::vector<int>> sh_send_, sh_recv_;  // per other shard: particles handed over
+  std::array<std::vector<std::vector<GhostForce>>, 2> sh_out_;  // by parity, per other shard
   // Whether a run of steps stops after a step with these summaries (out of line: the force
   // evaluation's code is large enough already).
   [[gnu::noinline]] static bool batch_stops(const StepPart* parts, int n_parts,
                                             const BatchStop& stop);
   // kick > 0: the second half kick of that length follows the forces. drift: the step's first
   // half kick (of length kick) and drift come first, then the lists are remade where needed.
-  template <class N, class T, class R>
+  // Shard: the evaluation of a shard in a run of steps by shards (see steps_by_shards()).
+  template <class N, class T, class R, bool Shard = false>
   void forces_impl(double dt, double kick, const Drift* drift);
   // After a drift: remakes the neighbour lists (and the near list) if the displacements b may
   // have closed a pair that they leave out. have_build: lists were built before the drift.
@@ -200,7 +273,10 @@ class SolidSystem {
   // The triangle whose plane is the whole contact until the next refresh, or -1.
   int plane_contact_triangle(const MeshWall& wall, const Vec3& q,
                              const std::vector<int>& tris) const;
-  void rebuild_neighbors();
+  // mirrors = false: the mirrors, the owned and partners' entries and the slots are left to
+  // the next force evaluation (mirrors_stale_).
+  void rebuild_neighbors(bool mirrors = true);
+  bool mirrors_stale_ = false;
   // The neighbours of particle i within the skin, sorted, appended to js, with the contact
   // history carried over from the lists before (xis).
   void search_row(int i, std::vector<int>& js, std::vector<Vec3>& xis) const;
@@ -229,7 +305,8 @@ class SolidSystem {
   int n_mat_ = 0;
   std::vector<PairMaterial> pair_;
   void (SolidSystem::*forces_)(double, double, const Drift*) = nullptr;
-  std::vector<DriftBounds> drift_parts_;  // per thread
+  void (SolidSystem::*shard_forces_)(double, double, const Drift*) = nullptr;  // a shard's
+  std::vector<DriftBounds> drift_parts_;                                       // per thread
   long long force_calls_ = 0;
   double speed_limit_ = 1e300;  // m/s, for the step summary
   // The threads' particle ranges in the two phases of a force evaluation (pairs; sums, walls
