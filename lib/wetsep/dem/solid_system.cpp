@@ -918,6 +918,7 @@ void SolidSystem::keep_room_after_arrays() {
   keep_room_after(wc_skip2_), keep_room_after(wc_plane_), keep_room_after(wall_slots_);
 }
 
+template <bool Store>
 void SolidSystem::drift_range(int b, int e, double h, double dt, DriftBounds& out) {
   Vec3* const X = p_.x.data();
   Vec3* const V = p_.v.data();
@@ -934,10 +935,12 @@ void SolidSystem::drift_range(int b, int e, double h, double dt, DriftBounds& ou
   double dlo_x = inf, dlo_y = inf, dlo_z = inf, dhi_x = -inf, dhi_y = -inf, dhi_z = -inf;
   for (int i = b; i < e; ++i) {  // without branches
     const Vec3 vi = V[i] + (h * inv_m[i]) * (F[i] + F_ext[i]);
-    V[i] = vi;
-    W[i] += (h * inv_i[i]) * TQ[i];
     const Vec3 xi = X[i] + dt * vi;
-    X[i] = xi;
+    if constexpr (Store) {
+      V[i] = vi;
+      W[i] += (h * inv_i[i]) * TQ[i];
+      X[i] = xi;
+    }
     const Vec3 d = xi - X0[i];
     max_d2 = std::max(max_d2, d.squaredNorm());
     dlo_x = std::min(dlo_x, d.x());
@@ -1120,7 +1123,7 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
       } else if (drift) {
         int b = 0, e = 0;
         range(split_sums_, b, e);
-        drift_range(b, e, kick, drift->dt, drift_parts_[tid]);
+        drift_range<true>(b, e, kick, drift->dt, drift_parts_[tid]);
         // (Read before the barrier: after it the master may remake the lists.)
         // (A near list made by a team of another size, or for other splits, is stale.)
         const bool rebuild_asked = need_rebuild_, near_stale = near_stale_ || near_team_ != team;
@@ -1896,7 +1899,14 @@ void SolidSystem::make_shard(SolidSystem& parent, const std::vector<int>& own, d
   for (auto& out : sh_out_)
     for (int u = 0; u < ns; ++u) out[u].resize(sh_send_[u].size());
   // The bounds of the first drift (its first half kick uses the forces handed over).
-  if (first_bounds) predict_drift(lb, le, 0.5 * dt, dt, *first_bounds);
+  if (first_bounds) {  // (widened, as the bounds that kick_predict_range() finds)
+    drift_range<false>(lb, le, 0.5 * dt, dt, *first_bounds);
+    DriftBounds& f = *first_bounds;
+    constexpr double widen = 1.0 + 1e-9, pad = 1e-12;  // (pad in metres)
+    f.max_d2 *= widen;
+    f.max_n2 *= widen;
+    for (int c = 0; c < 3; ++c) f.lo[c] -= pad, f.hi[c] += pad;
+  }
 }
 
 void SolidSystem::hand_back(SolidSystem& parent) {
@@ -1948,40 +1958,6 @@ void SolidSystem::kick_predict_range(int b, int e, double kick, double dt, doubl
   }
 }
 
-void SolidSystem::predict_drift(int b, int e, double h, double dt, DriftBounds& out) const {
-  // As drift_range() computes them, without storing: the same operations in the same order.
-  const Vec3* const X = p_.x.data();
-  const Vec3* const V = p_.v.data();
-  const Vec3* const F = p_.force.data();
-  const Vec3* const F_ext = p_.f_ext.data();
-  const Vec3* const X0 = x_at_build_.data();
-  const Vec3* const XN = x_near_.data();
-  const double* const inv_m = p_.inv_mass.data();
-  constexpr double inf = std::numeric_limits<double>::infinity();
-  double max_d2 = 0.0, max_n2 = 0.0;
-  double dlo_x = inf, dlo_y = inf, dlo_z = inf, dhi_x = -inf, dhi_y = -inf, dhi_z = -inf;
-  for (int i = b; i < e; ++i) {
-    const Vec3 vi = V[i] + (h * inv_m[i]) * (F[i] + F_ext[i]);
-    const Vec3 xi = X[i] + dt * vi;
-    const Vec3 d = xi - X0[i];
-    max_d2 = std::max(max_d2, d.squaredNorm());
-    dlo_x = std::min(dlo_x, d.x());
-    dlo_y = std::min(dlo_y, d.y());
-    dlo_z = std::min(dlo_z, d.z());
-    dhi_x = std::max(dhi_x, d.x());
-    dhi_y = std::max(dhi_y, d.y());
-    dhi_z = std::max(dhi_z, d.z());
-    max_n2 = std::max(max_n2, (xi - XN[i]).squaredNorm());
-  }
-  // Widened a little, so that no rounding of another compiled copy of the drift can make a
-  // displacement larger than its bound (a bound in excess only remakes a list earlier).
-  constexpr double widen = 1.0 + 1e-9, pad = 1e-12;  // (pad in metres)
-  out = {max_d2 * widen,
-         max_n2 * widen,
-         {dlo_x - pad, dlo_y - pad, dlo_z - pad},
-         {dhi_x + pad, dhi_y + pad, dhi_z + pad}};
-}
-
 int SolidSystem::shard_step_start(const Drift& drift, int s, double kick, double step_time,
                                   double t_step) {
   const ShardTeam& st = *drift.team;
@@ -2021,7 +1997,7 @@ int SolidSystem::shard_step_start(const Drift& drift, int s, double kick, double
         for (auto& w : walls_) w->set_time(step_time);
       st.barrier->wait(shard_index_);
     }
-    drift_range(lb, le, kick, drift.dt, sh_drift_);  // (the next bounds start from these)
+    drift_range<true>(lb, le, kick, drift.dt, sh_drift_);  // (the next bounds start from these)
     // The ghosts: the second half kick of the step before with their owners' forces, and this
     // step's drift, as their owners do theirs.
     if (s > 0) {
@@ -2039,8 +2015,8 @@ int SolidSystem::shard_step_start(const Drift& drift, int s, double kick, double
       kick_range<false>(0, lb, kick, 1e300, unused, nullptr);
       kick_range<false>(le, m, kick, 1e300, unused, nullptr);
     }
-    drift_range(0, lb, kick, drift.dt, unused_bounds);
-    drift_range(le, m, kick, drift.dt, unused_bounds);
+    drift_range<true>(0, lb, kick, drift.dt, unused_bounds);
+    drift_range<true>(le, m, kick, drift.dt, unused_bounds);
     timings_.integrate += now() - t_step;
     if (what == 2) {  // the parent builds; this step goes on after it (resume)
       if (shard_index_ == 0) *st.build_asked = 1;

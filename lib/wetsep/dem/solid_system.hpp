@@ -167,6 +167,8 @@ class SolidSystem {
   };
   int batch_done_ = 0;
   // The first half kick (h) and the drift (dt) of particles [b, e), with their displacements.
+  // Store = false: the displacements alone, the particles left as they are.
+  template <bool Store>
   void drift_range(int b, int e, double h, double dt, DriftBounds& out);
   // A thread's part of a step's summary in a run of steps (a cache line each).
   struct alignas(64) StepPart {
@@ -224,11 +226,10 @@ class SolidSystem {
   [[gnu::noinline]] int shard_step_start(const Drift& drift, int s, double kick, double step_time,
                                          double t_step);
   [[gnu::noinline]] bool shard_step_end(const Drift& drift, int s, const StepPart& part);
-  // The second half kick with the bounds of the next step's drift (as drift_range() would find
-  // them, a little wider), and those bounds alone.
+  // The second half kick with bounds of the next step's drift (at least what drift_range()
+  // will find).
   void kick_predict_range(int b, int e, double kick, double dt, double lim2, StepPart& out,
                           DriftBounds& next);
-  void predict_drift(int b, int e, double h, double dt, DriftBounds& out) const;
   DriftBounds sh_drift_{};  // as a shard, the bounds of its owned particles' last drift
   std::vector<std::unique_ptr<SolidSystem>> shards_;
   bool is_shard_ = false;
