@@ -55,6 +55,10 @@ constexpr int kMaxHits = 32;
 // cores each (0.3-0.5 us where the host places them far apart). Measured on the box bench in
 // that placement: two threads 2.05 s without the room, 1.96-2.00 s with 4 KiB and 1.95-1.98 s
 // with 16 KiB; one thread as fast as without. See docs/performance.md.
+// How much wider a shard makes the bounds of a drift it did not do yet (relative, and metres),
+// so that no rounding can make a displacement larger (see kick_predict_range()).
+constexpr double kShardBoundsWiden = 1.0 + 1e-9, kShardBoundsPad = 1e-12;
+
 template <class T>
 void keep_room_after(std::vector<T>& v) {
   constexpr std::size_t room = SolidSystem::kArrayRoomBytes;
@@ -1902,7 +1906,7 @@ void SolidSystem::make_shard(SolidSystem& parent, const std::vector<int>& own, d
   if (first_bounds) {  // (widened, as the bounds that kick_predict_range() finds)
     drift_range<false>(lb, le, 0.5 * dt, dt, *first_bounds);
     DriftBounds& f = *first_bounds;
-    constexpr double widen = 1.0 + 1e-9, pad = 1e-12;  // (pad in metres)
+    constexpr double widen = kShardBoundsWiden, pad = kShardBoundsPad;
     f.max_d2 *= widen;
     f.max_n2 *= widen;
     for (int c = 0; c < 3; ++c) f.lo[c] -= pad, f.hi[c] += pad;
@@ -1948,7 +1952,7 @@ void SolidSystem::kick_predict_range(int b, int e, double kick, double dt, doubl
   kick_range<true>(b, e, kick, lim2, out, speeds);
   const double step = dt * (std::sqrt(speeds[0]) + kick * std::sqrt(speeds[1]));
   const DriftBounds& d = sh_drift_;
-  constexpr double widen = 1.0 + 1e-9, pad = 1e-12;  // (pad in metres)
+  constexpr double widen = kShardBoundsWiden, pad = kShardBoundsPad;
   const double md = (std::sqrt(d.max_d2) + step) * widen + pad;
   const double mn = (std::sqrt(d.max_n2) + step) * widen + pad;
   next = {md * md, mn * mn, {}, {}};

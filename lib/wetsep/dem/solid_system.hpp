@@ -71,8 +71,9 @@ class SolidSystem {
   };
   // Up to `count` steps of length dt, the k-th (k = 1 ... count) ending at time (first + k) dt,
   // the same as as many step() calls, bit for bit, but the usual steps in one parallel region
-  // (no fork and join per step). Returns the steps done: fewer than count where `stop` asked for
-  // it; the step summary is then that step's.
+  // (no fork and join per step), on two or more threads by shards (see steps_by_shards()).
+  // Returns the steps done: fewer than count where `stop` asked for it; the step summary is
+  // then that step's.
   int steps(double dt, long long first, int count, const BatchStop& stop);
   // Particles whose flag is true are removed (arrays compacted, contact history kept for the rest).
   void remove(const std::vector<char>& remove_flag);
