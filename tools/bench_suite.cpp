@@ -538,7 +538,6 @@ int bench_suite(const BenchArgs& args, const Common& common) {
                             r.notes.c_str());
                 std::fflush(stdout);
               }};
-  omp_set_num_threads(threads);
   for (const auto& n : names) families().at(n)(ctx);
 
   // The tables: written to temporary names and renamed, so an interrupted bench leaves the last

@@ -8,7 +8,6 @@
 #include <cstdio>
 #include <random>
 
-#include <omp.h>
 
 #include "support/dem_driver.hpp"
 
@@ -64,10 +63,9 @@ std::vector<int> touching(const SolidParticles& p) {
 
 TEST(DemContactCounts, AreTheTouchingSpheresAndFacesAcrossBuildsAndThreads) {
   for (int threads : {1, 2}) {
-    const int before = omp_get_max_threads();
-    omp_set_num_threads(threads);
     double dt = 0.0;
     auto sys = make_spheres(dt);
+    sys->set_threads(threads);
     const SolidParticles& p = sys->particles();
     long long wrong = 0, counted = 0, builds_before = sys->timings().neighbor_builds;
     int steps = 0;
@@ -81,7 +79,6 @@ TEST(DemContactCounts, AreTheTouchingSpheresAndFacesAcrossBuildsAndThreads) {
       }
     }
     const long long builds = sys->timings().neighbor_builds - builds_before;
-    omp_set_num_threads(before);
     std::printf(
         "[contact counts] %d thread(s): %d steps, %lld neighbour builds, %lld contacts counted, "
         "%lld counts wrong\n",

@@ -9,7 +9,6 @@
 #include <limits>
 #include <random>
 
-#include <omp.h>
 
 #include "support/dem_driver.hpp"
 
@@ -25,7 +24,7 @@ struct Spheres {
 
 // 300 spheres (above the size from which the step runs its loops in parallel) in a loose
 // lattice with random velocities of up to ~2 m/s, under gravity, in a closed box.
-Spheres make_spheres() {
+Spheres make_spheres(int threads = 1) {
   const double r = 0.002, rho = 1000.0, E = 1e7, nu = 0.3;
   DemSetup s;
   s.materials = {material("p", E, nu, 0.5, 0.5), material("w", E, nu, 0.5, 0.5)};
@@ -33,6 +32,7 @@ Spheres make_spheres() {
   s.domain = {Vec3::Constant(-0.001), Vec3::Constant(0.061)};
   Spheres sc;
   sc.sys = make_system(s);
+  sc.sys->set_threads(threads);
   add_wall(*sc.sys, box_mesh(Vec3::Zero(), Vec3::Constant(0.06)), 1);
   sc.sys->set_max_diameter(2 * r);
   std::mt19937_64 rng(11);
@@ -139,13 +139,6 @@ void expect_same_state(const SolidParticles& a, const SolidParticles& b, const c
     }
 }
 
-// Restores the thread count on leaving.
-struct Threads {
-  int before = omp_get_max_threads();
-  explicit Threads(int n) { omp_set_num_threads(n); }
-  ~Threads() { omp_set_num_threads(before); }
-};
-
 Box wide_box() {
   return {Vec3::Constant(-1.0), Vec3::Constant(1.0)};
 }
@@ -165,8 +158,7 @@ int first_step_where(Spheres& sc, int max_steps, Halts&& halts) {
 
 TEST(DemSteps, ARunOfStepsIsStepByStepBitForBit) {
   for (int threads : {1, 2}) {
-    const Threads use(threads);
-    Spheres a = make_spheres(), b = make_spheres();
+    Spheres a = make_spheres(threads), b = make_spheres(threads);
     for (int k = 1; k <= 600; ++k) a.sys->step(a.dt, k * a.dt);
     const SolidSystem::BatchStop stop{wide_box(), {}};
     int done = 0;
@@ -192,13 +184,9 @@ TEST(DemSteps, ARunOfStepsIsStepByStepBitForBit) {
 // and the pairs' history handed back.
 TEST(DemSteps, ARunOfStepsByShardsEndsWhereOneThreadDoes) {
   const SolidSystem::BatchStop stop{wide_box(), {}};
-  Spheres one = make_spheres(), two = make_spheres();
-  {
-    const Threads single(1);
-    ASSERT_EQ(one.sys->steps(one.dt, 0, 3000, stop), 3000);
-    EXPECT_TRUE(one.sys->shard_sizes().empty()) << "one thread needs no shards";
-  }
-  const Threads use(2);
+  Spheres one = make_spheres(1), two = make_spheres(2);
+  ASSERT_EQ(one.sys->steps(one.dt, 0, 3000, stop), 3000);
+  EXPECT_TRUE(one.sys->shard_sizes().empty()) << "one thread needs no shards";
   const long long builds_before = two.sys->timings().neighbor_builds;
   ASSERT_EQ(two.sys->steps(two.dt, 0, 3000, stop), 3000);
   const long long builds = two.sys->timings().neighbor_builds - builds_before;
@@ -235,7 +223,6 @@ TEST(DemSteps, ARunOfStepsByShardsEndsWhereOneThreadDoes) {
 }
 
 TEST(DemSteps, StopsAfterTheStepAfterWhichTheDriverMustAct) {
-  const Threads use(2);
   // The spheres' bounding box at the start, a little larger.
   Spheres probe = make_spheres();
   const Pass start = own_pass(probe.sys->particles(), 1e9);
@@ -257,7 +244,7 @@ TEST(DemSteps, StopsAfterTheStepAfterWhichTheDriverMustAct) {
   double v_start = 0.0;
   for (const Vec3& v : probe.sys->particles().v) v_start = std::max(v_start, v.norm());
   for (const Case& c : cases) {
-    Spheres a = make_spheres(), b = make_spheres();
+    Spheres a = make_spheres(2), b = make_spheres(2);
     const bool push = c.limit == 0.0;
     for (Spheres* sc : {&a, &b}) {
       sc->sys->set_speed_limit(push ? v_start + 0.2 : c.limit);
@@ -290,8 +277,7 @@ TEST(DemSteps, StopsAfterTheStepAfterWhichTheDriverMustAct) {
 // made the arrays anew, from the next step on; and the arrays moved to make room change no
 // result: two threads end where the same steps on one thread do, bit for bit.
 TEST(DemSteps, TheParticleArraysKeepRoomAfterTheirEnds) {
-  const Threads use(2);
-  Spheres sc = make_spheres();
+  Spheres sc = make_spheres(2);
   SolidSystem& sys = *sc.sys;
   const SolidParticles& p = sys.particles();
   auto expect_room = [&](const char* when) {
@@ -333,19 +319,16 @@ TEST(DemSteps, TheParticleArraysKeepRoomAfterTheirEnds) {
   sys.step(sc.dt, t += sc.dt);
   expect_room("after an insertion and a step");
   // The same steps on one thread give the same state, bit for bit.
-  Spheres one = make_spheres();
-  {
-    const Threads single(1);
-    double t1 = 0.0;
-    for (int k = 0; k < 200; ++k) one.sys->step(one.dt, t1 += one.dt);
-    one.sys->sort_by_cell();
-    one.sys->step(one.dt, t1 += one.dt);
-    one.sys->remove(gone);
-    one.sys->step(one.dt, t1 += one.dt);
-    one.sys->particles().add(9999, 0, 0, 0.002, 1000.0, Vec3(0.03, 0.03, 0.05), Vec3::Zero());
-    one.sys->sync_sizes();
-    one.sys->invalidate_neighbors();
-    one.sys->step(one.dt, t1 += one.dt);
-  }
+  Spheres one = make_spheres(1);
+  double t1 = 0.0;
+  for (int k = 0; k < 200; ++k) one.sys->step(one.dt, t1 += one.dt);
+  one.sys->sort_by_cell();
+  one.sys->step(one.dt, t1 += one.dt);
+  one.sys->remove(gone);
+  one.sys->step(one.dt, t1 += one.dt);
+  one.sys->particles().add(9999, 0, 0, 0.002, 1000.0, Vec3(0.03, 0.03, 0.05), Vec3::Zero());
+  one.sys->sync_sizes();
+  one.sys->invalidate_neighbors();
+  one.sys->step(one.dt, t1 += one.dt);
   expect_same_state(one.sys->particles(), p, "one thread against two");
 }

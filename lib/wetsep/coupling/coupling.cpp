@@ -51,7 +51,7 @@ void Coupling::update_fluid_fraction(const SolidParticles& solids, sph::FluidPar
     std::fill(fluid.eps.begin(), fluid.eps.end(), 1.0);
   } else {
     // Dynamic: the work is where the solids are, a band of the fluid particles' order.
-#pragma omp parallel for schedule(dynamic, 64) reduction(+ : clamped) reduction(min : lowest)
+#pragma omp parallel for num_threads(threads_) schedule(dynamic, 64) reduction(+ : clamped) reduction(min : lowest)
     for (int a = 0; a < nf; ++a) {
       const Vec3 xa = fluid.x[a];
       double s = 0.0;
@@ -117,7 +117,7 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
   const auto& wsorted = wall_grid_.sorted();
   const Vec3 grad_mean = grad_mean_;
 
-#pragma omp parallel for schedule(dynamic, 4)
+#pragma omp parallel for num_threads(threads_) schedule(dynamic, 4)
   for (int i = 0; i < ns; ++i) {
     const Vec3 xi = solids.x[i];
     double s = 0.0, s_eps = 0.0, s_rho = 0.0, c = 0.0;
@@ -206,7 +206,7 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
   const auto& ssorted = solid_grid_.sorted();
   solid_grid_.build(solids.x);
   const bool react = P.back_reaction && ns > 0;
-#pragma omp parallel for schedule(dynamic, 64)
+#pragma omp parallel for num_threads(threads_) schedule(dynamic, 64)
   for (int a = 0; a < nf; ++a) {
     const Vec3 xa = fluid.x[a];
     const double va = fluid.mass[a] / fluid.rho[a];

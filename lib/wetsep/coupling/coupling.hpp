@@ -26,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "wetsep/core/threads.hpp"
 #include "wetsep/core/types.hpp"
 #include "wetsep/coupling/drag.hpp"
 #include "wetsep/neighbors/cell_grid.hpp"
@@ -88,8 +89,13 @@ class Coupling {
   Vec3 total_fluid_force() const { return total_fluid_; }  // sum of m_a * reaction accel.
   double time() const { return time_spent_; }
   std::size_t memory_bytes() const;  // grids and per-solid state
+  // The threads of its parallel loops (default: default_threads() when made). The results do
+  // not depend on it.
+  void set_threads(int n) { threads_ = threads_or_default(n); }
+  int threads() const { return threads_; }
 
  private:
+  int threads_ = default_threads();
   CouplingParams params_;
   Box domain_;
   double (*w_)(double, double) = nullptr;

@@ -1071,7 +1071,7 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
   // phase together (see rebalance()); what a particle gets does not depend on which thread
   // computes it.
   // (A shard is one thread's: its ranges are set by make_shard().)
-  const int nt = n > 200 && !Shard ? std::max(1, omp_get_max_threads()) : 1;
+  const int nt = n > 200 && !Shard ? std::max(1, threads_) : 1;
   if (!Shard && (static_cast<int>(split_pairs_.size()) != nt + 1 || split_pairs_.back() != n)) {
     even_split(split_pairs_, nt, n);
     even_split(split_sums_, nt, n);
@@ -1749,7 +1749,7 @@ int SolidSystem::steps(double dt, long long first, int count, const BatchStop& s
   while (done < count) {
     const bool usual = !any_rigid_ && !any_periodic_ && x_at_build_.size() == p_.size() &&
                        x_near_.size() == p_.size();
-    const int nt = omp_get_max_threads();
+    const int nt = threads_;
     if (usual && count - done > 1 && nt > 1 && p_.size() > 200 && !need_rebuild_ &&
         nbr_start_.size() == p_.size() + 1)
       return done + steps_by_shards(dt, first + done, count - done, stop);
@@ -1787,6 +1787,7 @@ SolidSystem::SolidSystem(const SolidSystem& parent, int index)
       max_d_(parent.max_d_) {
   is_shard_ = true;
   shard_index_ = index;
+  threads_ = 1;  // (a shard is one thread's)
 }
 
 void SolidSystem::make_shard(SolidSystem& parent, const std::vector<int>& own, double dt,
@@ -2065,7 +2066,7 @@ std::vector<SolidSystem::ShardSize> SolidSystem::shard_sizes() const {
 }
 
 int SolidSystem::steps_by_shards(double dt, long long first, int count, const BatchStop& stop) {
-  const int n = static_cast<int>(p_.size()), nt = omp_get_max_threads();
+  const int n = static_cast<int>(p_.size()), nt = threads_;
   if (static_cast<int>(shards_.size()) != nt) {
     shards_.clear();
     for (int t = 0; t < nt; ++t)
@@ -2204,7 +2205,7 @@ void SolidSystem::step(double dt, double time) {
   const Vec3* const X0 = x_at_build_.data();
   const double* const inv_m = p_.inv_mass.data();
   const double* const inv_i = p_.inv_inertia.data();
-#pragma omp parallel for schedule(static) reduction(max : max_d2) if (n > 200)
+#pragma omp parallel for num_threads(threads_) schedule(static) reduction(max : max_d2) if (n > 200)
   for (int i = 0; i < n; ++i) {
     V[i] += (h * inv_m[i]) * (F[i] + F_ext[i]);
     W[i] += (h * inv_i[i]) * T[i];

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "wetsep/core/spin_barrier.hpp"
+#include "wetsep/core/threads.hpp"
 #include "wetsep/dem/contact.hpp"
 #include "wetsep/dem/particles.hpp"
 #include "wetsep/geometry/mesh_wall.hpp"
@@ -51,6 +52,11 @@ class SolidSystem {
   void set_rigid_classes(const std::vector<char>& rigid);
   // A position mapped into the domain along the periodic axes.
   Vec3 grid_wrap(const Vec3& x) const { return grid_.wrap(x); }
+
+  // The threads of its parallel regions (default: default_threads() when made). The results
+  // do not depend on it.
+  void set_threads(int n) { threads_ = threads_or_default(n); }
+  int threads() const { return threads_; }
 
   SolidParticles& particles() { return p_; }
   const SolidParticles& particles() const { return p_; }
@@ -136,6 +142,7 @@ class SolidSystem {
     Vec3 normal_ref;  // contact normal in the wall's frame
     Vec3 xi;
     int used;
+    int unused = 0;  // the padding, named so that a checkpoint's bytes are all defined
   };
   std::vector<PairHistory> pair_history() const;
   void set_pair_history(const std::vector<PairHistory>& h);
@@ -301,6 +308,7 @@ class SolidSystem {
   std::vector<char> rigid_;
   bool any_rigid_ = false;
 
+  int threads_ = default_threads();
   ContactModel model_;
   Vec3 gravity_;
   Box domain_;

@@ -15,6 +15,7 @@
 
 #include "wetsep/core/error.hpp"
 #include "wetsep/core/memory.hpp"
+#include "wetsep/core/threads.hpp"
 #include "wetsep/coupling/coupling.hpp"
 #include "wetsep/geometry/mesh_check.hpp"
 #include "wetsep/geometry/wall_sampling.hpp"
@@ -1017,10 +1018,10 @@ void Simulation::initialize(const RunOptions& options) {
   options_ = options;
   if (!options.output_directory.empty()) out_dir_ = options.output_directory;
   if (options.end_time_override > 0.0) scene_.run.end_time = options.end_time_override;
-  if (options.threads > 0)
-    omp_set_num_threads(options.threads);
-  else if (scene_.run.threads > 0)
-    omp_set_num_threads(scene_.run.threads);
+  threads_ = threads_or_default(options.threads > 0 ? options.threads : scene_.run.threads);
+  if (solids_) solids_->set_threads(threads_);
+  if (fluid_) fluid_->set_threads(threads_);
+  if (coupling_) coupling_->set_threads(threads_);
   wall_start_ = wall_now();
   cpu_start_ = cpu_now();
   dem_batch_stop_.keep = domain_;
@@ -1163,7 +1164,7 @@ void Simulation::check_stability() {
     const double lim2 = speed_limit_solids_ * speed_limit_solids_;
     // Without branches: a sum with a non-finite term is not finite (t - t is then NaN).
     int n_bad = 0;
-#pragma omp parallel for reduction(+ : n_bad) if (n > 2000)
+#pragma omp parallel for num_threads(threads_) reduction(+ : n_bad) if (n > 2000)
     for (int i = 0; i < n; ++i) {
       const double t = p.x[i].sum() + p.v[i].sum() + p.omega[i].sum();
       n_bad += !(p.v[i].squaredNorm() <= lim2) | !(t - t == 0.0);
@@ -1174,7 +1175,7 @@ void Simulation::check_stability() {
     const sph::FluidParticles& p = fluid_->particles();
     const int n = static_cast<int>(p.size());
     const double lim2 = speed_limit_fluid_ * speed_limit_fluid_;
-#pragma omp parallel for reduction(|| : bad) if (n > 2000)
+#pragma omp parallel for num_threads(threads_) reduction(|| : bad) if (n > 2000)
     for (int i = 0; i < n; ++i)
       bad = bad || !(p.v[i].squaredNorm() <= lim2) || !std::isfinite(p.x[i].sum()) ||
             !(std::isfinite(p.rho[i]) && p.rho[i] > 0.0);
@@ -1720,7 +1721,7 @@ void Simulation::write_run_json(const std::string& status, const std::string& er
   rep.timings = timings_;
   rep.memory = memory();
   rep.warnings = log_.warnings();
-  rep.threads = omp_get_max_threads();
+  rep.threads = threads_;
   for (std::size_t c = 0; c < scene_.classes.size(); ++c)
     rep.classes.push_back({scene_.classes[c].name, inserted_[c], removed_[c]});
   rep.profile = scene_.profile;

@@ -165,6 +165,7 @@ class Simulation {
   // The solids-only steps that advance_up_to() may take in one run (at least 1).
   int dem_batch_length(long long sort_interval) const;
   double dt_ = 0.0;
+  int threads_ = 1;  // of every system's parallel regions (initialize())
   std::string dt_reason_;
   double time_ = 0.0;
   long long step_ = 0;

@@ -241,7 +241,7 @@ void FluidSystem::keep_out_of_walls(double dt) {
   // particle whose margin is used up is measured again.
   if (margin_.size() != p_.size()) margin_.assign(p_.size(), 0.0f);
   long long pushed = 0;
-#pragma omp parallel for schedule(dynamic, 256) reduction(+ : pushed)
+#pragma omp parallel for num_threads(threads_) schedule(dynamic, 256) reduction(+ : pushed)
   for (int i = 0; i < n; ++i) {
     double closing = p_.v[i].norm();
     for (const auto& w : walls_)
@@ -311,7 +311,7 @@ void FluidSystem::add_one_sided_wall_particles(const std::vector<OneSidedSample>
 void FluidSystem::update_walls(double /*t*/) {
   const int nw = static_cast<int>(w_.size());
   const bool one_sided = w_.one_sided > 0;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for num_threads(threads_) schedule(static)
   for (int i = 0; i < nw; ++i) {
     const MeshWall& wall = *walls_[w_.wall[i]];
     if (!wall.moving()) continue;
@@ -366,7 +366,7 @@ void FluidSystem::compute_impl() {
   // reciprocal, the pressure term (p / rho^2, or p in the volume form) and the true density
   // rho_bar / eps (the equation of state's, the diffusion's and the wall extrapolation's).
   aux_.resize(nf);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for num_threads(threads_) schedule(static)
   for (int b = 0; b < nf; ++b) {
     const double rho = p_.rho[b], inv = 1.0 / rho, rho_true = rho / p_.eps[b];
     const double pb = eos.pressure(rho_true);
@@ -383,7 +383,7 @@ void FluidSystem::compute_impl() {
   // Cells with fluid within reach of the support (3 half-support cells, more than the search
   // spans): a wall particle whose cell has none finds no fluid and is dry, without a search.
   grid_.occupied_within(3, near_fluid_, near_scratch_);
-#pragma omp parallel for schedule(dynamic, 256)
+#pragma omp parallel for num_threads(threads_) schedule(dynamic, 256)
   for (int w = 0; w < nw; ++w) {
     const Vec3 xw = w_.x[w];
     if (!near_fluid_[grid_.cell_of(xw)]) {
@@ -455,7 +455,7 @@ void FluidSystem::compute_impl() {
   p_.a_p.resize(nf);
   // Wall particles: wet-weighted mass and volume, reciprocal density and pressure term.
   wall_aux_.resize(nw);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for num_threads(threads_) schedule(static)
   for (int w = 0; w < nw; ++w) {
     const double rho = w_.rho[w], inv = 1.0 / rho;
     wall_aux_[w] = {rho * vol0 * w_.wet[w], rho, inv, volume_form ? w_.p[w] : w_.p[w] * inv * inv,
@@ -476,7 +476,7 @@ void FluidSystem::compute_impl() {
   const double rho0 = eos.rho0;
   double amax = 0.0, vmax = 0.0, cmax = 0.0;
   double fwx = 0.0, fwy = 0.0, fwz = 0.0;  // force of the walls on the fluid
-#pragma omp parallel for schedule(dynamic, 128) reduction(max : amax, vmax, cmax) \
+#pragma omp parallel for num_threads(threads_) schedule(dynamic, 128) reduction(max : amax, vmax, cmax) \
     reduction(+ : fwx, fwy, fwz)
   for (int a = 0; a < nf; ++a) {
     FluidLanes lanes;  // (on the stack, not initialised)
@@ -633,7 +633,7 @@ void FluidSystem::step(double dt, double t_new, const std::function<void()>& aft
   if (ext && a_ext_.size() != p_.size())
     throw Error("fluid: external accelerations do not match the particles");
   wall_impulse_ += hdt * wall_force_;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for num_threads(threads_) schedule(static)
   for (int i = 0; i < n; ++i) {
     const Vec3 ai = ext ? Vec3(p_.a[i] + a_ext_[i]) : p_.a[i];
     const Vec3 vh = p_.v[i] + hdt * ai;
@@ -653,7 +653,7 @@ void FluidSystem::step(double dt, double t_new, const std::function<void()>& aft
   wall_impulse_ += hdt * wall_force_;
   t0 = now();
   const int m = static_cast<int>(p_.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for num_threads(threads_) schedule(static)
   for (int i = 0; i < m; ++i) {
     const Vec3 ai = ext ? Vec3(p_.a[i] + a_ext_[i]) : p_.a[i];
     p_.v[i] = v_half_[i] + hdt * ai;

@@ -29,6 +29,7 @@
 #include <unordered_set>
 #include <vector>
 
+#include "wetsep/core/threads.hpp"
 #include "wetsep/core/types.hpp"
 #include "wetsep/geometry/wall_sampling.hpp"
 #include "wetsep/neighbors/cell_grid.hpp"
@@ -153,6 +154,10 @@ class FluidSystem {
   const FluidTimings& timings() const { return timings_; }
   // Bytes held by the fluid and wall particles, the grids and the integrator's scratch.
   std::size_t memory_bytes() const;
+  // The threads of its parallel loops (default: default_threads() when made). The results do
+  // not depend on it.
+  void set_threads(int n) { threads_ = threads_or_default(n); }
+  int threads() const { return threads_; }
   double kinetic_energy() const;
   double max_speed() const;
   // Renumber fluid particles in cell order (memory locality of the pair loop).
@@ -169,6 +174,7 @@ class FluidSystem {
   void set_next_id(std::uint64_t n) { next_id_ = n; }
 
  private:
+  int threads_ = default_threads();
   template <class K>
   void compute_impl();
   void update_walls(double t);
