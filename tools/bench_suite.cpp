@@ -17,10 +17,6 @@
 
 #include "commands.hpp"
 #include "wetsep/analysis/dam_break.hpp"
-#include "wetsep/analysis/fluid_checks.hpp"
-#include "wetsep/analysis/impact.hpp"
-#include "wetsep/analysis/rolling.hpp"
-#include "wetsep/analysis/settling.hpp"
 #include "wetsep/core/error.hpp"
 #include "wetsep/core/memory.hpp"
 #include "wetsep/coupling/coupling.hpp"
@@ -29,6 +25,10 @@
 #include "wetsep/scene/case_file.hpp"
 #include "wetsep/solver/simulation.hpp"
 #include "wetsep/sph/fluid_system.hpp"
+#include "wetsep/validation/fluid_checks.hpp"
+#include "wetsep/validation/impact.hpp"
+#include "wetsep/validation/rolling.hpp"
+#include "wetsep/validation/settling.hpp"
 
 namespace wetsep::cli {
 
@@ -175,8 +175,8 @@ Row run_hydrostatic(const Context& c, double dx, double t_end, const Tweak& twea
   double vmax = 0.0;
   Row row = new_row("hydrostatic", "H/dx = " + format("%.0f", H / dx));
   advance_timed(sim, t_end, row, [&] { vmax = std::max(vmax, sim.fluid().max_speed()); });
-  const auto e = analysis::hydrostatic_pressure_error(sim.fluid(), 0.5 * (b.min.x() + b.max.x()),
-                                                      0.5 * (b.min.y() + b.max.y()), H, g);
+  const auto e = validation::hydrostatic_pressure_error(sim.fluid(), 0.5 * (b.min.x() + b.max.x()),
+                                                        0.5 * (b.min.y() + b.max.y()), H, g);
   row.error = e.worst;
   row.measure = "pressure vs rho g (H - z), largest on the centre line";
   row.notes = "largest speed " + format("%.2f %%", 100 * vmax / std::sqrt(g * H)) +
@@ -194,19 +194,19 @@ void hydrostatic(const Context& c) {
 // Start-up Poiseuille flow (cases/validation/poiseuille.toml) against Morris et al. (1997): the
 // relative L2 error of the profile at t = 0.225 s.
 void poiseuille(const Context& c) {
-  const auto ref = analysis::read_channel_profiles(
+  const auto ref = validation::read_channel_profiles(
       reference_path("", "morris1997_channel_analytic.csv"), "poiseuille");
   const std::vector<int> ns = c.quick ? std::vector<int>{10, 20} : std::vector<int>{10, 20, 40};
   for (int n : ns) {
     Scene scene =
         load_case(std::string(WETSEP_CASES_DIR) + "/validation/poiseuille.toml", c.args.profile);
-    analysis::configure_poiseuille(scene, n, 0.225);
+    validation::configure_poiseuille(scene, n, 0.225);
     Logger log = make_logger(true);
     Simulation sim(std::move(scene), log);
     sim.initialize(quiet_options(c.threads));
     Row row = new_row("poiseuille", "L/dx = " + std::to_string(n));
     const Stopwatch sw;
-    const auto err = analysis::poiseuille_errors(sim, ref, n, 0.225, {"0.1125", "0.225"});
+    const auto err = validation::poiseuille_errors(sim, ref, n, 0.225, {"0.1125", "0.225"});
     row.cpu = sw.cpu();
     row.wall = sw.wall();
     row.steps = sim.steps();
@@ -226,30 +226,30 @@ void poiseuille(const Context& c) {
 // (cases/validation/settling_sphere.toml) at fluid spacing dx: the plateau velocity against Di
 // Felice's terminal velocity.
 Row run_settling(const Context& c, double dx, const Tweak& tweak = {}) {
-  const auto ref = analysis::read_terminal_velocity(
+  const auto ref = validation::read_terminal_velocity(
       reference_path(c.args.reference, "terminal_velocity_difelice.csv"), c.args.density);
   constexpr double kWindow = 0.15;
   Scene scene =
       load_case(std::string(WETSEP_CASES_DIR) + "/validation/settling_sphere.toml", c.args.profile);
-  analysis::SettlingOptions o;
+  validation::SettlingOptions o;
   o.density = c.args.density;
   o.spacing = dx;
   o.end_time = ref.t99 + kWindow + 0.005;
-  analysis::configure_settling(scene, o);
+  validation::configure_settling(scene, o);
   if (tweak) tweak(scene);
   Logger log = make_logger(true);
   Simulation sim(std::move(scene), log);
   sim.initialize(quiet_options(c.threads));
   Row row = new_row("settling", "dx = " + format("%.3g mm", 1e3 * dx));
-  analysis::SettlingHistory h;
+  validation::SettlingHistory h;
   double peak = 0.0;
   advance_timed(sim, o.end_time, row, [&] {
     h.t.push_back(sim.time());
     h.v.push_back(sim.solids().particles().v[0].z());
     peak = std::max(peak, std::abs(h.v.back()));
   });
-  const double vp = analysis::plateau_velocity(h, ref.t99, ref.t99 + kWindow);
-  const double t95 = analysis::time_to_fraction(h, ref.v_t, 0.95);
+  const double vp = validation::plateau_velocity(h, ref.t99, ref.t99 + kWindow);
+  const double t95 = validation::time_to_fraction(h, ref.v_t, 0.95);
   row.error = std::abs(std::abs(vp) / ref.v_t - 1.0);
   row.measure = "plateau velocity vs Di Felice terminal velocity";
   row.notes = "v = " + format("%.5f m/s", vp) + " (Di Felice " + format("%.5f", ref.v_t) +
@@ -269,19 +269,19 @@ void settling(const Context& c) {
 // analytic Hertz values (Chung & Ooi test 2 with the project's spheres): the larger of the
 // overlap and force errors, at time steps from half the Rayleigh time down.
 void impact(const Context& c) {
-  const auto hz = analysis::read_hertz_case(reference_path("", "hertz_impact_analytic.csv"),
-                                            "proj_d4mm_E1e+07_wall");
+  const auto hz = validation::read_hertz_case(reference_path("", "hertz_impact_analytic.csv"),
+                                              "proj_d4mm_E1e+07_wall");
   const std::vector<double> fractions =
       c.quick ? std::vector<double>{0.5, 0.1} : std::vector<double>{0.5, 0.2, 0.1, 0.05, 0.02};
   for (double f : fractions) {
     const double dt = f * hz.rayleigh_time;
     Row row = new_row("impact", "dt = " + format("%.2g t_R", f));
     // One impact takes microseconds: repeat it until the clock has something to measure.
-    analysis::ImpactResult r;
+    validation::ImpactResult r;
     int reps = 0;
     double cpu = 0.0;
     do {
-      r = analysis::sphere_plane_impact(hz, dt);
+      r = validation::sphere_plane_impact(hz, dt);
       cpu += r.step_seconds;
       ++reps;
     } while (cpu < 0.02);
@@ -306,15 +306,16 @@ void impact(const Context& c) {
 // constant-torque rolling resistance mu_r = 0.1 or without: its stopping distance against
 // 7 v0^2 / (10 mu_r g). Without the term it never stops and the error is how far it overshoots.
 Row run_rolling(const std::string& rolling) {
-  const auto hz = analysis::read_hertz_case(reference_path("", "hertz_impact_analytic.csv"),
-                                            "proj_d4mm_E1e+07_wall");
-  analysis::RollingCase rc;
+  const auto hz = validation::read_hertz_case(reference_path("", "hertz_impact_analytic.csv"),
+                                              "proj_d4mm_E1e+07_wall");
+  validation::RollingCase rc;
   rc.radius = hz.radius;
   rc.density = hz.density;
   rc.young_modulus = hz.young_modulus;
   rc.poisson_ratio = hz.poisson_ratio;
   rc.rolling = rolling;
-  const analysis::RollingResult r = analysis::sphere_rolling_on_plane(rc, 0.2 * hz.rayleigh_time);
+  const validation::RollingResult r =
+      validation::sphere_rolling_on_plane(rc, 0.2 * hz.rayleigh_time);
   Row row = new_row("rolling", "dt = 0.2 t_R");
   row.cpu = row.wall = r.step_seconds;  // one thread, stepping only
   row.steps = r.steps;

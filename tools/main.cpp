@@ -14,6 +14,7 @@
 #include "mesh_commands.hpp"
 #include "render_commands.hpp"
 #include "wetsep/core/error.hpp"
+#include "wetsep/geometry/import/mesh_files.hpp"
 
 namespace {
 std::atomic<bool> g_stop{false};

@@ -4,8 +4,9 @@
 #include <iostream>
 
 #include "wetsep/core/error.hpp"
+#include "wetsep/geometry/import/mesh_check.hpp"
+#include "wetsep/geometry/import/mesh_files.hpp"
 #include "wetsep/geometry/mesh.hpp"
-#include "wetsep/geometry/mesh_check.hpp"
 
 namespace wetsep::cli {
 

@@ -13,11 +13,11 @@
 #include "support/checkpoints.hpp"
 #include "support/files.hpp"
 #include "support/fluid_cases.hpp"
-#include "wetsep/analysis/settling.hpp"
 #include "wetsep/coupling/coupling.hpp"
 #include "wetsep/io/vtk_series.hpp"
 #include "wetsep/solver/simulation.hpp"
 #include "wetsep/sph/fluid_system.hpp"
+#include "wetsep/validation/settling.hpp"
 
 using namespace wetsep;
 namespace fs = std::filesystem;
@@ -28,9 +28,9 @@ using test::temp_dir;
 
 Scene short_case(double end_time) {
   Scene s = load_case(test::validation_case_path("settling_sphere"));
-  analysis::SettlingOptions o;
+  validation::SettlingOptions o;
   o.end_time = end_time;
-  analysis::configure_settling(s, o);
+  validation::configure_settling(s, o);
   s.output.interval = 0.01;
   return s;
 }

@@ -16,8 +16,9 @@
 #include "support/files.hpp"
 #include "support/meshes.hpp"
 #include "wetsep/core/error.hpp"
+#include "wetsep/geometry/import/mesh_check.hpp"
+#include "wetsep/geometry/import/mesh_files.hpp"
 #include "wetsep/geometry/mesh.hpp"
-#include "wetsep/geometry/mesh_check.hpp"
 
 namespace fs = std::filesystem;
 using wetsep::InputError;

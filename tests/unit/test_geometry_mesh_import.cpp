@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "wetsep/core/error.hpp"
+#include "wetsep/geometry/import/mesh_files.hpp"
 #include "wetsep/geometry/mesh.hpp"
 
 namespace fs = std::filesystem;

@@ -8,7 +8,7 @@
 
 #include "support/dem_driver.hpp"
 #include "support/reference.hpp"
-#include "wetsep/analysis/impact.hpp"
+#include "wetsep/validation/impact.hpp"
 
 using namespace wetsep;
 using namespace wetsep::test;
@@ -131,8 +131,8 @@ TEST(ChungOoi, Test1TwoSpheresElasticNormalImpact) {
 
 TEST(ChungOoi, Test2SphereRigidPlaneElasticNormalImpact) {
   for (const std::string name : {"T2_Al_alloy", "T2_Mg_alloy"}) {
-    const auto hz = analysis::read_hertz_case(reference_path("hertz_impact_analytic.csv"), name);
-    const auto im = analysis::sphere_plane_impact(hz, hz.contact_time / 1000.0);
+    const auto hz = validation::read_hertz_case(reference_path("hertz_impact_analytic.csv"), name);
+    const auto im = validation::sphere_plane_impact(hz, hz.contact_time / 1000.0);
     std::printf(
         "[chung-ooi 2 %s] delta_max err %.3e, F_max err %.3e, t_c err %.3e, rebound err %.3e\n",
         name.c_str(), im.overlap_error, im.force_error, im.time_error, im.rebound_error);
@@ -148,12 +148,12 @@ TEST(ChungOoi, Test2SphereRigidPlaneElasticNormalImpact) {
 // and rebound errors shrinks with the step at second order (velocity Verlet), and at the limit
 // it stays within what a float-sink run can live with.
 TEST(ChungOoi, ImpactErrorShrinksWithTheTimeStep) {
-  const auto hz = analysis::read_hertz_case(reference_path("hertz_impact_analytic.csv"),
-                                            "proj_d4mm_E1e+07_wall");
+  const auto hz = validation::read_hertz_case(reference_path("hertz_impact_analytic.csv"),
+                                              "proj_d4mm_E1e+07_wall");
   std::vector<double> err;
   const std::vector<double> fractions = {0.5, 0.2, 0.1, 0.05, 0.02};
   for (double f : fractions) {
-    const auto im = analysis::sphere_plane_impact(hz, f * hz.rayleigh_time);
+    const auto im = validation::sphere_plane_impact(hz, f * hz.rayleigh_time);
     err.push_back(std::max({im.overlap_error, im.force_error, im.time_error, im.rebound_error}));
     std::printf(
         "[impact 4 mm] dt = %.2f t_R (%lld steps): overlap err %.3e, force err %.3e, t_c err "

@@ -12,10 +12,10 @@
 
 #include "support/fluid_cases.hpp"
 #include "support/reference.hpp"
-#include "wetsep/analysis/settling.hpp"
 #include "wetsep/coupling/coupling.hpp"
 #include "wetsep/solver/simulation.hpp"
 #include "wetsep/sph/fluid_system.hpp"
+#include "wetsep/validation/settling.hpp"
 
 using namespace wetsep;
 
@@ -29,33 +29,33 @@ constexpr double kWindow = 0.15;  // s: the plateau is averaged over [t99, t99 +
 
 struct Outcome {
   double v = 0.0, err = 0.0, t95 = 0.0, t95_err = 0.0;
-  analysis::TerminalReference ref;
-  analysis::SettlingHistory h;
+  validation::TerminalReference ref;
+  validation::SettlingHistory h;
 };
 
 Outcome settle(double rho_p, double dx, std::optional<double> h_c = std::nullopt,
                double period = 0.048) {
   Outcome o;
-  o.ref = analysis::read_terminal_velocity(test::reference_path("terminal_velocity_difelice.csv"),
-                                           rho_p);
+  o.ref = validation::read_terminal_velocity(test::reference_path("terminal_velocity_difelice.csv"),
+                                             rho_p);
   Scene scene = load_case(test::validation_case_path("settling_sphere"));
-  analysis::SettlingOptions opt;
+  validation::SettlingOptions opt;
   opt.density = rho_p;
   opt.spacing = dx;
   opt.averaging_length = h_c;
   opt.period = period;
   opt.end_time = o.ref.t99 + kWindow + 0.005;
-  analysis::configure_settling(scene, opt);
+  validation::configure_settling(scene, opt);
   Logger log([](LogLevel, const std::string&) {});
   Simulation sim(scene, log);
   RunOptions ro;
   ro.write_output = false;
   sim.initialize(ro);
-  o.h = analysis::record_settling(sim, opt.end_time);
-  o.v = analysis::plateau_velocity(o.h, o.ref.t99, o.ref.t99 + kWindow);
+  o.h = validation::record_settling(sim, opt.end_time);
+  o.v = validation::plateau_velocity(o.h, o.ref.t99, o.ref.t99 + kWindow);
   const double signed_ref = o.ref.sinks ? -o.ref.v_t : o.ref.v_t;
   o.err = o.v / signed_ref - 1.0;
-  o.t95 = analysis::time_to_fraction(o.h, o.ref.v_t, 0.95);
+  o.t95 = validation::time_to_fraction(o.h, o.ref.v_t, 0.95);
   o.t95_err = o.t95 / o.ref.t95 - 1.0;
   return o;
 }
@@ -104,19 +104,19 @@ TEST(CoupledSettling, AveragingLengthTable) {
 TEST(CoupledSettling, NeutralSphereStaysPut) {
   // A sphere of the water's density, released at rest at mid-depth, for 1 s.
   Scene scene = load_case(test::validation_case_path("settling_sphere"));
-  analysis::SettlingOptions opt;
+  validation::SettlingOptions opt;
   opt.density = scene.fluid->density;
   opt.spacing = kCiSpacing;
   opt.end_time = 1.0;
   opt.start_z = 0.05;
-  analysis::configure_settling(scene, opt);
+  validation::configure_settling(scene, opt);
   Logger log([](LogLevel, const std::string&) {});
   Simulation sim(scene, log);
   RunOptions ro;
   ro.write_output = false;
   sim.initialize(ro);
   const double z0 = sim.solids().particles().x[0].z();
-  const analysis::SettlingHistory h = analysis::record_settling(sim, opt.end_time);
+  const validation::SettlingHistory h = validation::record_settling(sim, opt.end_time);
   double vmax = 0.0;
   for (double v : h.v) vmax = std::max(vmax, std::abs(v));
   const double drift = std::abs(h.z.back() - z0) / h.t.back();
@@ -132,19 +132,19 @@ TEST(CoupledSettling, NeutralSphereStaysPut) {
 namespace {
 
 struct Track {
-  analysis::SettlingHistory h;
+  validation::SettlingHistory h;
   double level = 0.0, radius = 0.0, h_c = 0.0;
 };
 
 Track release(double rho_p, double z0, double t_end) {
   Scene scene = load_case(test::validation_case_path("settling_sphere"));
-  analysis::SettlingOptions opt;
+  validation::SettlingOptions opt;
   opt.density = rho_p;
   opt.spacing = kCiSpacing;
   opt.end_time = t_end;
   opt.start_z = z0;
   opt.period = 0.048;
-  analysis::configure_settling(scene, opt);
+  validation::configure_settling(scene, opt);
   Track tr;
   tr.level = scene.fluid->fills[0].box.max.z();
   tr.radius = 0.5 * scene.classes[0].size.diameter;
@@ -154,7 +154,7 @@ Track release(double rho_p, double z0, double t_end) {
   ro.write_output = false;
   sim.initialize(ro);
   tr.h_c = sim.coupling().params().h_c;
-  tr.h = analysis::record_settling(sim, t_end);
+  tr.h = validation::record_settling(sim, t_end);
   return tr;
 }
 
@@ -194,10 +194,10 @@ TEST(CoupledSettling, MomentumOfFluidAndSolidsChangesOnlyByGravityAndWalls) {
   // floor: fluid plus solid momentum against its initial value plus gravity's and the walls'
   // impulse on the fluid, every step.
   Scene scene = load_case(test::validation_case_path("settling_sphere"));
-  analysis::SettlingOptions opt;
+  validation::SettlingOptions opt;
   opt.period = 0.048;
   opt.end_time = 0.15;
-  analysis::configure_settling(scene, opt);
+  validation::configure_settling(scene, opt);
   scene.classes[0].count = 8;
   scene.classes[0].insertion.region = Box{Vec3(0.012, 0.012, 0.062), Vec3(0.036, 0.036, 0.084)};
   Logger log([](LogLevel, const std::string&) {});

@@ -10,7 +10,8 @@
 #include <string>
 
 #include "support/dem_driver.hpp"
-#include "wetsep/geometry/mesh_check.hpp"
+#include "wetsep/geometry/import/mesh_check.hpp"
+#include "wetsep/geometry/import/mesh_files.hpp"
 #include "wetsep/geometry/wall_sampling.hpp"
 
 using namespace wetsep;

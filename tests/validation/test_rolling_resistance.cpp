@@ -1,6 +1,6 @@
 // Rolling resistance (contact.rolling = "constant_torque") against the analytic solution: a 4 mm
 // sphere rolling on a flat mesh floor decelerates at 5/7 mu_r g without slipping, so it stops
-// after 7 v0 / (5 mu_r g) at 7 v0^2 / (10 mu_r g) (lib/wetsep/analysis/rolling.hpp). Without the
+// after 7 v0 / (5 mu_r g) at 7 v0^2 / (10 mu_r g) (lib/wetsep/validation/rolling.hpp). Without the
 // term it rolls on at its initial speed.
 #include <gtest/gtest.h>
 
@@ -8,18 +8,18 @@
 #include <cstdio>
 
 #include "support/reference.hpp"
-#include "wetsep/analysis/impact.hpp"
-#include "wetsep/analysis/rolling.hpp"
+#include "wetsep/validation/impact.hpp"
+#include "wetsep/validation/rolling.hpp"
 
 using namespace wetsep;
 
 namespace {
 
 // The project's 4 mm sphere (E = 1e7 Pa) of hertz_impact_analytic.csv, stepped at 0.2 t_R.
-analysis::RollingCase sphere(double& dt) {
-  const analysis::HertzCase hz = analysis::read_hertz_case(
+validation::RollingCase sphere(double& dt) {
+  const validation::HertzCase hz = validation::read_hertz_case(
       test::reference_path("hertz_impact_analytic.csv"), "proj_d4mm_E1e+07_wall");
-  analysis::RollingCase c;
+  validation::RollingCase c;
   c.radius = hz.radius;
   c.density = hz.density;
   c.young_modulus = hz.young_modulus;
@@ -34,10 +34,10 @@ TEST(RollingResistance, SphereStopsAtTheAnalyticDistanceAndTime) {
   double dt = 0.0;
   for (double mu_r : {0.05, 0.2})
     for (double v0 : {0.05, 0.2}) {
-      analysis::RollingCase c = sphere(dt);
+      validation::RollingCase c = sphere(dt);
       c.rolling_friction = mu_r;
       c.speed = v0;
-      const analysis::RollingResult r = analysis::sphere_rolling_on_plane(c, dt);
+      const validation::RollingResult r = validation::sphere_rolling_on_plane(c, dt);
       std::printf(
           "rolling sphere mu_r = %.2f, v0 = %.2f m/s (dt = %.3g s, %lld steps): stops after "
           "%.5f m against %.5f m (error %.3f%%) at t = %.4f s against %.4f s (error %.3f%%); "
@@ -52,9 +52,9 @@ TEST(RollingResistance, SphereStopsAtTheAnalyticDistanceAndTime) {
 
 TEST(RollingResistance, WithoutTheTermTheSphereRollsOn) {
   double dt = 0.0;
-  analysis::RollingCase c = sphere(dt);
+  validation::RollingCase c = sphere(dt);
   c.rolling = "none";
-  const analysis::RollingResult r = analysis::sphere_rolling_on_plane(c, dt);
+  const validation::RollingResult r = validation::sphere_rolling_on_plane(c, dt);
   const double t_end = 1.5 * r.analytic_time;
   std::printf(
       "rolling sphere without rolling resistance: %.5f m in %.3f s (%.2f%% of v0 t; with "

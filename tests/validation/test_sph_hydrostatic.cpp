@@ -11,11 +11,11 @@
 #include <string>
 
 #include "support/fluid_cases.hpp"
-#include "wetsep/analysis/fluid_checks.hpp"
 #include "wetsep/geometry/mesh_wall.hpp"
 #include "wetsep/geometry/wall_sampling.hpp"
 #include "wetsep/solver/simulation.hpp"
 #include "wetsep/sph/fluid_system.hpp"
+#include "wetsep/validation/fluid_checks.hpp"
 
 using namespace wetsep;
 
@@ -41,8 +41,8 @@ void check_tank(const std::string& profile) {
   }
   const auto& f = sim.fluid().particles();
   // Probes on the centre line, from 0.1 H to 0.8 H (at least 2 h below the surface).
-  const analysis::HydrostaticError e =
-      analysis::hydrostatic_pressure_error(sim.fluid(), 0.05, 0.02, H, g);
+  const validation::HydrostaticError e =
+      validation::hydrostatic_pressure_error(sim.fluid(), 0.05, 0.02, H, g);
   const double worst = e.worst, worst_z = e.worst_z, worst_bottom = e.worst_of_bottom;
   const int probes = e.probes;
   // No particle behind the wall.

@@ -12,9 +12,9 @@
 
 #include "support/fluid_cases.hpp"
 #include "support/reference.hpp"
-#include "wetsep/analysis/fluid_checks.hpp"
 #include "wetsep/solver/simulation.hpp"
 #include "wetsep/sph/fluid_system.hpp"
+#include "wetsep/validation/fluid_checks.hpp"
 
 using namespace wetsep;
 
@@ -23,15 +23,15 @@ namespace {
 // Relative L2 error at each requested time (t as in the CSV; "inf" is compared at t_end).
 std::map<std::string, double> run(int n, double t_end, const std::vector<std::string>& times) {
   Scene scene = test::load_validation_case("poiseuille");
-  analysis::configure_poiseuille(scene, n, t_end);
+  validation::configure_poiseuille(scene, n, t_end);
   Logger log;
   Simulation sim(scene, log);
   RunOptions opt;
   opt.write_output = false;
   sim.initialize(opt);
-  const auto ref = analysis::read_channel_profiles(
+  const auto ref = validation::read_channel_profiles(
       test::reference_path("morris1997_channel_analytic.csv"), "poiseuille");
-  const auto err = analysis::poiseuille_errors(sim, ref, n, t_end, times);
+  const auto err = validation::poiseuille_errors(sim, ref, n, t_end, times);
   EXPECT_EQ(sim.fluid().removed(), 0);
   return err;
 }

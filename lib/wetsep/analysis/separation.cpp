@@ -7,8 +7,8 @@
 #include <limits>
 #include <sstream>
 
+#include "wetsep/core/binary_archive.hpp"
 #include "wetsep/core/error.hpp"
-#include "wetsep/io/binary_archive.hpp"
 
 namespace wetsep::analysis {
 

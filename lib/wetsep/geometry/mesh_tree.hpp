@@ -28,9 +28,4 @@ class MeshTree {
   std::unique_ptr<Impl> impl_;
 };
 
-// Pairs of triangles of `mesh` that cross each other (CGAL's exact predicates). Triangles that
-// share an edge count only when they fold onto each other; triangles that share a vertex count
-// when they meet anywhere else.
-long long count_self_intersections(const TriMesh& mesh);
-
 }  // namespace wetsep

@@ -6,8 +6,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "wetsep/core/binary_archive.hpp"
 #include "wetsep/core/error.hpp"
-#include "wetsep/io/binary_archive.hpp"
 
 namespace wetsep {
 

@@ -13,13 +13,14 @@
 #include <sstream>
 #include <unordered_map>
 
+#include "wetsep/core/binary_archive.hpp"
 #include "wetsep/core/error.hpp"
 #include "wetsep/core/memory.hpp"
 #include "wetsep/core/threads.hpp"
 #include "wetsep/coupling/coupling.hpp"
-#include "wetsep/geometry/mesh_check.hpp"
+#include "wetsep/geometry/import/mesh_check.hpp"
+#include "wetsep/geometry/import/mesh_files.hpp"
 #include "wetsep/geometry/wall_sampling.hpp"
-#include "wetsep/io/binary_archive.hpp"
 #include "wetsep/io/vtk_series.hpp"
 #include "wetsep/solver/reports.hpp"
 #include "wetsep/sph/fill.hpp"

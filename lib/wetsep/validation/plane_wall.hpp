@@ -9,7 +9,7 @@
 #include "wetsep/dem/solid_system.hpp"
 #include "wetsep/geometry/mesh_wall.hpp"
 
-namespace wetsep::analysis {
+namespace wetsep::validation {
 
 inline void add_square_floor(SolidSystem& sys, const std::string& name, double half, int material) {
   TriMesh plane;
@@ -20,4 +20,4 @@ inline void add_square_floor(SolidSystem& sys, const std::string& name, double h
   sys.add_wall(std::make_shared<MeshWall>(name, std::move(plane), material, WallMotion{}));
 }
 
-}  // namespace wetsep::analysis
+}  // namespace wetsep::validation

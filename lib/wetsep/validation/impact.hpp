@@ -7,7 +7,7 @@
 #include <cstddef>
 #include <string>
 
-namespace wetsep::analysis {
+namespace wetsep::validation {
 
 struct HertzCase {
   std::string name;
@@ -32,4 +32,4 @@ struct ImpactResult {
 // no gravity, stepped with time step `dt` until the contact has ended (on the calling thread).
 ImpactResult sphere_plane_impact(const HertzCase& c, double dt);
 
-}  // namespace wetsep::analysis
+}  // namespace wetsep::validation

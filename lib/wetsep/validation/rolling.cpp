@@ -1,15 +1,15 @@
-#include "wetsep/analysis/rolling.hpp"
+#include "wetsep/validation/rolling.hpp"
 
 #include <time.h>
 
 #include <algorithm>
 #include <cmath>
 
-#include "wetsep/analysis/plane_wall.hpp"
 #include "wetsep/core/error.hpp"
 #include "wetsep/dem/solid_system.hpp"
+#include "wetsep/validation/plane_wall.hpp"
 
-namespace wetsep::analysis {
+namespace wetsep::validation {
 
 RollingResult sphere_rolling_on_plane(const RollingCase& c, double dt) {
   if (!(dt > 0.0)) throw Error("rolling: the time step must be positive");
@@ -78,4 +78,4 @@ RollingResult sphere_rolling_on_plane(const RollingCase& c, double dt) {
   return out;
 }
 
-}  // namespace wetsep::analysis
+}  // namespace wetsep::validation

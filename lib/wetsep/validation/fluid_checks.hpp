@@ -18,7 +18,7 @@ namespace wetsep::sph {
 class FluidSystem;
 }
 
-namespace wetsep::analysis {
+namespace wetsep::validation {
 
 struct HydrostaticError {
   double worst = 0.0;            // largest |p - p_ref| / p_ref over the probes
@@ -50,4 +50,4 @@ std::map<std::string, double> poiseuille_errors(Simulation& sim, const ChannelPr
                                                 int n, double end_time,
                                                 const std::vector<std::string>& times);
 
-}  // namespace wetsep::analysis
+}  // namespace wetsep::validation

@@ -9,7 +9,7 @@
 #include <cstddef>
 #include <string>
 
-namespace wetsep::analysis {
+namespace wetsep::validation {
 
 struct RollingCase {
   double radius = 0.002, density = 1200.0, young_modulus = 1e7, poisson_ratio = 0.3;
@@ -37,4 +37,4 @@ struct RollingResult {
 // 1.5 times the analytic stopping time (the same time as for rolling = "none").
 RollingResult sphere_rolling_on_plane(const RollingCase& c, double dt);
 
-}  // namespace wetsep::analysis
+}  // namespace wetsep::validation

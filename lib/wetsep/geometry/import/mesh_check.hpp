@@ -37,6 +37,11 @@ struct MeshCheck {
 // `self_intersections` = false skips the (slower) crossing test.
 MeshCheck check_and_repair(TriMesh& mesh, bool self_intersections = true);
 
+// Pairs of triangles of `mesh` that cross each other (CGAL's exact predicates). Triangles that
+// share an edge count only when they fold onto each other; triangles that share a vertex count
+// when they meet anywhere else.
+long long count_self_intersections(const TriMesh& mesh);
+
 // Flip every triangle (normals to the other side).
 void flip_normals(TriMesh& mesh);
 

@@ -1,4 +1,4 @@
-#include "wetsep/analysis/settling.hpp"
+#include "wetsep/validation/settling.hpp"
 
 #include <omp.h>
 
@@ -8,10 +8,10 @@
 #include "wetsep/core/error.hpp"
 #include "wetsep/solver/simulation.hpp"
 
-namespace wetsep::analysis {
+namespace wetsep::validation {
 
 TerminalReference read_terminal_velocity(const std::string& path, double rho_p) {
-  const ReferenceTable t = read_reference_table(path);
+  const analysis::ReferenceTable t = analysis::read_reference_table(path);
   for (std::size_t r = 0; r < t.rows.size(); ++r) {
     if (std::abs(t.number(r, "rho_p_kg_m3") - rho_p) > 1e-9) continue;
     TerminalReference ref;
@@ -86,4 +86,4 @@ double time_to_fraction(const SettlingHistory& h, double v_ref, double fraction)
   return -1.0;
 }
 
-}  // namespace wetsep::analysis
+}  // namespace wetsep::validation

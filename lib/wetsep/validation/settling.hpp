@@ -14,7 +14,7 @@ namespace wetsep {
 class Simulation;
 }
 
-namespace wetsep::analysis {
+namespace wetsep::validation {
 
 struct TerminalReference {
   double v_t = 0.0;             // m/s, magnitude
@@ -51,4 +51,4 @@ double plateau_velocity(const SettlingHistory& h, double t0, double t1);
 // First time |v| reaches `fraction` of |v_ref| (linear interpolation); negative if never.
 double time_to_fraction(const SettlingHistory& h, double v_ref, double fraction);
 
-}  // namespace wetsep::analysis
+}  // namespace wetsep::validation

@@ -1,4 +1,4 @@
-#include "wetsep/analysis/fluid_checks.hpp"
+#include "wetsep/validation/fluid_checks.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -9,7 +9,7 @@
 #include "wetsep/sph/fluid_system.hpp"
 #include "wetsep/sph/kernels.hpp"
 
-namespace wetsep::analysis {
+namespace wetsep::validation {
 
 HydrostaticError hydrostatic_pressure_error(const sph::FluidSystem& fluid, double x, double y,
                                             double level, double gravity) {
@@ -37,7 +37,7 @@ HydrostaticError hydrostatic_pressure_error(const sph::FluidSystem& fluid, doubl
 }
 
 ChannelProfiles read_channel_profiles(const std::string& path, const std::string& flow) {
-  const ReferenceTable t = read_reference_table(path);
+  const analysis::ReferenceTable t = analysis::read_reference_table(path);
   ChannelProfiles out;
   for (std::size_t r = 0; r < t.rows.size(); ++r)
     if (t.text(r, "flow") == flow)
@@ -119,4 +119,4 @@ std::map<std::string, double> poiseuille_errors(Simulation& sim, const ChannelPr
   return err;
 }
 
-}  // namespace wetsep::analysis
+}  // namespace wetsep::validation

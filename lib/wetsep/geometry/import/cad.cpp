@@ -34,7 +34,7 @@
 #include <mutex>
 
 #include "wetsep/core/error.hpp"
-#include "wetsep/geometry/mesh.hpp"
+#include "wetsep/geometry/import/mesh_files.hpp"
 
 namespace wetsep {
 

@@ -11,7 +11,7 @@
 #include <fstream>
 
 #include "wetsep/core/error.hpp"
-#include "wetsep/geometry/mesh.hpp"
+#include "wetsep/geometry/import/mesh_files.hpp"
 
 namespace wetsep {
 

@@ -1,7 +1,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "wetsep/io/binary_archive.hpp"
+#include "wetsep/core/binary_archive.hpp"
 
 namespace wetsep::io {
 

@@ -1,19 +1,19 @@
-#include "wetsep/analysis/impact.hpp"
+#include "wetsep/validation/impact.hpp"
 
 #include <time.h>
 
 #include <algorithm>
 #include <cmath>
 
-#include "wetsep/analysis/plane_wall.hpp"
 #include "wetsep/analysis/reference_table.hpp"
 #include "wetsep/core/error.hpp"
 #include "wetsep/dem/solid_system.hpp"
+#include "wetsep/validation/plane_wall.hpp"
 
-namespace wetsep::analysis {
+namespace wetsep::validation {
 
 HertzCase read_hertz_case(const std::string& path, const std::string& name) {
-  const ReferenceTable t = read_reference_table(path);
+  const analysis::ReferenceTable t = analysis::read_reference_table(path);
   const std::size_t r = t.find("case", name);
   HertzCase c;
   c.name = name;
@@ -84,4 +84,4 @@ ImpactResult sphere_plane_impact(const HertzCase& c, double dt) {
   return out;
 }
 
-}  // namespace wetsep::analysis
+}  // namespace wetsep::validation

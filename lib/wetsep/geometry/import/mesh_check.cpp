@@ -1,4 +1,4 @@
-#include "wetsep/geometry/mesh_check.hpp"
+#include "wetsep/geometry/import/mesh_check.hpp"
 
 #include <algorithm>
 #include <cstdint>

@@ -1,0 +1,1 @@
+wetsep_layer(wetsep_analysis PUBLIC wetsep_core)

@@ -1,0 +1,1 @@
+wetsep_layer(wetsep_coupling PUBLIC wetsep_core wetsep_neighbors PRIVATE wetsep_sph wetsep_dem)

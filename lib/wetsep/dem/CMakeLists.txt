@@ -1,0 +1,1 @@
+wetsep_layer(wetsep_dem PUBLIC wetsep_core wetsep_neighbors wetsep_geometry wetsep_scene)

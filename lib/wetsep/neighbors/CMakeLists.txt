@@ -1,0 +1,1 @@
+wetsep_layer(wetsep_neighbors PUBLIC wetsep_core)

@@ -1,0 +1,1 @@
+wetsep_layer(wetsep_scene PUBLIC wetsep_core PRIVATE tomlplusplus::tomlplusplus)

@@ -1,0 +1,1 @@
+wetsep_layer(wetsep_sph PUBLIC wetsep_core wetsep_neighbors wetsep_geometry)
