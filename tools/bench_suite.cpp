@@ -171,7 +171,7 @@ Row run_hydrostatic(const Context& c, double dx, double t_end, const Tweak& twea
   Logger log = make_logger(true);
   Simulation sim(std::move(scene), log);
   sim.initialize(quiet_options(c.threads));
-  const Box b = sim.walls()[0]->world_bounds();
+  const Box b = sim.walls()[0]->world_bounds(sim.time());
   double vmax = 0.0;
   Row row = new_row("hydrostatic", "H/dx = " + format("%.0f", H / dx));
   advance_timed(sim, t_end, row, [&] { vmax = std::max(vmax, sim.fluid().max_speed()); });

@@ -104,7 +104,7 @@ int validate_case(const std::string& file, const std::string& profile, const Com
               << " kg/m^3, material " << c.material << "\n";
   if (sim.has_fluid()) std::cout << "  fluid: " << sim.fluid_summary() << "\n";
   for (const auto& w : sim.walls()) {
-    const Box b = w->world_bounds();
+    const Box b = w->world_bounds(0.0);
     std::cout << "  wall " << w->name() << ": " << w->reference_mesh().triangles.size()
               << " triangles, box [" << b.min.transpose() << "] .. [" << b.max.transpose()
               << "] m\n";

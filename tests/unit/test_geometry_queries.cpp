@@ -26,6 +26,7 @@ using wetsep::MeshWall;
 using wetsep::TriMesh;
 using wetsep::Vec3;
 using wetsep::WallMotion;
+using wetsep::WallPose;
 
 namespace {
 
@@ -502,16 +503,16 @@ double ramp_fraction(double t, double ramp) {
 }  // namespace
 
 TEST(MeshWallMotion, FixedWallIsTheIdentity) {
-  MeshWall wall("w", box_mesh(Vec3::Zero(), Vec3::Ones()), 3, WallMotion{});
+  const MeshWall wall("w", box_mesh(Vec3::Zero(), Vec3::Ones()), 3, WallMotion{});
   EXPECT_FALSE(wall.moving());
   EXPECT_EQ(wall.material(), 3);
   EXPECT_EQ(wall.name(), "w");
-  wall.set_time(5.0);
+  const WallPose pose = wall.pose(5.0);
   const Vec3 p(0.3, -2.0, 7.0);
-  EXPECT_EQ(wall.to_world(p), p);
-  EXPECT_EQ(wall.to_reference(p), p);
-  EXPECT_EQ(wall.velocity_at(p), Vec3::Zero());
-  EXPECT_EQ(wall.max_speed(10.0), 0.0);
+  EXPECT_EQ(pose.to_world(p), p);
+  EXPECT_EQ(pose.to_reference(p), p);
+  EXPECT_EQ(pose.velocity_at(p), Vec3::Zero());
+  EXPECT_EQ(pose.max_speed(10.0), 0.0);
 }
 
 TEST(MeshWallMotion, RotationWithRampFollowsTheAnalyticAngle) {
@@ -521,34 +522,34 @@ TEST(MeshWallMotion, RotationWithRampFollowsTheAnalyticAngle) {
   motion.center = Vec3(1.0, 2.0, 3.0);
   motion.omega = 3.0;
   motion.ramp_time = 0.5;
-  MeshWall wall("drum", icosphere(1, 0.5, Vec3(1.2, 2.0, 3.0)), 0, motion);
+  const MeshWall wall("drum", icosphere(1, 0.5, Vec3(1.2, 2.0, 3.0)), 0, motion);
   EXPECT_TRUE(wall.moving());
   const Vec3 c = motion.center;
   unsigned seed = 1;
   for (double t : {-0.1, 0.0, 0.1, 0.25, 0.4999, 0.5, 0.75, 2.0, 10.0}) {
     SCOPED_TRACE(t);
-    wall.set_time(t);
+    const WallPose pose = wall.pose(t);
     const double tc = std::max(t, 0.0);
     const double angle = tc < 0.5 ? 3.0 * tc * tc / (2 * 0.5) : 3.0 * (tc - 0.25);
     const double rate = tc < 0.5 ? 3.0 * tc / 0.5 : 3.0;
     // The angle from how a reference direction is carried (axis z).
-    const Vec3 e = wall.to_world(c + Vec3::UnitX()) - c;
+    const Vec3 e = pose.to_world(c + Vec3::UnitX()) - c;
     EXPECT_NEAR(std::remainder(std::atan2(e.y(), e.x()) - angle, 2 * kPi), 0.0, 1e-12);
     EXPECT_NEAR(e.z(), 0.0, 1e-12);
     EXPECT_NEAR(e.norm(), 1.0, 1e-12);
     // Points on the axis do not move.
-    EXPECT_LE((wall.to_world(c + 0.7 * Vec3::UnitZ()) - (c + 0.7 * Vec3::UnitZ())).norm(), 1e-12);
-    EXPECT_LE((wall.angular_velocity() - rate * Vec3::UnitZ()).norm(), 1e-12);
+    EXPECT_LE((pose.to_world(c + 0.7 * Vec3::UnitZ()) - (c + 0.7 * Vec3::UnitZ())).norm(), 1e-12);
+    EXPECT_LE((pose.angular_velocity() - rate * Vec3::UnitZ()).norm(), 1e-12);
     std::mt19937_64 rng(seed++);
     for (int i = 0; i < 20; ++i) {
       const Vec3 p = random_vec(rng, -3.0, 3.0);
-      const Vec3 w = wall.to_world(p);
+      const Vec3 w = pose.to_world(p);
       EXPECT_LE((w - (c + rotation(Vec3::UnitZ(), angle) * (p - c))).norm(), 1e-12);
-      EXPECT_LE((wall.to_reference(w) - p).norm(), 1e-12);
-      EXPECT_LE((wall.to_world(wall.to_reference(p)) - p).norm(), 1e-12);
-      EXPECT_LE((wall.velocity_at(p) - (rate * Vec3::UnitZ()).cross(p - c)).norm(), 1e-12);
+      EXPECT_LE((pose.to_reference(w) - p).norm(), 1e-12);
+      EXPECT_LE((pose.to_world(pose.to_reference(p)) - p).norm(), 1e-12);
+      EXPECT_LE((pose.velocity_at(p) - (rate * Vec3::UnitZ()).cross(p - c)).norm(), 1e-12);
       const Vec3 d = random_unit(rng);
-      EXPECT_LE((wall.direction_to_world(d) - rotation(Vec3::UnitZ(), angle) * d).norm(), 1e-12);
+      EXPECT_LE((pose.direction_to_world(d) - rotation(Vec3::UnitZ(), angle) * d).norm(), 1e-12);
     }
   }
 }
@@ -561,43 +562,40 @@ TEST(MeshWallMotion, RotationAboutATiltedAxisIsRigidAndConsistentWithItsVelocity
   motion.omega = -4.0;
   motion.ramp_time = 0.3;
   const TriMesh ref = icosphere(1, 0.3, Vec3(0.2, 0.1, 1.5));
-  MeshWall wall("tilted", ref, 0, motion);
+  const MeshWall wall("tilted", ref, 0, motion);
   const Vec3 axis = motion.axis.normalized();
   std::mt19937_64 rng(31);
   for (double t : {0.05, 0.2, 0.3, 0.31, 1.7}) {
     SCOPED_TRACE(t);
-    wall.set_time(t);
+    const WallPose pose = wall.pose(t);
     const double angle = motion.omega * ramp_integral(t, motion.ramp_time);
     const Vec3 omega = motion.omega * ramp_fraction(t, motion.ramp_time) * axis;
-    EXPECT_LE((wall.angular_velocity() - omega).norm(), 1e-12);
+    EXPECT_LE((pose.angular_velocity() - omega).norm(), 1e-12);
     for (int i = 0; i < 20; ++i) {
       const Vec3 p = random_vec(rng, -2.0, 2.0);
       const Vec3 expected = motion.center + rotation(axis, angle) * (p - motion.center);
-      EXPECT_LE((wall.to_world(p) - expected).norm(), 1e-12);
-      EXPECT_LE((wall.to_reference(wall.to_world(p)) - p).norm(), 1e-12);
-      EXPECT_LE((wall.velocity_at(p) - omega.cross(p - motion.center)).norm(), 1e-12);
+      EXPECT_LE((pose.to_world(p) - expected).norm(), 1e-12);
+      EXPECT_LE((pose.to_reference(pose.to_world(p)) - p).norm(), 1e-12);
+      EXPECT_LE((pose.velocity_at(p) - omega.cross(p - motion.center)).norm(), 1e-12);
     }
     // The velocity of a material point is the time derivative of its world position.
     const Vec3 p_ref = ref.vertices[3];
     const double dt = 1e-6;
-    MeshWall probe("probe", ref, 0, motion);
-    probe.set_time(t + dt);
-    const Vec3 ahead = probe.to_world(p_ref);
-    probe.set_time(t - dt);
-    const Vec3 behind = probe.to_world(p_ref);
+    const Vec3 ahead = wall.pose(t + dt).to_world(p_ref);
+    const Vec3 behind = wall.pose(t - dt).to_world(p_ref);
     const Vec3 numeric = (ahead - behind) / (2 * dt);
-    EXPECT_LE((numeric - wall.velocity_at(wall.to_world(p_ref))).norm(), 1e-5);
+    EXPECT_LE((numeric - pose.velocity_at(pose.to_world(p_ref))).norm(), 1e-5);
     // Bounds follow the mesh; max_speed bounds the speed of every point within the radius.
-    const auto world = wall.world_mesh();
+    const auto world = wall.world_mesh(t);
     ASSERT_EQ(world.vertices.size(), ref.vertices.size());
     double fastest = 0.0, radius = 0.0;
     for (std::size_t v = 0; v < world.vertices.size(); ++v) {
-      EXPECT_LE((world.vertices[v] - wall.to_world(ref.vertices[v])).norm(), 0.0);
-      fastest = std::max(fastest, wall.velocity_at(world.vertices[v]).norm());
+      EXPECT_LE((world.vertices[v] - pose.to_world(ref.vertices[v])).norm(), 0.0);
+      fastest = std::max(fastest, pose.velocity_at(world.vertices[v]).norm());
       radius = std::max(radius, (world.vertices[v] - motion.center).norm());
     }
-    EXPECT_LE(fastest, wall.max_speed(radius) + 1e-12);
-    const auto wb = wall.world_bounds(), mb = world.bounds();
+    EXPECT_LE(fastest, pose.max_speed(radius) + 1e-12);
+    const auto wb = wall.world_bounds(t), mb = world.bounds();
     EXPECT_EQ(wb.min, mb.min);
     EXPECT_EQ(wb.max, mb.max);
   }
@@ -608,11 +606,10 @@ TEST(MeshWallMotion, RotationWithoutRampStartsAtFullRate) {
   motion.kind = WallMotion::Kind::rotation;
   motion.axis = Vec3::UnitY();
   motion.omega = 2.0;
-  MeshWall wall("w", box_mesh(Vec3::Zero(), Vec3::Ones()), 0, motion);
-  wall.set_time(0.0);
-  EXPECT_LE((wall.angular_velocity() - 2.0 * Vec3::UnitY()).norm(), 1e-15);
-  wall.set_time(0.4);
-  const Vec3 e = wall.to_world(Vec3::UnitZ());
+  const MeshWall wall("w", box_mesh(Vec3::Zero(), Vec3::Ones()), 0, motion);
+  EXPECT_LE((wall.pose(0.0).angular_velocity() - 2.0 * Vec3::UnitY()).norm(), 1e-15);
+  const WallPose pose = wall.pose(0.4);
+  const Vec3 e = pose.to_world(Vec3::UnitZ());
   // About +y: z -> (sin a, 0, cos a).
   EXPECT_NEAR(e.x(), std::sin(0.8), 1e-12);
   EXPECT_NEAR(e.z(), std::cos(0.8), 1e-12);
@@ -624,11 +621,11 @@ TEST(MeshWallMotion, TranslationWithRampFollowsTheAnalyticShift) {
   motion.velocity = Vec3(1.0, -2.0, 0.5);
   motion.ramp_time = 0.2;
   const TriMesh ref = box_mesh(Vec3(0, 0, 0), Vec3(1, 1, 1));
-  MeshWall wall("piston", ref, 0, motion);
+  const MeshWall wall("piston", ref, 0, motion);
   std::mt19937_64 rng(5);
   for (double t : {-1.0, 0.0, 0.05, 0.1999, 0.2, 0.6, 3.0}) {
     SCOPED_TRACE(t);
-    wall.set_time(t);
+    const WallPose pose = wall.pose(t);
     const Vec3 shift = motion.velocity * ramp_integral(t, motion.ramp_time);
     const Vec3 vel = motion.velocity * ramp_fraction(t, motion.ramp_time);
     if (t >= 0 && t < 0.2) {
@@ -636,31 +633,52 @@ TEST(MeshWallMotion, TranslationWithRampFollowsTheAnalyticShift) {
     } else if (t >= 0.2) {
       EXPECT_LE((shift - motion.velocity * (t - 0.1)).norm(), 1e-15);
     }
-    EXPECT_LE(wall.angular_velocity().norm(), 0.0);
-    EXPECT_NEAR(wall.max_speed(100.0), vel.norm(), 1e-12);
+    EXPECT_LE(pose.angular_velocity().norm(), 0.0);
+    EXPECT_NEAR(pose.max_speed(100.0), vel.norm(), 1e-12);
     for (int i = 0; i < 10; ++i) {
       const Vec3 p = random_vec(rng, -2.0, 2.0);
-      EXPECT_LE((wall.to_world(p) - (p + shift)).norm(), 1e-12);
-      EXPECT_LE((wall.to_reference(wall.to_world(p)) - p).norm(), 1e-12);
-      EXPECT_LE((wall.velocity_at(p) - vel).norm(), 1e-12);
+      EXPECT_LE((pose.to_world(p) - (p + shift)).norm(), 1e-12);
+      EXPECT_LE((pose.to_reference(pose.to_world(p)) - p).norm(), 1e-12);
+      EXPECT_LE((pose.velocity_at(p) - vel).norm(), 1e-12);
       const Vec3 d = random_unit(rng);
-      EXPECT_LE((wall.direction_to_world(d) - d).norm(), 1e-15);
+      EXPECT_LE((pose.direction_to_world(d) - d).norm(), 1e-15);
     }
-    const auto b = wall.world_bounds();
+    const auto b = wall.world_bounds(t);
     EXPECT_LE((b.min - shift).norm(), 1e-12);
     EXPECT_LE((b.max - (Vec3::Ones() + shift)).norm(), 1e-12);
     // Queries are made in the reference frame: the distance to the moved wall.
     const Vec3 q = Vec3(0.5, 0.5, 3.0) + shift;
-    EXPECT_NEAR(wall.tree().squared_distance(wall.to_reference(q)), 4.0, 1e-12);
+    EXPECT_NEAR(wall.tree().squared_distance(pose.to_reference(q)), 4.0, 1e-12);
   }
   // Velocity is the derivative of the shift across the end of the ramp.
   for (double t : {0.1, 0.2, 0.5}) {
     const double dt = 1e-6;
-    MeshWall a("a", ref, 0, motion), b("b", ref, 0, motion);
-    a.set_time(t + dt);
-    b.set_time(t - dt);
-    wall.set_time(t);
-    const Vec3 numeric = (a.to_world(Vec3::Zero()) - b.to_world(Vec3::Zero())) / (2 * dt);
-    EXPECT_LE((numeric - wall.velocity_at(wall.to_world(Vec3::Zero()))).norm(), 1e-5) << t;
+    const Vec3 numeric =
+        (wall.pose(t + dt).to_world(Vec3::Zero()) - wall.pose(t - dt).to_world(Vec3::Zero())) /
+        (2 * dt);
+    const WallPose now = wall.pose(t);
+    EXPECT_LE((numeric - now.velocity_at(now.to_world(Vec3::Zero()))).norm(), 1e-5) << t;
   }
+}
+
+// A wall holds no time: its pose is a function of the time asked for alone, so the solids and
+// the fluid may each place it at their own time without disturbing the other.
+TEST(MeshWallMotion, APoseDependsOnTheTimeAlone) {
+  WallMotion motion;
+  motion.kind = WallMotion::Kind::rotation;
+  motion.axis = Vec3(0.3, 1.0, -0.2);
+  motion.center = Vec3(0.1, 0.0, 0.4);
+  motion.omega = 1.5;
+  motion.ramp_time = 0.25;
+  const MeshWall wall("drum", icosphere(1, 0.5, Vec3::Zero()), 0, motion);
+  const WallPose first = wall.pose(0.1);
+  const WallPose other = wall.pose(7.3);  // another system's time in between
+  const WallPose again = wall.pose(0.1);
+  EXPECT_EQ(first.rot, again.rot);
+  EXPECT_EQ(first.shift, again.shift);
+  EXPECT_EQ(first.omega, again.omega);
+  EXPECT_GT((other.rot - first.rot).norm(), 0.1) << "the two times must be apart";
+  const Vec3 p(0.2, -0.1, 0.3);
+  EXPECT_EQ(first.to_world(p), again.to_world(p));
+  EXPECT_EQ(first.velocity_at(p), again.velocity_at(p));
 }

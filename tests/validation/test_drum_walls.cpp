@@ -203,7 +203,6 @@ TEST(DrumWalls, ChargeInAFastDrumNeverPassesThroughALifter) {
   flip_normals(inward);
   const MeshTree tree(inward);
   const SignedDistance sd(inward, tree);
-  const MeshWall& wall = *sys->walls().front();
   const double dt = 0.2 * SolidSystem::rayleigh_time(kR, kRho, kE, kNu);
   sys->compute_forces(dt);
   const auto& p = sys->particles();
@@ -213,7 +212,7 @@ TEST(DrumWalls, ChargeInAFastDrumNeverPassesThroughALifter) {
     sys->step(dt, t += dt);
     if (++step % 50) continue;
     for (std::size_t i = 0; i < p.size(); ++i) {
-      min_clear = std::min(min_clear, sd(wall.to_reference(p.x[i])) / kR);
+      min_clear = std::min(min_clear, sd(sys->wall_pose(0).to_reference(p.x[i])) / kR);
       vmax = std::max(vmax, p.v[i].norm());
     }
   }

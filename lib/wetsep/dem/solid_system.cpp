@@ -334,7 +334,13 @@ SolidSystem::SolidSystem(const ContactModel& model, const std::vector<Material>&
 
 SolidSystem::~SolidSystem() = default;
 
-void SolidSystem::add_wall(std::shared_ptr<MeshWall> wall) {
+void SolidSystem::set_wall_time(double t) {
+  wall_time_ = t;
+  for (std::size_t w = 0; w < walls_.size(); ++w) wall_pose_[w] = walls_[w]->pose(t);
+}
+
+void SolidSystem::add_wall(std::shared_ptr<const MeshWall> wall) {
+  wall_pose_.push_back(wall->pose(wall_time_));
   walls_.push_back(std::move(wall));
   wc_ref_.assign(p_.size() * walls_.size(), Vec3::Zero());
   wc_budget_.assign(p_.size() * walls_.size(), -1.0);
@@ -636,7 +642,7 @@ void SolidSystem::mark_contacts_on() {
 void SolidSystem::refresh_wall_cache(int i, int w) {
   const std::size_t k = static_cast<std::size_t>(i) * walls_.size() + w;
   const MeshWall& wall = *walls_[w];
-  const Vec3 q = wall.to_reference(p_.x[i]);
+  const Vec3 q = wall_pose_[w].to_reference(p_.x[i]);
   const double r = p_.radius[i];
   const double reach = r + skin_;
   wc_ref_[k] = q;
@@ -813,8 +819,9 @@ void SolidSystem::wall_contact(int i, std::size_t w, double moved2, Push&& push)
   const std::size_t nw = walls_.size();
   const double r = p_.radius[i];
   const MeshWall& wall = *walls_[w];
+  const WallPose& pose = wall_pose_[w];
   const std::size_t k = static_cast<std::size_t>(i) * nw + w;
-  const Vec3 q = wall.to_reference(p_.x[i]);
+  const Vec3 q = pose.to_reference(p_.x[i]);
   const double budget = wc_budget_[k];
   if (budget < 0.0 || moved2 >= budget * budget) {
     const double tr = now();
@@ -837,14 +844,14 @@ void SolidSystem::wall_contact(int i, std::size_t w, double moved2, Push&& push)
   // The contact with outward normal n_ref (wall frame) at distance d, closest point c_ref, its
   // history in slot s, waits in the thread's queue.
   auto emit = [&](const Vec3& n_ref, double d, const Vec3& c_ref, WallSlot& s) {
-    const Vec3 n = wall.direction_to_world(n_ref);
+    const Vec3 n = pose.direction_to_world(n_ref);
     if (!wall.moving()) {  // the wall at rest: no wall velocity to subtract
       push(i, &s.xi, n, r - d, Vec3(p_.v[i] - r * p_.omega[i].cross(n)), p_.omega[i], pm);
       return;
     }
-    const Vec3 cp = wall.to_world(c_ref);
-    const Vec3 v_rel = p_.v[i] - r * p_.omega[i].cross(n) - wall.velocity_at(cp);
-    push(i, &s.xi, n, r - d, v_rel, Vec3(p_.omega[i] - wall.angular_velocity()), pm);
+    const Vec3 cp = pose.to_world(c_ref);
+    const Vec3 v_rel = p_.v[i] - r * p_.omega[i].cross(n) - pose.velocity_at(cp);
+    push(i, &s.xi, n, r - d, v_rel, Vec3(p_.omega[i] - pose.angular_velocity()), pm);
   };
   if (const int t = wc_plane_[k]; t >= 0 && !slots[1].used) {
     // A flat region (see plane_contact_triangle) and at most one slot in use: what
@@ -1131,8 +1138,7 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
         // (Read before the barrier: after it the master may remake the lists.)
         // (A near list made by a team of another size, or for other splits, is stale.)
         const bool rebuild_asked = need_rebuild_, near_stale = near_stale_ || near_team_ != team;
-        if (tid == 0)
-          for (auto& w : walls_) w->set_time(step_time);
+        if (tid == 0) set_wall_time(step_time);
         barrier.wait(team);
         // Every thread combines the bounds and decides alike.
         DriftBounds all = drift_parts_[0];
@@ -1482,14 +1488,14 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
       // The particles [b, e) queued wall by wall: a particle's walls keep their order.
       auto queue_walls = [&](int b, int e) {
         for (std::size_t w = 0; w < nw; ++w) {
-          const MeshWall& wall = *walls_[w];
-          const bool moving = wall.moving();
+          const WallPose& pose = wall_pose_[w];
+          const bool moving = walls_[w]->moving();
           const Vec3* const ref = wc_ref_.data();
           const double* const skip2 = wc_skip2_.data();
           for (int i = b; i < e; ++i) {
             const std::size_t k = static_cast<std::size_t>(i) * nw + w;
             const double moved2 =
-                ((moving ? wall.to_reference(x[i]) : x[i]) - ref[k]).squaredNorm();
+                ((moving ? pose.to_reference(x[i]) : x[i]) - ref[k]).squaredNorm();
             wq_i[nwq] = i;
             wq_w[nwq] = static_cast<int>(w);
             wq_m2[nwq] = moved2;
@@ -1781,6 +1787,7 @@ SolidSystem::SolidSystem(const SolidSystem& parent, int index)
       forces_(parent.shard_forces_),
       speed_limit_(parent.speed_limit_),
       walls_(parent.walls_),
+      wall_pose_(parent.wall_pose_),
       near_gap_(parent.near_gap_),
       skin_(parent.skin_),
       cutoff_(parent.cutoff_),
@@ -1792,6 +1799,8 @@ SolidSystem::SolidSystem(const SolidSystem& parent, int index)
 
 void SolidSystem::make_shard(SolidSystem& parent, const std::vector<int>& own, double dt,
                              DriftBounds* first_bounds) {
+  wall_time_ = parent.wall_time_;  // (the parent's walls, read by every shard alike)
+  wall_pose_ = parent.wall_pose_;
   const int n = static_cast<int>(parent.p_.size()), ns = static_cast<int>(own.size()) - 1;
   const int me = shard_index_, ob = own[me], oe = own[me + 1];
   const int* const pj = parent.nbr_j_.data();
@@ -1997,9 +2006,8 @@ int SolidSystem::shard_step_start(const Drift& drift, int s, double kick, double
       }
     }
     what = lists_to_remake(all, true, false, near_stale_);
-    if (st.moving_walls) {  // (the walls move once every shard is done with the last step's)
-      if (shard_index_ == 0)
-        for (auto& w : walls_) w->set_time(step_time);
+    if (st.moving_walls) {       // (the walls move once every shard is done with the last step's)
+      set_wall_time(step_time);  // (each shard its own poses)
       st.barrier->wait(shard_index_);
     }
     drift_range<true>(lb, le, kick, drift.dt, sh_drift_);  // (the next bounds start from these)
@@ -2106,7 +2114,11 @@ int SolidSystem::steps_by_shards(double dt, long long first, int count, const Ba
       barrier.wait(team);
       sh.hand_back(*this);
       barrier.wait(team);
-      if (tid == 0) done += sh.batch_done_;
+      if (tid == 0) {
+        done += sh.batch_done_;
+        wall_time_ = sh.wall_time_;  // (the walls where the shards left them)
+        wall_pose_ = sh.wall_pose_;
+      }
       if (!build_asked) break;  // (the same in every thread: read after a barrier)
       barrier.wait(team);       // (done is read above)
       // A neighbour build: the search by the team, then the master puts the rows together.
@@ -2223,7 +2235,7 @@ void SolidSystem::step(double dt, double time) {
       if (have_build) max_d2 = std::max(max_d2, (p_.x[i] - x_at_build_[i]).squaredNorm());
     }
   }
-  for (auto& w : walls_) w->set_time(time);
+  set_wall_time(time);
   timings_.integrate += now() - t0;  // a rebuild is timed as the neighbour phase
   // No bounding box of the displacements here, and the near list's bound is unknown.
   remake_lists({max_d2, inf, {-inf, -inf, -inf}, {inf, inf, inf}}, have_build);
@@ -2357,7 +2369,7 @@ double SolidSystem::elastic_energy() const {
   for (int i = 0; i < n; ++i)
     for (std::size_t w = 0; w < walls_.size(); ++w) {
       WallPatch patches[kWallSlots];
-      const int np = wall_patches(i, w, walls_[w]->to_reference(p_.x[i]), patches);
+      const int np = wall_patches(i, w, wall_pose_[w].to_reference(p_.x[i]), patches);
       for (int a = 0; a < np; ++a)
         e += energy(pair(p_.material[i], walls_[w]->material()), p_.radius[i] - patches[a].distance,
                     p_.radius[i]);

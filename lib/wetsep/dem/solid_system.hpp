@@ -40,7 +40,10 @@ class SolidSystem {
               const std::vector<PairOverride>& pairs, const Vec3& gravity, const Box& domain);
   ~SolidSystem();
 
-  void add_wall(std::shared_ptr<MeshWall> wall);
+  void add_wall(std::shared_ptr<const MeshWall> wall);
+  // Place the walls at time t (their poses; the steps do it at the end of each step).
+  void set_wall_time(double t);
+  const WallPose& wall_pose(std::size_t w) const { return wall_pose_[w]; }
   // Prepare the grid and neighbour lists for particles up to `max_diameter`. Call once all
   // walls are added and before the first step (and again if larger particles appear).
   void set_max_diameter(double d);
@@ -60,7 +63,7 @@ class SolidSystem {
 
   SolidParticles& particles() { return p_; }
   const SolidParticles& particles() const { return p_; }
-  const std::vector<std::shared_ptr<MeshWall>>& walls() const { return walls_; }
+  const std::vector<std::shared_ptr<const MeshWall>>& walls() const { return walls_; }
   const PairMaterial& pair(int ma, int mb) const { return pair_[ma * n_mat_ + mb]; }
 
   // Forces for the current state (call once at t = 0 before stepping; not after a restart, where
@@ -333,7 +336,9 @@ class SolidSystem {
   double force_time_ = 0.0;  // wall time of all force evaluations
 
   SolidParticles p_;
-  std::vector<std::shared_ptr<MeshWall>> walls_;
+  std::vector<std::shared_ptr<const MeshWall>> walls_;
+  std::vector<WallPose> wall_pose_;  // the walls at wall_time_
+  double wall_time_ = 0.0;
 
   // Verlet neighbour list (full: each pair appears for both particles), CSR, sorted by j.
   // Each pair is evaluated once, by its owner (the lower index), which writes the result into

@@ -10,7 +10,6 @@ MeshWall::MeshWall(std::string name, TriMesh reference_mesh, int material, const
       tree_(mesh_),
       material_(material),
       motion_(motion) {
-  fixed_ = motion_.kind == WallMotion::Kind::fixed;
   plane_n_.resize(mesh_.triangles.size());
   plane_d_.resize(mesh_.triangles.size());
   for (std::size_t t = 0; t < mesh_.triangles.size(); ++t) {
@@ -21,7 +20,6 @@ MeshWall::MeshWall(std::string name, TriMesh reference_mesh, int material, const
     plane_n_[t] = len > 0.0 ? Vec3(n / len) : Vec3::Zero();
     plane_d_[t] = plane_n_[t].dot(mesh_.vertices[tri[0]]);
   }
-  set_time(0.0);
 }
 
 namespace {
@@ -38,44 +36,40 @@ void ramp(double t, double ramp_time, double& fraction, double& integral) {
 }
 }  // namespace
 
-void MeshWall::set_time(double t) {
+WallPose MeshWall::pose(double t) const {
+  WallPose q;
+  q.fixed = motion_.kind == WallMotion::Kind::fixed;
   double f = 0.0, integral = 0.0;
   ramp(std::max(t, 0.0), motion_.ramp_time, f, integral);
   switch (motion_.kind) {
     case WallMotion::Kind::fixed:
-      rot_.setIdentity();
-      shift_.setZero();
-      omega_.setZero();
-      velocity_.setZero();
-      center_now_.setZero();
       break;
     case WallMotion::Kind::rotation: {
       const Vec3 axis = motion_.axis.normalized();
-      rot_ = Eigen::AngleAxisd(motion_.omega * integral, axis).toRotationMatrix();
-      shift_ = motion_.center - rot_ * motion_.center;
-      omega_ = motion_.omega * f * axis;
-      velocity_.setZero();
-      center_now_ = motion_.center;
+      q.rot = Eigen::AngleAxisd(motion_.omega * integral, axis).toRotationMatrix();
+      q.shift = motion_.center - q.rot * motion_.center;
+      q.omega = motion_.omega * f * axis;
+      q.center = motion_.center;
       break;
     }
     case WallMotion::Kind::translation:
-      rot_.setIdentity();
-      shift_ = motion_.velocity * integral;
-      omega_.setZero();
-      velocity_ = motion_.velocity * f;
-      center_now_ = shift_;
+      q.shift = motion_.velocity * integral;
+      q.velocity = motion_.velocity * f;
+      q.center = q.shift;
       break;
   }
+  return q;
 }
 
-TriMesh MeshWall::world_mesh() const {
+TriMesh MeshWall::world_mesh(double t) const {
+  const WallPose q = pose(t);
   TriMesh m = mesh_;
-  for (auto& v : m.vertices) v = to_world(v);
+  for (auto& v : m.vertices) v = q.to_world(v);
   return m;
 }
 
-Box MeshWall::world_bounds() const {
-  return world_mesh().bounds();
+Box MeshWall::world_bounds(double t) const {
+  return world_mesh(t).bounds();
 }
 
 }  // namespace wetsep

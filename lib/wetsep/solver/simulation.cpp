@@ -417,7 +417,7 @@ void Simulation::build_fluid() {
     if (r.kind == FluidFillRegion::Kind::wall) {
       for (std::size_t w = 0; w < walls_.size(); ++w)
         if (scene_.walls[w].name == r.wall) wall = static_cast<int>(w);
-      box = walls_[wall]->world_bounds();
+      box = walls_[wall]->world_bounds(0.0);
     }
     const double level = std::min(r.level.value_or(box.max.z()), box.max.z());
     for (int a = 0; a < 3; ++a) {
@@ -434,6 +434,8 @@ void Simulation::build_fluid() {
     Filled fl;
     fl.level = level;
     long long outside = 0, total = 0;
+    std::vector<WallPose> pose0;  // the walls where the fluid is filled in, at t = 0
+    for (const auto& w : walls_) pose0.push_back(w->pose(0.0));
     for (const Vec3& p : sph::lattice_in_box(box, level, dx)) {
       bool in_period = true;
       for (int a = 0; a < 3; ++a)
@@ -447,7 +449,7 @@ void Simulation::build_fluid() {
       double best = 1e300, best_abs = 1e300;
       for (std::size_t w = 0; w < walls_.size(); ++w) {
         if (wall >= 0 && static_cast<int>(w) != wall) continue;
-        const double d = (*sd[w])(walls_[w]->to_reference(p));
+        const double d = (*sd[w])(pose0[w].to_reference(p));
         if (std::abs(d) < best_abs) best_abs = std::abs(d), best = d;
       }
       if (!walls_.empty() && best < 0.0) {
@@ -673,11 +675,12 @@ int Simulation::insert_particles(int cls, int n) {
               }
             }
           }
-      for (const auto& w : solids_->walls()) {
+      for (std::size_t w = 0; w < solids_->walls().size(); ++w) {
         if (!ok) break;
         // A lattice site may touch a wall too (the first layer on a floor at region.min).
         const double rw = r * (lattice ? 1.0 - 1e-9 : 1.0);
-        if (w->tree().squared_distance(w->to_reference(pos)) < rw * rw) ok = false;
+        const Vec3 q = solids_->wall_pose(w).to_reference(pos);
+        if (solids_->walls()[w]->tree().squared_distance(q) < rw * rw) ok = false;
       }
     }
     if (!ok) break;
@@ -911,7 +914,7 @@ void Simulation::write_wall_parts() {
       if (!scene_.walls[w].output) continue;
       const std::string part = "wall_" + walls[w]->name();
       if (walls[w]->moving() || wall_files_[w].empty()) {
-        const TriMesh m = walls[w]->world_mesh();
+        const TriMesh m = walls[w]->world_mesh(time_);
         io::PolyData wd;
         for (const auto& v : m.vertices) wd.points.insert(wd.points.end(), {v.x(), v.y(), v.z()});
         for (const auto& t : m.triangles)
@@ -1062,7 +1065,6 @@ void Simulation::initialize(const RunOptions& options) {
       series_ = std::make_unique<io::VtkSeries>(out_dir_, scene_.name, comp);
       start_tables(out_dir_);
     }
-    for (const auto& w : walls_) w->set_time(0.0);
     if (solids_) solids_->compute_forces(dem_dt_);
     if (coupling_) {
       // Solids that start in the water displace it: the lattice keeps its spacing and each
@@ -1339,7 +1341,6 @@ long long Simulation::advance_up_to(long long max_steps) {
       for (long long k = 1; k <= n; ++k) solids_->step(h, time_ + k * h);
       timings_.dem_substeps += n;
     }
-    for (const auto& w : walls_) w->set_time(t_new);
     if (coupling_) {
       // The fluid fraction at the new positions of both phases, before the fluid's forces.
       fluid_->step(dt_, t_new, [&] {
@@ -1640,7 +1641,6 @@ void Simulation::read_checkpoint_unchecked(const std::string& path) {
     timings_.bound_viscous = r.get<long long>();
     timings_.bound_force = r.get<long long>();
     timings_.bound_fixed = r.get<long long>();
-    for (const auto& w : walls_) w->set_time(time_);
     fluid_->refresh_after_restart(time_);
     // What the coupling reads from the last evaluation, which saw the predicted state.
     if (f.a_p.size() != n || wet.size() != fluid_->wall_particles().size())
@@ -1651,7 +1651,7 @@ void Simulation::read_checkpoint_unchecked(const std::string& path) {
   if ((r.get<std::uint8_t>() != 0) != (coupling_ != nullptr))
     throw Error(path + ": the checkpoint and the case differ in coupling fluid and solids");
   if (coupling_) coupling_->set_clamped_total(r.get<long long>());
-  for (const auto& w : walls_) w->set_time(time_);
+  if (solids_) solids_->set_wall_time(time_);
   std::vector<io::SeriesEntry> entries(r.get<std::uint64_t>());
   for (auto& e : entries) {
     e.time = r.get<double>();

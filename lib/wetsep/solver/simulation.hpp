@@ -95,7 +95,7 @@ class Simulation {
   bool has_fluid() const { return fluid_ != nullptr; }
   SolidSystem& solids() { return *solids_; }
   const SolidSystem& solids() const { return *solids_; }
-  const std::vector<std::shared_ptr<MeshWall>>& walls() const { return walls_; }
+  const std::vector<std::shared_ptr<const MeshWall>>& walls() const { return walls_; }
   const std::string& fluid_summary() const { return fluid_summary_; }
   // The fluid-solid coupling: built when the scene has both and [coupling] does not disable it.
   bool has_coupling() const { return coupling_ != nullptr; }
@@ -151,7 +151,7 @@ class Simulation {
   std::unique_ptr<sph::FluidSystem> fluid_;
   std::unique_ptr<coupling::Coupling> coupling_;
   std::string coupling_summary_;
-  std::vector<std::shared_ptr<MeshWall>> walls_;
+  std::vector<std::shared_ptr<const MeshWall>> walls_;
   std::string fluid_summary_;                      // kernel, h, c0, ... for the log and run.json
   double water_floor_ = 0.0, water_level0_ = 0.0;  // z range of the water at the start
   std::optional<analysis::SeparationSetup> separation_;

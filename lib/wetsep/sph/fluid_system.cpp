@@ -195,9 +195,10 @@ void FluidSystem::add_wall_particles(std::shared_ptr<const MeshWall> wall,
                                      const std::vector<Vec3>& x_ref) {
   const int index = static_cast<int>(walls_.size());
   walls_.push_back(std::move(wall));
+  wall_pose_.push_back(walls_.back()->pose(wall_time_));
   for (const Vec3& r : x_ref) {
     w_.x_ref.push_back(r);
-    w_.x.push_back(walls_.back()->to_world(r));
+    w_.x.push_back(wall_pose_.back().to_world(r));
     w_.v_wall.push_back(Vec3::Zero());
     w_.v_ghost.push_back(Vec3::Zero());
     w_.p.push_back(0.0);
@@ -244,8 +245,8 @@ void FluidSystem::keep_out_of_walls(double dt) {
 #pragma omp parallel for num_threads(threads_) schedule(dynamic, 256) reduction(+ : pushed)
   for (int i = 0; i < n; ++i) {
     double closing = p_.v[i].norm();
-    for (const auto& w : walls_)
-      closing += w->velocity_at(p_.x[i]).norm() + w->angular_velocity().norm() * margin_[i];
+    for (const WallPose& w : wall_pose_)
+      closing += w.velocity_at(p_.x[i]).norm() + w.angular_velocity().norm() * margin_[i];
     const double left = margin_[i] - closing * dt;
     if (left > 0.0) {
       margin_[i] = static_cast<float>(left);
@@ -253,7 +254,7 @@ void FluidSystem::keep_out_of_walls(double dt) {
     }
     double margin = 1e30;
     for (std::size_t w = 0; w < walls_.size(); ++w) {
-      const MeshWall& wall = *walls_[w];
+      const WallPose& wall = wall_pose_[w];
       const Vec3 r = wall.to_reference(p_.x[i]);
       if (!wall_band_[w].count(band_key(static_cast<long long>(std::floor(r.x() / band_cell_)),
                                         static_cast<long long>(std::floor(r.y() / band_cell_)),
@@ -290,7 +291,7 @@ void FluidSystem::keep_out_of_walls(double dt) {
 void FluidSystem::add_one_sided_wall_particles(const std::vector<OneSidedSample>& samples) {
   if (walls_.empty()) throw Error("one-sided wall particles need their wall first");
   const int index = static_cast<int>(walls_.size()) - 1;
-  const MeshWall& wall = *walls_.back();
+  const WallPose& wall = wall_pose_.back();
   for (const OneSidedSample& o : samples) {
     w_.x_ref.push_back(o.x);
     w_.x.push_back(wall.to_world(o.x));
@@ -308,13 +309,19 @@ void FluidSystem::add_one_sided_wall_particles(const std::vector<OneSidedSample>
   wall_grid_built_ = false;
 }
 
-void FluidSystem::update_walls(double /*t*/) {
+void FluidSystem::set_wall_time(double t) {
+  wall_time_ = t;
+  for (std::size_t w = 0; w < walls_.size(); ++w) wall_pose_[w] = walls_[w]->pose(t);
+}
+
+void FluidSystem::update_walls(double t) {
+  set_wall_time(t);
   const int nw = static_cast<int>(w_.size());
   const bool one_sided = w_.one_sided > 0;
 #pragma omp parallel for num_threads(threads_) schedule(static)
   for (int i = 0; i < nw; ++i) {
-    const MeshWall& wall = *walls_[w_.wall[i]];
-    if (!wall.moving()) continue;
+    if (!walls_[w_.wall[i]]->moving()) continue;
+    const WallPose& wall = wall_pose_[w_.wall[i]];
     const Vec3 x = wall.to_world(w_.x_ref[i]);
     w_.x[i] = grid_.wrap(x);
     w_.v_wall[i] = wall.velocity_at(w_.x[i]);
@@ -418,7 +425,7 @@ void FluidSystem::compute_impl() {
     }
     wsum_[w] = sw;
     if (sw > 0.0) {
-      const MeshWall& wall = *walls_[w_.wall[w]];
+      const WallPose& wall = wall_pose_[w_.wall[w]];
       const Vec3 a_wall = wall.angular_velocity().cross(w_.v_wall[w]);  // centripetal
       const double p_raw = (sp + (g - a_wall).dot(srho)) / sw;
       // Clipped at zero: above the free surface the hydrostatic extrapolation turns negative
@@ -625,6 +632,7 @@ TimeStepLimits FluidSystem::stable_time_step() const {
 
 void FluidSystem::step(double dt, double t_new, const std::function<void()>& after_drift) {
   double t0 = now();
+  set_wall_time(t_new);  // (where the drift's particles are kept out of them)
   const int n = static_cast<int>(p_.size());
   v_half_.resize(n);
   rho_half_.resize(n);

@@ -31,13 +31,13 @@
 
 #include "wetsep/core/threads.hpp"
 #include "wetsep/core/types.hpp"
+#include "wetsep/geometry/mesh_wall.hpp"
 #include "wetsep/geometry/wall_sampling.hpp"
 #include "wetsep/neighbors/cell_grid.hpp"
 #include "wetsep/sph/physics.hpp"
 #include "wetsep/sph/time_step.hpp"
 
 namespace wetsep {
-class MeshWall;
 class SignedDistance;
 }  // namespace wetsep
 
@@ -116,6 +116,8 @@ class FluidSystem {
 
   // Evaluate densities' and velocities' derivatives at the current state (time t).
   void compute(double t);
+  // Place the walls at time t (compute(t) and step() do it; a restart sets the time read).
+  void set_wall_time(double t);
   // One step of the integrator (derivatives must be current: compute() once before the first).
   // `after_drift`, if given, runs once the particles are at their new positions and before the
   // forces there are evaluated (the coupling updates the fluid fraction in it).
@@ -177,6 +179,7 @@ class FluidSystem {
   int threads_ = default_threads();
   template <class K>
   void compute_impl();
+  // The walls' poses at time t, and the wall particles moved with them.
   void update_walls(double t);
   void build_grid();
   void remove_escaped();
@@ -191,6 +194,8 @@ class FluidSystem {
   FluidParticles p_;
   WallParticles w_;
   std::vector<std::shared_ptr<const MeshWall>> walls_;
+  std::vector<WallPose> wall_pose_;  // the walls at wall_time_
+  double wall_time_ = 0.0;
   // Per wall: its signed distance, and the cells (reference frame, size band_cell_) near its
   // surface, where a particle may have crossed it.
   std::vector<std::unique_ptr<SignedDistance>> wall_sd_;
