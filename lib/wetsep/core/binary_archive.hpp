@@ -69,6 +69,7 @@ class BinaryReader {
     return s;
   }
   bool at_end() const { return pos_ == buf_.size(); }
+  const std::string& name() const { return name_; }  // the file, for messages
 
  private:
   void need(std::size_t n) {

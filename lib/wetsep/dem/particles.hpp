@@ -25,6 +25,18 @@ struct SolidParticles {
 
   std::size_t size() const { return x.size(); }
 
+  // Every per-particle array, once: f(name, array, stored), stored = whether a checkpoint holds
+  // it (f_ext is set again by the coupling before each step). Compaction and checkpoints go
+  // through this list, so a new field is added here and nowhere else.
+  template <class F>
+  void for_each_field(F&& f) {
+    fields(*this, f);
+  }
+  template <class F>
+  void for_each_field(F&& f) const {
+    fields(*this, f);
+  }
+
   void add(std::uint64_t gid, int klass, int mat, double r, double density, const Vec3& pos,
            const Vec3& vel) {
     const double m = density * 4.0 / 3.0 * kPi * r * r * r;
@@ -53,20 +65,26 @@ struct SolidParticles {
     a.swap(b);
   }
   void compact(const std::vector<int>& new_index, std::size_t n_new) {
-    compact(id, new_index, n_new);
-    compact(cls, new_index, n_new);
-    compact(material, new_index, n_new);
-    compact(radius, new_index, n_new);
-    compact(mass, new_index, n_new);
-    compact(inv_mass, new_index, n_new);
-    compact(inv_inertia, new_index, n_new);
-    compact(x, new_index, n_new);
-    compact(v, new_index, n_new);
-    compact(omega, new_index, n_new);
-    compact(force, new_index, n_new);
-    compact(torque, new_index, n_new);
-    compact(f_ext, new_index, n_new);
-    compact(contacts, new_index, n_new);
+    for_each_field([&](const char*, auto& a, bool) { compact(a, new_index, n_new); });
+  }
+
+ private:
+  template <class P, class F>
+  static void fields(P& p, F& f) {
+    f("id", p.id, true);
+    f("cls", p.cls, true);
+    f("material", p.material, true);
+    f("radius", p.radius, true);
+    f("mass", p.mass, true);
+    f("inv_mass", p.inv_mass, true);
+    f("inv_inertia", p.inv_inertia, true);
+    f("x", p.x, true);
+    f("v", p.v, true);
+    f("omega", p.omega, true);
+    f("force", p.force, true);
+    f("torque", p.torque, true);
+    f("f_ext", p.f_ext, false);
+    f("contacts", p.contacts, true);
   }
 };
 

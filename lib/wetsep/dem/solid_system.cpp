@@ -2408,4 +2408,30 @@ void SolidSystem::set_pair_history(const std::vector<PairHistory>& h) {
   }
 }
 
+void SolidSystem::save_state(io::BinaryWriter& w) const {
+  p_.for_each_field([&](const char*, const auto& a, bool stored) {
+    if (stored) w.put_vector(a);
+  });
+  w.put_vector(pair_history());
+  w.put_vector(wall_slots_);
+}
+
+void SolidSystem::load_state(io::BinaryReader& r) {
+  p_.for_each_field([&](const char*, auto& a, bool stored) {
+    if (stored) a = r.get_vector<typename std::decay_t<decltype(a)>::value_type>();
+  });
+  const std::size_t np = p_.id.size();
+  p_.f_ext.assign(np, Vec3::Zero());  // the coupling sets it before the next step
+  bool same = true;
+  p_.for_each_field([&](const char*, const auto& a, bool) { same = same && a.size() == np; });
+  if (!same) throw Error("inconsistent particle arrays (corrupt checkpoint)");
+  const auto history = r.get_vector<PairHistory>();
+  auto slots = r.get_vector<WallSlot>();
+  sync_sizes();
+  if (slots.size() != wall_slots_.size())
+    throw Error(r.name() + ": checkpoint has a different set of walls than the case");
+  wall_slots_ = std::move(slots);
+  set_pair_history(history);
+}
+
 }  // namespace wetsep

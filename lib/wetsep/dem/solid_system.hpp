@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "wetsep/core/binary_archive.hpp"
 #include "wetsep/core/spin_barrier.hpp"
 #include "wetsep/core/threads.hpp"
 #include "wetsep/dem/contact.hpp"
@@ -154,6 +155,10 @@ class SolidSystem {
   const std::vector<WallSlot>& wall_slots() const { return wall_slots_; }
   // Resize per-particle side arrays after particles were appended.
   void sync_sizes();
+  // The state a checkpoint holds: the particles' stored fields (SolidParticles::for_each_field),
+  // the pairs' history and the wall slots. load_state() throws Error on arrays that disagree.
+  void save_state(io::BinaryWriter& w) const;
+  void load_state(io::BinaryReader& r);
 
  private:
   // The displacements of a drift: the largest since the neighbour build (squared), their

@@ -1,8 +1,10 @@
 #include "wetsep/sph/fill.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "wetsep/core/error.hpp"
+#include "wetsep/geometry/wall_sampling.hpp"
 
 namespace wetsep::sph {
 
@@ -32,6 +34,89 @@ FluidFill fill_box(const Box& box, double level, double dx, const Tait& eos, dou
     const double rho = hydrostatic_density(eos, g, top - p.z());
     f.density.push_back(rho);
     f.mass.push_back(rho * dx * dx * dx);
+  }
+  return f;
+}
+
+LatticeFill fill_regions(const std::vector<FluidFillRegion>& fills, const std::string& file,
+                         const std::vector<std::shared_ptr<const MeshWall>>& walls,
+                         const std::vector<std::string>& wall_names, double dx, const Box& domain,
+                         std::array<bool, 3> periodic) {
+  auto fail = [&](const SourceRef& at, const std::string& key, const std::string& msg) {
+    throw InputError(at.file.empty() ? file : at.file, at.line, at.column, key, msg);
+  };
+  std::vector<std::unique_ptr<SignedDistance>> sd;
+  for (const auto& w : walls)
+    sd.push_back(std::make_unique<SignedDistance>(w->reference_mesh(), w->tree()));
+  std::vector<WallPose> pose0;  // the walls where the fluid is filled in, at t = 0
+  for (const auto& w : walls) pose0.push_back(w->pose(0.0));
+  LatticeFill out;
+  for (std::size_t k = 0; k < fills.size(); ++k) {
+    const FluidFillRegion& r = fills[k];
+    const std::string key = "fluid.fill[" + std::to_string(k) + "]";
+    Box box = r.box;
+    int wall = -1;
+    if (r.kind == FluidFillRegion::Kind::wall) {
+      for (std::size_t w = 0; w < walls.size(); ++w)
+        if (wall_names[w] == r.wall) wall = static_cast<int>(w);
+      box = walls[wall]->world_bounds(0.0);
+    }
+    const double level = std::min(r.level.value_or(box.max.z()), box.max.z());
+    for (int a = 0; a < 3; ++a) {
+      const double extent = a == 2 ? level - box.min.z() : box.size()[a];
+      if (extent < 4.0 * dx && !periodic[a])
+        fail(r.where, key,
+             "the spacing " + std::to_string(dx) + " m is too coarse: the fill region is " +
+                 std::to_string(extent) + " m across along " + std::string(1, "xyz"[a]) +
+                 ", fewer than 4 particles; make fluid.spacing at most " +
+                 std::to_string(extent / 4.0) + " m");
+    }
+    const Vec3 origin = box.min + Vec3::Constant(0.5 * dx);
+    if (k == 0) out.origin = origin;
+    FilledRegion fl;
+    fl.level = level;
+    long long outside = 0, total = 0;
+    for (const Vec3& p : lattice_in_box(box, level, dx)) {
+      bool in_period = true;
+      for (int a = 0; a < 3; ++a)
+        if (periodic[a] && (p[a] < domain.min[a] || p[a] >= domain.max[a])) in_period = false;
+      if (!in_period) continue;
+      ++total;
+      // The nearest wall decides the side. Wall particles sit on the same lattice behind the
+      // wall, so keeping every lattice point in front of it leaves exactly one spacing between
+      // the water and the wall particles, wherever the wall cuts the lattice.
+      double best = 1e300, best_abs = 1e300;
+      for (std::size_t w = 0; w < walls.size(); ++w) {
+        if (wall >= 0 && static_cast<int>(w) != wall) continue;
+        const double d = (*sd[w])(pose0[w].to_reference(p));
+        if (std::abs(d) < best_abs) best_abs = std::abs(d), best = d;
+      }
+      if (!walls.empty() && best < 0.0) {
+        ++outside;
+        continue;
+      }
+      fl.x.push_back(p);
+      out.floor = std::min(out.floor, p.z() - 0.5 * dx);
+      out.top = std::max(out.top, level);
+    }
+    if (fl.x.empty() || (r.kind == FluidFillRegion::Kind::box && outside > total / 2))
+      fail(r.where, key,
+           "the fill region holds no fluid inside the walls (" + std::to_string(outside) + " of " +
+               std::to_string(total) +
+               " lattice points lie on the solid side of a wall); place it inside a container");
+    out.regions.push_back(std::move(fl));
+  }
+  return out;
+}
+
+FluidFill hydrostatic_fill(const FilledRegion& region, double dx, const Tait& eos, double g) {
+  FluidFill f;
+  f.x = region.x;
+  f.density.resize(region.x.size());
+  f.mass.resize(region.x.size());
+  for (std::size_t i = 0; i < region.x.size(); ++i) {
+    f.density[i] = hydrostatic_density(eos, g, region.level - region.x[i].z());
+    f.mass[i] = f.density[i] * dx * dx * dx;
   }
   return f;
 }

@@ -2,9 +2,14 @@
 // hydrostatic density of the Tait equation of state so that a tank at rest starts at rest.
 #pragma once
 
+#include <array>
+#include <memory>
+#include <string>
 #include <vector>
 
 #include "wetsep/core/types.hpp"
+#include "wetsep/geometry/mesh_wall.hpp"
+#include "wetsep/scene/scene.hpp"
 #include "wetsep/sph/physics.hpp"
 
 namespace wetsep::sph {
@@ -28,5 +33,29 @@ inline double hydrostatic_density(const Tait& eos, double g, double depth) {
 // lattice_in_box() with the hydrostatic density and the mass of each point; gravity along -z
 // with magnitude g; p = rho0 g (level - z).
 FluidFill fill_box(const Box& box, double level, double dx, const Tait& eos, double g);
+
+// The case's fill regions as lattice points on the fluid side of the walls (the walls at t = 0;
+// the nearest wall decides the side, or the region's own wall for a wall fill). One lattice for
+// all regions: the first region's origin, which the wall particles share.
+struct FilledRegion {
+  std::vector<Vec3> x;
+  double level = 0.0;  // the water level of the region
+};
+struct LatticeFill {
+  std::vector<FilledRegion> regions;
+  double floor = 1e300, top = -1e300;  // z range of the water
+  Vec3 origin = Vec3::Zero();          // of the lattice (the first region's)
+};
+// Throws InputError (the region's file, line and key, `file` where the region has none) for a
+// spacing too coarse for a region or a region with no fluid inside the walls. `domain` and
+// `periodic`: along periodic axes only points inside the period are kept.
+LatticeFill fill_regions(const std::vector<FluidFillRegion>& fills, const std::string& file,
+                         const std::vector<std::shared_ptr<const MeshWall>>& walls,
+                         const std::vector<std::string>& wall_names, double dx, const Box& domain,
+                         std::array<bool, 3> periodic);
+
+// A filled region's particles at the hydrostatic density below its level (gravity g along -z)
+// and with mass density * dx^3.
+FluidFill hydrostatic_fill(const FilledRegion& region, double dx, const Tait& eos, double g);
 
 }  // namespace wetsep::sph

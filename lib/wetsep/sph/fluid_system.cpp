@@ -689,15 +689,9 @@ void FluidSystem::remove_escaped() {
         keep = false;
     if (!keep) continue;
     if (k != i) {
-      p_.x[k] = p_.x[i];
-      p_.v[k] = p_.v[i];
-      p_.a[k] = p_.a[i];
-      p_.rho[k] = p_.rho[i];
-      p_.drho[k] = p_.drho[i];
-      p_.p[k] = p_.p[i];
-      p_.mass[k] = p_.mass[i];
-      p_.eps[k] = p_.eps[i];
-      p_.id[k] = p_.id[i];
+      p_.for_each_field([&](const char*, auto& a, bool) {
+        if (a.size() == n) a[k] = a[i];
+      });
       v_half_[k] = v_half_[i];
       rho_half_[k] = rho_half_[i];
       if (!a_ext_.empty()) a_ext_[k] = a_ext_[i];
@@ -707,9 +701,9 @@ void FluidSystem::remove_escaped() {
   if (k == n) return;
   removed_ += static_cast<long long>(n - k);
   margin_.clear();  // measured again at the next step
-  for (auto* v : {&p_.x, &p_.v, &p_.a}) v->resize(k);
-  for (auto* v : {&p_.rho, &p_.drho, &p_.p, &p_.mass, &p_.eps}) v->resize(k);
-  p_.id.resize(k);
+  p_.for_each_field([&](const char*, auto& a, bool) {
+    if (a.size() == n) a.resize(k);
+  });
   v_half_.resize(k);
   rho_half_.resize(k);
   if (!a_ext_.empty()) a_ext_.resize(k);
@@ -721,16 +715,16 @@ void FluidSystem::sort_by_cell() {
   if (nf == 0) return;
   build_grid();
   perm_.assign(grid_.sorted().begin(), grid_.sorted().end());
-  permute(p_.x, perm_, tmp_v3_);
-  permute(p_.v, perm_, tmp_v3_);
-  permute(p_.a, perm_, tmp_v3_);
-  if (p_.a_p.size() == perm_.size()) permute(p_.a_p, perm_, tmp_v3_);
-  permute(p_.rho, perm_, tmp_d_);
-  permute(p_.drho, perm_, tmp_d_);
-  permute(p_.p, perm_, tmp_d_);
-  permute(p_.mass, perm_, tmp_d_);
-  permute(p_.eps, perm_, tmp_d_);
-  permute(p_.id, perm_, tmp_u_);
+  p_.for_each_field([&](const char*, auto& a, bool) {
+    if (a.size() != perm_.size()) return;  // (a_p before the first evaluation)
+    using T = typename std::decay_t<decltype(a)>::value_type;
+    if constexpr (std::is_same_v<T, Vec3>)
+      permute(a, perm_, tmp_v3_);
+    else if constexpr (std::is_same_v<T, double>)
+      permute(a, perm_, tmp_d_);
+    else
+      permute(a, perm_, tmp_u_);
+  });
   if (a_ext_.size() == perm_.size()) permute(a_ext_, perm_, tmp_v3_);
 }
 
@@ -747,8 +741,8 @@ void FluidSystem::refresh_after_restart(double t) {
 }
 
 std::size_t FluidSystem::memory_bytes() const {
-  std::size_t b =
-      vector_bytes(p_.x, p_.v, p_.a, p_.a_p, p_.rho, p_.drho, p_.p, p_.mass, p_.eps, p_.id);
+  std::size_t b = 0;
+  p_.for_each_field([&](const char*, const auto& a, bool) { b += vector_bytes(a); });
   b += vector_bytes(w_.x_ref, w_.x, w_.v_wall, w_.v_ghost, w_.p, w_.rho, w_.wet, w_.wall, w_.side_n,
                     w_.side_d, w_.side_n_ref, w_.side_foot_ref);
   b += vector_bytes(margin_, a_ext_, v_half_, rho_half_, wsum_, perm_, tmp_v3_, tmp_d_, tmp_u_,
@@ -774,6 +768,41 @@ double FluidSystem::max_speed() const {
   double v = 0.0;
   for (const auto& u : p_.v) v = std::max(v, u.squaredNorm());
   return std::sqrt(v);
+}
+
+void FluidSystem::save_state(io::BinaryWriter& w) const {
+  p_.for_each_field([&](const char*, const auto& a, bool stored) {
+    if (stored) w.put_vector(a);
+  });
+  w.put_vector(w_.wet);
+  w.put(removed_);
+  w.put(pushed_back_);
+  w.put(next_id_);
+  for (double d : step_diagnostics()) w.put(d);
+}
+
+void FluidSystem::load_state(io::BinaryReader& r, double t) {
+  p_.for_each_field([&](const char*, auto& a, bool stored) {
+    if (stored) a = r.get_vector<typename std::decay_t<decltype(a)>::value_type>();
+  });
+  const std::vector<double> wet = r.get_vector<double>();
+  const std::size_t n = p_.id.size();
+  p_.p.assign(n, 0.0);
+  bool same = true;
+  p_.for_each_field([&](const char*, const auto& a, bool) { same = same && a.size() == n; });
+  if (!same || wet.size() != w_.size())
+    throw Error("inconsistent fluid arrays (corrupt checkpoint)");
+  removed_ = r.get<long long>();
+  pushed_back_ = r.get<long long>();
+  next_id_ = r.get<std::uint64_t>();
+  std::array<double, 3> d;
+  for (double& v : d) v = r.get<double>();
+  set_step_diagnostics(d);
+  // What the coupling reads from the last evaluation, which saw the predicted state.
+  const std::vector<Vec3> a_p = p_.a_p;
+  refresh_after_restart(t);
+  p_.a_p = a_p;
+  w_.wet = wet;
 }
 
 }  // namespace wetsep::sph

@@ -29,6 +29,7 @@
 #include <unordered_set>
 #include <vector>
 
+#include "wetsep/core/binary_archive.hpp"
 #include "wetsep/core/threads.hpp"
 #include "wetsep/core/types.hpp"
 #include "wetsep/geometry/mesh_wall.hpp"
@@ -70,6 +71,32 @@ struct FluidParticles {
   std::vector<double> eps;  // fluid fraction (1 without solids)
   std::vector<std::uint64_t> id;
   std::size_t size() const { return x.size(); }
+
+  // Every per-particle array, once: f(name, array, stored), stored = whether a checkpoint holds
+  // it (p follows from rho). Sorting, removal, memory and checkpoints go through this list.
+  template <class F>
+  void for_each_field(F&& f) {
+    fields(*this, f);
+  }
+  template <class F>
+  void for_each_field(F&& f) const {
+    fields(*this, f);
+  }
+
+ private:
+  template <class P, class F>
+  static void fields(P& q, F& f) {
+    f("id", q.id, true);
+    f("x", q.x, true);
+    f("v", q.v, true);
+    f("a", q.a, true);
+    f("rho", q.rho, true);
+    f("drho", q.drho, true);
+    f("p", q.p, false);
+    f("mass", q.mass, true);
+    f("eps", q.eps, true);
+    f("a_p", q.a_p, true);
+  }
 };
 
 struct WallParticles {
@@ -174,6 +201,12 @@ class FluidSystem {
   void refresh_after_restart(double t);
   std::uint64_t next_id() const { return next_id_; }
   void set_next_id(std::uint64_t n) { next_id_ = n; }
+  // The state a checkpoint holds: the particles' stored fields (FluidParticles::for_each_field),
+  // the wall particles' weights, the counters and the adaptive step's diagnostics. load_state()
+  // puts the walls at time t and evaluates pressures and wall particles from it (the stored
+  // derivatives kept); it throws Error on arrays that disagree.
+  void save_state(io::BinaryWriter& w) const;
+  void load_state(io::BinaryReader& r, double t);
 
  private:
   int threads_ = default_threads();

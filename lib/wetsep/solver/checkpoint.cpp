@@ -1,0 +1,207 @@
+// Checkpoints: the complete state of a run, written atomically, read back bit for bit.
+#include "wetsep/solver/simulation.hpp"
+
+#include <omp.h>
+#include <time.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <limits>
+#include <sstream>
+#include <unordered_map>
+
+#include "wetsep/core/binary_archive.hpp"
+#include "wetsep/core/error.hpp"
+#include "wetsep/core/memory.hpp"
+#include "wetsep/core/threads.hpp"
+#include "wetsep/coupling/coupling.hpp"
+#include "wetsep/geometry/import/mesh_check.hpp"
+#include "wetsep/geometry/import/mesh_files.hpp"
+#include "wetsep/geometry/wall_sampling.hpp"
+#include "wetsep/io/vtk_series.hpp"
+#include "wetsep/solver/reports.hpp"
+#include "wetsep/solver/run_support.hpp"
+#include "wetsep/sph/fill.hpp"
+#include "wetsep/sph/fluid_system.hpp"
+#include "wetsep/sph/kernels.hpp"
+
+namespace wetsep {
+
+namespace {
+constexpr std::uint64_t kCheckpointMagic = 0x4b43504553544557ULL;  // "WETSEPCK"
+constexpr std::uint32_t kCheckpointVersion = 5;                    // 5: the unstable stop's message
+}  // namespace
+
+std::string Simulation::write_checkpoint(const std::string& path_in) {
+  if (path_in.empty() && last_checkpoint_step_ == step_ && !checkpoints_written_.empty())
+    return checkpoints_written_.back();  // this state is on disk already
+  std::string path = path_in;
+  if (path.empty()) {
+    std::ostringstream name;
+    name << out_dir_ << "/checkpoints/step_" << std::setw(9) << std::setfill('0') << step_
+         << ".ckpt";
+    path = name.str();
+  }
+  io::BinaryWriter w;
+  w.put(kCheckpointMagic);
+  w.put(kCheckpointVersion);
+  w.put_string(scene_.checksum);
+  w.put_string(unstable_reason_);  // empty but for the state the stability monitor stopped
+  w.put(time_);
+  w.put(step_);
+  w.put(frame_);
+  w.put(dt_);
+  w.put(next_output_);
+  w.put(next_checkpoint_);
+  w.put(next_id_);
+  std::ostringstream rng;
+  rng << rng_;
+  w.put_string(rng.str());
+  w.put_vector(inserted_);
+  w.put_vector(removed_);
+  w.put_vector(retry_step_);
+  w.put_vector(inserted_mass_);
+  w.put_vector(product_mass_[0]);
+  w.put_vector(product_mass_[1]);
+  w.put(product_mass_last_row_[0]);
+  w.put(product_mass_last_row_[1]);
+  w.put(last_row_time_);
+  w.put<std::uint8_t>(solids_ ? 1 : 0);
+  if (solids_) solids_->save_state(w);
+  w.put<std::uint8_t>(fluid_ ? 1 : 0);
+  if (fluid_) {
+    fluid_->save_state(w);
+    w.put(timings_.bound_cfl);
+    w.put(timings_.bound_viscous);
+    w.put(timings_.bound_force);
+    w.put(timings_.bound_fixed);
+  }
+  w.put<std::uint8_t>(coupling_ ? 1 : 0);
+  if (coupling_) w.put(coupling_->clamped_total());
+  std::vector<io::SeriesEntry> entries;
+  if (series_) entries = series_->entries();
+  w.put<std::uint64_t>(entries.size());
+  for (const auto& e : entries) {
+    w.put(e.time);
+    w.put_string(e.part);
+    w.put_string(e.file);
+  }
+  w.put<std::uint64_t>(wall_files_.size());
+  for (const auto& f : wall_files_) w.put_string(f);
+  io::write_file_atomically(path, w.bytes());
+  if (!path_in.empty()) return path;
+  last_checkpoint_step_ = step_;
+  // Keep the last `keep` interval checkpoints.
+  checkpoints_written_.push_back(path);
+  while (static_cast<int>(checkpoints_written_.size()) > std::max(scene_.checkpoint.keep, 1)) {
+    std::error_code ec;
+    std::filesystem::remove(checkpoints_written_.front(), ec);
+    checkpoints_written_.erase(checkpoints_written_.begin());
+  }
+  return path;
+}
+
+void Simulation::read_checkpoint(const std::string& path) {
+  try {
+    read_checkpoint_unchecked(path);
+  } catch (const InputError&) {
+    throw;
+  } catch (const Error& e) {
+    throw InputError(path, 0, 0, "", e.what());
+  }
+}
+
+void Simulation::read_checkpoint_unchecked(const std::string& path) {
+  io::BinaryReader r(io::read_file(path), path);
+  if (r.get<std::uint64_t>() != kCheckpointMagic) throw Error("not a wetsep checkpoint");
+  const auto version = r.get<std::uint32_t>();
+  if (version != kCheckpointVersion)
+    throw Error(path + ": checkpoint format version " + std::to_string(version) +
+                " is not supported (this wetsep reads version " +
+                std::to_string(kCheckpointVersion) + ")");
+  const std::string checksum = r.get_string();
+  const std::string unstable = r.get_string();
+  if (!unstable.empty())
+    throw Error(
+        "this checkpoint holds the state in which the run went unstable (" + unstable +
+        "); it is for a look, not for a restart: continue from an interval checkpoint written "
+        "before it (checkpoints/step_*.ckpt), e.g. with a smaller time step");
+  if (checksum != scene_.checksum)
+    log_.warn(
+        "the case file or its profile changed since the checkpoint was written (checksum " +
+        checksum + " -> " + scene_.checksum +
+        (scene_.profile.empty() ? std::string(", no profile") : ", profile " + scene_.profile) +
+        "); continuing with the new settings");
+  time_ = r.get<double>();
+  step_ = r.get<long long>();
+  frame_ = r.get<long long>();
+  const double dt = r.get<double>();
+  if (fluid_) dt_ = dt;
+  if (!fluid_ && dt != dt_)
+    throw Error(path + ": checkpoint time step " + std::to_string(dt) +
+                " differs from the case's " + std::to_string(dt_));
+  next_output_ = r.get<double>();
+  next_checkpoint_ = r.get<double>();
+  next_id_ = r.get<std::uint64_t>();
+  std::istringstream rng(r.get_string());
+  rng >> rng_;
+  inserted_ = r.get_vector<long long>();
+  removed_ = r.get_vector<long long>();
+  retry_step_ = r.get_vector<long long>();
+  inserted_mass_ = r.get_vector<double>();
+  product_mass_[0] = r.get_vector<double>();
+  product_mass_[1] = r.get_vector<double>();
+  product_mass_last_row_[0] = r.get<double>();
+  product_mass_last_row_[1] = r.get<double>();
+  last_row_time_ = r.get<double>();
+  if (inserted_.size() != scene_.classes.size() || inserted_mass_.size() != scene_.classes.size() ||
+      product_mass_[0].size() != scene_.classes.size())
+    throw Error(path + ": checkpoint has a different number of particle classes than the case");
+  if ((r.get<std::uint8_t>() != 0) != (solids_ != nullptr))
+    throw Error(path + ": the checkpoint and the case differ in having solid particles");
+  if (solids_) {
+    if (retry_step_.size() != inserted_.size())
+      throw Error("inconsistent particle arrays (corrupt checkpoint)");
+    solids_->load_state(r);
+    const SolidParticles& p = solids_->particles();
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (p.cls[i] < 0 || p.cls[i] >= static_cast<int>(scene_.classes.size()) ||
+          p.material[i] < 0 || p.material[i] >= static_cast<int>(scene_.materials.size()))
+        throw Error("particle " + std::to_string(p.id[i]) +
+                    " refers to a class or material the case does not define");
+  }
+  if ((r.get<std::uint8_t>() != 0) != (fluid_ != nullptr))
+    throw Error(path + ": the checkpoint and the case differ in having a fluid");
+  if (fluid_) {
+    fluid_->load_state(r, time_);
+    timings_.bound_cfl = r.get<long long>();
+    timings_.bound_viscous = r.get<long long>();
+    timings_.bound_force = r.get<long long>();
+    timings_.bound_fixed = r.get<long long>();
+  }
+  if ((r.get<std::uint8_t>() != 0) != (coupling_ != nullptr))
+    throw Error(path + ": the checkpoint and the case differ in coupling fluid and solids");
+  if (coupling_) coupling_->set_clamped_total(r.get<long long>());
+  if (solids_) solids_->set_wall_time(time_);
+  std::vector<io::SeriesEntry> entries(r.get<std::uint64_t>());
+  for (auto& e : entries) {
+    e.time = r.get<double>();
+    e.part = r.get_string();
+    e.file = r.get_string();
+  }
+  wall_files_.resize(r.get<std::uint64_t>());
+  for (auto& f : wall_files_) f = r.get_string();
+  if (!r.at_end()) throw Error(path + ": trailing data in checkpoint");
+  if (options_.write_output) {
+    std::filesystem::create_directories(out_dir_);
+    series_ = std::make_unique<io::VtkSeries>(
+        out_dir_, scene_.name, io::compression_from_string(scene_.output.compression),
+        std::move(entries), time_);
+  }
+}
+
+}  // namespace wetsep

@@ -1,0 +1,369 @@
+// Output of a run: VTK frames, stats.csv, run.json, timings and memory.
+#include "wetsep/solver/simulation.hpp"
+
+#include <omp.h>
+#include <time.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <limits>
+#include <sstream>
+#include <unordered_map>
+
+#include "wetsep/core/binary_archive.hpp"
+#include "wetsep/core/error.hpp"
+#include "wetsep/core/memory.hpp"
+#include "wetsep/core/threads.hpp"
+#include "wetsep/coupling/coupling.hpp"
+#include "wetsep/geometry/import/mesh_check.hpp"
+#include "wetsep/geometry/import/mesh_files.hpp"
+#include "wetsep/geometry/wall_sampling.hpp"
+#include "wetsep/io/vtk_series.hpp"
+#include "wetsep/solver/reports.hpp"
+#include "wetsep/solver/run_support.hpp"
+#include "wetsep/sph/fill.hpp"
+#include "wetsep/sph/fluid_system.hpp"
+#include "wetsep/sph/kernels.hpp"
+
+namespace wetsep {
+
+void Simulation::collect_timings() {
+  timings_.total = wall_now() - wall_start_;
+  timings_.cpu = cpu_now() - cpu_start_;
+  if (solids_) timings_.dem = solids_->timings();
+  if (fluid_) {
+    const auto& t = fluid_->timings();
+    timings_.fluid_neighbours = t.neighbours;
+    timings_.fluid_boundary = t.boundary;
+    timings_.fluid_forces = t.forces;
+    timings_.fluid_integrate = t.integrate;
+  }
+  if (coupling_) timings_.coupling = coupling_->time();
+}
+
+void Simulation::write_frame() {
+  const double t0 = wall_now();
+  if (solids_) write_solids_part();
+  if (fluid_) write_fluid_parts();
+  write_wall_parts();
+  series_->commit();
+  write_stats_row();
+  ++frame_;
+  timings_.output += wall_now() - t0;
+}
+
+void Simulation::write_fluid_parts() {
+  const sph::FluidParticles& f = fluid_->particles();
+  const std::size_t n = f.size();
+  io::PolyData d;
+  d.points.reserve(3 * n);
+  io::PointArray vel{"velocity", 3, {}}, prs{"pressure", 1, {}}, den{"density", 1, {}};
+  io::PointArray eps{"fluid_fraction", 1, {}};
+  io::IntArray ids{"id", 1, {}};
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int a = 0; a < 3; ++a) {
+      d.points.push_back(f.x[i][a]);
+      vel.values.push_back(f.v[i][a]);
+    }
+    prs.values.push_back(f.p[i]);
+    den.values.push_back(f.rho[i] / f.eps[i]);
+    eps.values.push_back(f.eps[i]);
+    ids.values.push_back(static_cast<int>(f.id[i]));
+  }
+  d.point_arrays = {std::move(vel), std::move(prs), std::move(den), std::move(eps)};
+  d.int_arrays = {std::move(ids)};
+  series_->write_part(static_cast<int>(frame_), time_, "fluid", d);
+  if (!scene_.fluid->output_boundary) return;
+  bool moving = false;
+  for (const auto& w : walls_) moving = moving || w->moving();
+  if (!moving && !boundary_file_.empty()) {
+    series_->add_entry({time_, "boundary", boundary_file_});
+    return;
+  }
+  const sph::WallParticles& w = fluid_->wall_particles();
+  io::PolyData b;
+  io::PointArray bp{"pressure", 1, {}}, bv{"velocity", 3, {}};
+  io::IntArray bw{"wall", 1, {}};
+  for (std::size_t i = 0; i < w.size(); ++i) {
+    for (int a = 0; a < 3; ++a) {
+      b.points.push_back(w.x[i][a]);
+      bv.values.push_back(w.v_wall[i][a]);
+    }
+    bp.values.push_back(w.p[i]);
+    bw.values.push_back(w.wall[i]);
+  }
+  // Fixed walls: written once (their pressure then is that of the first frame).
+  if (moving) b.point_arrays = {std::move(bp), std::move(bv)};
+  b.int_arrays = {std::move(bw)};
+  series_->write_part(static_cast<int>(frame_), time_, "boundary", b);
+  if (!moving) boundary_file_ = series_->entries().back().file;
+}
+
+void Simulation::write_solids_part() {
+  const SolidParticles& p = solids_->particles();
+  io::PolyData d;
+  const std::size_t n = p.size();
+  d.points.reserve(3 * n);
+  io::PointArray vel{"velocity", 3, {}}, omg{"angular_velocity", 3, {}}, frc{"force", 3, {}};
+  io::PointArray rad{"radius", 1, {}}, den{"density", 1, {}};
+  io::IntArray cls{"class", 1, {}}, cnt{"contacts", 1, {}}, ids{"id", 1, {}};
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int a = 0; a < 3; ++a) {
+      d.points.push_back(p.x[i][a]);
+      vel.values.push_back(p.v[i][a]);
+      omg.values.push_back(p.omega[i][a]);
+      frc.values.push_back(p.force[i][a]);
+    }
+    rad.values.push_back(p.radius[i]);
+    den.values.push_back(p.mass[i] / (4.0 / 3.0 * kPi * std::pow(p.radius[i], 3)));
+    cls.values.push_back(p.cls[i]);
+    cnt.values.push_back(p.contacts[i]);
+    ids.values.push_back(static_cast<int>(p.id[i]));
+  }
+  d.point_arrays = {std::move(vel), std::move(omg), std::move(rad), std::move(den), std::move(frc)};
+  d.int_arrays = {std::move(cls), std::move(cnt), std::move(ids)};
+  if (coupling_) {
+    // The interaction with the fluid in this very state (after insertion and removal).
+    std::vector<Vec3> scratch;
+    coupling_->compute_forces(p, fluid_->particles(), fluid_->wall_particles(), scratch);
+    const coupling::SolidCouplingState& c = coupling_->state();
+    auto vec = [&](const char* name, const std::vector<Vec3>& v) {
+      io::PointArray a{name, 3, {}};
+      a.values.reserve(3 * n);
+      for (std::size_t i = 0; i < n; ++i)
+        a.values.insert(a.values.end(), {v[i][0], v[i][1], v[i][2]});
+      d.point_arrays.push_back(std::move(a));
+    };
+    auto sca = [&](const char* name, const std::vector<double>& v) {
+      d.point_arrays.push_back(
+          io::PointArray{name, 1, std::vector<double>(v.begin(), v.begin() + n)});
+    };
+    vec("interaction_force", c.force);
+    vec("drag_force", c.drag);
+    vec("pressure_gradient_force", c.pressure_force);
+    vec("fluid_velocity", c.fluid_velocity);
+    sca("fluid_fraction", c.eps);
+    sca("reynolds_number", c.reynolds);
+  }
+  std::vector<std::string> names;
+  for (const auto& c : scene_.classes) names.push_back(c.name);
+  d.field_strings = {{"class_names", names}};
+  series_->write_part(static_cast<int>(frame_), time_, "solids", d);
+}
+
+void Simulation::write_wall_parts() {
+  if (scene_.output.walls) {
+    const auto& walls = walls_;
+    wall_files_.resize(walls.size());
+    for (std::size_t w = 0; w < walls.size(); ++w) {
+      if (!scene_.walls[w].output) continue;
+      const std::string part = "wall_" + walls[w]->name();
+      if (walls[w]->moving() || wall_files_[w].empty()) {
+        const TriMesh m = walls[w]->world_mesh(time_);
+        io::PolyData wd;
+        for (const auto& v : m.vertices) wd.points.insert(wd.points.end(), {v.x(), v.y(), v.z()});
+        for (const auto& t : m.triangles)
+          wd.triangles.insert(wd.triangles.end(), {t[0], t[1], t[2]});
+        series_->write_part(static_cast<int>(frame_), time_, part, wd);
+        wall_files_[w] = series_->entries().back().file;
+      } else {
+        series_->add_entry({time_, part, wall_files_[w]});
+      }
+    }
+  }
+}
+
+void Simulation::write_stats_row() {
+  if (fluid_) {
+    const sph::FluidParticles& f = fluid_->particles();
+    double drho = 0.0;
+    for (std::size_t i = 0; i < f.size(); ++i)
+      drho = std::max(drho, std::abs(f.rho[i] / f.eps[i] / fluid_->params().eos.rho0 - 1.0));
+    FluidStats fs;
+    fs.particles = f.size();
+    fs.removed = fluid_->removed();
+    fs.kinetic_energy = fluid_->kinetic_energy();
+    fs.max_speed = fluid_->max_speed();
+    fs.max_density_deviation = drho;
+    fs.time_step = dt_;
+    append_fluid_row(out_dir_, time_, step_, fs, frame_ == 0);
+  }
+  if (!solids_) return;
+  const SolidParticles& p = solids_->particles();
+  const std::size_t nc = scene_.classes.size();
+  std::vector<ClassStats> s(nc);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    ClassStats& c = s[p.cls[i]];
+    const double z = p.x[i].z();
+    if (c.count == 0) c.min_z = c.max_z = z;
+    ++c.count;
+    c.mean_z += z;
+    c.min_z = std::min(c.min_z, z);
+    c.max_z = std::max(c.max_z, z);
+    c.kinetic_energy +=
+        0.5 * p.mass[i] * p.v[i].squaredNorm() + 0.5 / p.inv_inertia[i] * p.omega[i].squaredNorm();
+  }
+  for (std::size_t c = 0; c < nc; ++c) {
+    if (s[c].count > 0) s[c].mean_z /= s[c].count;
+    s[c].removed = removed_[c];
+  }
+  std::vector<std::string> names;
+  for (const auto& c : scene_.classes) names.push_back(c.name);
+  std::optional<analysis::SeparationState> sep;
+  if (separation_) {
+    sep = separation_state();
+    write_partition_csv(out_dir_ + "/partition.csv", analysis::partition_curve(*separation_, *sep));
+  }
+  std::optional<ProductStats> products;
+  if (has_products_) {
+    // Which classes belong in the sink product: heavier than the water (a dry case: none known).
+    std::vector<int> sink_class(nc, -1);
+    if (separation_)
+      for (std::size_t c = 0; c < nc; ++c)
+        sink_class[c] = separation_->product[c] == analysis::Product::sink_product    ? 1
+                        : separation_->product[c] == analysis::Product::float_product ? 0
+                                                                                      : -1;
+    ProductStats ps;
+    for (std::size_t c = 0; c < nc; ++c) ps.fed_mass += inserted_mass_[c];
+    const double dt_rows = time_ - last_row_time_;
+    for (int k = 0; k < 2; ++k) {
+      const int wanted = k == 0 ? 1 : 0;  // sink product wants sink classes
+      double mass = 0.0, right = 0.0, fed_right = 0.0;
+      bool known = separation_.has_value();
+      for (std::size_t c = 0; c < nc; ++c) {
+        mass += product_mass_[k][c];
+        if (sink_class[c] == wanted) {
+          right += product_mass_[k][c];
+          fed_right += inserted_mass_[c];
+        }
+      }
+      const double nan = std::numeric_limits<double>::quiet_NaN();
+      ps.mass[k] = mass;
+      ps.mass_flow[k] =
+          frame_ == 0 || dt_rows <= 0.0 ? 0.0 : (mass - product_mass_last_row_[k]) / dt_rows;
+      ps.purity[k] = known && mass > 0.0 ? right / mass : nan;
+      ps.recovery[k] = known && fed_right > 0.0 ? right / fed_right : nan;
+      product_mass_last_row_[k] = mass;
+    }
+    last_row_time_ = time_;
+    products = ps;
+  }
+  append_stats_row(out_dir_, time_, names, s, frame_ == 0,
+                   coupling_ ? coupling_->clamped_total() : -1, sep ? &*separation_ : nullptr,
+                   sep ? &*sep : nullptr, products ? &*products : nullptr);
+}
+
+analysis::SeparationState Simulation::separation_state() const {
+  const sph::FluidParticles& f = fluid_->particles();
+  std::vector<double> fz(f.size());
+  for (std::size_t a = 0; a < f.size(); ++a) fz[a] = f.x[a].z();
+  const double level = analysis::free_surface_level(fz, water_floor_, scene_.fluid->spacing,
+                                                    0.5 * (water_floor_ + water_level0_));
+  const SolidParticles& p = solids_->particles();
+  return analysis::evaluate_separation(*separation_, p.x, p.cls, level);
+}
+
+MemoryReport Simulation::memory() const {
+  MemoryReport m;
+  if (solids_) {
+    m.solids_bytes = solids_->memory_bytes();
+    m.solid_particles = solids_->particles().size();
+  }
+  if (fluid_) {
+    m.fluid_bytes = fluid_->memory_bytes();
+    m.fluid_particles = fluid_->particles().size();
+    m.wall_particles = fluid_->wall_particles().size();
+  }
+  if (coupling_) m.coupling_bytes = coupling_->memory_bytes();
+  m.resident_at_start = resident_at_start_;
+  m.resident_now = resident_bytes();
+  // getrusage and /proc/self/statm count pages differently: the peak is never below "now".
+  m.peak_resident = std::max(peak_resident_bytes(), m.resident_now);
+  return m;
+}
+
+void Simulation::write_run_json(const std::string& status, const std::string& error) const {
+  RunReport rep;
+  rep.status = status;
+  rep.error = error;
+  rep.case_name = scene_.name;
+  rep.case_file = scene_.source_path;
+  rep.checksum = scene_.checksum;
+  if (solids_)
+    rep.models = {{"normal", scene_.contact.normal},
+                  {"tangential", scene_.contact.tangential},
+                  {"rolling", scene_.contact.rolling},
+                  {"integrator", "velocity Verlet (translation and rotation)"}};
+  else
+    rep.models = {{"solids", "none (fluid only)"}};
+  if (fluid_) {
+    rep.models.push_back({"fluid", "weakly compressible SPH: " + fluid_summary_});
+    rep.models.push_back({"fluid_integrator", "kick-drift-kick velocity Verlet, adaptive step"});
+    rep.fluid_particles = fluid_->particles().size();
+    rep.wall_particles = fluid_->wall_particles().size();
+    rep.fluid_removed = fluid_->removed();
+    rep.fluid_put_back = fluid_->pushed_back();
+    rep.has_fluid = true;
+  } else {
+    rep.models.push_back({"fluid", "none (dry scene)"});
+  }
+  if (coupling_) {
+    const auto& cp = coupling_->params();
+    rep.has_coupling = true;
+    rep.coupling_drag = cp.drag;
+    std::string terms;
+    for (auto [on, name] : {std::pair{cp.drag_force, "drag"},
+                            std::pair{cp.pressure_gradient_force, "pressure_gradient"},
+                            std::pair{cp.back_reaction, "back_reaction"},
+                            std::pair{cp.mean_pressure_gradient, "mean_pressure_gradient"}})
+      if (on) terms += (terms.empty() ? "" : ",") + std::string(name);
+    rep.coupling_terms = terms;
+    rep.averaging_length = cp.h_c;
+    rep.min_fluid_fraction = cp.min_fluid_fraction;
+    rep.lowest_fluid_fraction = coupling_->min_fluid_fraction_seen();
+    rep.fluid_fraction_clamps = coupling_->clamped_total();
+    rep.coupling_time = timings_.coupling;
+    rep.models.push_back({"coupling", "volume averaging, drag " + cp.drag});
+  } else if (fluid_ && solids_) {
+    rep.models.push_back({"coupling", "off"});
+  }
+  rep.time_step = dt_;
+  rep.time_step_reason = dt_reason_;
+  rep.steps = step_;
+  rep.end_time = time_;
+  rep.particles = solids_ ? solids_->particles().size() : 0;
+  rep.timings = timings_;
+  rep.memory = memory();
+  rep.warnings = log_.warnings();
+  rep.threads = threads_;
+  for (std::size_t c = 0; c < scene_.classes.size(); ++c)
+    rep.classes.push_back({scene_.classes[c].name, inserted_[c], removed_[c]});
+  rep.profile = scene_.profile;
+  if (separation_) {
+    rep.has_separation = true;
+    rep.separation_height = separation_->height;
+    rep.separation_criterion = separation_->criterion;
+    for (std::size_t c = 0; c < separation_->product.size(); ++c) {
+      if (separation_->product[c] == analysis::Product::float_product)
+        rep.float_classes.push_back(separation_->class_names[c]);
+      if (separation_->product[c] == analysis::Product::sink_product)
+        rep.sink_classes.push_back(separation_->class_names[c]);
+    }
+    // From the table, so that a restarted run reports when the separation first held. A table
+    // without the column (a restart into another directory, or of older output) leaves it null.
+    try {
+      rep.separation_time = analysis::separation_time(out_dir_ + "/stats.csv");
+    } catch (const Error& e) {
+      log_.warn(std::string("run.json: no separation time: ") + e.what());
+    }
+    rep.separation_final = separation_state();
+    rep.partition = analysis::partition_curve(*separation_, rep.separation_final);
+  }
+  io::write_file_atomically(out_dir_ + "/run.json", run_json(rep));
+}
+
+}  // namespace wetsep
