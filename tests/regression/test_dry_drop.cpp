@@ -96,6 +96,30 @@ TEST(DryDrop, OneAndTwoThreadsGiveTheSameResult) {
   expect_identical(one.solids().particles(), two.solids().particles());
 }
 
+// The shipped case, 1000 spheres piling up on the tank floor: on two threads the runs of steps go
+// by shards, whose boundary the pile crosses with touching pairs of an owned particle and a
+// ghost (each must be evaluated once per step). The result is one thread's, bit for bit.
+TEST(DryDrop, TheShippedPileOnTwoThreadsEndsWhereOneThreadDoes) {
+  Logger log;
+  RunOptions opt;
+  opt.write_output = false;
+  opt.end_time_override = 0.3;
+  opt.threads = 1;
+  Simulation one(load_case(kCase), log);
+  ASSERT_EQ(one.run(opt), RunStatus::finished);
+  opt.threads = 2;
+  Simulation two(load_case(kCase), log);
+  ASSERT_EQ(two.run(opt), RunStatus::finished);
+  ASSERT_EQ(one.solids().particles().size(), 1000u);
+  int touching = 0;
+  for (int c : one.solids().particles().contacts) touching += c > 0;
+  EXPECT_GT(touching, 500) << "the spheres must have reached the floor and each other";
+  expect_identical(one.solids().particles(), two.solids().particles());
+  std::printf(
+      "[dry drop] 1000 spheres to 0.3 s (%d touching): two threads equal one, bit for bit\n",
+      touching);
+}
+
 // run() takes the steps between the driver's tasks in runs of up to 500 (one parallel region
 // each): the same as advance() step by step.
 TEST(DryDrop, RunsOfStepsGiveTheStepByStepResult) {

@@ -1606,34 +1606,27 @@ void SolidSystem::build_near_owned(int b, int e) {
   // no rounding can leave out a pair within it; a pair kept in excess is tested and found
   // apart, which changes nothing).
   const double widen = 1.0 + 1e-9;
+  // A shard leaves out the pairs of two ghosts (nothing it hands back depends on them): those
+  // owned by the ghosts before its own particles (the ghosts after them are never tested). They
+  // are left out in this one pass, so that the entries of consecutive particles still follow one
+  // another: the contact test runs over them in one flat loop (from the first particle's start to
+  // the last one's end), and would test again whatever a gap between two particles held.
+  const int own_b = is_shard_ ? split_sums_[0] : 0, own_e = is_shard_ ? split_sums_[1] : 0;
   int m_out = b < e ? owned_start_[b] : 0;
   for (int i = b; i < e; ++i) {
     near_start_[i] = m_out;
+    const bool ghost_before = i < own_b;
     for (int m = owned_start_[i]; m < owned_start_[i + 1]; ++m) {
       const OwnedEntry& en = owned_[m];
       const Vec3 d = any_periodic_ ? grid_.periodic_delta(x[i] - x[en.j]) : Vec3(x[i] - x[en.j]);
       const double reach = (r[i] + r[en.j] + near_gap_) * widen;
-      const int c = on[en.k] || d.squaredNorm() < reach * reach;
+      const int c = (on[en.k] || d.squaredNorm() < reach * reach) &&
+                    !(ghost_before && (en.j < own_b || en.j >= own_e));
       out[m_out] = en;
       m_out += c;
       flag[en.mk] = c;
     }
     near_end_[i] = m_out;
-  }
-  if (!is_shard_) return;
-  // A shard leaves out the pairs of two ghosts (nothing it hands back depends on them): those
-  // owned by the ghosts before its own particles (the ghosts after them are never tested).
-  const int own_b = split_sums_[0], own_e = split_sums_[1];
-  for (int i = b; i < std::min(e, own_b); ++i) {
-    int kept = near_start_[i];
-    for (int a = near_start_[i]; a < near_end_[i]; ++a) {
-      const OwnedEntry en = out[a];
-      const int c = en.j >= own_b && en.j < own_e;
-      out[kept] = en;
-      kept += c;
-      flag[en.mk] = c;
-    }
-    near_end_[i] = kept;
   }
 }
 
