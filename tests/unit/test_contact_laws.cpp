@@ -20,8 +20,8 @@ TEST(Damping, RestitutionOfTsujiDampingMatchesReferenceTable) {
   double worst = 0.0;
   for (std::size_t r = 0; r < t.rows.size(); ++r) {
     const double alpha = t.num(r, "alpha");
-    const double e_free = restitution_for_damping(alpha, NormalLaw::hertz, false);
-    const double e_clip = restitution_for_damping(alpha, NormalLaw::hertz, true);
+    const double e_free = restitution_for_damping(alpha, HertzTsuji::exponents, false);
+    const double e_clip = restitution_for_damping(alpha, HertzTsuji::exponents, true);
     worst = std::max(
         {worst, std::abs(e_free - t.num(r, "e_noclamp")), std::abs(e_clip - t.num(r, "e_clamp"))});
     EXPECT_NEAR(e_free, t.num(r, "e_noclamp"), 2e-4) << "alpha " << alpha;
@@ -33,20 +33,20 @@ TEST(Damping, RestitutionOfTsujiDampingMatchesReferenceTable) {
 TEST(Damping, CalibrationInvertsRestitutionAndMatchesClosedFormUnclipped) {
   for (double e : {0.1, 0.3, 0.5, 0.7, 0.9, 0.99}) {
     for (bool clip : {false, true})
-      for (NormalLaw law : {NormalLaw::hertz, NormalLaw::linear}) {
+      for (NormalExponents law : {HertzTsuji::exponents, LinearSpringDashpot::exponents}) {
         const double a = normal_damping_for_restitution(e, law, clip);
         EXPECT_NEAR(restitution_for_damping(a, law, clip), e, 1e-6);
       }
     // Unclipped Hertz: the closed form of Tsuji's constant.
-    EXPECT_NEAR(normal_damping_for_restitution(e, NormalLaw::hertz, false),
+    EXPECT_NEAR(normal_damping_for_restitution(e, HertzTsuji::exponents, false),
                 tsuji_alpha_closed_form(e), 2e-3 * tsuji_alpha_closed_form(e) + 1e-4);
   }
   // Clipping the attractive force raises e, so more damping is needed for the same e.
-  EXPECT_GT(normal_damping_for_restitution(0.5, NormalLaw::hertz, true),
-            normal_damping_for_restitution(0.5, NormalLaw::hertz, false));
-  EXPECT_EQ(normal_damping_for_restitution(1.0, NormalLaw::hertz, true), 0.0);
-  EXPECT_THROW(normal_damping_for_restitution(0.0, NormalLaw::hertz, true), Error);
-  EXPECT_THROW(normal_damping_for_restitution(1.2, NormalLaw::hertz, true), Error);
+  EXPECT_GT(normal_damping_for_restitution(0.5, HertzTsuji::exponents, true),
+            normal_damping_for_restitution(0.5, HertzTsuji::exponents, false));
+  EXPECT_EQ(normal_damping_for_restitution(1.0, HertzTsuji::exponents, true), 0.0);
+  EXPECT_THROW(normal_damping_for_restitution(0.0, HertzTsuji::exponents, true), Error);
+  EXPECT_THROW(normal_damping_for_restitution(1.2, HertzTsuji::exponents, true), Error);
 }
 
 namespace {

@@ -16,7 +16,9 @@
 
 #include <cmath>
 
+#include "wetsep/core/registry.hpp"
 #include "wetsep/core/types.hpp"
+#include "wetsep/dem/damping.hpp"
 
 namespace wetsep {
 
@@ -77,6 +79,11 @@ struct NormalForce {
 // Written with the contact radius a = sqrt(R* delta): k_n delta^(3/2) = (4/3) E* a delta and
 // eta_n = alpha sqrt((4/3) E*) sqrt(m* a), which needs two square roots per contact.
 struct HertzTsuji {
+  static constexpr const char* name = "hertz";
+  static constexpr const char* description =
+      "Hertz (1882) elastic force with Tsuji et al. (1992) damping calibrated to the restitution";
+  static constexpr NormalExponents exponents{1.5, 0.25};  // (the damping's calibration)
+  static constexpr bool needs_linear_stiffness = false;
   static constexpr bool gives_contact_radius = true;  // NormalForce::a and ::sqrt_ma are set
   static NormalForce force(const PairMaterial& p, double delta, double r_eff, double m_eff) {
     const double a = std::sqrt(r_eff * delta);
@@ -93,6 +100,11 @@ struct HertzTsuji {
 // Linear spring-dashpot (Cundall & Strack 1979): F_n = k delta + eta delta_dot,
 // eta = alpha sqrt(m* k).
 struct LinearSpringDashpot {
+  static constexpr const char* name = "linear";
+  static constexpr const char* description =
+      "linear spring-dashpot (Cundall & Strack 1979), damping from restitution";
+  static constexpr NormalExponents exponents{1.0, 0.0};
+  static constexpr bool needs_linear_stiffness = true;  // contact.linear_stiffness
   static constexpr bool gives_contact_radius = false;
   static NormalForce force(const PairMaterial& p, double delta, double /*r_eff*/, double m_eff) {
     return {p.k_linear * delta, p.alpha_n * std::sqrt(m_eff * p.k_linear), p.k_linear, 0.0, 0.0};
@@ -112,6 +124,9 @@ struct TangentialSpring {
 // a = sqrt(R* delta), as in LIGGGHTS/LAMMPS "mindlin"; dashpot 2 sqrt(5/6) |beta| sqrt(m* k_t).
 // With the linear normal law a is computed here.
 struct Mindlin {
+  static constexpr const char* name = "mindlin";
+  static constexpr const char* description =
+      "Mindlin & Deresiewicz (1953) no-slip spring k_t = 8 G* a with history, Coulomb limit";
   static constexpr bool active = true;
   template <class Normal>
   static TangentialSpring spring(const PairMaterial& p, const NormalForce& nf, double delta,
@@ -127,6 +142,9 @@ struct Mindlin {
 // Linear tangential spring k_t = ratio * k_n (with the linear normal law; with Hertz, k_n is
 // taken as the tangent stiffness 2 E* a).
 struct LinearTangential {
+  static constexpr const char* name = "linear";
+  static constexpr const char* description =
+      "linear tangential spring k_t = ratio * k_n with history, Coulomb";
   static constexpr bool active = true;
   template <class Normal>
   static TangentialSpring spring(const PairMaterial& p, const NormalForce& nf, double /*delta*/,
@@ -139,6 +157,8 @@ struct LinearTangential {
 };
 // Frictionless.
 struct NoTangential {
+  static constexpr const char* name = "none";
+  static constexpr const char* description = "frictionless";
   static constexpr bool active = false;
   template <class Normal>
   static TangentialSpring spring(const PairMaterial&, const NormalForce&, double, double, double) {
@@ -151,6 +171,9 @@ struct NoTangential {
 //   M_r = -mu_r R* F_n omega_roll / |omega_roll|, omega_roll = rolling part of omega_rel.
 // Below omega_reg the torque is scaled down linearly so it does not flip sign every step at rest.
 struct RollingConstantTorque {
+  static constexpr const char* name = "constant_torque";
+  static constexpr const char* description =
+      "constant directional torque mu_r R* F_n (Ai et al. 2011, model A)";
   static constexpr bool active = true;
   static Vec3 torque(const PairMaterial& p, const ContactGeometry& g, double fn) {
     return torque_components(p, g.r_eff, fn, g.n.x(), g.n.y(), g.n.z(), g.omega_rel.x(),
@@ -169,9 +192,20 @@ struct RollingConstantTorque {
   }
 };
 struct NoRolling {
+  static constexpr const char* name = "none";
+  static constexpr const char* description = "no rolling resistance";
   static constexpr bool active = false;
   static Vec3 torque(const PairMaterial&, const ContactGeometry&, double) { return Vec3::Zero(); }
 };
+
+// ---------------------------------------------------------------------------------------------
+// The registry: the pieces of each family, in the order the docs list them. The contact-model
+// registry (contact_model_registry()) and the DEM's dispatch over every combination
+// (SolidSystem's constructor) are generated from these lists: a new piece is a struct above with
+// its name, description and traits, and one entry here.
+using NormalLaws = Pieces<HertzTsuji, LinearSpringDashpot>;
+using TangentialLaws = Pieces<Mindlin, LinearTangential, NoTangential>;
+using RollingLaws = Pieces<NoRolling, RollingConstantTorque>;
 
 // ---------------------------------------------------------------------------------------------
 // One contact (the reference form): normal force, tangential spring with history and Coulomb

@@ -7,9 +7,9 @@
 
 namespace wetsep {
 
-double restitution_for_damping(double alpha, NormalLaw law, bool clip) {
-  const double p = law == NormalLaw::hertz ? 1.5 : 1.0;
-  const double q = law == NormalLaw::hertz ? 0.25 : 0.0;
+double restitution_for_damping(double alpha, NormalExponents law, bool clip) {
+  const double p = law.p;
+  const double q = law.q;
   // Force before clipping; with `clip` the applied force is max(0, raw).
   auto raw = [&](double x, double v) {
     const double xx = std::max(x, 0.0);
@@ -47,7 +47,7 @@ double restitution_for_damping(double alpha, NormalLaw law, bool clip) {
   return 0.0;  // overdamped: never leaves
 }
 
-double normal_damping_for_restitution(double e, NormalLaw law, bool clip) {
+double normal_damping_for_restitution(double e, NormalExponents law, bool clip) {
   if (!(e > 0.0 && e <= 1.0))
     throw Error("restitution must be in (0, 1], got " + std::to_string(e));
   if (e == 1.0) return 0.0;

@@ -223,19 +223,19 @@ void evaluate_walls(WallBatch& b, const PairMaterial* common, const PairMaterial
 }  // namespace
 
 const std::vector<ContactModelInfo>& contact_model_registry() {
-  static const std::vector<ContactModelInfo> registry = {
-      {"normal", "hertz",
-       "Hertz (1882) elastic force with Tsuji et al. (1992) damping calibrated to the restitution"},
-      {"normal", "linear",
-       "linear spring-dashpot (Cundall & Strack 1979), damping from restitution"},
-      {"tangential", "mindlin",
-       "Mindlin & Deresiewicz (1953) no-slip spring k_t = 8 G* a with history, Coulomb limit"},
-      {"tangential", "linear", "linear tangential spring k_t = ratio * k_n with history, Coulomb"},
-      {"tangential", "none", "frictionless"},
-      {"rolling", "none", "no rolling resistance"},
-      {"rolling", "constant_torque",
-       "constant directional torque mu_r R* F_n (Ai et al. 2011, model A)"},
-  };
+  static const std::vector<ContactModelInfo> registry = [] {
+    std::vector<ContactModelInfo> r;
+    auto add = [&](const char* family) {
+      return [&r, family](auto piece) {
+        using P = typename decltype(piece)::type;
+        r.push_back({family, P::name, P::description});
+      };
+    };
+    for_each_piece(NormalLaws{}, add("normal"));
+    for_each_piece(TangentialLaws{}, add("tangential"));
+    for_each_piece(RollingLaws{}, add("rolling"));
+    return r;
+  }();
   return registry;
 }
 
@@ -250,9 +250,31 @@ SolidSystem::SolidSystem(const ContactModel& model, const std::vector<Material>&
     : model_(model), gravity_(gravity), domain_(domain) {
   n_mat_ = static_cast<int>(materials.size());
   if (n_mat_ == 0) throw Error("DEM: no materials defined");
-  const NormalLaw law = model.normal == "linear" ? NormalLaw::linear : NormalLaw::hertz;
-  if (law == NormalLaw::linear && !(model.linear_stiffness > 0.0))
-    throw Error("DEM: the linear contact law needs contact.linear_stiffness > 0");
+  // The pieces the model names: their evaluation (every combination is compiled, twice: the
+  // evaluation and a shard's, see steps_by_shards()) and the normal law's traits.
+  NormalExponents law{0.0, 0.0};
+  bool needs_linear_stiffness = false;
+  for_each_piece(NormalLaws{}, [&](auto n) {
+    using N = typename decltype(n)::type;
+    if (model.normal != N::name) return;
+    law = N::exponents;
+    needs_linear_stiffness = N::needs_linear_stiffness;
+    for_each_piece(TangentialLaws{}, [&](auto t) {
+      using T = typename decltype(t)::type;
+      if (model.tangential != T::name) return;
+      for_each_piece(RollingLaws{}, [&](auto r) {
+        using Rl = typename decltype(r)::type;
+        if (model.rolling != Rl::name) return;
+        forces_ = &SolidSystem::forces_impl<N, T, Rl>;
+        shard_forces_ = &SolidSystem::forces_impl<N, T, Rl, true>;
+      });
+    });
+  });
+  if (!forces_)
+    throw Error("DEM: unknown contact model combination normal='" + model.normal +
+                "', tangential='" + model.tangential + "', rolling='" + model.rolling + "'");
+  if (needs_linear_stiffness && !(model.linear_stiffness > 0.0))
+    throw Error("DEM: the " + model.normal + " contact law needs contact.linear_stiffness > 0");
   pair_.resize(n_mat_ * n_mat_);
   for (int a = 0; a < n_mat_; ++a)
     for (int b = 0; b < n_mat_; ++b) {
@@ -292,44 +314,6 @@ SolidSystem::SolidSystem(const ContactModel& model, const std::vector<Material>&
       pm.finalize();
       pair_[a * n_mat_ + b] = pm;
     }
-
-  using F = void (SolidSystem::*)(double, double, const Drift*);
-  struct Entry {
-    const char *n, *t, *r;
-    F f, shard;  // the evaluation, and a shard's (see steps_by_shards())
-  };
-  // The contact-law dispatch table: one line per combination of pieces.
-#define WETSEP_LAWS(N, T, R) \
-  &SolidSystem::forces_impl<N, T, R>, &SolidSystem::forces_impl<N, T, R, true>
-  static const Entry table[] = {
-      {"hertz", "mindlin", "none", WETSEP_LAWS(HertzTsuji, Mindlin, NoRolling)},
-      {"hertz", "mindlin", "constant_torque",
-       WETSEP_LAWS(HertzTsuji, Mindlin, RollingConstantTorque)},
-      {"hertz", "linear", "none", WETSEP_LAWS(HertzTsuji, LinearTangential, NoRolling)},
-      {"hertz", "linear", "constant_torque",
-       WETSEP_LAWS(HertzTsuji, LinearTangential, RollingConstantTorque)},
-      {"hertz", "none", "none", WETSEP_LAWS(HertzTsuji, NoTangential, NoRolling)},
-      {"hertz", "none", "constant_torque",
-       WETSEP_LAWS(HertzTsuji, NoTangential, RollingConstantTorque)},
-      {"linear", "mindlin", "none", WETSEP_LAWS(LinearSpringDashpot, Mindlin, NoRolling)},
-      {"linear", "mindlin", "constant_torque",
-       WETSEP_LAWS(LinearSpringDashpot, Mindlin, RollingConstantTorque)},
-      {"linear", "linear", "none", WETSEP_LAWS(LinearSpringDashpot, LinearTangential, NoRolling)},
-      {"linear", "linear", "constant_torque",
-       WETSEP_LAWS(LinearSpringDashpot, LinearTangential, RollingConstantTorque)},
-      {"linear", "none", "none", WETSEP_LAWS(LinearSpringDashpot, NoTangential, NoRolling)},
-      {"linear", "none", "constant_torque",
-       WETSEP_LAWS(LinearSpringDashpot, NoTangential, RollingConstantTorque)},
-  };
-#undef WETSEP_LAWS
-  for (const auto& e : table)
-    if (model.normal == e.n && model.tangential == e.t && model.rolling == e.r) {
-      forces_ = e.f;
-      shard_forces_ = e.shard;
-    }
-  if (!forces_)
-    throw Error("DEM: unknown contact model combination normal='" + model.normal +
-                "', tangential='" + model.tangential + "', rolling='" + model.rolling + "'");
 }
 
 SolidSystem::~SolidSystem() = default;

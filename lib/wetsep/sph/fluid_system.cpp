@@ -155,12 +155,11 @@ FluidSystem::FluidSystem(const FluidParams& params, const Vec3& gravity, const B
   if (!(params_.dx > 0.0) || !(params_.h > 0.0))
     throw Error("fluid: spacing and smoothing length must be positive");
   const KernelInfo& k = kernel(params_.kernel);  // throws for unknown names, listing them
-  if (params_.kernel == "wendland_c2")
-    kernel_kind_ = 0;
-  else if (params_.kernel == "cubic_spline")
-    kernel_kind_ = 1;
-  else
-    throw Error("fluid: kernel '" + params_.kernel + "' has no pair loop");
+  for_each_piece(Kernels{}, [&](auto kernel) {   // the pair loop of the kernel named
+    using K = typename decltype(kernel)::type;
+    if (params_.kernel == K::name) compute_kernel_ = &FluidSystem::compute_impl<K>;
+  });
+  if (!compute_kernel_) throw Error("fluid: kernel '" + params_.kernel + "' has no pair loop");
   support_ = k.support * params_.h;
   // Cells of half the support: the searches visit the rows of cells the support reaches
   // (CellGrid::for_each_range_within), about a third of the points of 27 support-sized cells.
@@ -345,10 +344,7 @@ void FluidSystem::compute(double t) {
   update_walls(t);
   build_grid();
   timings_.neighbours += now() - t0;
-  if (kernel_kind_ == 0)
-    compute_impl<WendlandC2>();
-  else
-    compute_impl<CubicSpline>();
+  (this->*compute_kernel_)();
 }
 
 template <class K>

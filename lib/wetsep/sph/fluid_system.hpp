@@ -257,8 +257,8 @@ class FluidSystem {
   long long removed_ = 0;
   std::optional<NonFinite> non_finite_;
   std::uint64_t next_id_ = 0;
-  int kernel_kind_ = 0;
-  double support_ = 0.0;  // kernel support radius 2h
+  void (FluidSystem::*compute_kernel_)() = nullptr;  // compute_impl<the kernel>
+  double support_ = 0.0;                             // kernel support radius 2h
   FluidTimings timings_;
 };
 

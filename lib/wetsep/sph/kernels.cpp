@@ -5,12 +5,14 @@
 namespace wetsep::sph {
 
 const std::vector<KernelInfo>& kernel_registry() {
-  static const std::vector<KernelInfo> registry = {
-      {"wendland_c2", "Wendland (1995) C2, support 2h (default)", &WendlandC2::w, &WendlandC2::f,
-       2.0},
-      {"cubic_spline", "cubic B-spline (Monaghan & Lattanzio 1985), support 2h", &CubicSpline::w,
-       &CubicSpline::f, 2.0},
-  };
+  static const std::vector<KernelInfo> registry = [] {
+    std::vector<KernelInfo> r;
+    for_each_piece(Kernels{}, [&](auto k) {
+      using K = typename decltype(k)::type;
+      r.push_back({K::name, K::description, &K::w, &K::f, K::support});
+    });
+    return r;
+  }();
   return registry;
 }
 

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "wetsep/core/registry.hpp"
 #include "wetsep/core/types.hpp"
 
 namespace wetsep::sph {
@@ -16,6 +17,9 @@ namespace wetsep::sph {
 //   W(q) = 21/(16 pi h^3) (1 - q/2)^4 (2q + 1),  q = r/h in [0, 2].
 // The default kernel: no pairing instability, smooth second derivative.
 struct WendlandC2 {
+  static constexpr const char* name = "wendland_c2";
+  static constexpr const char* description = "Wendland (1995) C2, support 2h (default)";
+  static constexpr double support = 2.0;  // in units of h
   static double w(double r, double h) {
     const double q = r / h;
     if (q >= 2.0) return 0.0;
@@ -64,6 +68,10 @@ struct WendlandC2 {
 // Cubic B-spline (Monaghan & Lattanzio 1985), support 2h:
 //   W = 1/(pi h^3) * { 1 - 3/2 q^2 + 3/4 q^3 (q < 1);  1/4 (2 - q)^3 (1 <= q < 2) }.
 struct CubicSpline {
+  static constexpr const char* name = "cubic_spline";
+  static constexpr const char* description =
+      "cubic B-spline (Monaghan & Lattanzio 1985), support 2h";
+  static constexpr double support = 2.0;
   static double w(double r, double h) {
     const double q = r / h;
     const double s = 1.0 / (kPi * h * h * h);
@@ -125,7 +133,11 @@ struct CubicSpline {
   };
 };
 
-// The registry: one line per kernel.
+// The registry: the kernels, each a struct above (name, description, support, w, f and the pair
+// loops' Gradient). kernel_registry() and the fluid's dispatch to its pair loop are generated
+// from this list.
+using Kernels = Pieces<WendlandC2, CubicSpline>;
+
 struct KernelInfo {
   const char* name;
   const char* description;
