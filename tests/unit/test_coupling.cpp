@@ -59,6 +59,63 @@ TEST(DragLaw, DiFeliceBalancesTheHinderedWeightAtTheReferenceSlip) {
   EXPECT_GE(rows, 20);
 }
 
+// Schiller & Naumann: Stokes' law as Re -> 0 (the correction 0.15 Re^0.687 is 0.64 % at
+// Re = 0.01), Newton's constant Cd = 0.44 above Re = 1000, nearly continuous there (the formula
+// gives 0.438 at Re = 1000), a force that grows with the slip, and a terminal velocity of the
+// paper's heavy sphere (4 mm, 1200 kg/m^3) above Di Felice's but within 20 % (Dallavalle's Cd lies
+// above the standard curve at Re ~ 500).
+TEST(DragLaw, SchillerNaumannSpansStokesToNewton) {
+  const double d = 0.004, rho = 1000.0, mu = 1e-3;
+  auto drag_at = [&](double re) {
+    coupling::DragInput in;
+    in.diameter = d;
+    in.rho_f = rho;
+    in.mu = mu;
+    in.u_rel = Vec3(re * mu / (rho * d), 0.0, 0.0);
+    return in;
+  };
+  const coupling::DragInput slow = drag_at(0.01);
+  const double stokes = coupling::stokes_drag(slow).force.x();
+  const double sn = coupling::schiller_naumann_drag(slow).force.x();
+  std::printf("[schiller-naumann] Re = 0.01: %.4f x Stokes\n", sn / stokes);
+  EXPECT_NEAR(sn / stokes, 1.0, 0.007);
+  EXPECT_GT(sn, stokes);
+  for (double re : {1500.0, 1e4, 1e5}) {
+    const coupling::DragInput in = drag_at(re);
+    const double u = in.u_rel.x();
+    const double cd =
+        coupling::schiller_naumann_drag(in).force.x() / (0.125 * rho * kPi * d * d * u * u);
+    EXPECT_NEAR(cd, 0.44, 1e-12) << re;
+  }
+  const double below = coupling::schiller_naumann_cd(999.999),
+               above = coupling::schiller_naumann_cd(1000.0);
+  EXPECT_LT(std::abs(below - above) / above, 0.005);
+  double last = 0.0;
+  for (double re = 0.1; re < 2e4; re *= 1.3) {
+    const double f = coupling::schiller_naumann_drag(drag_at(re)).force.x();
+    EXPECT_GT(f, last) << re;
+    last = f;
+  }
+  // Terminal velocity: drag = buoyant weight, by bisection on the slip.
+  const double w = (1200.0 - rho) * kPi / 6.0 * d * d * d * 9.81;
+  double lo = 0.0, hi = 1.0;
+  for (int k = 0; k < 100; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    coupling::DragInput in = drag_at(1.0);
+    in.u_rel = Vec3(mid, 0.0, 0.0);
+    (coupling::schiller_naumann_drag(in).force.x() < w ? lo : hi) = mid;
+  }
+  const test::Table t = test::read_table("terminal_velocity_difelice.csv");
+  double v_ref = 0.0;
+  for (std::size_t r = 0; r < t.rows.size(); ++r)
+    if (t.num(r, "rho_p_kg_m3") == 1200.0) v_ref = t.num(r, "v_t_m_s");
+  ASSERT_GT(v_ref, 0.0);
+  std::printf("[schiller-naumann] terminal velocity %.4f m/s, Di Felice %.4f m/s (%+.1f %%)\n", lo,
+              v_ref, 100.0 * (lo / v_ref - 1.0));
+  EXPECT_GT(lo, v_ref);
+  EXPECT_LT(lo / v_ref - 1.0, 0.2);
+}
+
 TEST(DragLaw, RegistryAndStokes) {
   EXPECT_STREQ(coupling::drag_law("di_felice").name, "di_felice");
   coupling::DragInput in;

@@ -56,6 +56,24 @@ inline DragResult di_felice_drag(const DragInput& in) {
   return r;
 }
 
+// Schiller & Naumann (1933), the standard drag curve of an isolated sphere:
+//   Cd = 24/Re (1 + 0.15 Re^0.687) for Re < 1000, 0.44 above (Newton's regime),
+//   F = 1/8 Cd rho_f pi d^2 |u - v| (u - v),
+// within about 5 % of the measured curve up to Re = 2e5 and Stokes' law as Re -> 0. No voidage
+// factor: for dilute suspensions, or with a hindrance model of its own.
+inline double schiller_naumann_cd(double re) {
+  return re < 1000.0 ? 24.0 / re * (1.0 + 0.15 * std::pow(re, 0.687)) : 0.44;
+}
+inline DragResult schiller_naumann_drag(const DragInput& in) {
+  DragResult r;
+  const double speed = in.u_rel.norm();
+  r.reynolds = in.eps * in.rho_f * in.diameter * speed / in.mu;
+  if (r.reynolds <= 0.0) return r;
+  const double cd = schiller_naumann_cd(r.reynolds);
+  r.force = (0.125 * cd * in.rho_f * kPi * in.diameter * in.diameter * speed) * in.u_rel;
+  return r;
+}
+
 // Stokes drag of an isolated sphere, F = 3 pi mu d (u - v), independent of eps and valid only
 // for Re << 1 (for tests with a closed-form answer).
 inline DragResult stokes_drag(const DragInput& in) {

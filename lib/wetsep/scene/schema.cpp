@@ -466,9 +466,11 @@ std::vector<Key> build_schema() {
   b.key("coupling.enabled", B,
         "Couple fluid and solids (false: each moves as if the other were absent).")
       .def(true);
-  b.key("coupling.drag", S, "Drag law (registry; `stokes` is for tests at Re << 1).")
+  b.key("coupling.drag", S,
+        "Drag law (registry): `di_felice` with its voidage factor, `schiller_naumann` for an "
+        "isolated sphere, `stokes` for tests at Re << 1.")
       .def(std::string("di_felice"))
-      .one_of({"di_felice", "stokes"});
+      .one_of({"di_felice", "schiller_naumann", "stokes"});
   b.key("coupling.averaging_length", F,
         "Smoothing length h_c of the volume averaging (fluid fraction, interpolation to the "
         "particles, back-reaction); kernel support 2 h_c.")
