@@ -264,6 +264,9 @@ class SolidSystem {
   // Shard: the evaluation of a shard in a run of steps by shards (see steps_by_shards()).
   template <class N, class T, class R, bool Shard = false>
   void forces_impl(double dt, double kick, const Drift* drift);
+  // forces_ and shard_forces_ for the pieces `model` names (null where it names none), and the
+  // normal law's traits.
+  void select_forces(const ContactModel& model, NormalExponents& law, bool& needs_linear_stiffness);
   // After a drift: remakes the neighbour lists (and the near list) if the displacements b may
   // have closed a pair that they leave out. have_build: lists were built before the drift.
   // near_by_team: the near list is only sized here, and the team fills it in
