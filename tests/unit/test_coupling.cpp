@@ -216,8 +216,8 @@ TEST(Coupling, ExchangedMomentumSumsToZero) {
     const Box box{Vec3::Zero(), Vec3::Constant(20 * dx)};
     coupling::Coupling c(cp, box);
     c.update_fluid_fraction(u.s, u.f);
-    std::vector<Vec3> accel;
-    c.compute_forces(u.s, u.f, u.w, accel);
+    c.compute_forces(u.s, u.f, u.w);
+    const std::vector<Vec3>& accel = c.fluid_acceleration();
     Vec3 on_fluid = Vec3::Zero(), on_solids = Vec3::Zero();
     double scale = 0.0;
     for (std::size_t a = 0; a < u.f.size(); ++a) on_fluid += u.f.mass[a] * accel[a];

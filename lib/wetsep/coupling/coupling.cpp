@@ -81,7 +81,8 @@ void Coupling::update_fluid_fraction(const SolidParticles& solids, sph::FluidPar
 }
 
 void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidParticles& fluid,
-                              const sph::WallParticles& walls, std::vector<Vec3>& fluid_accel) {
+                              const sph::WallParticles& walls) {
+  std::vector<Vec3>& fluid_accel = fluid_accel_;
   const double t0 = omp_get_wtime();
   const int nf = static_cast<int>(fluid.size());
   const int ns = static_cast<int>(solids.size());
@@ -238,8 +239,8 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
 
 std::size_t Coupling::memory_bytes() const {
   const SolidCouplingState& q = state_;
-  return vector_bytes(shepard_, share_p_, residual_, q.force, q.drag, q.pressure_force,
-                      q.fluid_velocity, q.eps, q.reynolds, q.completeness) +
+  return vector_bytes(shepard_, share_p_, residual_, fluid_accel_, q.force, q.drag,
+                      q.pressure_force, q.fluid_velocity, q.eps, q.reynolds, q.completeness) +
          solid_grid_.memory_bytes() + fluid_grid_.memory_bytes() + wall_grid_.memory_bytes();
 }
 

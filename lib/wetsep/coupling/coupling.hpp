@@ -73,10 +73,11 @@ class Coupling {
   void update_fluid_fraction(const SolidParticles& solids, sph::FluidParticles& fluid);
 
   // Interaction forces on the solids (state()) and their reaction as accelerations of the fluid
-  // particles (fluid_accel, resized and overwritten; the mean pressure gradient's share of the
-  // fluid is included).
+  // particles (fluid_acceleration(); the mean pressure gradient's share of the fluid is
+  // included).
   void compute_forces(const SolidParticles& solids, const sph::FluidParticles& fluid,
-                      const sph::WallParticles& walls, std::vector<Vec3>& fluid_accel);
+                      const sph::WallParticles& walls);
+  const std::vector<Vec3>& fluid_acceleration() const { return fluid_accel_; }
 
   const CouplingParams& params() const { return params_; }
   const SolidCouplingState& state() const { return state_; }
@@ -106,6 +107,7 @@ class Coupling {
   std::vector<double> share_p_;  // V_i fade_i / S_i: the pressure-gradient share
   std::vector<Vec3> residual_;   // per solid: what the fluid gave up minus what the solid got
   SolidCouplingState state_;
+  std::vector<Vec3> fluid_accel_;  // the reaction on each fluid particle
   long long clamped_total_ = 0, clamped_last_ = 0;
   double min_eps_seen_ = 1.0;
   Vec3 grad_mean_ = Vec3::Zero(), total_solid_ = Vec3::Zero(), total_fluid_ = Vec3::Zero();

@@ -127,9 +127,9 @@ void Simulation::write_solids_part() {
   d.point_arrays = {std::move(vel), std::move(omg), std::move(rad), std::move(den), std::move(frc)};
   d.int_arrays = {std::move(cls), std::move(cnt), std::move(ids)};
   if (coupling_) {
-    // The interaction with the fluid in this very state (after insertion and removal).
-    std::vector<Vec3> scratch;
-    coupling_->compute_forces(p, fluid_->particles(), fluid_->wall_particles(), scratch);
+    // The interaction with the fluid in this very state (after insertion and removal); the
+    // fluid's external accelerations stay those of the step (set in couple_forces()).
+    coupling_->compute_forces(p, fluid_->particles(), fluid_->wall_particles());
     const coupling::SolidCouplingState& c = coupling_->state();
     auto vec = [&](const char* name, const std::vector<Vec3>& v) {
       io::PointArray a{name, 3, {}};

@@ -38,8 +38,8 @@ std::size_t Simulation::fluid_particle_count() const {
 
 void Simulation::couple_forces() {
   SolidParticles& sp = solids_->particles();
-  coupling_->compute_forces(sp, fluid_->particles(), fluid_->wall_particles(),
-                            fluid_->external_acceleration());
+  coupling_->compute_forces(sp, fluid_->particles(), fluid_->wall_particles());
+  fluid_->set_external_acceleration(coupling_->fluid_acceleration());
   const auto& F = coupling_->state().force;
   for (std::size_t i = 0; i < sp.size(); ++i) sp.f_ext[i] = F[i];
 }
@@ -184,14 +184,10 @@ long long Simulation::advance_up_to(long long max_steps) {
       for (long long k = 1; k <= n; ++k) solids_->step(h, time_ + k * h);
       timings_.dem_substeps += n;
     }
-    if (coupling_) {
-      // The fluid fraction at the new positions of both phases, before the fluid's forces.
-      fluid_->step(dt_, t_new, [&] {
-        coupling_->update_fluid_fraction(solids_->particles(), fluid_->particles());
-      });
-    } else {
-      fluid_->step(dt_, t_new);
-    }
+    fluid_->kick_drift(dt_, t_new);
+    // The fluid fraction at the new positions of both phases, before the fluid's forces.
+    if (coupling_) coupling_->update_fluid_fraction(solids_->particles(), fluid_->particles());
+    fluid_->compute_and_kick(dt_, t_new);
     ++step_;
     time_ = t_new;
   }

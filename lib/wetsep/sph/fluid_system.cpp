@@ -626,7 +626,12 @@ TimeStepLimits FluidSystem::stable_time_step() const {
   return sph_time_step(params_.h, max_sound_, max_speed_, nu, max_accel_, params_.time_step_factor);
 }
 
-void FluidSystem::step(double dt, double t_new, const std::function<void()>& after_drift) {
+void FluidSystem::step(double dt, double t_new) {
+  kick_drift(dt, t_new);
+  compute_and_kick(dt, t_new);
+}
+
+void FluidSystem::kick_drift(double dt, double t_new) {
   double t0 = now();
   set_wall_time(t_new);  // (where the drift's particles are kept out of them)
   const int n = static_cast<int>(p_.size());
@@ -652,10 +657,14 @@ void FluidSystem::step(double dt, double t_new, const std::function<void()>& aft
   if (!walls_.empty()) keep_out_of_walls(dt);
   timings_.integrate += now() - t0;
   remove_escaped();
-  if (after_drift) after_drift();
+}
+
+void FluidSystem::compute_and_kick(double dt, double t_new) {
   compute(t_new);
+  const double hdt = 0.5 * dt;
+  const bool ext = !a_ext_.empty();
   wall_impulse_ += hdt * wall_force_;
-  t0 = now();
+  const double t0 = now();
   const int m = static_cast<int>(p_.size());
 #pragma omp parallel for num_threads(threads_) schedule(static)
   for (int i = 0; i < m; ++i) {

@@ -22,7 +22,6 @@
 
 #include <array>
 #include <cstdint>
-#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -145,13 +144,17 @@ class FluidSystem {
   void compute(double t);
   // Place the walls at time t (compute(t) and step() do it; a restart sets the time read).
   void set_wall_time(double t);
-  // One step of the integrator (derivatives must be current: compute() once before the first).
-  // `after_drift`, if given, runs once the particles are at their new positions and before the
-  // forces there are evaluated (the coupling updates the fluid fraction in it).
-  void step(double dt, double t_new, const std::function<void()>& after_drift = {});
+  // One step of the integrator (derivatives must be current: compute() once before the first),
+  // in its two halves: kick_drift() (the first half kick, the drift with the walls at t_new, the
+  // particles that left removed) and compute_and_kick() (the derivatives at the new positions and
+  // the second half kick). Between them the caller may change what the evaluation reads (the
+  // coupling's fluid fraction at the new positions).
+  void step(double dt, double t_new);
+  void kick_drift(double dt, double t_new);
+  void compute_and_kick(double dt, double t_new);
   // A constant extra acceleration per particle for the next step (the coupling's reaction),
   // applied in both half kicks; empty = none.
-  std::vector<Vec3>& external_acceleration() { return a_ext_; }
+  void set_external_acceleration(const std::vector<Vec3>& a) { a_ext_ = a; }
   // Force of the wall particles on the fluid at the last evaluation, and its time integral over
   // all steps so far (as the integrator applied it): for momentum balances.
   Vec3 wall_force() const { return wall_force_; }
