@@ -1,8 +1,8 @@
 // The fluid pair loop (FluidSystem::compute, vectorised in batches of neighbours) against a
-// direct sum over all pairs written from the equations of fluid_system.hpp with the reference
-// functions of physics.hpp and kernels.hpp: a jittered block of water with random densities,
-// fluid fractions and velocities over a moving floor of wall particles, for both kernels, both
-// pressure forms, each diffusion and with and without artificial viscosity.
+// direct sum over all pairs written out here from the equations (fluid_system.hpp, the paper's
+// eq. 1-2) with the kernels' reference functions (kernels.hpp): a jittered block of water with
+// random densities, fluid fractions and velocities over a moving floor of wall particles, for both
+// kernels, both pressure forms, each diffusion and with and without artificial viscosity.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -42,6 +42,12 @@ Sums direct_sums(const FluidSystem& fs, const FluidParams& P) {
   const bool volume = P.pressure_form == FluidParams::PressureForm::volume;
   const std::size_t n = f.size();
   Sums s{std::vector<Vec3>(n, Vec3::Zero()), std::vector<double>(n, 0.0)};
+  // Morris et al. (1997), the paper's eq. 2:
+  //   m_b nu (rho_a + rho_b) / (rho_a rho_b) (r_ab . grad W) / (r_ab^2 + 0.01 h^2) u_ab.
+  auto morris = [&](double m_b, double rho_a, double rho_b, const Vec3& r, const Vec3& gw,
+                    const Vec3& u) -> Vec3 {
+    return m_b * nu * (rho_a + rho_b) / (rho_a * rho_b) * r.dot(gw) / (r.squaredNorm() + eta2) * u;
+  };
   // Monaghan's artificial viscosity: -m_b Pi_ab grad W, Pi = -alpha c0 mu / rho_mean for
   // approaching pairs, mu = h u.r / (r^2 + eta^2).
   auto viscosity = [&](double m_b, double rho_a, double rho_b, const Vec3& r, const Vec3& u,
@@ -64,12 +70,12 @@ Sums direct_sums(const FluidSystem& fs, const FluidParams& P) {
       const Vec3 u = f.v[a] - f.v[b];
       const double m_b = f.mass[b], rho_b = f.rho[b];
       const double p_b = P.eos.pressure(rho_b / f.eps[b]);
-      drho += continuity_term(m_b, u, gw);
+      drho += m_b * u.dot(gw);  // continuity
       if (volume)
         acc -= (m_b / rho_b) * (p_a + p_b) / rho_a * gw;
       else
         acc -= m_b * (p_a / (rho_a * rho_a) + p_b / (rho_b * rho_b)) * gw;
-      acc += morris_viscous_term(m_b, nu, rho_a, rho_b, r, gw, u, h);
+      acc += morris(m_b, rho_a, rho_b, r, gw, u);
       acc += viscosity(m_b, rho_a, rho_b, r, u, gw);
       if (P.diffusion != FluidParams::Diffusion::none) {
         // delta-SPH on the true density, less (Fourtakas) the hydrostatic difference.
@@ -87,13 +93,13 @@ Sums direct_sums(const FluidSystem& fs, const FluidParams& P) {
       if (!(r.norm() < support)) continue;
       const Vec3 gw = k.f(r.norm(), h) * r;
       const double volume_w = vol0 * w.wet[q], m_w = w.rho[q] * volume_w, rho_w = w.rho[q];
-      drho += continuity_term(m_w, f.v[a] - w.v_wall[q], gw);
+      drho += m_w * (f.v[a] - w.v_wall[q]).dot(gw);
       if (volume)
         acc -= volume_w * (p_a + w.p[q]) / rho_a * gw;
       else
         acc -= m_w * (p_a / (rho_a * rho_a) + w.p[q] / (rho_w * rho_w)) * gw;
       const Vec3 u = f.v[a] - w.v_ghost[q];
-      acc += morris_viscous_term(m_w, nu, rho_a, rho_w, r, gw, u, h);
+      acc += morris(m_w, rho_a, rho_w, r, gw, u);
       acc += viscosity(m_w, rho_a, rho_w, r, u, gw);
     }
     s.a[a] = acc;

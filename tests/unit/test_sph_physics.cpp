@@ -6,8 +6,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 
 #include "wetsep/sph/kernels.hpp"
+#include "wetsep/sph/pair_terms.hpp"
 #include "wetsep/sph/physics.hpp"
 
 using namespace wetsep;
@@ -46,25 +48,58 @@ TEST(SphPhysics, TaitEquationOfState) {
 }
 
 namespace {
-// Sum of the Morris term over a cubic lattice of spacing dx around the origin, for a velocity
-// field u(x): an estimate of nu lap u at the origin.
+// The pair terms (pair_terms.hpp, the form the fluid's pair loop runs) of a particle at the
+// origin with the neighbours of a cubic lattice of spacing dx within the Wendland support, all
+// of density rho, for a velocity field u(x): d rho / dt is -rho div u and the viscous part
+// nu lap u, as lattice sums. No pressure, no artificial viscosity, no diffusion.
 template <class Field>
-Vec3 morris_laplacian(double dx, double h, double nu, Field u) {
-  const KernelInfo& k = kernel("wendland_c2");
+PairSums lattice_pair_sums(double dx, double h, double nu, Field u) {
   const double rho = 1000.0, m = rho * dx * dx * dx;
   const int n = static_cast<int>(std::ceil(2 * h / dx)) + 1;
-  Vec3 acc = Vec3::Zero();
   const Vec3 ua = u(Vec3::Zero());
+  PairConstants c{};
+  c.rhoa = rho;
+  c.inv_rhoa = 1.0 / rho;
+  c.rho_true_a = rho;
+  c.epsa = 1.0;
+  c.eta2 = 0.01 * h * h;
+  c.nu = nu;
+  c.rho0 = rho;
+  c.inv_gamma = 1.0 / 7.0;
+  c.g_hydro = Vec3::Zero();
+  const WendlandC2::Gradient grad(h);
+  PairSums sums;
+  FluidLanes lanes;
+  int q = 0;
+  auto flush = [&] {
+    pair_terms<false, false, DiffusionLane::none>(lanes, q, grad, c, sums);
+    q = 0;
+  };
   for (int i = -n; i <= n; ++i)
     for (int j = -n; j <= n; ++j)
       for (int l = -n; l <= n; ++l) {
         if (i == 0 && j == 0 && l == 0) continue;
         const Vec3 xb(i * dx, j * dx, l * dx);
         const Vec3 r_ab = -xb;  // r_a - r_b with a at the origin
-        const Vec3 grad = r_ab * k.f(r_ab.norm(), h);
-        acc += morris_viscous_term(m, nu, rho, rho, r_ab, grad, ua - u(xb), h);
+        if (!(r_ab.norm() < 2.0 * h)) continue;
+        const Vec3 u_ab = ua - u(xb);
+        lanes.j[q] = q;
+        lanes.rx[q] = r_ab.x(), lanes.ry[q] = r_ab.y(), lanes.rz[q] = r_ab.z();
+        lanes.r2[q] = r_ab.squaredNorm();
+        lanes.ux[q] = u_ab.x(), lanes.uy[q] = u_ab.y(), lanes.uz[q] = u_ab.z();
+        lanes.m[q] = m;
+        lanes.rho[q] = rho;
+        lanes.inv_rho[q] = 1.0 / rho;
+        lanes.pterm[q] = 0.0;
+        lanes.rho_true[q] = rho;
+        if (++q == kFluidLanes) flush();
       }
-  return acc;
+  flush();
+  return sums;
+}
+Vec3 morris_laplacian(double dx, double h, double nu, const std::function<Vec3(const Vec3&)>& u) {
+  const PairSums s = lattice_pair_sums(dx, h, nu, u);
+  return Vec3(s.ax, s.ay, s.az);
 }
 }  // namespace
 
@@ -93,42 +128,14 @@ TEST(SphPhysics, MorrisViscousOperatorApproximatesTheLaplacian) {
 
 TEST(SphPhysics, ContinuityTermGivesTheDivergence) {
   // d rho / dt = -rho div u: for u = (x, 0, 0) (div u = 1) the lattice sum tends to -rho.
-  const KernelInfo& k = kernel("wendland_c2");
-  const double dx = 1e-3, rho = 1000.0, m = rho * dx * dx * dx;
+  const double dx = 1e-3, rho = 1000.0;
   for (double hdx : {1.3, 1.6, 2.0}) {
     const double h = hdx * dx;
-    double drho = 0.0;
-    for (int i = -5; i <= 5; ++i)
-      for (int j = -5; j <= 5; ++j)
-        for (int l = -5; l <= 5; ++l) {
-          if (i == 0 && j == 0 && l == 0) continue;
-          const Vec3 xb(i * dx, j * dx, l * dx);
-          const Vec3 r_ab = -xb;
-          const Vec3 u_ab = -Vec3(xb.x(), 0, 0);
-          drho += continuity_term(m, u_ab, r_ab * k.f(r_ab.norm(), h));
-        }
+    const double drho =
+        lattice_pair_sums(dx, h, 1e-6, [](const Vec3& x) { return Vec3(x.x(), 0, 0); }).drho;
     const double err = std::abs(drho + rho) / rho;
     std::printf("[continuity] h = %.1f dx: d rho/dt = %.4f for -rho div u = %.1f, rel err %.2e\n",
                 hdx, drho, -rho, err);
     EXPECT_LT(err, hdx < 1.5 ? 0.025 : 1e-3);
   }
-}
-
-// The pair loop's form of the Morris term (per-particle reciprocals, one division per pair) is
-// the paper's eq. 2 term to rounding, for unequal densities and any pair geometry.
-TEST(SphPhysics, PreparedMorrisTermEqualsTheReference) {
-  const double h = 0.005, nu = 1e-6, m = 0.02;
-  double worst = 0.0;
-  for (int k = 0; k < 200; ++k) {
-    const double rho_a = 990.0 + 0.17 * k, rho_b = 1010.0 - 0.11 * k;
-    const Vec3 r(0.001 * std::cos(0.3 * k), 0.002 * std::sin(0.7 * k), 0.0015 * std::cos(1.1 * k));
-    const Vec3 u(0.1 * std::sin(k), -0.2, 0.05 * k);
-    const Vec3 grad = r * CubicSpline::f(r.norm(), h);
-    const Vec3 ref = morris_viscous_term(m, nu, rho_a, rho_b, r, grad, u, h);
-    const Vec3 got = morris_viscous_term_prepared(m, nu, 1.0 / rho_a, 1.0 / rho_b, r.dot(grad),
-                                                  1.0 / (r.squaredNorm() + 0.01 * h * h), u);
-    if (ref.norm() > 0.0) worst = std::max(worst, (got - ref).norm() / ref.norm());
-  }
-  std::printf("[morris] prepared form: largest relative difference %.1e\n", worst);
-  EXPECT_LT(worst, 1e-14);
 }

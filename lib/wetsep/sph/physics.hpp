@@ -1,7 +1,6 @@
 // Weakly compressible SPH pieces as pure functions (the paper's eq. 1-2): the Tait equation of
-// state, the sound speed from the largest expected velocity, and the pair terms of the
-// continuity equation (for the superficial density rho_bar = eps rho) and of the Morris et al.
-// (1997) viscous force. The fluid system's pair loop sums these; each is tested on its own.
+// state, the sound speed from the largest expected velocity, and the Tait density ratio of
+// Fourtakas' correction. The pair terms are in pair_terms.hpp, in the one form that runs.
 #pragma once
 
 #include <cmath>
@@ -46,32 +45,6 @@ inline double sound_speed_for(double max_velocity, double factor = 10.0) {
 }
 inline double free_fall_velocity(double g, double height) {
   return std::sqrt(2.0 * g * height);
-}
-
-// Continuity (eq. 2, left): d rho_bar_a / dt += m_b u_ab . grad_a W_ab.
-inline double continuity_term(double m_b, const Vec3& u_ab, const Vec3& grad_w) {
-  return m_b * u_ab.dot(grad_w);
-}
-
-// Morris, Fox & Zhu (1997) laminar viscosity, as written in the paper's eq. 2:
-//   du_a/dt += m_b nu (rho_a + rho_b) / (rho_a rho_b) (r_ab . grad_a W_ab) / (r_ab^2 + delta^2)
-//   u_ab
-// with delta^2 = 0.01 h^2 keeping the term finite for close pairs, nu the kinematic viscosity
-// and rho the superficial densities.
-inline Vec3 morris_viscous_term(double m_b, double nu, double rho_a, double rho_b, const Vec3& r_ab,
-                                const Vec3& grad_w, const Vec3& u_ab, double h) {
-  const double s = m_b * nu * (rho_a + rho_b) / (rho_a * rho_b) * r_ab.dot(grad_w) /
-                   (r_ab.squaredNorm() + 0.01 * h * h);
-  return s * u_ab;
-}
-
-// The same Morris term as the pair loop evaluates it, from per-particle reciprocals and the
-// pair's 1 / (r_ab^2 + 0.01 h^2): (rho_a + rho_b) / (rho_a rho_b) = 1/rho_a + 1/rho_b, so the
-// loop divides once per pair instead of three times. Equal to morris_viscous_term() to rounding.
-inline Vec3 morris_viscous_term_prepared(double m_b, double nu, double inv_rho_a, double inv_rho_b,
-                                         double r_dot_grad_w, double inv_r2_eta2,
-                                         const Vec3& u_ab) {
-  return (m_b * nu * (inv_rho_a + inv_rho_b) * r_dot_grad_w * inv_r2_eta2) * u_ab;
 }
 
 // (1 + x)^(1/gamma) - 1: the relative density change of the Tait equation for a pressure change
