@@ -41,19 +41,30 @@ inline double di_felice_chi(double re) {
   return 3.7 - 0.65 * std::exp(-0.5 * l * l);
 }
 
-// Di Felice (1994), the paper's eq. 9:
-//   F = 1/8 Cd rho_f pi d^2 |u - v| (u - v) eps^(2 - chi).
-inline DragResult di_felice_drag(const DragInput& in) {
+// The form of the laws built on a drag coefficient:
+//   F = 1/8 Cd(Re) rho_f pi d^2 |u - v| (u - v) f(eps, Re),
+// law(re, eps) returning {Cd, f}. Zero force (and Re = 0) without slip.
+struct DragCoefficient {
+  double cd, voidage;
+};
+template <class Law>
+inline DragResult drag_from_coefficient(const DragInput& in, Law law) {
   DragResult r;
   const double speed = in.u_rel.norm();
   r.reynolds = in.eps * in.rho_f * in.diameter * speed / in.mu;
   if (r.reynolds <= 0.0) return r;
-  const double cd = dallavalle_cd(r.reynolds);
-  const double chi = di_felice_chi(r.reynolds);
-  r.force = (0.125 * cd * in.rho_f * kPi * in.diameter * in.diameter * speed *
-             std::pow(in.eps, 2.0 - chi)) *
-            in.u_rel;
+  const DragCoefficient c = law(r.reynolds, in.eps);
+  r.force =
+      (0.125 * c.cd * in.rho_f * kPi * in.diameter * in.diameter * speed * c.voidage) * in.u_rel;
   return r;
+}
+
+// Di Felice (1994), the paper's eq. 9:
+//   F = 1/8 Cd rho_f pi d^2 |u - v| (u - v) eps^(2 - chi).
+inline DragResult di_felice_drag(const DragInput& in) {
+  return drag_from_coefficient(in, [](double re, double eps) {
+    return DragCoefficient{dallavalle_cd(re), std::pow(eps, 2.0 - di_felice_chi(re))};
+  });
 }
 
 // Schiller & Naumann (1933), the standard drag curve of an isolated sphere:
@@ -65,13 +76,9 @@ inline double schiller_naumann_cd(double re) {
   return re < 1000.0 ? 24.0 / re * (1.0 + 0.15 * std::pow(re, 0.687)) : 0.44;
 }
 inline DragResult schiller_naumann_drag(const DragInput& in) {
-  DragResult r;
-  const double speed = in.u_rel.norm();
-  r.reynolds = in.eps * in.rho_f * in.diameter * speed / in.mu;
-  if (r.reynolds <= 0.0) return r;
-  const double cd = schiller_naumann_cd(r.reynolds);
-  r.force = (0.125 * cd * in.rho_f * kPi * in.diameter * in.diameter * speed) * in.u_rel;
-  return r;
+  return drag_from_coefficient(in, [](double re, double) {
+    return DragCoefficient{schiller_naumann_cd(re), 1.0};
+  });
 }
 
 // Stokes drag of an isolated sphere, F = 3 pi mu d (u - v), independent of eps and valid only

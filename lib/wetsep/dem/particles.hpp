@@ -4,11 +4,12 @@
 #include <cstdint>
 #include <vector>
 
+#include "wetsep/core/fields.hpp"
 #include "wetsep/core/types.hpp"
 
 namespace wetsep {
 
-struct SolidParticles {
+struct SolidParticles : ParticleFields<SolidParticles> {
   std::vector<std::uint64_t> id;  // global id, stable for the whole run (restarts included)
   std::vector<int> cls;           // particle class index
   std::vector<int> material;      // material index
@@ -24,18 +25,6 @@ struct SolidParticles {
   std::vector<int> contacts;  // contact count of the last force evaluation
 
   std::size_t size() const { return x.size(); }
-
-  // Every per-particle array, once: f(name, array, stored), stored = whether a checkpoint holds
-  // it (f_ext is set again by the coupling before each step). Compaction and checkpoints go
-  // through this list, so a new field is added here and nowhere else.
-  template <class F>
-  void for_each_field(F&& f) {
-    fields(*this, f);
-  }
-  template <class F>
-  void for_each_field(F&& f) const {
-    fields(*this, f);
-  }
 
   void add(std::uint64_t gid, int klass, int mat, double r, double density, const Vec3& pos,
            const Vec3& vel) {
@@ -68,7 +57,8 @@ struct SolidParticles {
     for_each_field([&](const char*, auto& a, bool) { compact(a, new_index, n_new); });
   }
 
- private:
+  // Every per-particle array, once (core/fields.hpp); f_ext is not stored (the coupling sets it
+  // again before each step).
   template <class P, class F>
   static void fields(P& p, F& f) {
     f("id", p.id, true);

@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "wetsep/core/binary_archive.hpp"
+#include "wetsep/core/fields.hpp"
 #include "wetsep/core/threads.hpp"
 #include "wetsep/core/types.hpp"
 #include "wetsep/geometry/mesh_wall.hpp"
@@ -60,7 +61,7 @@ struct FluidParams {
   enum class PressureForm { density, volume } pressure_form = PressureForm::density;
 };
 
-struct FluidParticles {
+struct FluidParticles : ParticleFields<FluidParticles> {
   std::vector<Vec3> x, v, a;
   std::vector<Vec3> a_p;     // the pressure part of a (fluid and wall neighbours), for the coupling
   std::vector<double> rho;   // superficial density rho_bar = eps rho
@@ -71,18 +72,7 @@ struct FluidParticles {
   std::vector<std::uint64_t> id;
   std::size_t size() const { return x.size(); }
 
-  // Every per-particle array, once: f(name, array, stored), stored = whether a checkpoint holds
-  // it (p follows from rho). Sorting, removal, memory and checkpoints go through this list.
-  template <class F>
-  void for_each_field(F&& f) {
-    fields(*this, f);
-  }
-  template <class F>
-  void for_each_field(F&& f) const {
-    fields(*this, f);
-  }
-
- private:
+  // Every per-particle array, once (core/fields.hpp); p is not stored (it follows from rho).
   template <class P, class F>
   static void fields(P& q, F& f) {
     f("id", q.id, true);
