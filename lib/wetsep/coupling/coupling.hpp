@@ -78,6 +78,9 @@ class Coupling {
   void compute_forces(const SolidParticles& solids, const sph::FluidParticles& fluid,
                       const sph::WallParticles& walls);
   const std::vector<Vec3>& fluid_acceleration() const { return fluid_accel_; }
+  // The same, for the fluid to take by a swap (FluidSystem::swap_external_acceleration); the
+  // next compute_forces() overwrites whatever it holds then.
+  std::vector<Vec3>& fluid_acceleration_to_hand_over() { return fluid_accel_; }
 
   const CouplingParams& params() const { return params_; }
   const SolidCouplingState& state() const { return state_; }

@@ -1,7 +1,6 @@
 // Insertion of particles (at the start, at a rate, on a lattice) and removal (zones, the domain).
 #include "wetsep/solver/simulation.hpp"
 
-#include <omp.h>
 #include <time.h>
 
 #include <algorithm>
@@ -14,20 +13,9 @@
 #include <sstream>
 #include <unordered_map>
 
-#include "wetsep/core/binary_archive.hpp"
 #include "wetsep/core/error.hpp"
-#include "wetsep/core/memory.hpp"
-#include "wetsep/core/threads.hpp"
-#include "wetsep/coupling/coupling.hpp"
-#include "wetsep/geometry/import/mesh_check.hpp"
-#include "wetsep/geometry/import/mesh_files.hpp"
-#include "wetsep/geometry/wall_sampling.hpp"
-#include "wetsep/io/vtk_series.hpp"
 #include "wetsep/solver/reports.hpp"
 #include "wetsep/solver/run_support.hpp"
-#include "wetsep/sph/fill.hpp"
-#include "wetsep/sph/fluid_system.hpp"
-#include "wetsep/sph/kernels.hpp"
 
 namespace wetsep {
 

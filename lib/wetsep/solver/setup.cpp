@@ -2,7 +2,6 @@
 // step, the fluid filled in (sph/fill.hpp) with its wall particles, the coupling.
 #include "wetsep/solver/simulation.hpp"
 
-#include <omp.h>
 #include <time.h>
 
 #include <algorithm>
@@ -15,16 +14,12 @@
 #include <sstream>
 #include <unordered_map>
 
-#include "wetsep/core/binary_archive.hpp"
 #include "wetsep/core/error.hpp"
-#include "wetsep/core/memory.hpp"
-#include "wetsep/core/threads.hpp"
 #include "wetsep/coupling/coupling.hpp"
 #include "wetsep/geometry/import/mesh_check.hpp"
 #include "wetsep/geometry/import/mesh_files.hpp"
 #include "wetsep/geometry/wall_sampling.hpp"
-#include "wetsep/io/vtk_series.hpp"
-#include "wetsep/solver/reports.hpp"
+#include "wetsep/io/vtk_series.hpp"  // (the constructor may destroy the series on a throw)
 #include "wetsep/solver/run_support.hpp"
 #include "wetsep/sph/fill.hpp"
 #include "wetsep/sph/fluid_system.hpp"

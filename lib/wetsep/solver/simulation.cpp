@@ -1,6 +1,5 @@
 #include "wetsep/solver/simulation.hpp"
 
-#include <omp.h>
 #include <time.h>
 
 #include <algorithm>
@@ -13,20 +12,14 @@
 #include <sstream>
 #include <unordered_map>
 
-#include "wetsep/core/binary_archive.hpp"
 #include "wetsep/core/error.hpp"
 #include "wetsep/core/memory.hpp"
 #include "wetsep/core/threads.hpp"
 #include "wetsep/coupling/coupling.hpp"
-#include "wetsep/geometry/import/mesh_check.hpp"
-#include "wetsep/geometry/import/mesh_files.hpp"
-#include "wetsep/geometry/wall_sampling.hpp"
 #include "wetsep/io/vtk_series.hpp"
 #include "wetsep/solver/reports.hpp"
 #include "wetsep/solver/run_support.hpp"
-#include "wetsep/sph/fill.hpp"
 #include "wetsep/sph/fluid_system.hpp"
-#include "wetsep/sph/kernels.hpp"
 
 namespace wetsep {
 
@@ -39,7 +32,7 @@ std::size_t Simulation::fluid_particle_count() const {
 void Simulation::couple_forces() {
   SolidParticles& sp = solids_->particles();
   coupling_->compute_forces(sp, fluid_->particles(), fluid_->wall_particles());
-  fluid_->set_external_acceleration(coupling_->fluid_acceleration());
+  fluid_->swap_external_acceleration(coupling_->fluid_acceleration_to_hand_over());
   const auto& F = coupling_->state().force;
   for (std::size_t i = 0; i < sp.size(); ++i) sp.f_ext[i] = F[i];
 }

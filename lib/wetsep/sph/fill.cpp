@@ -27,15 +27,10 @@ std::vector<Vec3> lattice_in_box(const Box& box, double level, double dx) {
 }
 
 FluidFill fill_box(const Box& box, double level, double dx, const Tait& eos, double g) {
-  FluidFill f;
-  f.x = lattice_in_box(box, level, dx);
-  const double top = std::min(box.max.z(), level);
-  for (const Vec3& p : f.x) {
-    const double rho = hydrostatic_density(eos, g, top - p.z());
-    f.density.push_back(rho);
-    f.mass.push_back(rho * dx * dx * dx);
-  }
-  return f;
+  FilledRegion region;
+  region.x = lattice_in_box(box, level, dx);
+  region.level = std::min(box.max.z(), level);
+  return hydrostatic_fill(region, dx, eos, g);
 }
 
 LatticeFill fill_regions(const std::vector<FluidFillRegion>& fills, const std::string& file,

@@ -144,7 +144,9 @@ class FluidSystem {
   void compute_and_kick(double dt, double t_new);
   // A constant extra acceleration per particle for the next step (the coupling's reaction),
   // applied in both half kicks; empty = none.
-  void set_external_acceleration(const std::vector<Vec3>& a) { a_ext_ = a; }
+  // Taken by swapping with `a` (no copy of a particle array in the step): `a` gets the
+  // accelerations of the step before, for its owner to overwrite.
+  void swap_external_acceleration(std::vector<Vec3>& a) { a_ext_.swap(a); }
   // Force of the wall particles on the fluid at the last evaluation, and its time integral over
   // all steps so far (as the integrator applied it): for momentum balances.
   Vec3 wall_force() const { return wall_force_; }
