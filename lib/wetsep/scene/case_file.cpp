@@ -22,49 +22,17 @@
 #include <stdexcept>
 #include <string_view>
 
-#if __has_include(<toml++/toml.hpp>)
-#include <toml++/toml.hpp>
-#else
-#include <toml++/toml.h>
-#endif
-
 #include "wetsep/core/error.hpp"
+#include "wetsep/scene/case_detail.hpp"
 #include "wetsep/scene/schema.hpp"
 
 namespace wetsep {
 
+using namespace case_detail;
+
 namespace {
 
 namespace fs = std::filesystem;
-using schema::Key;
-using schema::Type;
-
-std::string join_path(std::string_view base, std::string_view name) {
-  if (base.empty()) return std::string(name);
-  std::string s(base);
-  s += '.';
-  s += name;
-  return s;
-}
-
-std::string list(const std::vector<std::string>& items) {
-  std::string s;
-  for (std::size_t i = 0; i < items.size(); ++i) s += (i ? ", " : "") + items[i];
-  return s;
-}
-
-// "in [run]", "in [solids.class[0].insertion]", "at the top level".
-std::string in_table(const std::string& kpath) {
-  return kpath.empty() ? "at the top level" : "in [" + kpath + "]";
-}
-
-// "; did you mean 'end_time'?" when a candidate is close, else "; <what>: a, b, c".
-std::string suggestion(std::string_view word, const std::vector<std::string>& candidates,
-                       std::string_view what) {
-  if (auto near = schema::nearest(word, candidates)) return "; did you mean '" + *near + "'?";
-  if (candidates.empty()) return "";
-  return "; " + std::string(what) + ": " + list(candidates);
-}
 
 std::string fnv1a64_hex(std::string_view bytes) {
   std::uint64_t h = 0xcbf29ce484222325ULL;
@@ -76,184 +44,6 @@ std::string fnv1a64_hex(std::string_view bytes) {
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
   return buf;
 }
-
-[[noreturn]] void raise(const std::string& file, const toml::source_region& src,
-                        const std::string& key, const std::string& message) {
-  throw InputError(file, static_cast<int>(src.begin.line), static_cast<int>(src.begin.column), key,
-                   message);
-}
-
-std::string found_type(const toml::node& n) {
-  switch (n.type()) {
-    case toml::node_type::table:
-      return "table";
-    case toml::node_type::array:
-      if (!n.as_array()->empty() && n.as_array()->is_array_of_tables()) return "array of tables";
-      return "array of " + std::to_string(n.as_array()->size()) +
-             (n.as_array()->size() == 1 ? " element" : " elements");
-    case toml::node_type::string:
-      return "string";
-    case toml::node_type::integer:
-      return "integer";
-    case toml::node_type::floating_point:
-      return "float";
-    case toml::node_type::boolean:
-      return "bool";
-    case toml::node_type::date:
-      return "date";
-    case toml::node_type::time:
-      return "time";
-    case toml::node_type::date_time:
-      return "date-time";
-    case toml::node_type::none:
-      break;
-  }
-  return "nothing";
-}
-
-double number(const toml::node& n) {
-  if (const auto* i = n.as_integer()) return static_cast<double>(i->get());
-  return n.as_floating_point()->get();
-}
-
-std::string format_value(double v, const Key& k) {
-  return schema::format_number(v, k.type == Type::floating);
-}
-
-std::string axis_name(int a) {
-  return a == 0 ? "x" : a == 1 ? "y" : "z";
-}
-
-// ------------------------------------------------------------------------------------------------
-// Pass 1: the document against the schema.
-
-class Validator {
- public:
-  explicit Validator(const std::string& file) : file_(file) {}
-
-  void table(const toml::table& t, const std::string& spath, const std::string& kpath) const {
-    // Report problems in file order, whatever the order of the keys in toml++'s map.
-    std::vector<std::pair<const toml::key*, const toml::node*>> entries;
-    for (auto&& [k, v] : t) entries.emplace_back(&k, &v);
-    std::sort(entries.begin(), entries.end(), [](const auto& a, const auto& b) {
-      const auto& pa = a.first->source().begin;
-      const auto& pb = b.first->source().begin;
-      return pa.line != pb.line ? pa.line < pb.line : pa.column < pb.column;
-    });
-    for (const auto& [k, v] : entries) {
-      const std::string name(k->str());
-      const std::string child_kpath = join_path(kpath, name);
-      // A quoted key with a dot or brackets ("domain.min") must not match a nested path.
-      const Key* spec = name.find_first_of(".[]") == std::string::npos
-                            ? schema::find_key(join_path(spath, name))
-                            : nullptr;
-      if (!spec) {
-        std::vector<std::string> names;
-        for (const Key* c : schema::children(spath)) names.emplace_back(c->name());
-        raise(file_, k->source(), child_kpath,
-              "unknown key '" + name + "' " + in_table(kpath) +
-                  suggestion(name, names, "valid keys are"));
-      }
-      value(*v, *spec, child_kpath);
-    }
-    for (const Key* c : schema::children(spath)) {
-      if (!c->required || t.contains(c->name())) continue;
-      raise(file_, t.source(), join_path(kpath, c->name()),
-            std::string("missing required ") + (c->is_table() ? "table" : "key") + " '" +
-                std::string(c->name()) + "' " + in_table(kpath));
-    }
-  }
-
- private:
-  [[noreturn]] void type_error(const toml::node& n, const Key& spec, const std::string& kpath,
-                               const std::string& hint = "") const {
-    std::string expected(schema::type_name(spec.type));
-    if (spec.type == Type::vec3) expected += " (array of 3 numbers)";
-    raise(file_, n.source(), kpath,
-          "wrong type: expected " + expected + ", found " + found_type(n) + hint);
-  }
-
-  void range(const toml::node& n, double v, const Key& spec, const std::string& kpath) const {
-    if (!std::isfinite(v))
-      raise(file_, n.source(), kpath, "must be a finite number, got " + format_value(v, spec));
-    if (!spec.in_range(v))
-      raise(file_, n.source(), kpath,
-            "out of range: " + spec.requirement_text() + ", got " + format_value(v, spec));
-  }
-
-  void value(const toml::node& n, const Key& spec, const std::string& kpath) const {
-    switch (spec.type) {
-      case Type::floating:
-        if (!n.is_number()) type_error(n, spec, kpath);
-        range(n, number(n), spec, kpath);
-        return;
-      case Type::integer:
-        if (!n.is_integer()) type_error(n, spec, kpath);
-        range(n, number(n), spec, kpath);
-        return;
-      case Type::string: {
-        if (!n.is_string()) type_error(n, spec, kpath);
-        const std::string& s = n.as_string()->get();
-        if (!spec.choices.empty() &&
-            std::find(spec.choices.begin(), spec.choices.end(), s) == spec.choices.end()) {
-          const auto near = schema::nearest(s, spec.choices);
-          raise(file_, n.source(), kpath,
-                "unknown value '" + s + "'; expected one of: " + list(spec.choices) +
-                    (near ? "; did you mean '" + *near + "'?" : ""));
-        }
-        const bool name_ok = !s.empty() && std::all_of(s.begin(), s.end(), [](char c) {
-          return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-                 c == '_' || c == '-' || c == '.';
-        });
-        if ((spec.rule == schema::StringRule::non_empty && s.empty()) ||
-            (spec.rule == schema::StringRule::name && !name_ok))
-          raise(file_, n.source(), kpath, spec.requirement_text() + ", got '" + s + "'");
-        return;
-      }
-      case Type::boolean:
-        if (!n.is_boolean()) type_error(n, spec, kpath);
-        return;
-      case Type::vec3: {
-        const toml::array* a = n.as_array();
-        if (!a || a->size() != 3) type_error(n, spec, kpath);
-        for (std::size_t i = 0; i < 3; ++i) {
-          const toml::node& e = *a->get(i);
-          if (!e.is_number())
-            raise(file_, e.source(), kpath,
-                  "wrong type: expected vec3 (array of 3 numbers), element " +
-                      std::to_string(i + 1) + " is a " + found_type(e));
-          if (!std::isfinite(number(e)))
-            raise(file_, e.source(), kpath,
-                  "element " + std::to_string(i + 1) + " is not a finite number");
-        }
-        return;
-      }
-      case Type::string_pair: {
-        const toml::array* a = n.as_array();
-        if (!a || a->size() != 2 || !a->is_homogeneous(toml::node_type::string))
-          type_error(n, spec, kpath, a && a->size() == 2 ? " that are not both strings" : "");
-        return;
-      }
-      case Type::table:
-        if (!n.is_table())
-          type_error(n, spec, kpath,
-                     n.is_array() ? "; write [" + spec.path + "], not [[" + spec.path + "]]" : "");
-        table(*n.as_table(), spec.path, kpath);
-        return;
-      case Type::table_array: {
-        const toml::array* a = n.as_array();
-        if (!a || !(a->empty() || a->is_array_of_tables()))
-          type_error(n, spec, kpath,
-                     n.is_table() ? "; write each entry as [[" + spec.path + "]]" : "");
-        for (std::size_t i = 0; i < a->size(); ++i)
-          table(*a->get(i)->as_table(), spec.child_prefix(), kpath + "[" + std::to_string(i) + "]");
-        return;
-      }
-    }
-  }
-
-  const std::string& file_;
-};
 
 // ------------------------------------------------------------------------------------------------
 // Pass 2: typed reading. A Tbl is one table of the document (possibly absent: then every getter
@@ -396,7 +186,7 @@ class Reader {
   Reader& operator=(const Reader&) = delete;
 
   Scene read() {
-    Validator(file_).table(*root_.table, "", "");
+    validate_document(file_, *root_.table);
     Scene s;
     read_case(s);
     read_run(s);
