@@ -13,10 +13,12 @@
 #               predicates): linked by the solver and the command line only
 #   io          VTK series (VTK, privately)
 #   scene       the case file (toml++, privately) and its plain-data Scene
+#   models      the registries: contact laws, damping, drag laws, kernels, density diffusion
+#               (pure functions and their traits; the schema reads their names)
 #   core        types, errors, logging, files, the binary archive, threads
 #   render      pictures (VTK rendering, X11): linked by the command line only
 #
-# The physics layers (core, neighbors, geometry, dem, sph, coupling) link none of OpenCASCADE,
+# The physics layers (core, models, neighbors, geometry, dem, sph, coupling) link none of OpenCASCADE,
 # CGAL's libraries (GMP, MPFR), assimp or VTK.
 
 set(WETSEP_LIB_ROOT "${CMAKE_CURRENT_SOURCE_DIR}/..")
@@ -126,6 +128,7 @@ function(wetsep_check_layers)
 endfunction()
 
 add_subdirectory(core)
+add_subdirectory(models)
 add_subdirectory(scene)
 add_subdirectory(io)
 add_subdirectory(geometry)

@@ -9,8 +9,8 @@
 
 #include "support/reference.hpp"
 #include "wetsep/core/error.hpp"
-#include "wetsep/dem/contact.hpp"
-#include "wetsep/dem/damping.hpp"
+#include "wetsep/models/contact.hpp"
+#include "wetsep/models/damping.hpp"
 
 using namespace wetsep;
 

@@ -12,11 +12,11 @@
 #include "support/reference.hpp"
 #include "wetsep/core/error.hpp"
 #include "wetsep/coupling/coupling.hpp"
-#include "wetsep/coupling/drag.hpp"
 #include "wetsep/dem/particles.hpp"
+#include "wetsep/models/drag.hpp"
+#include "wetsep/models/kernels.hpp"
 #include "wetsep/solver/simulation.hpp"
 #include "wetsep/sph/fluid_system.hpp"
-#include "wetsep/sph/kernels.hpp"
 
 using namespace wetsep;
 

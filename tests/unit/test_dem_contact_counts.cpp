@@ -8,7 +8,6 @@
 #include <cstdio>
 #include <random>
 
-
 #include "support/dem_driver.hpp"
 
 using namespace wetsep;
@@ -39,7 +38,7 @@ std::unique_ptr<SolidSystem> make_spheres(double& dt) {
                              Vec3(0.0025 + 0.0049 * i, 0.0025 + 0.0049 * j, 0.0025 + 0.0026 * k),
                              1.2 * Vec3(u(rng), u(rng), u(rng)));
   sys->sync_sizes();
-  dt = 0.1 * SolidSystem::rayleigh_time(kR, kRho, kE, kNu);
+  dt = 0.1 * rayleigh_time(kR, kRho, kE, kNu);
   sys->compute_forces(dt);
   return sys;
 }

@@ -36,7 +36,7 @@ double run(const Vec3& u, long long& builds) {
         sys->particles().add(id++, 0, 0, kR, kRho, Vec3(i, j, k) * pitch - Vec3::Constant(0.3), v);
       }
   sys->sync_sizes();
-  const double dt = 0.1 * SolidSystem::rayleigh_time(kR, kRho, kE, kNu);
+  const double dt = 0.1 * rayleigh_time(kR, kRho, kE, kNu);
   sys->compute_forces(dt);
   double peak = 0.0;
   const auto& p = sys->particles();

@@ -9,7 +9,6 @@
 #include <limits>
 #include <random>
 
-
 #include "support/dem_driver.hpp"
 
 using namespace wetsep;
@@ -45,7 +44,7 @@ Spheres make_spheres(int threads = 1) {
                                 Vec3(0.004 + 0.0058 * i, 0.004 + 0.0058 * j, 0.004 + 0.0045 * k),
                                 1.2 * Vec3(u(rng), u(rng), u(rng)));
   sc.sys->sync_sizes();
-  sc.dt = 0.1 * SolidSystem::rayleigh_time(r, rho, E, nu);
+  sc.dt = 0.1 * rayleigh_time(r, rho, E, nu);
   sc.sys->compute_forces(sc.dt);
   return sc;
 }

@@ -8,7 +8,7 @@
 #include <cstdio>
 
 #include "wetsep/core/error.hpp"
-#include "wetsep/sph/kernels.hpp"
+#include "wetsep/models/kernels.hpp"
 
 using namespace wetsep;
 using namespace wetsep::sph;

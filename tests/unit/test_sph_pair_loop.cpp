@@ -13,8 +13,8 @@
 #include <vector>
 
 #include "wetsep/geometry/mesh_wall.hpp"
+#include "wetsep/models/kernels.hpp"
 #include "wetsep/sph/fluid_system.hpp"
-#include "wetsep/sph/kernels.hpp"
 #include "wetsep/sph/physics.hpp"
 
 using namespace wetsep;
@@ -77,10 +77,10 @@ Sums direct_sums(const FluidSystem& fs, const FluidParams& P) {
         acc -= m_b * (p_a / (rho_a * rho_a) + p_b / (rho_b * rho_b)) * gw;
       acc += morris(m_b, rho_a, rho_b, r, gw, u);
       acc += viscosity(m_b, rho_a, rho_b, r, u, gw);
-      if (P.diffusion != FluidParams::Diffusion::none) {
+      if (P.diffusion != "none") {
         // delta-SPH on the true density, less (Fourtakas) the hydrostatic difference.
         double d_true = rho_b / f.eps[b] - rho_a / eps_a;
-        if (P.diffusion == FluidParams::Diffusion::fourtakas) {
+        if (P.diffusion == "fourtakas") {
           const double dp = P.eos.rho0 * kGravity.dot(f.x[b] - f.x[a]);
           d_true -= P.eos.rho0 * (std::pow(1.0 + dp / P.eos.b(), 1.0 / P.eos.gamma) - 1.0);
         }
@@ -112,7 +112,7 @@ struct Setting {
   std::string kernel;
   double h_ratio;
   FluidParams::PressureForm form;
-  FluidParams::Diffusion diffusion;
+  const char* diffusion;  // (the registry's name)
   double alpha;
   double c0;  // (a low one takes Fourtakas' term beyond its series, to std::pow)
   // Within the pair loop's rounding; with a low c0 the series (exact to 1.5e-9 of the value
@@ -188,12 +188,11 @@ std::pair<double, double> difference(const Setting& c) {
 TEST(SphPairLoop, EqualsTheDirectSumOverAllPairs) {
   using F = FluidParams;
   const std::vector<Setting> settings = {
-      {"wendland_c2", 1.7, F::PressureForm::density, F::Diffusion::fourtakas, 0.1, 20.0, 1e-12},
-      {"wendland_c2", 1.7, F::PressureForm::volume, F::Diffusion::molteni_colagrossi, 0.0, 20.0,
-       1e-12},
-      {"cubic_spline", 1.3, F::PressureForm::density, F::Diffusion::none, 0.05, 20.0, 1e-12},
-      {"cubic_spline", 1.3, F::PressureForm::volume, F::Diffusion::fourtakas, 0.1, 20.0, 1e-12},
-      {"wendland_c2", 1.7, F::PressureForm::volume, F::Diffusion::fourtakas, 0.1, 3.0, 1e-9},
+      {"wendland_c2", 1.7, F::PressureForm::density, "fourtakas", 0.1, 20.0, 1e-12},
+      {"wendland_c2", 1.7, F::PressureForm::volume, "molteni_colagrossi", 0.0, 20.0, 1e-12},
+      {"cubic_spline", 1.3, F::PressureForm::density, "none", 0.05, 20.0, 1e-12},
+      {"cubic_spline", 1.3, F::PressureForm::volume, "fourtakas", 0.1, 20.0, 1e-12},
+      {"wendland_c2", 1.7, F::PressureForm::volume, "fourtakas", 0.1, 3.0, 1e-9},
   };
   for (const Setting& c : settings) {
     const auto [da, dr] = difference(c);

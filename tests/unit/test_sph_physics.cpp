@@ -8,7 +8,7 @@
 #include <cstdio>
 #include <functional>
 
-#include "wetsep/sph/kernels.hpp"
+#include "wetsep/models/kernels.hpp"
 #include "wetsep/sph/pair_terms.hpp"
 #include "wetsep/sph/physics.hpp"
 
@@ -72,7 +72,7 @@ PairSums lattice_pair_sums(double dx, double h, double nu, Field u) {
   FluidLanes lanes;
   int q = 0;
   auto flush = [&] {
-    pair_terms<false, false, DiffusionLane::none>(lanes, q, grad, c, sums);
+    pair_terms<false, false, NoDiffusion>(lanes, q, grad, c, sums);
     q = 0;
   };
   for (int i = -n; i <= n; ++i)

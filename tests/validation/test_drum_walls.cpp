@@ -71,7 +71,7 @@ TEST(DrumWalls, SphereOnTheWallMovesWithIt) {
   sys->set_max_diameter(2 * kR);
   sys->particles().add(0, 0, 0, kR, kRho, Vec3(0, 0, -kDrumR + kR), Vec3::Zero());
   sys->sync_sizes();
-  const double dt = 0.1 * SolidSystem::rayleigh_time(kR, kRho, kE, kNu);
+  const double dt = 0.1 * rayleigh_time(kR, kRho, kE, kNu);
   sys->compute_forces(dt);
   const auto& p = sys->particles();
   double t = 0.0, max_slip = 0.0, sum = 0.0, sum_slip = 0.0;
@@ -112,7 +112,7 @@ TEST(DrumWalls, SphereOnALifterSlidesOffAtItsFrictionAngle) {
                    -std::sqrt(std::pow(kDrumR - kR - 2e-4, 2) - std::pow(0.5 * kLifterW + kR, 2)));
   sys->particles().add(0, 0, 0, kR, kRho, start, Vec3::Zero());
   sys->sync_sizes();
-  const double dt = 0.1 * SolidSystem::rayleigh_time(kR, kRho, kE, kNu);
+  const double dt = 0.1 * rayleigh_time(kR, kRho, kE, kNu);
   sys->compute_forces(dt);
   const auto& p = sys->particles();
   double t = 0.0, left_at = -1.0, max_lag = 0.0, rho_carried = 0.0;
@@ -203,7 +203,7 @@ TEST(DrumWalls, ChargeInAFastDrumNeverPassesThroughALifter) {
   flip_normals(inward);
   const MeshTree tree(inward);
   const SignedDistance sd(inward, tree);
-  const double dt = 0.2 * SolidSystem::rayleigh_time(kR, kRho, kE, kNu);
+  const double dt = 0.2 * rayleigh_time(kR, kRho, kE, kNu);
   sys->compute_forces(dt);
   const auto& p = sys->particles();
   double t = 0.0, min_clear = 1e30, vmax = 0.0;

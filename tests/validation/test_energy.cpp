@@ -31,7 +31,7 @@ TEST(Energy, ElasticFrictionlessSpheresInClosedMeshBoxConserveEnergy) {
                              Vec3(0.003 + 0.006 * i, 0.003 + 0.006 * j, 0.003 + 0.006 * k),
                              0.5 * Vec3(u(rng), u(rng), u(rng)));
   sys->sync_sizes();
-  const double dt = 0.05 * SolidSystem::rayleigh_time(r, rho, E, nu);
+  const double dt = 0.05 * rayleigh_time(r, rho, E, nu);
   sys->compute_forces(dt);
   auto energy = [&] { return sys->kinetic_energy() + sys->elastic_energy(); };
   const double e0 = energy();

@@ -69,7 +69,7 @@ Logger quiet() {
 
 double rayleigh_time_of_dry_drop() {
   // The light class (800 kg/m^3) has the shortest Rayleigh time: E = 1e7 Pa, nu = 0.3, r = 2 mm.
-  return SolidSystem::rayleigh_time(0.002, 800.0, 1.0e7, 0.3);
+  return rayleigh_time(0.002, 800.0, 1.0e7, 0.3);
 }
 
 }  // namespace

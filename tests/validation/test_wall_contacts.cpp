@@ -41,7 +41,7 @@ Rest settle(TriMesh mesh, const Vec3& start, double seconds = 0.15,
   sys->set_max_diameter(2 * kR);
   sys->particles().add(0, 0, 0, kR, kRho, start, Vec3::Zero());
   sys->sync_sizes();
-  const double dt = 0.1 * SolidSystem::rayleigh_time(kR, kRho, kE, kNu);
+  const double dt = 0.1 * rayleigh_time(kR, kRho, kE, kNu);
   sys->compute_forces(dt);
   double t = 0.0;
   for (int k = 0; k < static_cast<int>(seconds / dt); ++k) sys->step(dt, t += dt);
@@ -159,7 +159,7 @@ DrumResult run_drum(double mu_r) {
   sys->set_max_diameter(2 * kR);
   sys->particles().add(0, 0, 0, kR, kRho, Vec3(0, 0, -Rd * std::cos(kPi / 400) + kR), Vec3::Zero());
   sys->sync_sizes();
-  const double dt = 0.1 * SolidSystem::rayleigh_time(kR, kRho, kE, kNu);
+  const double dt = 0.1 * rayleigh_time(kR, kRho, kE, kNu);
   sys->compute_forces(dt);
   double t = 0.0, sum = 0.0;
   long samples = 0;

@@ -1,1 +1,1 @@
-wetsep_layer(wetsep_coupling PUBLIC wetsep_core wetsep_neighbors PRIVATE wetsep_sph wetsep_dem)
+wetsep_layer(wetsep_coupling PUBLIC wetsep_core wetsep_models wetsep_neighbors PRIVATE wetsep_sph wetsep_dem)

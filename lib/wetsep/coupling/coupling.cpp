@@ -8,8 +8,9 @@
 #include "wetsep/core/error.hpp"
 #include "wetsep/core/memory.hpp"
 #include "wetsep/dem/particles.hpp"
+#include "wetsep/models/kernels.hpp"
+#include "wetsep/neighbors/pair_driver.hpp"
 #include "wetsep/sph/fluid_system.hpp"
-#include "wetsep/sph/kernels.hpp"
 
 namespace wetsep::coupling {
 
@@ -40,40 +41,38 @@ void Coupling::update_fluid_fraction(const SolidParticles& solids, sph::FluidPar
   const double t0 = omp_get_wtime();
   const int nf = static_cast<int>(fluid.size());
   solid_grid_.build(solids.x);
-  const auto& sorted = solid_grid_.sorted();
   const double support2 = support_ * support_;
   const double h = params_.h_c;
   const double eps_min = params_.min_fluid_fraction;
-  const bool periodic = solid_grid_.any_periodic();
-  long long clamped = 0;
-  double lowest = 1.0;
+  struct Reduced {
+    long long clamped = 0;
+    double lowest = 1.0;
+  } red;
   if (solids.size() == 0) {
     std::fill(fluid.eps.begin(), fluid.eps.end(), 1.0);
   } else {
-    // Dynamic: the work is where the solids are, a band of the fluid particles' order.
-#pragma omp parallel for num_threads(threads_) schedule(dynamic, 64) reduction(+ : clamped) reduction(min : lowest)
-    for (int a = 0; a < nf; ++a) {
-      const Vec3 xa = fluid.x[a];
+    const auto fraction = [&](int a, Reduced& m) {
       double s = 0.0;
-      solid_grid_.for_each_cell_near(solid_grid_.coords_of(xa), [&](int begin, int end) {
-        for (int q = begin; q < end; ++q) {
-          const int i = sorted[q];
-          Vec3 r = xa - solids.x[i];
-          if (periodic) r = solid_grid_.periodic_delta(r);
-          const double r2 = r.squaredNorm();
-          if (r2 >= support2) continue;
-          s += sphere_volume(solids.radius[i]) * w_(std::sqrt(r2), h);
-        }
-      });
+      pairs::for_each_partner(solid_grid_, solids.x.data(), fluid.x[a], support2,
+                              [&](int i, const Vec3&, double r2) {
+                                s += sphere_volume(solids.radius[i]) * w_(std::sqrt(r2), h);
+                              });
       double e = 1.0 - s;
-      lowest = std::min(lowest, e);
+      m.lowest = std::min(m.lowest, e);
       if (e < eps_min) {
         e = eps_min;
-        ++clamped;
+        ++m.clamped;
       }
       fluid.eps[a] = e;
-    }
+    };
+    const auto join = [](Reduced& t, const Reduced& m) {
+      t.clamped += m.clamped, t.lowest = std::min(t.lowest, m.lowest);
+    };
+    // Dynamic chunks: the work is where the solids are, a band of the fluid particles' order.
+    red = pairs::reduce_queries(nf, {threads_, 64}, Reduced{}, fraction, join);
   }
+  const long long clamped = red.clamped;
+  const double lowest = red.lowest;
   clamped_last_ = clamped;
   clamped_total_ += clamped;
   min_eps_seen_ = std::min(min_eps_seen_, lowest);
@@ -89,7 +88,6 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
   const int nw = static_cast<int>(walls.size());
   const double h = params_.h_c;
   const double support2 = support_ * support_;
-  const bool periodic = solid_grid_.any_periodic();
   const double rho0 = params_.rho_f;
   const double vol_w = params_.wall_volume;
   const CouplingParams& P = params_;
@@ -114,43 +112,28 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
 
   fluid_grid_.build(fluid.x);
   wall_grid_.build(walls.x);
-  const auto& fsorted = fluid_grid_.sorted();
-  const auto& wsorted = wall_grid_.sorted();
   const Vec3 grad_mean = grad_mean_;
 
-#pragma omp parallel for num_threads(threads_) schedule(dynamic, 4)
-  for (int i = 0; i < ns; ++i) {
+  pairs::for_each_query(ns, {threads_, 4}, [&](int i) {
     const Vec3 xi = solids.x[i];
     double s = 0.0, s_eps = 0.0, s_rho = 0.0, c = 0.0;
     Vec3 s_u = Vec3::Zero(), s_grad = Vec3::Zero();
-    const auto cell = fluid_grid_.coords_of(xi);
-    fluid_grid_.for_each_cell_near(cell, [&](int begin, int end) {
-      for (int q = begin; q < end; ++q) {
-        const int a = fsorted[q];
-        Vec3 r = fluid.x[a] - xi;
-        if (periodic) r = fluid_grid_.periodic_delta(r);
-        const double r2 = r.squaredNorm();
-        if (r2 >= support2) continue;
-        const double wv = fluid.mass[a] / fluid.rho[a] * w_(std::sqrt(r2), h);
-        s += wv;
-        s_u += wv * fluid.v[a];
-        s_eps += wv * fluid.eps[a];
-        s_rho += wv * (fluid.rho[a] / fluid.eps[a]);
-        s_grad += (wv * fluid.rho[a]) * fluid.a_p[a];  // V_a W grad p (a_p = grad p / rho_bar)
-      }
-    });
+    pairs::for_each_partner(fluid_grid_, fluid.x.data(), xi, support2,
+                            [&](int a, const Vec3&, double r2) {
+                              const double wv = fluid.mass[a] / fluid.rho[a] * w_(std::sqrt(r2), h);
+                              s += wv;
+                              s_u += wv * fluid.v[a];
+                              s_eps += wv * fluid.eps[a];
+                              s_rho += wv * (fluid.rho[a] / fluid.eps[a]);
+                              // V_a W grad p (a_p = grad p / rho_bar)
+                              s_grad += (wv * fluid.rho[a]) * fluid.a_p[a];
+                            });
     if (nw > 0)
-      wall_grid_.for_each_cell_near(cell, [&](int begin, int end) {
-        for (int q = begin; q < end; ++q) {
-          const int w = wsorted[q];
-          Vec3 r = walls.x[w] - xi;
-          if (periodic) r = wall_grid_.periodic_delta(r);
-          const double r2 = r.squaredNorm();
-          if (r2 >= support2) continue;
-          if (walls.hidden(w, -r)) continue;  // behind a one-sided particle's face
-          c += vol_w * walls.wet[w] * w_(std::sqrt(r2), h);
-        }
-      });
+      pairs::for_each_partner(wall_grid_, walls.x.data(), xi, support2,
+                              [&](int w, const Vec3& r, double r2) {
+                                if (walls.hidden(w, r)) return;  // behind a one-sided face
+                                c += vol_w * walls.wet[w] * w_(std::sqrt(r2), h);
+                              });
     c += s;
     st.completeness[i] = c;
     const double vol = sphere_volume(solids.radius[i]);
@@ -192,7 +175,7 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
     st.drag[i] = f_drag;
     st.pressure_force[i] = f_p;
     st.force[i] = f_drag + f_p;
-  }
+  });
   total_solid_.setZero();
   Vec3 residual = Vec3::Zero();
   for (int i = 0; i < ns; ++i) total_solid_ += st.force[i], residual += residual_[i];
@@ -204,34 +187,25 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
   // and the mean-gradient force by eq. 5, of the pressure-gradient force the very terms the
   // solids received from this particle.
   fluid_accel.assign(nf, Vec3::Zero());
-  const auto& ssorted = solid_grid_.sorted();
   solid_grid_.build(solids.x);
   const bool react = P.back_reaction && ns > 0;
-#pragma omp parallel for num_threads(threads_) schedule(dynamic, 64)
-  for (int a = 0; a < nf; ++a) {
-    const Vec3 xa = fluid.x[a];
+  pairs::for_each_query(nf, {threads_, 64}, [&](int a) {
     const double va = fluid.mass[a] / fluid.rho[a];
     Vec3 f = -va * grad_mean;
     if (react) {
       Vec3 f_eq5 = Vec3::Zero();
       double share = 0.0;
-      solid_grid_.for_each_cell_near(solid_grid_.coords_of(xa), [&](int begin, int end) {
-        for (int q = begin; q < end; ++q) {
-          const int i = ssorted[q];
-          if (!(shepard_[i] > 0.0)) continue;
-          Vec3 r = xa - solids.x[i];
-          if (periodic) r = solid_grid_.periodic_delta(r);
-          const double r2 = r.squaredNorm();
-          if (r2 >= support2) continue;
-          const double wv = va * w_(std::sqrt(r2), h);
-          f_eq5 += (wv / shepard_[i]) * (st.drag[i] - sphere_volume(solids.radius[i]) * grad_mean);
-          share += share_p_[i] * wv;
-        }
-      });
+      const auto gather = [&](int i, const Vec3&, double r2) {
+        if (!(shepard_[i] > 0.0)) return;
+        const double wv = va * w_(std::sqrt(r2), h);
+        f_eq5 += (wv / shepard_[i]) * (st.drag[i] - sphere_volume(solids.radius[i]) * grad_mean);
+        share += share_p_[i] * wv;
+      };
+      pairs::for_each_partner(solid_grid_, solids.x.data(), fluid.x[a], support2, gather);
       f -= f_eq5 + (share * fluid.rho[a]) * fluid.a_p[a];
     }
     fluid_accel[a] = f / fluid.mass[a] - residual_accel;
-  }
+  });
   total_fluid_.setZero();
   for (int a = 0; a < nf; ++a) total_fluid_ += fluid.mass[a] * fluid_accel[a];
   time_spent_ += omp_get_wtime() - t0;

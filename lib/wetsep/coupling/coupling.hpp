@@ -28,7 +28,7 @@
 
 #include "wetsep/core/threads.hpp"
 #include "wetsep/core/types.hpp"
-#include "wetsep/coupling/drag.hpp"
+#include "wetsep/models/drag.hpp"
 #include "wetsep/neighbors/cell_grid.hpp"
 
 namespace wetsep {

@@ -6,8 +6,8 @@
 #include <immintrin.h>
 #endif
 
-#include "wetsep/dem/contact.hpp"
 #include "wetsep/dem/solid_detail.hpp"
+#include "wetsep/models/contact.hpp"
 
 namespace wetsep {
 // In an unnamed namespace (this header is forces.cpp's alone): internal linkage lets the

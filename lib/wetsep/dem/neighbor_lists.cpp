@@ -18,22 +18,24 @@
 #include <limits>
 
 #include "wetsep/core/error.hpp"
-#include "wetsep/dem/damping.hpp"
 #include "wetsep/dem/solid_detail.hpp"
 #include "wetsep/geometry/closest_point.hpp"
+#include "wetsep/models/damping.hpp"
+#include "wetsep/neighbors/pair_driver.hpp"
 
 namespace wetsep {
 
 void SolidSystem::search_row(int i, std::vector<int>& js, std::vector<Vec3>& xis) const {
   const int s0 = static_cast<int>(js.size());
   const double* r = p_.radius.data();
-  const Vec3 xi = p_.x[i];
-  grid_.for_each_near(xi, [&](int j) {
-    if (j == i) return;
+  const auto reach2 = [&](int j) {
     const double reach = r[i] + r[j] + skin_;
-    const Vec3 d = any_periodic_ ? grid_.periodic_delta(xi - p_.x[j]) : Vec3(xi - p_.x[j]);
-    if (d.squaredNorm() < reach * reach) js.push_back(j);
-  });
+    return reach * reach;
+  };
+  pairs::for_each_partner_reaching(grid_, p_.x.data(), p_.x[i], reach2,
+                                   [&](int j, const Vec3&, double) {
+                                     if (j != i) js.push_back(j);
+                                   });
   std::sort(js.begin() + s0, js.end());
   // Carry the contact history over (both lists are sorted by j).
   xis.resize(js.size(), Vec3::Zero());

@@ -16,33 +16,11 @@
 #include <limits>
 
 #include "wetsep/core/error.hpp"
-#include "wetsep/dem/damping.hpp"
 #include "wetsep/dem/solid_detail.hpp"
 #include "wetsep/geometry/closest_point.hpp"
+#include "wetsep/models/damping.hpp"
 
 namespace wetsep {
-
-const std::vector<ContactModelInfo>& contact_model_registry() {
-  static const std::vector<ContactModelInfo> registry = [] {
-    std::vector<ContactModelInfo> r;
-    auto add = [&](const char* family) {
-      return [&r, family](auto piece) {
-        using P = typename decltype(piece)::type;
-        r.push_back({family, P::name, P::description});
-      };
-    };
-    for_each_piece(NormalLaws{}, add("normal"));
-    for_each_piece(TangentialLaws{}, add("tangential"));
-    for_each_piece(RollingLaws{}, add("rolling"));
-    return r;
-  }();
-  return registry;
-}
-
-double SolidSystem::rayleigh_time(double radius, double density, double young, double poisson) {
-  const double g = young / (2.0 * (1.0 + poisson));
-  return kPi * radius * std::sqrt(density / g) / (0.1631 * poisson + 0.8766);
-}
 
 SolidSystem::SolidSystem(const ContactModel& model, const std::vector<Material>& materials,
                          const std::vector<PairOverride>& pairs, const Vec3& gravity,

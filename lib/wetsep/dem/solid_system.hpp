@@ -11,21 +11,13 @@
 #include "wetsep/core/binary_archive.hpp"
 #include "wetsep/core/spin_barrier.hpp"
 #include "wetsep/core/threads.hpp"
-#include "wetsep/dem/contact.hpp"
 #include "wetsep/dem/particles.hpp"
 #include "wetsep/geometry/mesh_wall.hpp"
+#include "wetsep/models/contact.hpp"
 #include "wetsep/neighbors/cell_grid.hpp"
 #include "wetsep/scene/scene.hpp"
 
 namespace wetsep {
-
-// Names of the contact pieces (the registry; see contact.hpp for the laws).
-struct ContactModelInfo {
-  const char* family;  // normal | tangential | rolling
-  const char* name;
-  const char* description;
-};
-const std::vector<ContactModelInfo>& contact_model_registry();
 
 // Per-phase timing of the DEM step (seconds of wall time, summed over the run).
 struct DemTimings {
@@ -116,9 +108,6 @@ class SolidSystem {
   double kinetic_energy() const;
   double potential_energy() const;
   double elastic_energy() const;
-
-  // Rayleigh time of the softest particle class (Li et al. 2005 form, see docs/models.md).
-  static double rayleigh_time(double radius, double density, double young, double poisson);
 
   const DemTimings& timings() const { return timings_; }
   // The shards of the last run of steps that went by shards (two or more threads; see

@@ -18,9 +18,9 @@
 #include <limits>
 
 #include "wetsep/core/error.hpp"
-#include "wetsep/dem/damping.hpp"
 #include "wetsep/dem/solid_detail.hpp"
 #include "wetsep/geometry/closest_point.hpp"
+#include "wetsep/models/damping.hpp"
 
 namespace wetsep {
 

@@ -1,1 +1,1 @@
-wetsep_layer(wetsep_scene PUBLIC wetsep_core PRIVATE tomlplusplus::tomlplusplus)
+wetsep_layer(wetsep_scene PUBLIC wetsep_core PRIVATE wetsep_models tomlplusplus::tomlplusplus)

@@ -5,6 +5,11 @@
 
 #include "wetsep/scene/scene.hpp"
 
+#include "wetsep/models/contact.hpp"
+#include "wetsep/models/diffusion.hpp"
+#include "wetsep/models/drag.hpp"
+#include "wetsep/models/kernels.hpp"
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -13,6 +18,13 @@
 namespace wetsep::schema {
 
 namespace {
+
+// The names of the drag laws' registry (models/drag.hpp), in its order.
+std::vector<std::string> drag_law_names() {
+  std::vector<std::string> names;
+  for (const auto& d : coupling::drag_law_registry()) names.push_back(d.name);
+  return names;
+}
 
 // Fluent rows: b.key("run.end_time", Type::floating, "...").req().gt(0).unit("s");
 class Builder {
@@ -152,16 +164,16 @@ std::vector<Key> build_schema() {
   // ---------------------------------------------------------------- [contact]
   b.key("contact.normal", S,
         "Normal force law: Hertz (from `young_modulus`, `poisson_ratio`) or a linear spring.")
-      .def(std::string("hertz"))
-      .one_of({"hertz", "linear"});
+      .def(std::string(HertzTsuji::name))
+      .one_of(piece_names(NormalLaws{}));
   b.key("contact.tangential", S,
         "Tangential force law, limited by Coulomb friction; `none` = frictionless.")
-      .def(std::string("mindlin"))
-      .one_of({"mindlin", "linear", "none"});
+      .def(std::string(Mindlin::name))
+      .one_of(piece_names(TangentialLaws{}));
   b.key("contact.rolling", S,
         "Rolling resistance: none, or a constant torque `rolling_friction` x R x F_n.")
-      .def(std::string("none"))
-      .one_of({"none", "constant_torque"});
+      .def(std::string(NoRolling::name))
+      .one_of(piece_names(RollingLaws{}));
   b.key("contact.linear_stiffness", F,
         "Normal spring stiffness k_n of the linear laws; required when `normal` or `tangential` "
         "is `linear`, an error otherwise.")
@@ -403,8 +415,8 @@ std::vector<Key> build_schema() {
       .ge(1.0)
       .le(3.0);
   b.key("fluid.kernel", S, "Smoothing kernel.")
-      .def(std::string("wendland_c2"))
-      .one_of({"wendland_c2", "cubic_spline"});
+      .def(std::string(sph::WendlandC2::name))
+      .one_of(piece_names(sph::Kernels{}));
   b.key("fluid.gamma", F, "Exponent of the Tait equation of state.").def(7.0).ge(1.0);
   b.key("fluid.sound_speed", F, "Reference speed of sound c0.")
       .gt(0)
@@ -429,8 +441,8 @@ std::vector<Key> build_schema() {
   b.key("fluid.density_diffusion", S,
         "delta-SPH density diffusion: none, Molteni & Colagrossi (2009) or Fourtakas et al. "
         "(2019, hydrostatic part removed).")
-      .def(std::string("none"))
-      .one_of({"none", "molteni_colagrossi", "fourtakas"});
+      .def(std::string(sph::NoDiffusion::name))
+      .one_of(piece_names(sph::Diffusions{}));
   b.key("fluid.diffusion_delta", F, "Coefficient delta of the density diffusion.")
       .def(0.1)
       .ge(0)
@@ -470,7 +482,7 @@ std::vector<Key> build_schema() {
         "Drag law (registry): `di_felice` with its voidage factor, `schiller_naumann` for an "
         "isolated sphere, `stokes` for tests at Re << 1.")
       .def(std::string("di_felice"))
-      .one_of({"di_felice", "schiller_naumann", "stokes"});
+      .one_of(drag_law_names());
   b.key("coupling.averaging_length", F,
         "Smoothing length h_c of the volume averaging (fluid fraction, interpolation to the "
         "particles, back-reaction); kernel support 2 h_c.")
@@ -557,20 +569,6 @@ std::string join(const std::vector<std::string>& items, std::string_view sep) {
     s += items[i];
   }
   return s;
-}
-
-std::string md_cell(std::string s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '|') out += '\\';
-    out += c;
-  }
-  return out;
-}
-
-// The TOML spelling of a table path: "[run]", "[[materials]]", "[solids.class[].insertion]".
-std::string table_heading(const Key& k) {
-  return k.type == Type::table_array ? "[[" + k.path + "]]" : "[" + k.path + "]";
 }
 
 }  // namespace
@@ -745,79 +743,6 @@ std::string format_number(double v, bool as_float) {
   }
   if (as_float && s.find('.') == std::string::npos) s += ".0";
   return s + exponent;
-}
-
-std::string reference_markdown() {
-  std::string md;
-  md +=
-      "# Case file reference\n"
-      "\n"
-      "<!-- Generated from lib/wetsep/scene/schema.cpp by case_reference_markdown(); do not edit.\n"
-      "     unit_test_scene_case_file checks it; regenerate with\n"
-      "     WETSEP_UPDATE_DOCS=1 build/tests/unit_test_scene_case_file -->\n"
-      "\n"
-      "A case is a TOML file. Rules for every key:\n"
-      "\n"
-      "- SI units throughout (m, s, kg, Pa, N/m, rad/s); the unit column says which. Two keys are\n"
-      "  not SI for convenience and are converted on reading: `walls[].rotate_deg.angle` "
-      "(degrees)\n"
-      "  and `walls[].motion.rpm` (revolutions per minute). A mesh file may be in other units:\n"
-      "  `walls[].scale` or `walls[].units` converts it.\n"
-      "- Unknown keys are errors, and the nearest valid key is suggested. So are values of the\n"
-      "  wrong type (an integer is accepted where a float is expected, not the other way round),\n"
-      "  values out of range, and keys that the chosen options do not use.\n"
-      "- Every error names the file, line, column and the dotted key, e.g.\n"
-      "  `case.toml:12:1: 'run.end_tme': unknown key 'end_tme' in [run]; did you mean "
-      "'end_time'?`.\n"
-      "- `vec3` is an array of exactly 3 numbers, `[x, y, z]`.\n"
-      "- A table can be written as a `[header]` or inline (`region = { min = [...], max = [...] "
-      "}`).\n"
-      "  In the paths below, `[]` means \"in each entry of the array of tables\": "
-      "`solids.class[].insertion`\n"
-      "  is the `insertion` table of each `[[solids.class]]` entry.\n"
-      "- Relative paths: `walls[].mesh` is relative to the directory of the case file;\n"
-      "  `output.directory` is relative to the working directory wetsep runs in, as in most\n"
-      "  simulation codes.\n"
-      "- Names (case, materials, classes, walls, removal zones) are letters, digits, `_`, `-` and\n"
-      "  `.`, and unique within their kind. Classes and walls refer to materials by name.\n"
-      "- The case checksum (FNV-1a 64 of the file's bytes) is recorded with the output.\n"
-      "\n"
-      "Default `required`: the key must be given; `—`: optional, no value when absent.\n";
-
-  auto row_table = [&](const std::vector<const Key*>& keys) {
-    md += "\n| key | type | default | range / values | unit | meaning |\n";
-    md += "|---|---|---|---|---|---|\n";
-    for (const Key* k : keys) {
-      std::string range;
-      if (!k->choices.empty()) {
-        std::vector<std::string> quoted;
-        for (const std::string& c : k->choices) quoted.push_back("`" + c + "`");
-        range = join(quoted, ", ");
-      } else {
-        range = k->range_text();
-      }
-      md += "| `" + std::string(k->name()) + "` | " + std::string(type_name(k->type)) + " | " +
-            md_cell(k->default_text()) + " | " + md_cell(range) + " | " + md_cell(k->unit) + " | " +
-            md_cell(k->doc) + " |\n";
-    }
-  };
-
-  // Each table's section, followed by the sections of the tables inside it.
-  auto section = [&](const Key& k, auto&& self) -> void {
-    md += "\n## `" + table_heading(k) + "`\n\n";
-    md += k.notes.empty() ? k.doc : k.notes;
-    md += "\n";
-    if (k.required) md += "\nThis table is required.\n";
-    const auto keys = children(k.child_prefix());
-    if (!keys.empty()) row_table(keys);
-    for (const Key* c : keys)
-      if (c->is_table()) self(*c, self);
-  };
-  md += "\n## Top level\n";
-  row_table(children(""));
-  for (const Key* k : children(""))
-    if (k->is_table()) section(*k, section);
-  return md;
 }
 
 }  // namespace wetsep::schema

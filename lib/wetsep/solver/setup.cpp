@@ -20,10 +20,12 @@
 #include "wetsep/geometry/import/mesh_files.hpp"
 #include "wetsep/geometry/wall_sampling.hpp"
 #include "wetsep/io/vtk_series.hpp"  // (the constructor may destroy the series on a throw)
+#include "wetsep/models/contact.hpp"
+#include "wetsep/models/diffusion.hpp"
+#include "wetsep/models/kernels.hpp"
 #include "wetsep/solver/run_support.hpp"
 #include "wetsep/sph/fill.hpp"
 #include "wetsep/sph/fluid_system.hpp"
-#include "wetsep/sph/kernels.hpp"
 
 namespace wetsep {
 
@@ -201,36 +203,31 @@ void Simulation::build_walls() {
 
 void Simulation::choose_time_step() {
   if (scene_.classes.empty()) return;  // a fluid-only scene: the fluid chooses its step
-  // Rayleigh time of the smallest, lightest, stiffest particle class.
+  // The time scale of the normal law's contacts (NormalLaws' time_scale: the Rayleigh time for
+  // Hertz), the smallest over the particle classes: the smallest, lightest, stiffest one.
   double t_ray = 1e300;
-  std::string which;
-  for (const auto& c : scene_.classes) {
-    const Material& m = scene_.materials[scene_.material_index(c.material)];
-    const double t = SolidSystem::rayleigh_time(0.5 * min_diameter(c.size), c.density,
-                                                m.young_modulus, m.poisson_ratio);
-    if (t < t_ray) {
-      t_ray = t;
-      which = c.name;
+  std::string which, ref_name;
+  const int law = piece_index(NormalLaws{}, scene_.contact.normal);
+  if (law < 0) throw Error("unknown normal contact law '" + scene_.contact.normal + "'");
+  with_piece(NormalLaws{}, law, [&](auto piece) {
+    using Normal = typename decltype(piece)::type;
+    ref_name = Normal::time_scale_name;
+    for (const auto& c : scene_.classes) {
+      const Material& m = scene_.materials[scene_.material_index(c.material)];
+      const double t = Normal::time_scale({0.5 * min_diameter(c.size), c.density, m.young_modulus,
+                                           m.poisson_ratio, scene_.contact.linear_stiffness});
+      if (t < t_ray) {
+        t_ray = t;
+        which = c.name;
+      }
     }
-  }
+  });
   std::ostringstream why;
   why << std::setprecision(4);
-  if (scene_.contact.normal == "linear") {
-    // Linear spring: the contact time of the lightest pair, t_c = pi sqrt(m*/k).
-    double m_min = 1e300;
-    for (const auto& c : scene_.classes) {
-      const double r = 0.5 * min_diameter(c.size);
-      m_min = std::min(m_min, c.density * 4.0 / 3.0 * kPi * r * r * r);
-    }
-    const double tc = kPi * std::sqrt(0.5 * m_min / scene_.contact.linear_stiffness);
-    t_ray = tc / 5.0;  // so that rayleigh_fraction 0.2 gives t_c / 25
-    why << "linear contact time t_c = " << tc << " s; ";
-  }
   // The stable limit: half the Rayleigh time. The paper's 1000 spheres dropped into the tank
   // (cases/dry_drop.toml) settle to rest at 0.7 t_R and blow up at 1.0 t_R (the stability
   // monitor stops them at 0.15 s, tests/validation/test_time_step_limits.cpp).
   constexpr double kStableFraction = kMaxRayleighFraction;
-  const std::string ref_name = scene_.contact.normal == "linear" ? "t_c / 5" : "Rayleigh time";
   if (scene_.run.time_step) {
     dt_ = *scene_.run.time_step;
     if (dt_ > kStableFraction * t_ray) {
@@ -244,17 +241,17 @@ void Simulation::choose_time_step() {
     }
     if (dt_ > 0.35 * t_ray)
       log_.warn("time_step " + std::to_string(dt_) + " s is " + std::to_string(dt_ / t_ray) +
-                " of the Rayleigh time: contacts in dense packings may be unstable (0.1-0.3 is "
-                "safe)");
-    why << "time step " << dt_ << " s given in the case (" << dt_ / t_ray
-        << " of the Rayleigh time " << t_ray << " s of class '" << which << "')";
+                " of the " + ref_name +
+                ": contacts in dense packings may be unstable (0.1-0.3 is safe)");
+    why << "time step " << dt_ << " s given in the case (" << dt_ / t_ray << " of the " << ref_name
+        << " " << t_ray << " s of class '" << which << "')";
   } else {
     dt_ = scene_.run.rayleigh_fraction * t_ray;
     if (scene_.run.rayleigh_fraction > 0.35)
       log_.warn("rayleigh_fraction " + std::to_string(scene_.run.rayleigh_fraction) +
                 ": contacts in dense packings may be unstable (0.1-0.3 is safe)");
-    why << "time step " << dt_ << " s = " << scene_.run.rayleigh_fraction << " x Rayleigh time "
-        << t_ray << " s of class '" << which << "'";
+    why << "time step " << dt_ << " s = " << scene_.run.rayleigh_fraction << " x " << ref_name
+        << " " << t_ray << " s of class '" << which << "'";
   }
   dt_reason_ = why.str();
   dem_dt_ = dt_;
@@ -347,10 +344,7 @@ void Simulation::build_fluid() {
   fp.eos.rho0 = f.density;
   fp.eos.gamma = f.gamma;
   fp.time_step_factor = f.time_step_factor;
-  fp.diffusion = f.density_diffusion == "molteni_colagrossi"
-                     ? sph::FluidParams::Diffusion::molteni_colagrossi
-                 : f.density_diffusion == "fourtakas" ? sph::FluidParams::Diffusion::fourtakas
-                                                      : sph::FluidParams::Diffusion::none;
+  fp.diffusion = f.density_diffusion;
   fp.delta = f.diffusion_delta;
   fp.alpha = f.artificial_viscosity;
   // With coupled solids the fluid fraction varies across one kernel: the volume form of the
@@ -435,7 +429,7 @@ void Simulation::build_fluid() {
       << fluid_->wall_particles().one_sided << " of them one-sided behind thin features, "
       << f.boundary << " boundary); viscosity " << f.viscosity << " Pa s (Morris)"
       << "; density diffusion " << f.density_diffusion;
-  if (fp.diffusion != sph::FluidParams::Diffusion::none) log << " (delta " << fp.delta << ")";
+  if (fp.diffusion != sph::NoDiffusion::name) log << " (delta " << fp.delta << ")";
   log << "; artificial viscosity ";
   if (fp.alpha > 0.0)
     log << "alpha " << fp.alpha;

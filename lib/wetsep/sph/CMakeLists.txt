@@ -1,1 +1,1 @@
-wetsep_layer(wetsep_sph PUBLIC wetsep_core wetsep_neighbors wetsep_geometry)
+wetsep_layer(wetsep_sph PUBLIC wetsep_core wetsep_models wetsep_neighbors wetsep_geometry)

@@ -11,7 +11,8 @@
 
 #include "wetsep/core/error.hpp"
 #include "wetsep/geometry/mesh_wall.hpp"
-#include "wetsep/sph/kernels.hpp"
+#include "wetsep/models/kernels.hpp"
+#include "wetsep/neighbors/pair_driver.hpp"
 #include "wetsep/sph/pair_terms.hpp"
 
 namespace wetsep::sph {
@@ -49,6 +50,13 @@ FluidSystem::FluidSystem(const FluidParams& params, const Vec3& gravity, const B
     if (params_.kernel == K::name) compute_kernel_ = &FluidSystem::compute_impl<K>;
   });
   if (!compute_kernel_) throw Error("fluid: kernel '" + params_.kernel + "' has no pair loop");
+  diffusion_ = piece_index(Diffusions{}, params_.diffusion);
+  if (diffusion_ < 0) {
+    std::string known;
+    for (const std::string& name : piece_names(Diffusions{})) known += " " + name;
+    throw Error("fluid: unknown density diffusion '" + params_.diffusion + "' (known:" + known +
+                ")");
+  }
   support_ = k.support * params_.h;
   // Cells of half the support: the searches visit the rows of cells the support reaches
   // (CellGrid::for_each_range_within), about a third of the points of 27 support-sized cells.
@@ -238,21 +246,19 @@ void FluidSystem::compute(double t) {
 
 template <class K>
 void FluidSystem::compute_impl() {
-  const int nf = static_cast<int>(p_.size());
-  const int nw = static_cast<int>(w_.size());
-  const double h = params_.h;
-  const double support2 = support_ * support_;
-  const double eta2 = 0.01 * h * h;
-  const Tait eos = params_.eos;
-  const double nu = params_.viscosity / eos.rho0;
-  const double vol0 = params_.dx * params_.dx * params_.dx;
-  const bool periodic = grid_.any_periodic();
-  const auto& sorted = grid_.sorted();
-  const auto& wsorted = wall_grid_.sorted();
-  const Vec3 g = g_;
-  const bool volume_form = params_.pressure_form == FluidParams::PressureForm::volume;
   double t0 = now();
+  equation_of_state();
+  wall_particles_from_fluid<K>();
+  timings_.boundary += now() - t0;
+  t0 = now();
+  pair_forces<K>();
+  timings_.forces += now() - t0;
+}
 
+void FluidSystem::equation_of_state() {
+  const int nf = static_cast<int>(p_.size());
+  const Tait eos = params_.eos;
+  const bool volume_form = params_.pressure_form == FluidParams::PressureForm::volume;
   // The equation of state at every fluid particle, and the per-particle factors of the pair
   // terms, once per step, so that the pair loops divide once per pair: mass, density and its
   // reciprocal, the pressure term (p / rho^2, or p in the volume form) and the true density
@@ -265,7 +271,14 @@ void FluidSystem::compute_impl() {
     p_.p[b] = pb;
     aux_[b] = {p_.mass[b], rho, inv, volume_form ? pb : pb * inv * inv, rho_true};
   }
+}
 
+template <class K>
+void FluidSystem::wall_particles_from_fluid() {
+  const int nw = static_cast<int>(w_.size());
+  const double h = params_.h;
+  const Tait eos = params_.eos;
+  const Vec3 g = g_;
   // Wall particles: pressure and no-slip velocity from the fluid around them (Adami et al.).
   wsum_.resize(nw);
   w_.wet.resize(nw, 1.0);
@@ -275,8 +288,7 @@ void FluidSystem::compute_impl() {
   // Cells with fluid within reach of the support (3 half-support cells, more than the search
   // spans): a wall particle whose cell has none finds no fluid and is dry, without a search.
   grid_.occupied_within(3, near_fluid_, near_scratch_);
-#pragma omp parallel for num_threads(threads_) schedule(dynamic, 256)
-  for (int w = 0; w < nw; ++w) {
+  pairs::for_each_query(nw, {threads_, 256}, [&](int w) {
     const Vec3 xw = w_.x[w];
     if (!near_fluid_[grid_.cell_of(xw)]) {
       wsum_[w] = 0.0;
@@ -284,30 +296,19 @@ void FluidSystem::compute_impl() {
       w_.p[w] = 0.0;
       w_.rho[w] = eos.rho0;
       w_.v_ghost[w] = w_.v_wall[w];
-      continue;
+      return;
     }
-    std::array<std::pair<int, int>, 128> ranges;  // see the pair loop below
-    int nr = 0;
-    grid_.for_each_range_within(xw, support_, [&](int begin, int end) {
-      if (begin < end) ranges[nr++] = {begin, end};
-    });
     double sw = 0.0, sp = 0.0;
     Vec3 srho = Vec3::Zero(), su = Vec3::Zero();
-    for (int q = 0; q < nr; ++q) {
-      for (int s = ranges[q].first; s < ranges[q].second; ++s) {
-        const int f = sorted[s];
-        Vec3 r = xw - p_.x[f];
-        if (periodic) r = grid_.periodic_delta(r);
-        const double r2 = r.squaredNorm();
-        if (r2 >= support2) continue;
-        if (one_sided && w_.hidden(w, -r)) continue;  // behind a one-sided particle's face
-        const double wk = value_w(std::sqrt(r2));
-        sw += wk;
-        sp += p_.p[f] * wk;
-        srho += (aux_[f].rho_true * wk) * r;
-        su += wk * p_.v[f];
-      }
-    }
+    const auto sum = [&](int f, const Vec3& r, double r2) {
+      if (one_sided && w_.hidden(w, -r)) return;  // behind a one-sided particle's face
+      const double wk = value_w(std::sqrt(r2));
+      sw += wk;
+      sp += p_.p[f] * wk;
+      srho += (aux_[f].rho_true * wk) * r;
+      su += wk * p_.v[f];
+    };
+    pairs::for_each_partner_within(grid_, p_.x.data(), xw, support_, sum);
     wsum_[w] = sw;
     if (sw > 0.0) {
       const WallPose& wall = wall_pose_[w_.wall[w]];
@@ -330,11 +331,22 @@ void FluidSystem::compute_impl() {
       w_.rho[w] = eos.rho0;
       w_.v_ghost[w] = w_.v_wall[w];
     }
-  }
-  timings_.boundary += now() - t0;
-  t0 = now();
+  });
+}
 
-  const auto diffusion = params_.diffusion;
+template <class K>
+void FluidSystem::pair_forces() {
+  const int nf = static_cast<int>(p_.size());
+  const int nw = static_cast<int>(w_.size());
+  const double h = params_.h;
+  const double eta2 = 0.01 * h * h;
+  const Tait eos = params_.eos;
+  const double nu = params_.viscosity / eos.rho0;
+  const double vol0 = params_.dx * params_.dx * params_.dx;
+  const Vec3 g = g_;
+  const bool volume_form = params_.pressure_form == FluidParams::PressureForm::volume;
+  const bool one_sided = w_.one_sided > 0;
+  const int diffusion = diffusion_;
   const double diff_coef = 2.0 * params_.delta * h * eos.c0;
   const double alpha_c = params_.alpha * eos.c0 * h;
   const double inv_b = 1.0 / eos.b();
@@ -361,41 +373,30 @@ void FluidSystem::compute_impl() {
   const Vec3* const wv = w_.v_wall.data();
   const Vec3* const wg = w_.v_ghost.data();
   const PairAux* const wa = wall_aux_.data();
-  const int* const fs = sorted.data();
-  const int* const ws = wsorted.data();
-  const bool fourtakas = diffusion == FluidParams::Diffusion::fourtakas;
-  const bool diffuse = diffusion != FluidParams::Diffusion::none;
   const double rho0 = eos.rho0;
-  double amax = 0.0, vmax = 0.0, cmax = 0.0;
-  double fwx = 0.0, fwy = 0.0, fwz = 0.0;  // force of the walls on the fluid
-#pragma omp parallel for num_threads(threads_) schedule(dynamic, 128) reduction(max : amax, vmax, cmax) \
-    reduction(+ : fwx, fwy, fwz)
-  for (int a = 0; a < nf; ++a) {
-    FluidLanes lanes;  // (on the stack, not initialised)
+  // What the loop reduces over the particles: the largest acceleration and speed (squared) and
+  // sound speed, and the force of the walls on the fluid.
+  struct Reduced {
+    double amax = 0.0, vmax = 0.0, cmax = 0.0;
+    double fwx = 0.0, fwy = 0.0, fwz = 0.0;
+  };
+  const auto join = [](Reduced& t, const Reduced& e) {
+    t.amax = std::max(t.amax, e.amax), t.vmax = std::max(t.vmax, e.vmax);
+    t.cmax = std::max(t.cmax, e.cmax);
+    t.fwx += e.fwx, t.fwy += e.fwy, t.fwz += e.fwz;
+  };
+  const auto particle = [&](int a, Reduced& e) {
+    FluidLanes L;  // (on the stack, not initialised)
     const Vec3 xa = xs[a], va = vs[a];
     const double rhoa = ax[a].rho, inv_rhoa = ax[a].inv_rho, epsa = p_.eps[a];
     const double pa = p_.p[a], pa_term = ax[a].pterm, rho_true_a = ax[a].rho_true;
-    // The ranges of sorted() within the support (at most 72 with cells of half the support),
-    // collected first so that the sums below stay in registers.
-    std::array<std::pair<int, int>, 128> ranges;
-    int nr = 0;
-    auto collect = [&](int begin, int end) {
-      if (begin == end) return;
-      if (nr > 0 && ranges[nr - 1].second == begin)
-        ranges[nr - 1].second = end;
-      else
-        ranges[nr++] = {begin, end};
-    };
-    grid_.for_each_range_within(xa, support_, collect);
     const PairConstants c{rhoa, inv_rhoa, pa,        pa_term, rho_true_a, epsa,      eta2,
                           nu,   alpha_c,  diff_coef, rho0,    inv_b,      inv_gamma, g_hydro};
     PairSums sums, wall_sums;  // over the fluid and over the wall particles
-    // The fluid neighbours in batches: the candidates within the support are kept by a test
-    // without branches, their data gathered into lanes, the pair terms computed by one loop
-    // that the compiler vectorises, and the terms summed in the candidates' order.
-    FluidLanes& L = lanes;
-    int nl = 0;
-    auto evaluate = [&]() {
+    // The fluid neighbours in batches: the driver gathers the candidates within the support
+    // into lanes, kept by a test without branches; their data are gathered here, the pair terms
+    // computed by one loop that the compiler vectorises, and summed in the candidates' order.
+    const auto evaluate = [&](int nl) {
       for (int q = 0; q < nl; ++q) {
         const int j = L.j[q];
         const PairAux& b = ax[j];
@@ -409,43 +410,19 @@ void FluidSystem::compute_impl() {
         L.uy[q] = uab.y();
         L.uz[q] = uab.z();
       }
-      using D = DiffusionLane;
-      if (volume_form) {
-        if (fourtakas)
-          pair_terms<false, true, D::fourtakas>(L, nl, grad_f, c, sums);
-        else if (diffuse)
-          pair_terms<false, true, D::molteni_colagrossi>(L, nl, grad_f, c, sums);
+      with_piece(Diffusions{}, diffusion, [&](auto piece) {  // the diffusion named
+        using D = typename decltype(piece)::type;
+        if (volume_form)
+          pair_terms<false, true, D>(L, nl, grad_f, c, sums);
         else
-          pair_terms<false, true, D::none>(L, nl, grad_f, c, sums);
-      } else {
-        if (fourtakas)
-          pair_terms<false, false, D::fourtakas>(L, nl, grad_f, c, sums);
-        else if (diffuse)
-          pair_terms<false, false, D::molteni_colagrossi>(L, nl, grad_f, c, sums);
-        else
-          pair_terms<false, false, D::none>(L, nl, grad_f, c, sums);
-      }
-      nl = 0;
+          pair_terms<false, false, D>(L, nl, grad_f, c, sums);
+      });
     };
-    for (int q = 0; q < nr; ++q) {
-      for (int s = ranges[q].first; s < ranges[q].second; ++s) {
-        const int j = fs[s];
-        Vec3 r = xa - xs[j];
-        if (periodic) r = grid_.periodic_delta(r);
-        const double r2 = r.squaredNorm();
-        L.j[nl] = j;
-        L.rx[nl] = r.x();
-        L.ry[nl] = r.y();
-        L.rz[nl] = r.z();
-        L.r2[nl] = r2;
-        nl += (r2 < support2) & (j != a);
-        if (nl == kFluidLanes) evaluate();
-      }
-    }
-    evaluate();
+    const auto keep = [a](int j, const Vec3&, int within) { return within & (j != a); };
+    pairs::for_each_partner_batch(grid_, xs, xa, support_, L, keep, evaluate);
     // The wall particles the same way (their lanes: the wet-weighted mass and volume, the
     // velocity against the wall's and against the no-slip ghost velocity).
-    auto evaluate_walls = [&]() {
+    const auto evaluate_walls = [&](int nl) {
       for (int q = 0; q < nl; ++q) {
         const int w = L.j[q];
         const PairAux& b = wa[w];  // m: wet-weighted mass; rho_true: wet-weighted volume
@@ -463,51 +440,36 @@ void FluidSystem::compute_impl() {
         L.uz[q] = ug.z();
       }
       if (volume_form)
-        pair_terms<true, true, DiffusionLane::none>(L, nl, grad_f, c, wall_sums);
+        pair_terms<true, true, NoDiffusion>(L, nl, grad_f, c, wall_sums);
       else
-        pair_terms<true, false, DiffusionLane::none>(L, nl, grad_f, c, wall_sums);
-      nl = 0;
+        pair_terms<true, false, NoDiffusion>(L, nl, grad_f, c, wall_sums);
     };
-    nr = 0;
-    wall_grid_.for_each_range_within(xa, support_, collect);
-    for (int q = 0; q < nr; ++q) {
-      for (int s = ranges[q].first; s < ranges[q].second; ++s) {
-        const int w = ws[s];
-        Vec3 r = xa - wx[w];
-        if (periodic) r = grid_.periodic_delta(r);
-        const double r2 = r.squaredNorm();
-        L.j[nl] = w;
-        L.rx[nl] = r.x();
-        L.ry[nl] = r.y();
-        L.rz[nl] = r.z();
-        L.r2[nl] = r2;
-        int keep = r2 < support2;
-        if (one_sided && keep) keep = !w_.hidden(w, r);  // behind a one-sided particle's face
-        nl += keep;
-        if (nl == kFluidLanes) evaluate_walls();
-      }
-    }
-    evaluate_walls();
+    const auto keep_wall = [&](int w, const Vec3& r, int within) {  // not behind a face
+      return one_sided && within ? static_cast<int>(!w_.hidden(w, r)) : within;
+    };
+    pairs::for_each_partner_batch(wall_grid_, wx, xa, support_, L, keep_wall, evaluate_walls);
     const Vec3 acc_w(wall_sums.ax, wall_sums.ay, wall_sums.az);
     const Vec3 acc_p_w(wall_sums.px, wall_sums.py, wall_sums.pz);
     const Vec3 acc_p = Vec3(sums.px, sums.py, sums.pz) + acc_p_w;
     Vec3 acc = Vec3(sums.ax, sums.ay, sums.az) + acc_w;
     const double drho = sums.drho + wall_sums.drho;
     const Vec3 f_wall = ax[a].m * (acc_w + acc_p_w);
-    fwx += f_wall[0], fwy += f_wall[1], fwz += f_wall[2];
+    e.fwx += f_wall[0], e.fwy += f_wall[1], e.fwz += f_wall[2];
     p_.a_p[a] = acc_p;
     acc += acc_p + g;
     p_.a[a] = acc;
     p_.drho[a] = drho;
-    amax = std::max(amax, acc.squaredNorm());
-    vmax = std::max(vmax, va.squaredNorm());
-    cmax = std::max(cmax, eos.sound_speed(rho_true_a));
-  }
+    e.amax = std::max(e.amax, acc.squaredNorm());
+    e.vmax = std::max(e.vmax, va.squaredNorm());
+    e.cmax = std::max(e.cmax, eos.sound_speed(rho_true_a));
+  };
+  const Reduced red = pairs::reduce_queries(nf, {threads_, 128}, Reduced{}, particle, join);
+  const double amax = red.amax, vmax = red.vmax, cmax = red.cmax;
+  const double fwx = red.fwx, fwy = red.fwy, fwz = red.fwz;
   wall_force_ = Vec3(fwx, fwy, fwz);
   max_accel_ = std::sqrt(amax);
   max_speed_ = std::sqrt(vmax);
   max_sound_ = std::max(cmax, eos.c0);
-  timings_.forces += now() - t0;
 }
 
 TimeStepLimits FluidSystem::stable_time_step() const {

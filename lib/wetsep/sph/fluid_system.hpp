@@ -51,7 +51,7 @@ struct FluidParams {
   std::string kernel = "wendland_c2";  // from the kernel registry
   Tait eos;                            // rho0, c0, gamma
   double time_step_factor = 1.0;
-  enum class Diffusion { none, molteni_colagrossi, fourtakas } diffusion = Diffusion::none;
+  std::string diffusion = "none";  // density diffusion, from its registry (Diffusions)
   double delta = 0.1;
   double alpha = 0.0;  // Monaghan artificial viscosity
   // Pressure term. `density`: the paper's -sum_b m_b (p_a/rho_a^2 + p_b/rho_b^2) grad W.
@@ -205,8 +205,16 @@ class FluidSystem {
 
  private:
   int threads_ = default_threads();
+  // compute() for kernel K, in its three passes: the equation of state (and the per-particle
+  // factors of the pair terms), the wall particles' pressure and velocity from the fluid around
+  // them, and the pair loop of the fluid's accelerations and density rates.
   template <class K>
   void compute_impl();
+  void equation_of_state();
+  template <class K>
+  void wall_particles_from_fluid();
+  template <class K>
+  void pair_forces();
   // The walls' poses at time t, and the wall particles moved with them.
   void update_walls(double t);
   void build_grid();
@@ -253,6 +261,7 @@ class FluidSystem {
   std::optional<NonFinite> non_finite_;
   std::uint64_t next_id_ = 0;
   void (FluidSystem::*compute_kernel_)() = nullptr;  // compute_impl<the kernel>
+  int diffusion_ = -1;                               // in Diffusions
   double support_ = 0.0;                             // kernel support radius 2h
   FluidTimings timings_;
 };

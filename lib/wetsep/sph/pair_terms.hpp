@@ -11,6 +11,7 @@
 #include <cmath>
 
 #include "wetsep/core/types.hpp"
+#include "wetsep/models/diffusion.hpp"
 #include "wetsep/sph/physics.hpp"
 
 namespace wetsep::sph {
@@ -19,6 +20,7 @@ namespace wetsep::sph {
 // (index, separation) and their data, as arrays the vectorised loops read (compute_impl).
 constexpr int kFluidLanes = 64;
 struct alignas(64) FluidLanes {
+  static constexpr int size = kFluidLanes;  // (what the pair driver fills per batch)
   int j[kFluidLanes];
   double rx[kFluidLanes], ry[kFluidLanes], rz[kFluidLanes], r2[kFluidLanes];
   double ux[kFluidLanes], uy[kFluidLanes], uz[kFluidLanes];  // u_ab (walls: against the ghost)
@@ -45,18 +47,17 @@ struct PairSums {
   }
 };
 
-enum class DiffusionLane { none, molteni_colagrossi, fourtakas };
-
 // The pair terms of the lanes [0, n) of a batch (FluidLanes), summed into s by one loop without
 // branches that the compiler vectorises (partial sums per vector lane, added at the end: the
 // order of the additions is that of the vector width, fixed for a build). The choices are
 // template arguments: a select on a run-time bool stops the vectoriser.
 // For wall particles (kWall): continuity against the wall's velocity (wx, wy, wz), the Morris
 // term and the artificial viscosity against the no-slip ghost velocity (ux, uy, uz); m is the
-// wet-weighted mass and rho_true the wet-weighted volume; no diffusion.
-template <bool kWall, bool kVolumeForm, DiffusionLane kDiffusion, class G>
+// wet-weighted mass and rho_true the wet-weighted volume; no diffusion. Diffusion is an entry of
+// the diffusion registry (models/diffusion.hpp), whose traits choose the density terms.
+template <bool kWall, bool kVolumeForm, class Diffusion, class G>
 void pair_terms(FluidLanes& L, int n, const G& grad_f, const PairConstants& c, PairSums& s) {
-  static_assert(!kWall || kDiffusion == DiffusionLane::none, "no diffusion against walls");
+  static_assert(!kWall || !Diffusion::active, "no diffusion against walls");
   const double rhoa = c.rhoa, inv_rhoa = c.inv_rhoa, pa = c.pa, pa_term = c.pa_term;
   const double rho_true_a = c.rho_true_a, epsa = c.epsa, eta2 = c.eta2, nu = c.nu;
   const double alpha_c = c.alpha_c, diff_coef = c.diff_coef, rho0 = c.rho0, inv_b = c.inv_b;
@@ -97,13 +98,13 @@ void pair_terms(FluidLanes& L, int n, const G& grad_f, const PairConstants& c, P
     ax += sv * ux + sa * gx;
     ay += sv * uy + sa * gy;
     az += sv * uz + sa * gz;
-    if constexpr (kDiffusion != DiffusionLane::none) {
+    if constexpr (Diffusion::active) {
       // On the true density rho = rho_bar / eps: a varying fluid fraction is not a density
       // difference to diffuse away. The rate of rho_bar is eps_a times that of rho. Fourtakas:
       // less the hydrostatic density difference between b and a (by the series; the rare
       // larger differences are corrected after this loop).
       double dd = (L.rho_true[q] - rho_true_a) * epsa;
-      if constexpr (kDiffusion == DiffusionLane::fourtakas) {
+      if constexpr (Diffusion::hydrostatic_part) {
         const double xh = rho0 * -(ghx * rx + ghy * ry + ghz * rz) * inv_b;
         dd -= epsa * rho0 * tait_density_ratio_series(xh, inv_gamma);
         L.xh[q] = xh;
@@ -114,7 +115,7 @@ void pair_terms(FluidLanes& L, int n, const G& grad_f, const PairConstants& c, P
     }
     drho += dr;
   }
-  if constexpr (kDiffusion == DiffusionLane::fourtakas)
+  if constexpr (Diffusion::hydrostatic_part)
     for (int q = 0; q < n; ++q)
       if (std::abs(L.xh[q]) > 0.01) {  // beyond the series' range: std::pow
         const double r2 = L.r2[q];

@@ -5,9 +5,9 @@
 
 #include "wetsep/analysis/reference_table.hpp"
 #include "wetsep/core/error.hpp"
+#include "wetsep/models/kernels.hpp"
 #include "wetsep/solver/simulation.hpp"
 #include "wetsep/sph/fluid_system.hpp"
-#include "wetsep/sph/kernels.hpp"
 
 namespace wetsep::validation {
 

@@ -1,4 +1,4 @@
-#include "wetsep/sph/kernels.hpp"
+#include "wetsep/models/kernels.hpp"
 
 #include "wetsep/core/error.hpp"
 

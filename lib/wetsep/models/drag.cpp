@@ -1,4 +1,4 @@
-#include "wetsep/coupling/drag.hpp"
+#include "wetsep/models/drag.hpp"
 
 #include "wetsep/core/error.hpp"
 

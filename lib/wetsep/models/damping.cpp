@@ -1,4 +1,4 @@
-#include "wetsep/dem/damping.hpp"
+#include "wetsep/models/damping.hpp"
 
 #include <cmath>
 

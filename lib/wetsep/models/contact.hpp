@@ -4,7 +4,7 @@
 // evaluate_contact(), the readable reference with branches, on which the unit tests check the
 // physics (Coulomb limit, history rotation, energy, antisymmetry); and contact_lane(), the same
 // steps without branches, which the DEM runs for particle-particle and particle-wall contacts
-// alike, in vectorised batches (see solid_system.cpp). A test holds the two equal to 1e-12
+// alike, in vectorised batches (dem/forces.cpp). A test holds the two equal to 1e-12
 // (tests/unit/test_contact_laws.cpp); a change to one is a change to both. Pieces should be
 // branch-free themselves (a select, not an `if`), or the batched loop stops vectorising.
 //
@@ -15,10 +15,11 @@
 #pragma once
 
 #include <cmath>
+#include <vector>
 
 #include "wetsep/core/registry.hpp"
 #include "wetsep/core/types.hpp"
-#include "wetsep/dem/damping.hpp"
+#include "wetsep/models/damping.hpp"
 
 namespace wetsep {
 
@@ -60,8 +61,25 @@ struct ContactResult {
 };
 
 // ---------------------------------------------------------------------------------------------
+// The time scale of contacts, which sets the DEM time step: computed per particle class (the
+// smallest over the classes counts) by the normal law's time_scale().
+struct TimeScaleInput {
+  double radius;            // m, the class's smallest
+  double density;           // kg/m^3
+  double young, poisson;    // the class's material
+  double linear_stiffness;  // N/m (the linear laws)
+};
+
+// Rayleigh time of a sphere (Li, Xu & Thornton 2005 form, see docs/models.md):
+//   t_R = pi R sqrt(rho / G) / (0.1631 nu + 0.8766),  G = E / (2 (1 + nu)).
+inline double rayleigh_time(double radius, double density, double young, double poisson) {
+  const double g = young / (2.0 * (1.0 + poisson));
+  return kPi * radius * std::sqrt(density / g) / (0.1631 * poisson + 0.8766);
+}
+
+// ---------------------------------------------------------------------------------------------
 // Normal laws: elastic force, damping coefficient and the normal stiffness the tangential law
-// may use.
+// may use; the time scale of their contacts (time_scale, named time_scale_name).
 struct NormalForce {
   double elastic;  // N
   double eta;      // N s/m, damping coefficient (force = eta * delta_dot)
@@ -85,6 +103,10 @@ struct HertzTsuji {
   static constexpr NormalExponents exponents{1.5, 0.25};  // (the damping's calibration)
   static constexpr bool needs_linear_stiffness = false;
   static constexpr bool gives_contact_radius = true;  // NormalForce::a and ::sqrt_ma are set
+  static constexpr const char* time_scale_name = "Rayleigh time";
+  static double time_scale(const TimeScaleInput& s) {
+    return rayleigh_time(s.radius, s.density, s.young, s.poisson);
+  }
   static NormalForce force(const PairMaterial& p, double delta, double r_eff, double m_eff) {
     const double a = std::sqrt(r_eff * delta);
     const double sma = std::sqrt(m_eff * a);
@@ -106,6 +128,14 @@ struct LinearSpringDashpot {
   static constexpr NormalExponents exponents{1.0, 0.0};
   static constexpr bool needs_linear_stiffness = true;  // contact.linear_stiffness
   static constexpr bool gives_contact_radius = false;
+  // A fifth of the contact time of two equal spheres, t_c = pi sqrt(m* / k) with m* = m / 2,
+  // so that rayleigh_fraction 0.2 gives t_c / 25.
+  static constexpr const char* time_scale_name = "t_c / 5";
+  static double time_scale(const TimeScaleInput& s) {
+    const double r = s.radius;
+    const double m = s.density * 4.0 / 3.0 * kPi * r * r * r;
+    return kPi * std::sqrt(0.5 * m / s.linear_stiffness) / 5.0;
+  }
   static NormalForce force(const PairMaterial& p, double delta, double /*r_eff*/, double m_eff) {
     return {p.k_linear * delta, p.alpha_n * std::sqrt(m_eff * p.k_linear), p.k_linear, 0.0, 0.0};
   }
@@ -200,12 +230,20 @@ struct NoRolling {
 
 // ---------------------------------------------------------------------------------------------
 // The registry: the pieces of each family, in the order the docs list them. The contact-model
-// registry (contact_model_registry()) and the DEM's dispatch over every combination
-// (SolidSystem's constructor) are generated from these lists: a new piece is a struct above with
-// its name, description and traits, and one entry here.
+// registry (contact_model_registry()), the case file's choices (scene/schema.cpp) and the DEM's
+// dispatch over every combination (SolidSystem::select_forces) are generated from these lists: a
+// new piece is a struct above with its name, description and traits, and one entry here.
 using NormalLaws = Pieces<HertzTsuji, LinearSpringDashpot>;
 using TangentialLaws = Pieces<Mindlin, LinearTangential, NoTangential>;
 using RollingLaws = Pieces<NoRolling, RollingConstantTorque>;
+
+// The pieces of the three families as one table (the docs' and the tests' view).
+struct ContactModelInfo {
+  const char* family;  // normal | tangential | rolling
+  const char* name;
+  const char* description;
+};
+const std::vector<ContactModelInfo>& contact_model_registry();
 
 // ---------------------------------------------------------------------------------------------
 // One contact (the reference form): normal force, tangential spring with history and Coulomb
@@ -258,7 +296,7 @@ template <class Normal, class Tangential, class Rolling>
 // The same contact as evaluate_contact(), written on scalar components without branches (each
 // `if` is a select; square roots and divisions are evaluated on safe values in every lane), so
 // that a loop over many contacts vectorises: the DEM evaluates its particle-particle and wall
-// contacts in batches with it (solid_system.cpp). It takes the unit normal n, the overlap, the
+// contacts in batches with it (dem/forces.cpp). It takes the unit normal n, the overlap, the
 // contact-point velocity v_rel and omega_rel as evaluate_contact() does, and returns the force on
 // i, ft x n (the torque on i is -r_i n x ft = r_i (ft x n)) and, with rolling resistance, the
 // rolling torque on i. The history xi is updated in place. Equal to evaluate_contact() to

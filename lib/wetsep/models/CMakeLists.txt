@@ -1,0 +1,1 @@
+wetsep_layer(wetsep_models PUBLIC wetsep_core)
