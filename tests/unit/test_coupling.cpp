@@ -178,6 +178,7 @@ TEST(Coupling, FluidFractionOfAnIsolatedSphere) {
     cp.h_c = ratio * d;
     coupling::Coupling c(cp, Box{Vec3::Zero(), Vec3::Constant(24 * dx)});
     c.update_fluid_fraction(u.s, u.f);
+    u.f.eps = c.fluid_fraction();
     const double expected = 1.0 - kPi / 6 * d * d * d * sph::WendlandC2::w(0.0, cp.h_c);
     double at_centre = 0.0, lowest = 1.0, deficit = 0.0;
     for (std::size_t a = 0; a < u.f.size(); ++a) {
@@ -216,6 +217,7 @@ TEST(Coupling, ExchangedMomentumSumsToZero) {
     const Box box{Vec3::Zero(), Vec3::Constant(20 * dx)};
     coupling::Coupling c(cp, box);
     c.update_fluid_fraction(u.s, u.f);
+    u.f.eps = c.fluid_fraction();
     c.compute_forces(u.s, u.f, u.w);
     const std::vector<Vec3>& accel = c.fluid_acceleration();
     Vec3 on_fluid = Vec3::Zero(), on_solids = Vec3::Zero();

@@ -37,7 +37,8 @@ Coupling::Coupling(const CouplingParams& params, const Box& domain)
   wall_grid_.setup(domain_, support_, params_.periodic);
 }
 
-void Coupling::update_fluid_fraction(const SolidParticles& solids, sph::FluidParticles& fluid) {
+void Coupling::update_fluid_fraction(const SolidParticles& solids,
+                                     const sph::FluidParticles& fluid) {
   const double t0 = omp_get_wtime();
   const int nf = static_cast<int>(fluid.size());
   solid_grid_.build(solids.x);
@@ -49,8 +50,10 @@ void Coupling::update_fluid_fraction(const SolidParticles& solids, sph::FluidPar
     double lowest = 1.0;
   } red;
   if (solids.size() == 0) {
-    std::fill(fluid.eps.begin(), fluid.eps.end(), 1.0);
+    fluid_eps_.assign(nf, 1.0);
   } else {
+    fluid_eps_.resize(nf);
+    double* const eps = fluid_eps_.data();
     const auto fraction = [&](int a, Reduced& m) {
       double s = 0.0;
       pairs::for_each_partner(solid_grid_, solids.x.data(), fluid.x[a], support2,
@@ -63,7 +66,7 @@ void Coupling::update_fluid_fraction(const SolidParticles& solids, sph::FluidPar
         e = eps_min;
         ++m.clamped;
       }
-      fluid.eps[a] = e;
+      eps[a] = e;
     };
     const auto join = [](Reduced& t, const Reduced& m) {
       t.clamped += m.clamped, t.lowest = std::min(t.lowest, m.lowest);

@@ -69,8 +69,13 @@ class Coupling {
  public:
   Coupling(const CouplingParams& params, const Box& domain);
 
-  // eps at every fluid particle from the solid positions (eq. 6), clamped at the minimum.
-  void update_fluid_fraction(const SolidParticles& solids, sph::FluidParticles& fluid);
+  // eps at every fluid particle from the solid positions (eq. 6), clamped at the minimum, in
+  // the fluid particles' order (fluid_fraction()).
+  void update_fluid_fraction(const SolidParticles& solids, const sph::FluidParticles& fluid);
+  const std::vector<double>& fluid_fraction() const { return fluid_eps_; }
+  // The same, for the fluid to take by a swap (FluidSystem::swap_fluid_fraction); the next
+  // update_fluid_fraction() overwrites whatever it holds then.
+  std::vector<double>& fluid_fraction_to_hand_over() { return fluid_eps_; }
 
   // Interaction forces on the solids (state()) and their reaction as accelerations of the fluid
   // particles (fluid_acceleration(); the mean pressure gradient's share of the fluid is
@@ -111,6 +116,7 @@ class Coupling {
   std::vector<Vec3> residual_;   // per solid: what the fluid gave up minus what the solid got
   SolidCouplingState state_;
   std::vector<Vec3> fluid_accel_;  // the reaction on each fluid particle
+  std::vector<double> fluid_eps_;  // the fluid fraction at each fluid particle
   long long clamped_total_ = 0, clamped_last_ = 0;
   double min_eps_seen_ = 1.0;
   Vec3 grad_mean_ = Vec3::Zero(), total_solid_ = Vec3::Zero(), total_fluid_ = Vec3::Zero();

@@ -1,6 +1,6 @@
 // The DEM force pass (forces_impl): pair contacts in vectorised batches, wall contacts, the
 // integrator's half kicks and drift in the same parallel region, and the choice of the compiled
-// pass for the model's pieces (select_forces).
+// pass for the model's pieces (select_forces). Its phases are in force_phases.hpp.
 #include "wetsep/dem/solid_system.hpp"
 
 #include "wetsep/core/memory.hpp"
@@ -20,6 +20,7 @@
 
 #include "wetsep/core/error.hpp"
 #include "wetsep/dem/contact_batches.hpp"
+#include "wetsep/dem/force_phases.hpp"
 #include "wetsep/dem/solid_detail.hpp"
 #include "wetsep/geometry/closest_point.hpp"
 #include "wetsep/models/damping.hpp"
@@ -197,64 +198,168 @@ void SolidSystem::kick_range(int b, int e, double kick, double lim2, StepPart& o
   if constexpr (Speeds) speeds[0] = max_v2, speeds[1] = max_a2;
 }
 
-template <class N, class T, class R, bool Shard>
-void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
-  if (!Shard && mirrors_stale_) compute_mirrors();
+// The particles' arrays and the owners' sums of a force evaluation (sized for the particles);
+// the lists follow by load_force_lists().
+SolidSystem::ForceLists SolidSystem::force_arrays() {
   const int n = static_cast<int>(p_.size());
-  keep_room_after_arrays();  // (before the pointers are taken)
-  double t0 = now();         // the start of the force evaluation (after the drift, if any)
-  const Vec3* x = p_.x.data();
-  const Vec3* v = p_.v.data();
-  const Vec3* om = p_.omega.data();
-  const double* rad = p_.radius.data();
-  const double* mass = p_.mass.data();
-  const int* mat = p_.material.data();
-  if (drift) use_near_ = true;  // (the usual step: see step())
-  // The lists, as they are now (again after a remake that follows the drift).
-  Vec3* hist;
-  // (A particle's entries are [start[i], end[i]); those of consecutive particles follow one
-  // another within the range of one thread.)
-  const int *owned_start, *owned_end, *partner_start, *partner_end, *partner_k;
-  const OwnedEntry* owned;
-  SlotForce* sfc;
-  Vec3* sm;
-  int* on;
-  bool one_pair_material, one_wall_material;
-  auto load_lists = [&]() {
-    hist = nbr_xi_.data();
-    // The owned entries to test: all, or the near ones (see build_near_list()).
-    owned_start = use_near_ ? near_start_.data() : owned_start_.data();
-    owned_end = use_near_ ? near_end_.data() : owned_start_.data() + 1;
-    owned = use_near_ ? near_.data() : owned_.data();
-    // The partners' entries to sum: all, or those of the near pairs (the others hold zero).
-    partner_start = use_near_ ? near_partner_start_.data() : partner_start_.data();
-    partner_end = use_near_ ? near_partner_end_.data() : partner_start_.data() + 1;
-    partner_k = use_near_ ? near_partner_k_.data() : partner_k_.data();
-    sfc = slot_fc_.data();
-    sm = slot_m_.data();
-    on = slot_on_.data();
-    // Do all particles (and all walls) share one material? (Known since the last neighbour
-    // build: particles are added and removed only with a rebuild.)
-    one_pair_material = one_particle_material_;
-    one_wall_material = one_particle_material_;
-    for (const auto& w : walls_) one_wall_material &= w->material() == walls_[0]->material();
-  };
-  load_lists();
   if (own_f_.size() < static_cast<std::size_t>(n)) {
     own_f_.resize(n);
     own_t_.resize(n);
     own_c_.resize(n);
   }
-  Vec3* own_f = own_f_.data();
-  Vec3* own_t = own_t_.data();
-  int* own_c = own_c_.data();
-  Vec3* force = p_.force.data();
-  Vec3* torque = p_.torque.data();
-  int* contacts = p_.contacts.data();
-  const int n_mat = n_mat_;
-  const PairMaterial& any_pm = pair_[0];  // the constants common to all pairs
-  const bool has_walls = !walls_.empty();
-  const bool periodic = any_periodic_;
+  ForceLists fl;
+  fl.n = n;
+  fl.n_mat = n_mat_;
+  fl.x = p_.x.data();
+  fl.v = p_.v.data();
+  fl.om = p_.omega.data();
+  fl.rad = p_.radius.data();
+  fl.mass = p_.mass.data();
+  fl.mat = p_.material.data();
+  fl.own_f = own_f_.data();
+  fl.own_t = own_t_.data();
+  fl.own_c = own_c_.data();
+  fl.force = p_.force.data();
+  fl.torque = p_.torque.data();
+  fl.contacts = p_.contacts.data();
+  fl.any_pm = &pair_[0];  // the constants common to all pairs
+  fl.has_walls = !walls_.empty();
+  fl.periodic = any_periodic_;
+  return fl;
+}
+
+// The lists, as they are now (again after a remake that follows the drift).
+void SolidSystem::load_force_lists(ForceLists& fl) {
+  fl.hist = nbr_xi_.data();
+  // The owned entries to test: all, or the near ones (see build_near_list()).
+  fl.owned_start = use_near_ ? near_start_.data() : owned_start_.data();
+  fl.owned_end = use_near_ ? near_end_.data() : owned_start_.data() + 1;
+  fl.owned = use_near_ ? near_.data() : owned_.data();
+  // The partners' entries to sum: all, or those of the near pairs (the others hold zero).
+  fl.partner_start = use_near_ ? near_partner_start_.data() : partner_start_.data();
+  fl.partner_end = use_near_ ? near_partner_end_.data() : partner_start_.data() + 1;
+  fl.partner_k = use_near_ ? near_partner_k_.data() : partner_k_.data();
+  fl.sfc = slot_fc_.data();
+  fl.sm = slot_m_.data();
+  fl.on = slot_on_.data();
+  // Do all particles (and all walls) share one material? (Known since the last neighbour
+  // build: particles are added and removed only with a rebuild.)
+  fl.one_pair_material = one_particle_material_;
+  fl.one_wall_material = one_particle_material_;
+  for (const auto& w : walls_) fl.one_wall_material &= w->material() == walls_[0]->material();
+}
+
+// 0. The usual step's first half kick and drift, each thread on its particles of the second
+// phase, with the bounds on the displacements that decide whether the lists still hold; where
+// they do not, the lists remade (the search by the whole team, the near list by each thread for
+// its particles) and fl loaded again. False when the remake failed (remake_error holds why): the
+// team then leaves its loop of steps. Called by every thread of the force pass's team.
+template <class Range>
+bool SolidSystem::drift_and_remake(const Drift& drift, double kick, double step_time, int team,
+                                   int tid, SpinBarrier& barrier, const Range& range,
+                                   ForceLists& fl, double t_step, double& t0, double& t_pairs_done,
+                                   std::exception_ptr& remake_error, bool& remake_failed) {
+  int b = 0, e = 0;
+  range(split_sums_, b, e);
+  drift_range<true>(b, e, kick, drift.dt, drift_parts_[tid]);
+  // (Read before the barrier: after it the master may remake the lists.)
+  // (A near list made by a team of another size, or for other splits, is stale.)
+  const bool rebuild_asked = need_rebuild_, near_stale = near_stale_ || near_team_ != team;
+  if (tid == 0) set_wall_time(step_time);
+  barrier.wait(team);
+  // Every thread combines the bounds and decides alike.
+  DriftBounds all = drift_parts_[0];
+  for (int t = 1; t < team; ++t) {
+    const DriftBounds& p = drift_parts_[t];
+    all.max_d2 = std::max(all.max_d2, p.max_d2);
+    all.max_n2 = std::max(all.max_n2, p.max_n2);
+    for (int c = 0; c < 3; ++c) {
+      all.lo[c] = std::min(all.lo[c], p.lo[c]);
+      all.hi[c] = std::max(all.hi[c], p.hi[c]);
+    }
+  }
+  const int what = lists_to_remake(all, true, rebuild_asked, near_stale);
+  const bool remake = what > 0;
+  if (tid == 0) timings_.integrate += now() - t_step;  // (a remake: the neighbour phase)
+  // A neighbour build: its search, row by row, by the whole team (the master puts the rows
+  // together below).
+  if (what == 2 && team > 1) search_rows(tid, team, barrier);
+#pragma omp master
+  {
+    if (remake) {
+      // An exception cannot leave the team: the team leaves the loop of steps after the
+      // barrier below, and it is thrown after the region.
+      try {
+        if (near_team_ != team) near_stale_ = true;  // (as every thread decided above)
+        remake_lists(all, true, true);               // (the near list below, by the team)
+        keep_room_after_arrays();  // (before load_lists() takes the pointers again)
+        near_team_ = team;
+        load_force_lists(fl);
+      } catch (...) {
+        remake_error = std::current_exception();
+        remake_failed = true;
+      }
+    }
+    t0 = now();
+    t_pairs_done = t0;
+  }
+  if (remake) {
+    barrier.wait(team);
+    if (remake_failed) return false;  // (the same in every thread, after the barrier)
+    // The near list: each thread makes the entries of its particles in the two phases,
+    // where it reads them (they stay in its cache).
+    const double tn = now();
+    int bp = 0, ep = 0, bs = 0, es = 0;
+    range(split_pairs_, bp, ep);
+    range(split_sums_, bs, es);
+    build_near_owned(bp, ep);
+    barrier.wait(team);  // (a partner's entry may be another thread's)
+    build_near_partners(bs, es);
+    barrier.wait(team);
+    if (tid == 0) {
+      t0 = now();  // (the force evaluation starts here)
+      t_pairs_done = t0;
+      timings_.neighbor += t0 - tn;
+    }
+  }
+  return true;
+}
+
+// After the pass's region: the threads' ranges rebalanced every kBalanceEvery evaluations (with
+// a full team of two or more), the summary of the last step's kick, the timings.
+void SolidSystem::end_force_pass(int steps_done, bool rebalance_threads, bool kicked,
+                                 const StepPart& last) {
+  const long long calls_before = balance_calls_;
+  balance_calls_ += steps_done;
+  if (rebalance_threads && balance_calls_ / kBalanceEvery > calls_before / kBalanceEvery) {
+    rebalance(split_pairs_, busy_pairs_);
+    rebalance(split_sums_, busy_sums_);
+    near_stale_ = true;  // (its pieces are the threads' old ranges)
+  }
+  if (kicked) {
+    summary_.valid = true;
+    summary_.n_bad = last.n_bad;
+    summary_.lo = Vec3(last.lo[0], last.lo[1], last.lo[2]);
+    summary_.hi = Vec3(last.hi[0], last.hi[1], last.hi[2]);
+    summary_.n = p_.size();
+  } else {
+    summary_.valid = false;
+  }
+  timings_.pair_contacts = std::max(0.0, force_time_ - timings_.wall_contacts);
+}
+
+template <class N, class T, class R, bool Shard>
+void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
+  if (!Shard && mirrors_stale_) compute_mirrors();
+  const int n = static_cast<int>(p_.size());
+  keep_room_after_arrays();     // (before the pointers are taken)
+  double t0 = now();            // the start of the force evaluation (after the drift, if any)
+  if (drift) use_near_ = true;  // (the usual step: see step())
+  // The arrays and lists of this evaluation (the phases' functions read them).
+  ForceLists fl = force_arrays();
+  auto load_lists = [&]() { load_force_lists(fl); };  // (again after a remake)
+  load_lists();
+  const bool has_walls = fl.has_walls;
   // The wall part is timed on every kSample-th evaluation only (see below).
   constexpr int kSample = 64;
   const long long calls0 = force_calls_;  // the evaluations before this one
@@ -325,69 +430,9 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
         t_pairs_done = t0;
         t_start = t0;
       } else if (drift) {
-        int b = 0, e = 0;
-        range(split_sums_, b, e);
-        drift_range<true>(b, e, kick, drift->dt, drift_parts_[tid]);
-        // (Read before the barrier: after it the master may remake the lists.)
-        // (A near list made by a team of another size, or for other splits, is stale.)
-        const bool rebuild_asked = need_rebuild_, near_stale = near_stale_ || near_team_ != team;
-        if (tid == 0) set_wall_time(step_time);
-        barrier.wait(team);
-        // Every thread combines the bounds and decides alike.
-        DriftBounds all = drift_parts_[0];
-        for (int t = 1; t < team; ++t) {
-          const DriftBounds& p = drift_parts_[t];
-          all.max_d2 = std::max(all.max_d2, p.max_d2);
-          all.max_n2 = std::max(all.max_n2, p.max_n2);
-          for (int c = 0; c < 3; ++c) {
-            all.lo[c] = std::min(all.lo[c], p.lo[c]);
-            all.hi[c] = std::max(all.hi[c], p.hi[c]);
-          }
-        }
-        const int what = lists_to_remake(all, true, rebuild_asked, near_stale);
-        const bool remake = what > 0;
-        if (tid == 0) timings_.integrate += now() - t_step;  // (a remake: the neighbour phase)
-        // A neighbour build: its search, row by row, by the whole team (the master puts the rows
-        // together below).
-        if (what == 2 && team > 1) search_rows(tid, team, barrier);
-#pragma omp master
-        {
-          if (remake) {
-            // An exception cannot leave the team: the team leaves the loop of steps after the
-            // barrier below, and it is thrown after the region.
-            try {
-              if (near_team_ != team) near_stale_ = true;  // (as every thread decided above)
-              remake_lists(all, true, true);               // (the near list below, by the team)
-              keep_room_after_arrays();  // (before load_lists() takes the pointers again)
-              near_team_ = team;
-              load_lists();
-            } catch (...) {
-              remake_error = std::current_exception();
-              remake_failed = true;
-            }
-          }
-          t0 = now();
-          t_pairs_done = t0;
-        }
-        if (remake) {
-          barrier.wait(team);
-          if (remake_failed) break;  // (the same in every thread, after the barrier)
-          // The near list: each thread makes the entries of its particles in the two phases,
-          // where it reads them (they stay in its cache).
-          const double tn = now();
-          int bp = 0, ep = 0, bs = 0, es = 0;
-          range(split_pairs_, bp, ep);
-          range(split_sums_, bs, es);
-          build_near_owned(bp, ep);
-          barrier.wait(team);  // (a partner's entry may be another thread's)
-          build_near_partners(bs, es);
-          barrier.wait(team);
-          if (tid == 0) {
-            t0 = now();  // (the force evaluation starts here)
-            t_pairs_done = t0;
-            timings_.neighbor += t0 - tn;
-          }
-        }
+        if (!drift_and_remake(*drift, kick, step_time, team, tid, barrier, range, fl, t_step, t0,
+                              t_pairs_done, remake_error, remake_failed))
+          break;  // (the same in every thread, after the barrier)
         t_start = now();
       }
       // 1. The owner (lower index) evaluates each pair: the entries with j > i, a suffix of i's
@@ -400,311 +445,22 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
       // The touching entries found by the contact test wait in a queue (entry, owner, distance
       // squared) and are evaluated kLanes at a time. The test loop calls nothing, so that its
       // pointers and counters stay in registers.
-      constexpr int kQueue = 256;
-      OwnedEntry qe[kQueue];
-      double qd2[kQueue];
-      int nq = 0;
-      PairBatch pb;
-      // What the lanes hold but no law reads: zero once, not per contact.
-      if constexpr (!R::active)
-        for (int a = 0; a < kLanes; ++a) pb.ox[a] = pb.oy[a] = pb.oz[a] = 0.0;
-      if (one_pair_material && n > 0)  // every lane's material is that of the first particle
-        for (int a = 0; a < kLanes; ++a) pb.mat.index[a] = mat[0] * n_mat + mat[0];
-      // Evaluate the np queued contacts from position q0 (np <= kLanes).
-      auto evaluate_queued = [&](int q0, int np) {
-        const Vec3* const X = x;
-        const Vec3* const V = v;
-        const Vec3* const OM = om;
-        int a = 0;
-#if defined(__AVX2__)
-        if (!periodic)
-          for (; a + 4 <= np; a += 4) {  // the vectors four contacts at a time, as columns
-            __m256d d[4], dv[4], w[4], h[4];
-            for (int l = 0; l < 4; ++l) {
-              const OwnedEntry& e = qe[q0 + a + l];
-              const int k = e.k, i = e.i, j = e.j;
-              pb.k[a + l] = k;
-              pb.i[a + l] = i;
-              pb.mk[a + l] = e.mk;
-              pb.d2[a + l] = qd2[q0 + a + l];
-              const double ri = rad[i], rj = rad[j];
-              pb.ri[a + l] = ri;
-              pb.rj[a + l] = rj;
-              pb.mi[a + l] = mass[i];
-              pb.mj[a + l] = mass[j];
-              d[l] = _mm256_sub_pd(load3(X[i]), load3(X[j]));
-              dv[l] = _mm256_sub_pd(load3(V[i]), load3(V[j]));
-              w[l] = _mm256_fmadd_pd(_mm256_set1_pd(rj), load3(OM[j]),  // rj wj + (ri wi)
-                                     rounded_product(_mm256_set1_pd(ri), load3(OM[i])));
-              h[l] = load3(hist[k]);
-              if (!one_pair_material) pb.mat.index[a + l] = mat[i] * n_mat + mat[j];
-            }
-            store_columns(d, pb.dx + a, pb.dy + a, pb.dz + a);
-            store_columns(dv, pb.dvx + a, pb.dvy + a, pb.dvz + a);
-            store_columns(w, pb.wx + a, pb.wy + a, pb.wz + a);
-            store_columns(h, pb.out.hx + a, pb.out.hy + a, pb.out.hz + a);
-            if constexpr (R::active)
-              for (int l = 0; l < 4; ++l) {
-                const OwnedEntry& e = qe[q0 + a + l];
-                const Vec3 orel = OM[e.i] - OM[e.j];
-                pb.ox[a + l] = orel.x();
-                pb.oy[a + l] = orel.y();
-                pb.oz[a + l] = orel.z();
-              }
-          }
-#endif
-        for (; a < np; ++a) {
-          const OwnedEntry& e = qe[q0 + a];
-          const int k = e.k, i = e.i, j = e.j;
-          pb.k[a] = k;
-          pb.i[a] = i;
-          pb.mk[a] = e.mk;
-          pb.d2[a] = qd2[q0 + a];  // the evaluation uses this very value (no second rounding)
-          const Vec3 d = periodic ? grid_.periodic_delta(X[i] - X[j]) : Vec3(X[i] - X[j]);
-          pb.dx[a] = d.x();
-          pb.dy[a] = d.y();
-          pb.dz[a] = d.z();
-          const double ri = rad[i], rj = rad[j];
-          pb.ri[a] = ri;
-          pb.rj[a] = rj;
-          pb.mi[a] = mass[i];
-          pb.mj[a] = mass[j];
-          const Vec3 dv = V[i] - V[j];
-#if defined(__AVX2__)
-          // As the four-lane path computes it (one rounding fewer in the rj term).
-          const Vec3 w(std::fma(rj, OM[j].x(), ri * OM[i].x()),
-                       std::fma(rj, OM[j].y(), ri * OM[i].y()),
-                       std::fma(rj, OM[j].z(), ri * OM[i].z()));
-#else
-          const Vec3 w = ri * OM[i] + rj * OM[j];
-#endif
-          pb.dvx[a] = dv.x();
-          pb.dvy[a] = dv.y();
-          pb.dvz[a] = dv.z();
-          pb.wx[a] = w.x();
-          pb.wy[a] = w.y();
-          pb.wz[a] = w.z();
-          if constexpr (R::active) {  // (without rolling resistance they stay zero, from below)
-            const Vec3 orel = OM[i] - OM[j];
-            pb.ox[a] = orel.x();
-            pb.oy[a] = orel.y();
-            pb.oz[a] = orel.z();
-          }
-          pb.out.hx[a] = hist[k].x();
-          pb.out.hy[a] = hist[k].y();
-          pb.out.hz[a] = hist[k].z();
-          if (!one_pair_material) pb.mat.index[a] = mat[i] * n_mat + mat[j];
-        }
-        pb.pad(np);
-        evaluate_pairs<N, T, R>(pb, pb.mat.gather(pair_, one_pair_material), any_pm, dt);
-        Vec3* const H = hist;
-        SlotForce* const SFC = sfc;
-        Vec3* const OF = own_f;
-        Vec3* const OT = own_t;
-        for (int a = 0; a < np; ++a) {
-          const int k = pb.k[a], i = pb.i[a], mk = pb.mk[a];
-          H[k] = Vec3(pb.out.hx[a], pb.out.hy[a], pb.out.hz[a]);
-          const Vec3 f(pb.out.fx[a], pb.out.fy[a], pb.out.fz[a]);
-          const Vec3 c(pb.out.cx[a], pb.out.cy[a], pb.out.cz[a]);
-          SFC[mk] = {f, c};  // in the partner's entry, where its sum reads it
-          OF[i] += f;
-          OT[i] += pb.ri[a] * c;
-          if constexpr (R::active) {
-            const Vec3 m(pb.out.mx[a], pb.out.my[a], pb.out.mz[a]);
-            sm[mk] = m;
-            OT[i] += m;
-          }
-          ++own_c[i];
-        }
-      };
-      // Evaluate the queue in full batches (all: the rest too, padded); the rest moves to the
-      // front.
-      auto drain = [&](bool all) {
-        int q0 = 0;
-        for (; q0 + kLanes <= nq; q0 += kLanes) evaluate_queued(q0, kLanes);
-        if (all && q0 < nq) evaluate_queued(q0, nq - q0), q0 = nq;
-        for (int a = q0; a < nq; ++a) qe[a - q0] = qe[a], qd2[a - q0] = qd2[a];
-        nq -= q0;
-      };
-      const CellGrid& grid = grid_;
-      // The thread's particles in the pair phase: their sums start at zero.
       int mine_begin = 0, mine_end = 0;
       range(split_pairs_, mine_begin, mine_end);
-      for (int i = mine_begin; i < mine_end; ++i) {
-        own_f[i].setZero();
-        own_t[i].setZero();
-        own_c[i] = 0;
-      }
-      // The contact test runs over the owned entries of those particles in one flat loop (owner
-      // and entry per owned entry, in the lists' order), without a loop per particle.
-      const bool any_mine = mine_begin < mine_end;  // (none after a failed remake)
-      const int m_end = any_mine ? owned_end[mine_end - 1] : 0;
-      for (int m = any_mine ? owned_start[mine_begin] : 0; m < m_end;) {
-        // As many entries as the queue has room for.
-        const int chunk_end = std::min(m_end, m + (kQueue - nq));
-        int nql = nq;
-        // The entry's result: queued if touching; its state updated when it changes.
-        auto tested = [&](const OwnedEntry& e, double dist2, int c) {
-          qe[nql] = e;
-          qd2[nql] = dist2;
-          nql += c;
-          if (on[e.k] != c) {  // a contact closes or opens (rare, so predictable)
-            on[e.k] = c;       // the owner's entry: in contact at this evaluation
-            on[e.mk] = c;      // and the partner's, for its count
-            if (!c) {          // opens: no force, no history
-              hist[e.k].setZero();
-              sfc[e.mk].f.setZero();
-              sfc[e.mk].c.setZero();
-              if constexpr (R::active) sm[e.mk].setZero();
-            }
-          }
-        };
-#if defined(__AVX2__)
-        if (!periodic)  // four entries at a time, the distances as Eigen's squaredNorm() has them
-          for (; m + 4 <= chunk_end; m += 4) {
-            const OwnedEntry* e = owned + m;
-            __m256d r[4];
-            for (int l = 0; l < 4; ++l) r[l] = _mm256_sub_pd(load3(x[e[l].i]), load3(x[e[l].j]));
-            const __m256d t0 = _mm256_unpacklo_pd(r[0], r[1]), t1 = _mm256_unpackhi_pd(r[0], r[1]);
-            const __m256d t2 = _mm256_unpacklo_pd(r[2], r[3]), t3 = _mm256_unpackhi_pd(r[2], r[3]);
-            const __m256d dx = _mm256_permute2f128_pd(t0, t2, 0x20);
-            const __m256d dy = _mm256_permute2f128_pd(t1, t3, 0x20);
-            const __m256d dz = _mm256_permute2f128_pd(t0, t2, 0x31);
-            const __m256d d2 = _mm256_fmadd_pd(
-                dz, dz, _mm256_add_pd(rounded_product(dx, dx), rounded_product(dy, dy)));
-            const __m256d rs = _mm256_setr_pd(rad[e[0].i] + rad[e[0].j], rad[e[1].i] + rad[e[1].j],
-                                              rad[e[2].i] + rad[e[2].j], rad[e[3].i] + rad[e[3].j]);
-            const int touch =
-                _mm256_movemask_pd(_mm256_cmp_pd(d2, _mm256_mul_pd(rs, rs), _CMP_LT_OQ));
-            alignas(32) double d2a[4];
-            _mm256_store_pd(d2a, d2);
-            for (int l = 0; l < 4; ++l) tested(e[l], d2a[l], (touch >> l) & 1);
-          }
-#endif
-        for (; m < chunk_end; ++m) {
-          const OwnedEntry e = owned[m];
-          const int i = e.i, j = e.j;
-          const double rs = rad[i] + rad[j];
-          const Vec3 dij = periodic ? grid.periodic_delta(x[i] - x[j]) : Vec3(x[i] - x[j]);
-          const double dist2 = dij.squaredNorm();
-          tested(e, dist2, dist2 < rs * rs);
-        }
-        nq = nql;
-        if (nq >= kLanes) drain(false);
-      }
-      drain(true);
+      pair_contacts<N, T, R>(fl, mine_begin, mine_end, dt);
       const double t_pairs_end = now();
       busy_pairs_[tid] += t_pairs_end - t_start;
       barrier.wait(team);
       const double t_sums_start = now();
       int sum_begin = 0, sum_end = 0;  // the thread's particles in the second phase
       range(split_sums_, sum_begin, sum_end);
-      // 2. Each particle's sum: its own pairs' sums, then the pairs its partners own (the entries
-      // with j < i, a prefix of its list), then its wall contacts.
-      auto pair_sum = [&](int i) {
-        Vec3 f = mass[i] * gravity_ + own_f[i];
-        Vec3 tq = own_t[i];
-        int count = own_c[i];
-        const double ri = rad[i];
-        int a = partner_start[i];
-        const int a_end = partner_end[i];
-        for (; a < a_end; ++a) {
-          const int k = partner_k[a];  // stored here by the owner; zero if open
-          f -= sfc[k].f;
-          tq += ri * sfc[k].c;
-          if constexpr (R::active) tq -= sm[k];
-          count += on[k];
-        }
-        force[i] = f;
-        torque[i] = tq;
-        contacts[i] = count;
-      };
-      // Wall contacts are queued too and evaluated in batches; their forces are added to the
-      // particle's sum.
-      WallBatch wb;
-      if constexpr (!R::active)
-        for (int a = 0; a < kLanes; ++a) wb.ox[a] = wb.oy[a] = wb.oz[a] = 0.0;
-      if (one_wall_material && has_walls && n > 0)  // one material for all particles and walls
-        for (int a = 0; a < kLanes; ++a) wb.mat.index[a] = mat[0] * n_mat + walls_[0]->material();
-      int nwb = 0;
-      auto flush_walls = [&]() {
-        if (nwb == 0) return;
-        wb.pad(nwb);
-        evaluate_walls<N, T, R>(wb, wb.mat.gather(pair_, one_wall_material), any_pm, dt);
-        for (int a = 0; a < nwb; ++a) {
-          const int i = wb.i[a];
-          *wb.xi[a] = Vec3(wb.out.hx[a], wb.out.hy[a], wb.out.hz[a]);
-          force[i] += Vec3(wb.out.fx[a], wb.out.fy[a], wb.out.fz[a]);
-          torque[i] += wb.r[a] * Vec3(wb.out.cx[a], wb.out.cy[a], wb.out.cz[a]);
-          if constexpr (R::active) torque[i] += Vec3(wb.out.mx[a], wb.out.my[a], wb.out.mz[a]);
-          ++contacts[i];
-        }
-        nwb = 0;
-      };
-      auto push = [&](int i, Vec3* xi, const Vec3& nrm, double overlap, const Vec3& v_rel,
-                      const Vec3& omega_rel, int pm) {
-        wb.i[nwb] = i;
-        wb.xi[nwb] = xi;
-        wb.nx[nwb] = nrm.x();
-        wb.ny[nwb] = nrm.y();
-        wb.nz[nwb] = nrm.z();
-        wb.overlap[nwb] = overlap;
-        wb.r[nwb] = rad[i];
-        wb.m[nwb] = mass[i];
-        wb.vx[nwb] = v_rel.x();
-        wb.vy[nwb] = v_rel.y();
-        wb.vz[nwb] = v_rel.z();
-        if constexpr (R::active) {
-          wb.ox[nwb] = omega_rel.x();
-          wb.oy[nwb] = omega_rel.y();
-          wb.oz[nwb] = omega_rel.z();
-        }
-        wb.out.hx[nwb] = xi->x();
-        wb.out.hy[nwb] = xi->y();
-        wb.out.hz[nwb] = xi->z();
-        if (!one_wall_material) wb.mat.index[nwb] = pm;
-        if (++nwb == kLanes) flush_walls();
-      };
-      // The wall broad phase: a particle within the skip radius of its last refresh (see
-      // wc_skip2_) can touch nothing. The test runs without branches and queues the others
-      // (particle, wall), which wall_contact() then handles one by one: a particle's walls keep
-      // their order, so its force sums in the same order.
-      constexpr int kWallQueue = 256;
-      int wq_i[kWallQueue], wq_w[kWallQueue];
-      double wq_m2[kWallQueue];
-      int nwq = 0;
-      const std::size_t nw = walls_.size();
-      auto drain_walls = [&]() {
-        for (int a = 0; a < nwq; ++a) wall_contact(wq_i[a], wq_w[a], wq_m2[a], push);
-        nwq = 0;
-      };
-      // The particles [b, e) queued wall by wall: a particle's walls keep their order.
-      auto queue_walls = [&](int b, int e) {
-        for (std::size_t w = 0; w < nw; ++w) {
-          const WallPose& pose = wall_pose_[w];
-          const bool moving = walls_[w]->moving();
-          const Vec3* const ref = wc_ref_.data();
-          const double* const skip2 = wc_skip2_.data();
-          for (int i = b; i < e; ++i) {
-            const std::size_t k = static_cast<std::size_t>(i) * nw + w;
-            const double moved2 =
-                ((moving ? pose.to_reference(x[i]) : x[i]) - ref[k]).squaredNorm();
-            wq_i[nwq] = i;
-            wq_w[nwq] = static_cast<int>(w);
-            wq_m2[nwq] = moved2;
-            nwq += !(moved2 < skip2[k]);
-            if (nwq == kWallQueue) drain_walls();
-          }
-        }
-      };
-      for (int i = sum_begin; i < sum_end; ++i) pair_sum(i);
+      // 2. Each particle's sum: its pairs, then its wall contacts.
+      pair_sums<R>(fl, sum_begin, sum_end);
       if (sample) {  // sampled evaluations (every 64th) time the wall part
         barrier.wait(team);
         if (tid == 0) t_pairs_done = now();
       }
-      if (has_walls) queue_walls(sum_begin, sum_end);
-      drain_walls();
-      flush_walls();
+      if (has_walls) wall_contacts<N, T, R>(fl, sum_begin, sum_end, dt);
       // 3. The second half kick, and the step summary of the particles as they leave the step.
       if (kick > 0.0) {
         StepPart q;
@@ -741,23 +497,8 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
   force_calls_ += steps_done;
   batch_done_ = steps_done;
   if (remake_failed) std::rethrow_exception(remake_error);
-  const long long calls_before = balance_calls_;
-  balance_calls_ += steps_done;
-  if (full_team && nt > 1 && balance_calls_ / kBalanceEvery > calls_before / kBalanceEvery) {
-    rebalance(split_pairs_, busy_pairs_);
-    rebalance(split_sums_, busy_sums_);
-    near_stale_ = true;  // (its pieces are the threads' old ranges)
-  }
-  if (kick > 0.0) {
-    summary_.valid = true;
-    summary_.n_bad = n_bad;
-    summary_.lo = Vec3(lo_x, lo_y, lo_z);
-    summary_.hi = Vec3(hi_x, hi_y, hi_z);
-    summary_.n = p_.size();
-  } else {
-    summary_.valid = false;
-  }
-  timings_.pair_contacts = std::max(0.0, force_time_ - timings_.wall_contacts);
+  end_force_pass(steps_done, full_team && nt > 1, kick > 0.0,
+                 {n_bad, {lo_x, lo_y, lo_z}, {hi_x, hi_y, hi_z}});
 }
 
 // The force pass of every combination of the pieces (each compiled twice: the evaluation and a

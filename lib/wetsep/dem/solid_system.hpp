@@ -253,6 +253,26 @@ class SolidSystem {
   // Shard: the evaluation of a shard in a run of steps by shards (see steps_by_shards()).
   template <class N, class T, class R, bool Shard = false>
   void forces_impl(double dt, double kick, const Drift* drift);
+  // Its phases (forces.cpp), each on one thread's range of particles.
+  struct ForceLists;
+  struct OwnedEntry;
+  ForceLists force_arrays();
+  void load_force_lists(ForceLists& fl);
+  template <class Range>
+  bool drift_and_remake(const Drift& drift, double kick, double step_time, int team, int tid,
+                        SpinBarrier& barrier, const Range& range, ForceLists& fl, double t_step,
+                        double& t0, double& t_pairs_done, std::exception_ptr& remake_error,
+                        bool& remake_failed);
+  void end_force_pass(int steps_done, bool rebalance_threads, bool kicked, const StepPart& last);
+  template <class N, class T, class R>
+  void pair_contacts(const ForceLists& fl, int mine_begin, int mine_end, double dt);
+  template <class N, class T, class R, class Batch>  // (Batch: forces.cpp's PairBatch)
+  void evaluate_pair_queue(const ForceLists& fl, Batch& pb, const OwnedEntry* qe, const double* qd2,
+                           int np, double dt);
+  template <class R>
+  void pair_sums(const ForceLists& fl, int sum_begin, int sum_end);
+  template <class N, class T, class R>
+  void wall_contacts(const ForceLists& fl, int sum_begin, int sum_end, double dt);
   // forces_ and shard_forces_ for the pieces `model` names (null where it names none), and the
   // normal law's traits.
   void select_forces(const ContactModel& model, NormalExponents& law, bool& needs_linear_stiffness);

@@ -91,6 +91,7 @@ void Simulation::initialize(const RunOptions& options) {
       // starts at rest around them.
       sph::FluidParticles& fl = fluid_->particles();
       coupling_->update_fluid_fraction(solids_->particles(), fl);
+      fluid_->swap_fluid_fraction(coupling_->fluid_fraction_to_hand_over());
       for (std::size_t a = 0; a < fl.size(); ++a) {
         fl.rho[a] *= fl.eps[a];
         fl.mass[a] *= fl.eps[a];
@@ -179,7 +180,10 @@ long long Simulation::advance_up_to(long long max_steps) {
     }
     fluid_->kick_drift(dt_, t_new);
     // The fluid fraction at the new positions of both phases, before the fluid's forces.
-    if (coupling_) coupling_->update_fluid_fraction(solids_->particles(), fluid_->particles());
+    if (coupling_) {
+      coupling_->update_fluid_fraction(solids_->particles(), fluid_->particles());
+      fluid_->swap_fluid_fraction(coupling_->fluid_fraction_to_hand_over());
+    }
     fluid_->compute_and_kick(dt_, t_new);
     ++step_;
     time_ = t_new;

@@ -472,6 +472,13 @@ void FluidSystem::pair_forces() {
   max_sound_ = std::max(cmax, eos.c0);
 }
 
+void FluidSystem::swap_fluid_fraction(std::vector<double>& eps) {
+  if (eps.size() != p_.size())
+    throw Error("fluid: a fluid fraction for " + std::to_string(eps.size()) + " particles, not " +
+                std::to_string(p_.size()));
+  p_.eps.swap(eps);
+}
+
 TimeStepLimits FluidSystem::stable_time_step() const {
   const double nu = params_.viscosity / params_.eos.rho0;
   return sph_time_step(params_.h, max_sound_, max_speed_, nu, max_accel_, params_.time_step_factor);

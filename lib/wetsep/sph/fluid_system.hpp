@@ -147,6 +147,9 @@ class FluidSystem {
   // Taken by swapping with `a` (no copy of a particle array in the step): `a` gets the
   // accelerations of the step before, for its owner to overwrite.
   void swap_external_acceleration(std::vector<Vec3>& a) { a_ext_.swap(a); }
+  // The fluid fraction eps of every particle, in the particles' order (the coupling's), taken by
+  // a swap; wetsep::Error unless there is one per particle.
+  void swap_fluid_fraction(std::vector<double>& eps);
   // Force of the wall particles on the fluid at the last evaluation, and its time integral over
   // all steps so far (as the integrator applied it): for momentum balances.
   Vec3 wall_force() const { return wall_force_; }
