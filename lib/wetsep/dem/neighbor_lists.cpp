@@ -278,12 +278,7 @@ void SolidSystem::mark_contacts_on() {
 }
 
 void SolidSystem::keep_room_after_arrays() {
-  SolidParticles& p = p_;
-  keep_room_after(p.id), keep_room_after(p.cls), keep_room_after(p.material);
-  keep_room_after(p.radius), keep_room_after(p.mass), keep_room_after(p.inv_mass);
-  keep_room_after(p.inv_inertia), keep_room_after(p.x), keep_room_after(p.v);
-  keep_room_after(p.omega), keep_room_after(p.force), keep_room_after(p.torque);
-  keep_room_after(p.f_ext), keep_room_after(p.contacts);
+  p_.for_each_field([](const char*, auto& a, bool) { keep_room_after(a); });
   keep_room_after(x_at_build_), keep_room_after(x_near_);
   keep_room_after(own_f_), keep_room_after(own_t_), keep_room_after(own_c_);
   keep_room_after(nbr_start_), keep_room_after(nbr_j_), keep_room_after(nbr_xi_);

@@ -86,11 +86,8 @@ void SolidSystem::make_shard(SolidSystem& parent, const std::vector<int>& own, d
     to.resize(m);
     for (int l = 0; l < m; ++l) to[l] = from[sh_parent_[l]];
   };
-  take(p.id, q.id), take(p.cls, q.cls), take(p.material, q.material);
-  take(p.radius, q.radius), take(p.mass, q.mass), take(p.inv_mass, q.inv_mass);
-  take(p.inv_inertia, q.inv_inertia), take(p.x, q.x), take(p.v, q.v), take(p.omega, q.omega);
-  take(p.force, q.force), take(p.torque, q.torque), take(p.f_ext, q.f_ext);
-  take(p.contacts, q.contacts), take(x_at_build_, parent.x_at_build_);
+  p.for_each_field_with(q, [&](const char*, auto& to, const auto& from, bool) { take(to, from); });
+  take(x_at_build_, parent.x_at_build_);
   take(x_near_, parent.x_near_);  // (the near list is made anew at the first step)
   // The lists: the parent's rows among these particles (an owned particle's row whole).
   nbr_start_.resize(m + 1);

@@ -292,9 +292,8 @@ void SolidSystem::remove(const std::vector<char>& flag) {
 }
 
 std::size_t SolidSystem::memory_bytes() const {
-  const SolidParticles& q = p_;
-  std::size_t b = vector_bytes(q.id, q.cls, q.material, q.radius, q.mass, q.inv_mass, q.inv_inertia,
-                               q.x, q.v, q.omega, q.force, q.torque, q.f_ext, q.contacts);
+  std::size_t b = 0;
+  p_.for_each_field([&](const char*, const auto& a, bool) { b += vector_bytes(a); });
   b += vector_bytes(nbr_start_, nbr_j_, nbr_xi_, nbr_mirror_, nbr_own_start_, owned_start_, owned_,
                     slot_fc_, slot_m_, slot_on_, x_at_build_, new_start_, new_j_, new_xi_, own_f_,
                     own_t_, own_c_);
