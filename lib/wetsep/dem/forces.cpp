@@ -268,16 +268,7 @@ bool SolidSystem::drift_and_remake(const Drift& drift, double kick, double step_
   if (tid == 0) set_wall_time(step_time);
   barrier.wait(team);
   // Every thread combines the bounds and decides alike.
-  DriftBounds all = drift_parts_[0];
-  for (int t = 1; t < team; ++t) {
-    const DriftBounds& p = drift_parts_[t];
-    all.max_d2 = std::max(all.max_d2, p.max_d2);
-    all.max_n2 = std::max(all.max_n2, p.max_n2);
-    for (int c = 0; c < 3; ++c) {
-      all.lo[c] = std::min(all.lo[c], p.lo[c]);
-      all.hi[c] = std::max(all.hi[c], p.hi[c]);
-    }
-  }
+  const DriftBounds all = DriftBounds::combined(drift_parts_.data(), team);
   const int what = lists_to_remake(all, true, rebuild_asked, near_stale);
   const bool remake = what > 0;
   if (tid == 0) timings_.integrate += now() - t_step;  // (a remake: the neighbour phase)

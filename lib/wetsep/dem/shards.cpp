@@ -253,17 +253,7 @@ int SolidSystem::shard_step_start(const Drift& drift, int s, double kick, double
         for (std::size_t o = 0; o < bytes; o += 64) __builtin_prefetch(in + o);
       }
     // Whether the lists hold, by the bounds every shard predicted for this drift.
-    const DriftBounds* bounds = st.bounds + (s % 2) * st.size;
-    DriftBounds all = bounds[0];
-    for (int t = 1; t < st.size; ++t) {
-      const DriftBounds& p = bounds[t];
-      all.max_d2 = std::max(all.max_d2, p.max_d2);
-      all.max_n2 = std::max(all.max_n2, p.max_n2);
-      for (int c = 0; c < 3; ++c) {
-        all.lo[c] = std::min(all.lo[c], p.lo[c]);
-        all.hi[c] = std::max(all.hi[c], p.hi[c]);
-      }
-    }
+    const DriftBounds all = DriftBounds::combined(st.bounds + (s % 2) * st.size, st.size);
     what = lists_to_remake(all, true, false, near_stale_);
     if (st.moving_walls) {       // (the walls move once every shard is done with the last step's)
       set_wall_time(step_time);  // (each shard its own poses)

@@ -2,6 +2,7 @@
 // time integration (velocity Verlet for translation and rotation, second order).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <exception>
 #include <memory>
@@ -155,6 +156,20 @@ class SolidSystem {
   // a cache line each.
   struct alignas(64) DriftBounds {
     double max_d2, max_n2, lo[3], hi[3];
+    // The bounds of the drifts of parts[0, n) together (n >= 1).
+    static DriftBounds combined(const DriftBounds* parts, int n) {
+      DriftBounds all = parts[0];
+      for (int t = 1; t < n; ++t) {
+        const DriftBounds& p = parts[t];
+        all.max_d2 = std::max(all.max_d2, p.max_d2);
+        all.max_n2 = std::max(all.max_n2, p.max_n2);
+        for (int c = 0; c < 3; ++c) {
+          all.lo[c] = std::min(all.lo[c], p.lo[c]);
+          all.hi[c] = std::max(all.hi[c], p.hi[c]);
+        }
+      }
+      return all;
+    }
   };
   struct ShardTeam;  // (below)
   // The first half kick and the drift of the usual step (no rigid classes, no periodic
