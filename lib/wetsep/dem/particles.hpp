@@ -22,6 +22,11 @@ struct SolidParticles : ParticleFields<SolidParticles> {
   // Held constant over a step, on top of `force` (the fluid's interaction force, set by the
   // coupling before each fluid step; zero in dry scenes).
   std::vector<Vec3> f_ext;
+  // The fluid's interaction as the coupling found it with f_ext (for the frames; zero in dry
+  // scenes): its drag and pressure-gradient parts, the fluid velocity, fluid fraction and
+  // Reynolds number at the particle.
+  std::vector<Vec3> f_drag, f_pressure, u_fluid;
+  std::vector<double> eps_fluid, re_fluid;
   std::vector<int> contacts;  // contact count of the last force evaluation
 
   std::size_t size() const { return x.size(); }
@@ -42,6 +47,11 @@ struct SolidParticles : ParticleFields<SolidParticles> {
     force.push_back(Vec3::Zero());
     torque.push_back(Vec3::Zero());
     f_ext.push_back(Vec3::Zero());
+    f_drag.push_back(Vec3::Zero());
+    f_pressure.push_back(Vec3::Zero());
+    u_fluid.push_back(Vec3::Zero());
+    eps_fluid.push_back(1.0);
+    re_fluid.push_back(0.0);
     contacts.push_back(0);
   }
 
@@ -57,8 +67,8 @@ struct SolidParticles : ParticleFields<SolidParticles> {
     for_each_field([&](const char*, auto& a, bool) { compact(a, new_index, n_new); });
   }
 
-  // Every per-particle array, once (core/fields.hpp); f_ext is not stored (the coupling sets it
-  // again before each step).
+  // Every per-particle array, once (core/fields.hpp); f_ext and the interaction's parts are not
+  // stored (the coupling sets them again before each step).
   template <class P, class F>
   static void fields(P& p, F& f) {
     f("id", p.id, true);
@@ -74,6 +84,11 @@ struct SolidParticles : ParticleFields<SolidParticles> {
     f("force", p.force, true);
     f("torque", p.torque, true);
     f("f_ext", p.f_ext, false);
+    f("f_drag", p.f_drag, false);
+    f("f_pressure", p.f_pressure, false);
+    f("u_fluid", p.u_fluid, false);
+    f("eps_fluid", p.eps_fluid, false);
+    f("re_fluid", p.re_fluid, false);
     f("contacts", p.contacts, true);
   }
 };

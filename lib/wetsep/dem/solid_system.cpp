@@ -14,6 +14,7 @@
 #include <cmath>
 #include <exception>
 #include <limits>
+#include <type_traits>
 
 #include "wetsep/core/error.hpp"
 #include "wetsep/dem/solid_detail.hpp"
@@ -399,7 +400,16 @@ void SolidSystem::load_state(io::BinaryReader& r) {
     if (stored) a = r.get_vector<typename std::decay_t<decltype(a)>::value_type>();
   });
   const std::size_t np = p_.id.size();
-  p_.f_ext.assign(np, Vec3::Zero());  // the coupling sets it before the next step
+  // The fields a checkpoint does not hold: the coupling sets them before the next step.
+  p_.for_each_field([&](const char*, auto& a, bool stored) {
+    using T = typename std::decay_t<decltype(a)>::value_type;
+    if (stored) return;
+    if constexpr (std::is_same_v<T, Vec3>)  // (Eigen's default leaves a vector uninitialised)
+      a.assign(np, Vec3::Zero());
+    else
+      a.assign(np, T{});
+  });
+  p_.eps_fluid.assign(np, 1.0);
   bool same = true;
   p_.for_each_field([&](const char*, const auto& a, bool) { same = same && a.size() == np; });
   if (!same) throw Error("inconsistent particle arrays (corrupt checkpoint)");

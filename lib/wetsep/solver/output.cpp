@@ -120,10 +120,8 @@ void Simulation::write_solids_part() {
   d.point_arrays = {std::move(vel), std::move(omg), std::move(rad), std::move(den), std::move(frc)};
   d.int_arrays = {std::move(cls), std::move(cnt), std::move(ids)};
   if (coupling_) {
-    // The interaction with the fluid in this very state (after insertion and removal); the
-    // fluid's external accelerations stay those of the step (set in couple_forces()).
-    coupling_->compute_forces(p, fluid_->particles(), fluid_->wall_particles());
-    const coupling::SolidCouplingState& c = coupling_->state();
+    // The interaction with the fluid that acted over the last step (set with f_ext before it,
+    // couple_forces(); zero for particles inserted since).
     auto vec = [&](const char* name, const std::vector<Vec3>& v) {
       io::PointArray a{name, 3, {}};
       a.values.reserve(3 * n);
@@ -135,12 +133,12 @@ void Simulation::write_solids_part() {
       d.point_arrays.push_back(
           io::PointArray{name, 1, std::vector<double>(v.begin(), v.begin() + n)});
     };
-    vec("interaction_force", c.force);
-    vec("drag_force", c.drag);
-    vec("pressure_gradient_force", c.pressure_force);
-    vec("fluid_velocity", c.fluid_velocity);
-    sca("fluid_fraction", c.eps);
-    sca("reynolds_number", c.reynolds);
+    vec("interaction_force", p.f_ext);
+    vec("drag_force", p.f_drag);
+    vec("pressure_gradient_force", p.f_pressure);
+    vec("fluid_velocity", p.u_fluid);
+    sca("fluid_fraction", p.eps_fluid);
+    sca("reynolds_number", p.re_fluid);
   }
   std::vector<std::string> names;
   for (const auto& c : scene_.classes) names.push_back(c.name);

@@ -33,8 +33,16 @@ void Simulation::couple_forces() {
   SolidParticles& sp = solids_->particles();
   coupling_->compute_forces(sp, fluid_->particles(), fluid_->wall_particles());
   fluid_->swap_external_acceleration(coupling_->fluid_acceleration_to_hand_over());
-  const auto& F = coupling_->state().force;
-  for (std::size_t i = 0; i < sp.size(); ++i) sp.f_ext[i] = F[i];
+  // The interaction and its parts, kept with the particles (the frames show them).
+  const coupling::SolidCouplingState& c = coupling_->state();
+  for (std::size_t i = 0; i < sp.size(); ++i) {
+    sp.f_ext[i] = c.force[i];
+    sp.f_drag[i] = c.drag[i];
+    sp.f_pressure[i] = c.pressure_force[i];
+    sp.u_fluid[i] = c.fluid_velocity[i];
+    sp.eps_fluid[i] = c.eps[i];
+    sp.re_fluid[i] = c.reynolds[i];
+  }
 }
 
 void Simulation::initialize(const RunOptions& options) {
