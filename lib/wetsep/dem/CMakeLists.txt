@@ -1,4 +1,5 @@
-wetsep_layer(wetsep_dem PUBLIC wetsep_core wetsep_models wetsep_neighbors wetsep_geometry wetsep_scene)
+wetsep_layer(wetsep_dem PUBLIC wetsep_core wetsep_models wetsep_neighbors wetsep_decomposition
+             wetsep_geometry wetsep_scene)
 # The force pass compiles 24 variants of forces_impl in one file; gcc limits how much inlining
 # may grow a file by a share of its size (inline-unit-growth, 40 %), and this file alone (without
 # the rest of the DEM around it) would stay below what the pass needs inlined: box bench one

@@ -380,7 +380,7 @@ template <class N, class T, class R>
     if (++nwb == kLanes) flush_walls();
   };
   // The wall broad phase: a particle within the skip radius of its last refresh (see
-  // wc_skip2_) can touch nothing. The test runs without branches and queues the others
+  // WallContacts::skip2) can touch nothing. The test runs without branches and queues the others
   // (particle, wall), which wall_contact() then handles one by one: a particle's walls keep
   // their order, so its force sums in the same order.
   constexpr int kWallQueue = 256;
@@ -397,8 +397,8 @@ template <class N, class T, class R>
     for (std::size_t w = 0; w < nw; ++w) {
       const WallPose& pose = wall_pose_[w];
       const bool moving = walls_[w]->moving();
-      const Vec3* const ref = wc_ref_.data();
-      const double* const skip2 = wc_skip2_.data();
+      const Vec3* const ref = wc_.ref.data();
+      const double* const skip2 = wc_.skip2.data();
       for (int i = b; i < e; ++i) {
         const std::size_t k = static_cast<std::size_t>(i) * nw + w;
         const double moved2 = ((moving ? pose.to_reference(x[i]) : x[i]) - ref[k]).squaredNorm();

@@ -37,10 +37,10 @@ void SolidSystem::wall_contact(int i, std::size_t w, double moved2, Push&& push)
   const WallPose& pose = wall_pose_[w];
   const std::size_t k = static_cast<std::size_t>(i) * nw + w;
   const Vec3 q = pose.to_reference(p_.x[i]);
-  const double budget = wc_budget_[k];
+  const double budget = wc_.budget[k];
   if (budget < 0.0 || moved2 >= budget * budget) {
     const double tr = now();
-    refresh_wall_cache(i, static_cast<int>(w));
+    wc_.refresh(k, wall, pose, p_.x[i], r, skin_);
     moved2 = 0.0;  // (q - q).squaredNorm()
     const double dtr = now() - tr;
 #pragma omp atomic
@@ -48,8 +48,8 @@ void SolidSystem::wall_contact(int i, std::size_t w, double moved2, Push&& push)
 #pragma omp atomic
     timings_.wall_cache_time += dtr;
   }
-  WallSlot* slots = &wall_slots_[k * kWallSlots];
-  if (moved2 < wc_skip2_[k]) {
+  WallSlot* slots = &wc_.slots[k * kWallSlots];
+  if (moved2 < wc_.skip2[k]) {
     // Just refreshed, and out of reach: the contacts (if any) have ended. Slots are kept
     // packed: the used ones first.
     for (int s = 0; s < kWallSlots && slots[s].used; ++s) slots[s].used = 0;
@@ -68,9 +68,9 @@ void SolidSystem::wall_contact(int i, std::size_t w, double moved2, Push&& push)
     const Vec3 v_rel = p_.v[i] - r * p_.omega[i].cross(n) - pose.velocity_at(cp);
     push(i, &s.xi, n, r - d, v_rel, Vec3(p_.omega[i] - pose.angular_velocity()), pm);
   };
-  if (const int t = wc_plane_[k]; t >= 0 && !slots[1].used) {
+  if (const int t = wc_.plane[k]; t >= 0 && !slots[1].used) {
     // A flat region (see plane_contact_triangle) and at most one slot in use: what
-    // wall_patches() and the matching below give for one patch, without their arrays.
+    // WallContacts::patches() and the matching below give for one patch, without their arrays.
     const Vec3& pn = wall.plane_normals()[t];
     const double sd = plane_distance(pn, wall.plane_offsets()[t], q);
     if (sd * sd >= r * r) {
@@ -82,7 +82,7 @@ void SolidSystem::wall_contact(int i, std::size_t w, double moved2, Push&& push)
     if (!(s0.used && s0.normal_ref.dot(n_ref) > 0.5)) s0.xi = Vec3::Zero();  // a new contact
     s0.normal_ref = n_ref;
     s0.used = 1;
-    wc_skip2_[k] = -1.0;   // a slot in use: tested at every step until the refresh
+    wc_.skip2[k] = -1.0;   // a slot in use: tested at every step until the refresh
     if (!wall.moving()) {  // (emit() for a wall at rest, without the call)
       push(i, &s0.xi, n_ref, r - std::abs(sd), Vec3(p_.v[i] - r * p_.omega[i].cross(n_ref)),
            p_.omega[i], pm);
@@ -91,8 +91,8 @@ void SolidSystem::wall_contact(int i, std::size_t w, double moved2, Push&& push)
     emit(n_ref, std::abs(sd), plane_foot(q, sd, pn), s0);
     return;
   }
-  WallPatch patches[kWallSlots];
-  const int na = wall_patches(i, w, q, patches);
+  WallContacts::Patch patches[kWallSlots];
+  const int na = wc_.patches(k, wall, q, r, patches);
   // Match the contacts with last step's history slots by their normal (same patch). Slots are
   // packed: the used ones first.
   int used_before = 0;
@@ -117,95 +117,20 @@ void SolidSystem::wall_contact(int i, std::size_t w, double moved2, Push&& push)
   }
   for (int s = 0; s < na; ++s) slots[s] = next[s];
   for (int s = na; s < used_before; ++s) slots[s].used = 0;
-  if (na > 0) wc_skip2_[k] = -1.0;  // a slot in use: tested at every step until the refresh
+  if (na > 0) wc_.skip2[k] = -1.0;  // a slot in use: tested at every step until the refresh
   // The contacts wait in the thread's queue; the slot keeps their history.
   for (int a = 0; a < na; ++a)
     emit(patches[a].n_ref, patches[a].distance, patches[a].c_ref, slots[a]);
-}
-
-template <bool Store>
-void SolidSystem::drift_range(int b, int e, double h, double dt, DriftBounds& out) {
-  Vec3* const X = p_.x.data();
-  Vec3* const V = p_.v.data();
-  Vec3* const W = p_.omega.data();
-  const Vec3* const F = p_.force.data();
-  const Vec3* const F_ext = p_.f_ext.data();
-  const Vec3* const TQ = p_.torque.data();
-  const Vec3* const X0 = x_at_build_.data();
-  const Vec3* const XN = x_near_.data();
-  const double* const inv_m = p_.inv_mass.data();
-  const double* const inv_i = p_.inv_inertia.data();
-  constexpr double inf = std::numeric_limits<double>::infinity();
-  double max_d2 = 0.0, max_n2 = 0.0;
-  double dlo_x = inf, dlo_y = inf, dlo_z = inf, dhi_x = -inf, dhi_y = -inf, dhi_z = -inf;
-  for (int i = b; i < e; ++i) {  // without branches
-    const Vec3 vi = V[i] + (h * inv_m[i]) * (F[i] + F_ext[i]);
-    const Vec3 xi = X[i] + dt * vi;
-    if constexpr (Store) {
-      V[i] = vi;
-      W[i] += (h * inv_i[i]) * TQ[i];
-      X[i] = xi;
-    }
-    const Vec3 d = xi - X0[i];
-    max_d2 = std::max(max_d2, d.squaredNorm());
-    dlo_x = std::min(dlo_x, d.x());
-    dlo_y = std::min(dlo_y, d.y());
-    dlo_z = std::min(dlo_z, d.z());
-    dhi_x = std::max(dhi_x, d.x());
-    dhi_y = std::max(dhi_y, d.y());
-    dhi_z = std::max(dhi_z, d.z());
-    max_n2 = std::max(max_n2, (xi - XN[i]).squaredNorm());
-  }
-  out = {max_d2, max_n2, {dlo_x, dlo_y, dlo_z}, {dhi_x, dhi_y, dhi_z}};
-}
-
-template <bool Speeds>
-void SolidSystem::kick_range(int b, int e, double kick, double lim2, StepPart& out,
-                             double* speeds) {
-  Vec3* const V = p_.v.data();
-  Vec3* const W = p_.omega.data();
-  const Vec3* const x = p_.x.data();
-  const Vec3* const force = p_.force.data();
-  const Vec3* const torque = p_.torque.data();
-  const Vec3* const F_ext = p_.f_ext.data();
-  const double* const inv_m = p_.inv_mass.data();
-  const double* const inv_i = p_.inv_inertia.data();
-  int n_bad = 0;
-  double lo_x = std::numeric_limits<double>::infinity(), lo_y = lo_x, lo_z = lo_x;
-  double hi_x = -lo_x, hi_y = -lo_x, hi_z = -lo_x;
-  double max_v2 = 0.0, max_a2 = 0.0;  // (Speeds)
-  for (int i = b; i < e; ++i) {
-    const Vec3 vi = V[i] + (kick * inv_m[i]) * (force[i] + F_ext[i]);
-    if constexpr (Speeds) {
-      max_v2 = std::max(max_v2, vi.squaredNorm());
-      max_a2 = std::max(max_a2, (inv_m[i] * (force[i] + F_ext[i])).squaredNorm());
-    }
-    const Vec3 wi = W[i] + (kick * inv_i[i]) * torque[i];
-    V[i] = vi;
-    W[i] = wi;
-    const Vec3 xi = x[i];
-    lo_x = std::min(lo_x, xi.x());
-    lo_y = std::min(lo_y, xi.y());
-    lo_z = std::min(lo_z, xi.z());
-    hi_x = std::max(hi_x, xi.x());
-    hi_y = std::max(hi_y, xi.y());
-    hi_z = std::max(hi_z, xi.z());
-    // Without branches: a sum with a non-finite term is not finite (t - t is then NaN).
-    const double t = xi.sum() + vi.sum() + wi.sum();
-    n_bad += !(vi.squaredNorm() <= lim2) | !(t - t == 0.0);
-  }
-  out = {n_bad, {lo_x, lo_y, lo_z}, {hi_x, hi_y, hi_z}};
-  if constexpr (Speeds) speeds[0] = max_v2, speeds[1] = max_a2;
 }
 
 // The particles' arrays and the owners' sums of a force evaluation (sized for the particles);
 // the lists follow by load_force_lists().
 SolidSystem::ForceLists SolidSystem::force_arrays() {
   const int n = static_cast<int>(p_.size());
-  if (own_f_.size() < static_cast<std::size_t>(n)) {
-    own_f_.resize(n);
-    own_t_.resize(n);
-    own_c_.resize(n);
+  if (cl_.own_f.size() < static_cast<std::size_t>(n)) {
+    cl_.own_f.resize(n);
+    cl_.own_t.resize(n);
+    cl_.own_c.resize(n);
   }
   ForceLists fl;
   fl.n = n;
@@ -216,9 +141,9 @@ SolidSystem::ForceLists SolidSystem::force_arrays() {
   fl.rad = p_.radius.data();
   fl.mass = p_.mass.data();
   fl.mat = p_.material.data();
-  fl.own_f = own_f_.data();
-  fl.own_t = own_t_.data();
-  fl.own_c = own_c_.data();
+  fl.own_f = cl_.own_f.data();
+  fl.own_t = cl_.own_t.data();
+  fl.own_c = cl_.own_c.data();
   fl.force = p_.force.data();
   fl.torque = p_.torque.data();
   fl.contacts = p_.contacts.data();
@@ -230,18 +155,18 @@ SolidSystem::ForceLists SolidSystem::force_arrays() {
 
 // The lists, as they are now (again after a remake that follows the drift).
 void SolidSystem::load_force_lists(ForceLists& fl) {
-  fl.hist = nbr_xi_.data();
+  fl.hist = cl_.nbr_xi.data();
   // The owned entries to test: all, or the near ones (see build_near_list()).
-  fl.owned_start = use_near_ ? near_start_.data() : owned_start_.data();
-  fl.owned_end = use_near_ ? near_end_.data() : owned_start_.data() + 1;
-  fl.owned = use_near_ ? near_.data() : owned_.data();
+  fl.owned_start = cl_.use_near ? cl_.near_start.data() : cl_.owned_start.data();
+  fl.owned_end = cl_.use_near ? cl_.near_end.data() : cl_.owned_start.data() + 1;
+  fl.owned = cl_.use_near ? cl_.near.data() : cl_.owned.data();
   // The partners' entries to sum: all, or those of the near pairs (the others hold zero).
-  fl.partner_start = use_near_ ? near_partner_start_.data() : partner_start_.data();
-  fl.partner_end = use_near_ ? near_partner_end_.data() : partner_start_.data() + 1;
-  fl.partner_k = use_near_ ? near_partner_k_.data() : partner_k_.data();
-  fl.sfc = slot_fc_.data();
-  fl.sm = slot_m_.data();
-  fl.on = slot_on_.data();
+  fl.partner_start = cl_.use_near ? cl_.near_partner_start.data() : cl_.partner_start.data();
+  fl.partner_end = cl_.use_near ? cl_.near_partner_end.data() : cl_.partner_start.data() + 1;
+  fl.partner_k = cl_.use_near ? cl_.near_partner_k.data() : cl_.partner_k.data();
+  fl.sfc = cl_.slot_fc.data();
+  fl.sm = cl_.slot_m.data();
+  fl.on = cl_.slot_on.data();
   // Do all particles (and all walls) share one material? (Known since the last neighbour
   // build: particles are added and removed only with a rebuild.)
   fl.one_pair_material = one_particle_material_;
@@ -264,7 +189,7 @@ bool SolidSystem::drift_and_remake(const Drift& drift, double kick, double step_
   drift_range<true>(b, e, kick, drift.dt, drift_parts_[tid]);
   // (Read before the barrier: after it the master may remake the lists.)
   // (A near list made by a team of another size, or for other splits, is stale.)
-  const bool rebuild_asked = need_rebuild_, near_stale = near_stale_ || near_team_ != team;
+  const bool rebuild_asked = cl_.need_rebuild, near_stale = cl_.near_stale || cl_.near_team != team;
   if (tid == 0) set_wall_time(step_time);
   barrier.wait(team);
   // Every thread combines the bounds and decides alike.
@@ -281,10 +206,10 @@ bool SolidSystem::drift_and_remake(const Drift& drift, double kick, double step_
       // An exception cannot leave the team: the team leaves the loop of steps after the
       // barrier below, and it is thrown after the region.
       try {
-        if (near_team_ != team) near_stale_ = true;  // (as every thread decided above)
-        remake_lists(all, true, true);               // (the near list below, by the team)
+        if (cl_.near_team != team) cl_.near_stale = true;  // (as every thread decided above)
+        remake_lists(all, true, true);                     // (the near list below, by the team)
         keep_room_after_arrays();  // (before load_lists() takes the pointers again)
-        near_team_ = team;
+        cl_.near_team = team;
         load_force_lists(fl);
       } catch (...) {
         remake_error = std::current_exception();
@@ -305,7 +230,7 @@ bool SolidSystem::drift_and_remake(const Drift& drift, double kick, double step_
     range(split_sums_, bs, es);
     build_near_owned(bp, ep);
     barrier.wait(team);  // (a partner's entry may be another thread's)
-    build_near_partners(bs, es);
+    cl_.build_near_partners(bs, es, p_.x.data());
     barrier.wait(team);
     if (tid == 0) {
       t0 = now();  // (the force evaluation starts here)
@@ -323,9 +248,9 @@ void SolidSystem::end_force_pass(int steps_done, bool rebalance_threads, bool ki
   const long long calls_before = balance_calls_;
   balance_calls_ += steps_done;
   if (rebalance_threads && balance_calls_ / kBalanceEvery > calls_before / kBalanceEvery) {
-    rebalance(split_pairs_, busy_pairs_);
-    rebalance(split_sums_, busy_sums_);
-    near_stale_ = true;  // (its pieces are the threads' old ranges)
+    decomp::rebalance(split_pairs_, busy_pairs_);
+    decomp::rebalance(split_sums_, busy_sums_);
+    cl_.near_stale = true;  // (its pieces are the threads' old ranges)
   }
   if (kicked) {
     summary_.valid = true;
@@ -341,11 +266,11 @@ void SolidSystem::end_force_pass(int steps_done, bool rebalance_threads, bool ki
 
 template <class N, class T, class R, bool Shard>
 void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
-  if (!Shard && mirrors_stale_) compute_mirrors();
+  if (!Shard && cl_.mirrors_stale) cl_.make_mirrors();
   const int n = static_cast<int>(p_.size());
-  keep_room_after_arrays();     // (before the pointers are taken)
-  double t0 = now();            // the start of the force evaluation (after the drift, if any)
-  if (drift) use_near_ = true;  // (the usual step: see step())
+  keep_room_after_arrays();        // (before the pointers are taken)
+  double t0 = now();               // the start of the force evaluation (after the drift, if any)
+  if (drift) cl_.use_near = true;  // (the usual step: see step())
   // The arrays and lists of this evaluation (the phases' functions read them).
   ForceLists fl = force_arrays();
   auto load_lists = [&]() { load_force_lists(fl); };  // (again after a remake)
@@ -364,14 +289,14 @@ void SolidSystem::forces_impl(double dt, double kick, const Drift* drift) {
   // between them. In each phase every thread handles one contiguous range of particles, the
   // same in every loop of the phase, so its loops need no barrier between them where they touch
   // only its own particles. The ranges move between evaluations so that the threads finish a
-  // phase together (see rebalance()); what a particle gets does not depend on which thread
+  // phase together (see decomp::rebalance()); what a particle gets does not depend on which thread
   // computes it.
   // (A shard is one thread's: its ranges are set by make_shard().)
   const int nt = n > 200 && !Shard ? std::max(1, threads_) : 1;
   if (!Shard && (static_cast<int>(split_pairs_.size()) != nt + 1 || split_pairs_.back() != n)) {
-    even_split(split_pairs_, nt, n);
-    even_split(split_sums_, nt, n);
-    near_stale_ = true;
+    decomp::even_split(split_pairs_, nt, n);
+    decomp::even_split(split_sums_, nt, n);
+    cl_.near_stale = true;
     busy_pairs_.assign(nt, 0.0);
     busy_sums_.assign(nt, 0.0);
     balance_calls_ = 0;
@@ -515,9 +440,5 @@ void SolidSystem::select_forces(const ContactModel& model, NormalExponents& law,
 }
 
 // The drifts and kicks that shards do outside the force pass.
-template void SolidSystem::drift_range<true>(int, int, double, double, DriftBounds&);
-template void SolidSystem::drift_range<false>(int, int, double, double, DriftBounds&);
-template void SolidSystem::kick_range<true>(int, int, double, double, StepPart&, double*);
-template void SolidSystem::kick_range<false>(int, int, double, double, StepPart&, double*);
 
 }  // namespace wetsep

@@ -64,32 +64,33 @@ struct SolidParticles : ParticleFields<SolidParticles> {
     a.swap(b);
   }
   void compact(const std::vector<int>& new_index, std::size_t n_new) {
-    for_each_field([&](const char*, auto& a, bool) { compact(a, new_index, n_new); });
+    for_each_field([&](const char*, auto& a, FieldUse) { compact(a, new_index, n_new); });
   }
 
-  // Every per-particle array, once (core/fields.hpp); f_ext and the interaction's parts are not
-  // stored (the coupling sets them again before each step).
+  // Every per-particle array, once (core/fields.hpp), with its name in the frames; f_ext and the
+  // interaction's parts are not stored (the coupling sets them again before each step) and are
+  // written only where a fluid is coupled.
   template <class P, class F>
   static void fields(P& p, F& f) {
-    f("id", p.id, true);
-    f("cls", p.cls, true);
-    f("material", p.material, true);
-    f("radius", p.radius, true);
-    f("mass", p.mass, true);
-    f("inv_mass", p.inv_mass, true);
-    f("inv_inertia", p.inv_inertia, true);
-    f("x", p.x, true);
-    f("v", p.v, true);
-    f("omega", p.omega, true);
-    f("force", p.force, true);
-    f("torque", p.torque, true);
-    f("f_ext", p.f_ext, false);
-    f("f_drag", p.f_drag, false);
-    f("f_pressure", p.f_pressure, false);
-    f("u_fluid", p.u_fluid, false);
-    f("eps_fluid", p.eps_fluid, false);
-    f("re_fluid", p.re_fluid, false);
-    f("contacts", p.contacts, true);
+    f("id", p.id, stored_field("id"));
+    f("cls", p.cls, stored_field("class"));
+    f("material", p.material, stored_field());
+    f("radius", p.radius, stored_field("radius"));
+    f("mass", p.mass, stored_field());
+    f("inv_mass", p.inv_mass, stored_field());
+    f("inv_inertia", p.inv_inertia, stored_field());
+    f("x", p.x, stored_field());  // (the frames' points)
+    f("v", p.v, stored_field("velocity"));
+    f("omega", p.omega, stored_field("angular_velocity"));
+    f("force", p.force, stored_field("force"));
+    f("torque", p.torque, stored_field());
+    f("f_ext", p.f_ext, scratch_field("interaction_force", true));
+    f("f_drag", p.f_drag, scratch_field("drag_force", true));
+    f("f_pressure", p.f_pressure, scratch_field("pressure_gradient_force", true));
+    f("u_fluid", p.u_fluid, scratch_field("fluid_velocity", true));
+    f("eps_fluid", p.eps_fluid, scratch_field("fluid_fraction", true));
+    f("re_fluid", p.re_fluid, scratch_field("reynolds_number", true));
+    f("contacts", p.contacts, stored_field("contacts"));
   }
 };
 

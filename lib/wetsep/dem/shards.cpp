@@ -50,10 +50,10 @@ SolidSystem::SolidSystem(const SolidSystem& parent, int index)
       speed_limit_(parent.speed_limit_),
       walls_(parent.walls_),
       wall_pose_(parent.wall_pose_),
-      near_gap_(parent.near_gap_),
       skin_(parent.skin_),
       cutoff_(parent.cutoff_),
       max_d_(parent.max_d_) {
+  cl_.near_gap = parent.cl_.near_gap;
   is_shard_ = true;
   shard_index_ = index;
   threads_ = 1;  // (a shard is one thread's)
@@ -63,122 +63,59 @@ void SolidSystem::make_shard(SolidSystem& parent, const std::vector<int>& own, d
                              DriftBounds* first_bounds) {
   wall_time_ = parent.wall_time_;  // (the parent's walls, read by every shard alike)
   wall_pose_ = parent.wall_pose_;
-  const int n = static_cast<int>(parent.p_.size()), ns = static_cast<int>(own.size()) - 1;
-  const int me = shard_index_, ob = own[me], oe = own[me + 1];
-  const int* const pj = parent.nbr_j_.data();
-  const int* const ps = parent.nbr_start_.data();
+  const int me = shard_index_;
+  const int* const pj = parent.cl_.nbr_j.data();
+  const int* const ps = parent.cl_.nbr_start.data();
   // The particles: those owned, and their neighbours as ghosts, in the parent's order.
-  sh_local_.assign(n, -1);
-  for (int g = ob; g < oe; ++g) {
-    sh_local_[g] = 0;
-    for (int k = ps[g]; k < ps[g + 1]; ++k) sh_local_[pj[k]] = 0;
-  }
-  sh_parent_.clear();
-  for (int g = 0; g < n; ++g)
-    if (sh_local_[g] == 0) {
-      sh_local_[g] = static_cast<int>(sh_parent_.size());
-      sh_parent_.push_back(g);
-    }
-  const int m = static_cast<int>(sh_parent_.size());
-  const SolidParticles& q = parent.p_;
+  halo_.build(own, me, [&](int g, auto&& visit) {
+    for (int k = ps[g]; k < ps[g + 1]; ++k) visit(pj[k]);
+  });
+  const int m = halo_.size();
+  const std::vector<int>& local = halo_.local;
   SolidParticles& p = p_;
-  auto take = [&](auto& to, const auto& from) {
-    to.resize(m);
-    for (int l = 0; l < m; ++l) to[l] = from[sh_parent_[l]];
-  };
-  p.for_each_field_with(q, [&](const char*, auto& to, const auto& from, bool) { take(to, from); });
-  take(x_at_build_, parent.x_at_build_);
-  take(x_near_, parent.x_near_);  // (the near list is made anew at the first step)
+  p.for_each_field_with(parent.p_, [&](const char*, auto& to, const auto& from, FieldUse) {
+    decomp::gather(halo_, to, from);
+  });
+  decomp::gather(halo_, cl_.x_at_build, parent.cl_.x_at_build);
+  decomp::gather(halo_, cl_.x_near,
+                 parent.cl_.x_near);  // (the near list is made anew at the first step)
   // The lists: the parent's rows among these particles (an owned particle's row whole).
-  nbr_start_.resize(m + 1);
-  nbr_j_.clear();
-  nbr_xi_.clear();
+  cl_.nbr_start.resize(m + 1);
+  cl_.nbr_j.clear();
+  cl_.nbr_xi.clear();
   sh_entry_.clear();
   for (int l = 0; l < m; ++l) {
-    const int g = sh_parent_[l];
-    nbr_start_[l] = static_cast<int>(nbr_j_.size());
+    const int g = halo_.global[l];
+    cl_.nbr_start[l] = static_cast<int>(cl_.nbr_j.size());
     for (int k = ps[g]; k < ps[g + 1]; ++k)
-      if (const int lj = sh_local_[pj[k]]; lj >= 0) {
-        nbr_j_.push_back(lj);
-        nbr_xi_.push_back(parent.nbr_xi_[k]);
+      if (const int lj = local[pj[k]]; lj >= 0) {
+        cl_.nbr_j.push_back(lj);
+        cl_.nbr_xi.push_back(parent.cl_.nbr_xi[k]);
         sh_entry_.push_back(k);
       }
   }
-  nbr_start_[m] = static_cast<int>(nbr_j_.size());
-  compute_mirrors();
+  cl_.nbr_start[m] = static_cast<int>(cl_.nbr_j.size());
+  cl_.make_mirrors();
   one_particle_material_ = parent.one_particle_material_;
-  need_rebuild_ = false;
-  near_stale_ = true;
-  use_near_ = true;
+  cl_.need_rebuild = false;
+  cl_.near_stale = true;
+  cl_.use_near = true;
   // The walls' caches and history slots of the owned particles (the ghosts meet no wall here).
-  const std::size_t nw = walls_.size();
-  wc_ref_.assign(m * nw, Vec3::Zero());
-  wc_budget_.assign(m * nw, -1.0);
-  wc_gap_.assign(m * nw, -1.0);
-  wc_skip2_.assign(m * nw, -1.0);
-  wc_plane_.assign(m * nw, -1);
-  wc_tris_.resize(m * nw);
-  wall_slots_.resize(m * nw * kWallSlots);
-  const int lb = sh_local_[ob], le = lb + (oe - ob);
-  for (int l = lb; l < le; ++l)
-    for (std::size_t w = 0; w < nw; ++w) {
-      const std::size_t a = static_cast<std::size_t>(sh_parent_[l]) * nw + w, b = l * nw + w;
-      wc_ref_[b] = parent.wc_ref_[a];
-      wc_budget_[b] = parent.wc_budget_[a];
-      wc_gap_[b] = parent.wc_gap_[a];
-      wc_skip2_[b] = parent.wc_skip2_[a];
-      wc_plane_[b] = parent.wc_plane_[a];
-      wc_tris_[b].swap(parent.wc_tris_[a]);  // (handed back by hand_back())
-      for (int k = 0; k < kWallSlots; ++k)
-        wall_slots_[b * kWallSlots + k] = parent.wall_slots_[a * kWallSlots + k];
-    }
+  wc_.take_owned(parent.wc_, halo_);
+  const int lb = halo_.owned_begin, le = halo_.owned_end;
   // The phases' ranges: the owned particles, and for the pairs also the ghosts before them,
   // which own their pairs with the owned ones (the ghosts after them own none of those).
   split_pairs_ = {0, le};
   split_sums_ = {lb, le};
   busy_pairs_.assign(1, 0.0);
   busy_sums_.assign(1, 0.0);
-  // What each other shard takes: the owned particles with a neighbour it owns; and what this
-  // one takes from it: the ghosts it owns (both in the parent's order).
-  sh_send_.resize(ns);
-  sh_recv_.resize(ns);
-  for (auto& out : sh_out_) out.resize(ns);
-  auto owner = [&](int g) {
-    int t = 0;
-    while (g >= own[t + 1]) ++t;
-    return t;
-  };
-  for (int u = 0; u < ns; ++u) {
-    sh_send_[u].clear();
-    sh_recv_[u].clear();
-  }
-  for (int l = 0; l < m; ++l) {
-    const int g = sh_parent_[l];
-    if (l < lb || l >= le) {
-      sh_recv_[owner(g)].push_back(l);
-      continue;
-    }
-    int last = -1;  // (the row is sorted: each shard once)
-    for (int k = ps[g]; k < ps[g + 1]; ++k) {
-      const int j = pj[k];
-      if (j >= ob && j < oe) continue;
-      const int u = owner(j);
-      if (u != last) {
-        if (sh_send_[u].empty() || sh_send_[u].back() != l) sh_send_[u].push_back(l);
-        last = u;
-      }
-    }
-  }
-  for (auto& out : sh_out_)
-    for (int u = 0; u < ns; ++u) out[u].resize(sh_send_[u].size());
+  // What each other shard takes (the owned particles with a neighbour it owns) and gives (the
+  // ghosts it owns) are the halo's send and receive lists.
+  ghost_mail_.size_for(halo_);
   // The bounds of the first drift (its first half kick uses the forces handed over).
   if (first_bounds) {  // (widened, as the bounds that kick_predict_range() finds)
     drift_range<false>(lb, le, 0.5 * dt, dt, *first_bounds);
-    DriftBounds& f = *first_bounds;
-    constexpr double widen = kShardBoundsWiden, pad = kShardBoundsPad;
-    f.max_d2 *= widen;
-    f.max_n2 *= widen;
-    for (int c = 0; c < 3; ++c) f.lo[c] -= pad, f.hi[c] += pad;
+    verlet::widen_first_bounds(*first_bounds);
   }
 }
 
@@ -186,7 +123,7 @@ void SolidSystem::hand_back(SolidSystem& parent) {
   const int lb = split_sums_[0], le = split_sums_[1];
   SolidParticles& q = parent.p_;
   for (int l = lb; l < le; ++l) {
-    const int g = sh_parent_[l];
+    const int g = halo_.global[l];
     q.x[g] = p_.x[l];
     q.v[g] = p_.v[l];
     q.omega[g] = p_.omega[l];
@@ -194,41 +131,17 @@ void SolidSystem::hand_back(SolidSystem& parent) {
     q.torque[g] = p_.torque[l];
     q.contacts[g] = p_.contacts[l];
     // The pairs' history (held in the owner's entry: those of the owned pairs are here).
-    for (int k = nbr_start_[l]; k < nbr_start_[l + 1]; ++k)
-      parent.nbr_xi_[sh_entry_[k]] = nbr_xi_[k];
+    for (int k = cl_.nbr_start[l]; k < cl_.nbr_start[l + 1]; ++k)
+      parent.cl_.nbr_xi[sh_entry_[k]] = cl_.nbr_xi[k];
   }
-  const std::size_t nw = walls_.size();
-  for (int l = lb; l < le; ++l)
-    for (std::size_t w = 0; w < nw; ++w) {
-      const std::size_t a = static_cast<std::size_t>(sh_parent_[l]) * nw + w, b = l * nw + w;
-      parent.wc_ref_[a] = wc_ref_[b];
-      parent.wc_budget_[a] = wc_budget_[b];
-      parent.wc_gap_[a] = wc_gap_[b];
-      parent.wc_skip2_[a] = wc_skip2_[b];
-      parent.wc_plane_[a] = wc_plane_[b];
-      parent.wc_tris_[a].swap(wc_tris_[b]);
-      for (int k = 0; k < kWallSlots; ++k)
-        parent.wall_slots_[a * kWallSlots + k] = wall_slots_[b * kWallSlots + k];
-    }
+  wc_.give_back(parent.wc_, halo_);
 }
 
 void SolidSystem::kick_predict_range(int b, int e, double kick, double dt, double lim2,
                                      StepPart& out, DriftBounds& next) {
-  // The next drift moves each particle by dt v', v' = v + kick a, from where this step's drift
-  // left it: its displacements are those bounds, widened by dt |v'| (|v'| <= |v| + kick |a|,
-  // v and a the largest here), and a little more for the rounding.
   double speeds[2];
   kick_range<true>(b, e, kick, lim2, out, speeds);
-  const double step = dt * (std::sqrt(speeds[0]) + kick * std::sqrt(speeds[1]));
-  const DriftBounds& d = sh_drift_;
-  constexpr double widen = kShardBoundsWiden, pad = kShardBoundsPad;
-  const double md = (std::sqrt(d.max_d2) + step) * widen + pad;
-  const double mn = (std::sqrt(d.max_n2) + step) * widen + pad;
-  next = {md * md, mn * mn, {}, {}};
-  for (int c = 0; c < 3; ++c) {
-    next.lo[c] = d.lo[c] - step * widen - pad;
-    next.hi[c] = d.hi[c] + step * widen + pad;
-  }
+  next = verlet::next_drift_bounds(sh_drift_, dt, kick, speeds);
 }
 
 int SolidSystem::shard_step_start(const Drift& drift, int s, double kick, double step_time,
@@ -243,18 +156,18 @@ int SolidSystem::shard_step_start(const Drift& drift, int s, double kick, double
     // this shard's own drift (while they arrive).
     const int parity = (s + 1) % 2;  // (that of step s - 1)
     auto ghost_forces = [&](int u) {
-      return (*st.shards)[u]->sh_out_[parity][shard_index_].data();
+      return (*st.shards)[u]->ghost_mail_.to(parity, shard_index_);
     };
     if (s > 0)
       for (int u = 0; u < st.size; ++u) {
         if (u == shard_index_) continue;
         const char* in = reinterpret_cast<const char*>(ghost_forces(u));
-        const std::size_t bytes = sh_recv_[u].size() * sizeof(GhostForce);
+        const std::size_t bytes = halo_.recv[u].size() * sizeof(GhostForce);
         for (std::size_t o = 0; o < bytes; o += 64) __builtin_prefetch(in + o);
       }
     // Whether the lists hold, by the bounds every shard predicted for this drift.
     const DriftBounds all = DriftBounds::combined(st.bounds + (s % 2) * st.size, st.size);
-    what = lists_to_remake(all, true, false, near_stale_);
+    what = lists_to_remake(all, true, false, cl_.near_stale);
     if (st.moving_walls) {       // (the walls move once every shard is done with the last step's)
       set_wall_time(step_time);  // (each shard its own poses)
       st.barrier->wait(shard_index_);
@@ -268,7 +181,7 @@ int SolidSystem::shard_step_start(const Drift& drift, int s, double kick, double
       for (int u = 0; u < st.size; ++u) {
         if (u == shard_index_) continue;
         const GhostForce* in = ghost_forces(u);
-        const std::vector<int>& recv = sh_recv_[u];
+        const std::vector<int>& recv = halo_.recv[u];
         for (std::size_t a = 0; a < recv.size(); ++a) {
           F[recv[a]] = in[a].f;
           T[recv[a]] = in[a].t;
@@ -289,8 +202,8 @@ int SolidSystem::shard_step_start(const Drift& drift, int s, double kick, double
   if (what == 1) {
     const double tn = now();
     build_near_list();
-    near_team_ = 0;
-    use_near_ = true;
+    cl_.near_team = 0;
+    cl_.use_near = true;
     sh_drift_.max_n2 = 0.0;  // (the near list's positions are these)
     timings_.neighbor += now() - tn;
   }
@@ -303,8 +216,8 @@ bool SolidSystem::shard_step_end(const Drift& drift, int s, const StepPart& part
   const Vec3* const F = p_.force.data();
   const Vec3* const T = p_.torque.data();
   for (int u = 0; u < st.size; ++u) {  // the forces that the others' ghosts of ours need
-    GhostForce* out = sh_out_[parity][u].data();
-    const std::vector<int>& send = sh_send_[u];
+    GhostForce* out = ghost_mail_.to(parity, u);
+    const std::vector<int>& send = halo_.send[u];
     for (std::size_t a = 0; a < send.size(); ++a) out[a] = {F[send[a]], T[send[a]]};
   }
   StepPart* parts = st.parts + parity * st.size;
@@ -331,7 +244,7 @@ int SolidSystem::steps_by_shards(double dt, long long first, int count, const Ba
   }
   for (auto& sh : shards_) sh->speed_limit_ = speed_limit_;
   if (static_cast<int>(split_sums_.size()) != nt + 1 || split_sums_.back() != n) {
-    even_split(split_sums_, nt, n);
+    decomp::even_split(split_sums_, nt, n);
     busy_sums_.assign(nt, 0.0);
     balance_calls_ = 0;
   }
@@ -397,8 +310,8 @@ int SolidSystem::steps_by_shards(double dt, long long first, int count, const Ba
   // This system's lists: every pair in the open state, but for the history handed back, made
   // where this system evaluates forces itself next (as after a build, which fills the contacts
   // in).
-  mirrors_stale_ = true;
-  near_stale_ = true;
+  cl_.mirrors_stale = true;
+  cl_.near_stale = true;
   force_calls_ += done;
   batch_done_ = done;
   summary_.valid = true;
@@ -437,7 +350,7 @@ int SolidSystem::steps_by_shards(double dt, long long first, int count, const Ba
   const long long calls_before = balance_calls_;
   balance_calls_ += done;
   if (balance_calls_ / kBalanceEvery > calls_before / kBalanceEvery)
-    rebalance(split_sums_, busy_sums_);
+    decomp::rebalance(split_sums_, busy_sums_);
   return done;
 }
 

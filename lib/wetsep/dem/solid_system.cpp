@@ -89,66 +89,52 @@ void SolidSystem::set_wall_time(double t) {
 void SolidSystem::add_wall(std::shared_ptr<const MeshWall> wall) {
   wall_pose_.push_back(wall->pose(wall_time_));
   walls_.push_back(std::move(wall));
-  wc_ref_.assign(p_.size() * walls_.size(), Vec3::Zero());
-  wc_budget_.assign(p_.size() * walls_.size(), -1.0);
-  wc_gap_.assign(p_.size() * walls_.size(), -1.0);
-  wc_skip2_.assign(p_.size() * walls_.size(), -1.0);
-  wc_plane_.assign(p_.size() * walls_.size(), -1);
-  wc_tris_.assign(p_.size() * walls_.size(), {});
-  wall_slots_.assign(p_.size() * walls_.size() * kWallSlots,
-                     WallSlot{Vec3::Zero(), Vec3::Zero(), 0});
+  wc_.reset(p_.size(), walls_.size());
 }
 
 void SolidSystem::set_max_diameter(double d) {
   if (d <= max_d_ && grid_.dims()[0] > 0 && cutoff_ > 0.0) return;
   max_d_ = d;
   skin_ = 0.2 * d;
-  near_gap_ = 0.125 * skin_;
+  cl_.near_gap = 0.125 * skin_;
   cutoff_ = d + skin_;
   grid_.setup(domain_, cutoff_, periodic_);
-  need_rebuild_ = true;
+  cl_.need_rebuild = true;
 }
 
 void SolidSystem::set_periodic(std::array<bool, 3> periodic) {
   periodic_ = periodic;
   any_periodic_ = periodic[0] || periodic[1] || periodic[2];
   if (cutoff_ > 0.0) grid_.setup(domain_, cutoff_, periodic_);
-  need_rebuild_ = true;
+  cl_.need_rebuild = true;
 }
 
 void SolidSystem::sync_sizes() {
-  const std::size_t n = p_.size(), nw = walls_.size();
-  wc_ref_.resize(n * nw, Vec3::Zero());
-  wc_budget_.resize(n * nw, -1.0);
-  wc_gap_.resize(n * nw, -1.0);
-  wc_skip2_.resize(n * nw, -1.0);
-  wc_plane_.resize(n * nw, -1);
-  wc_tris_.resize(n * nw);
-  wall_slots_.resize(n * nw * kWallSlots, WallSlot{Vec3::Zero(), Vec3::Zero(), 0});
-  need_rebuild_ = true;
+  wc_.resize(p_.size());
+  cl_.need_rebuild = true;
 }
 
 double SolidSystem::max_displacement2() const {
-  const std::size_t n = std::min(p_.size(), x_at_build_.size());
+  const std::size_t n = std::min(p_.size(), cl_.x_at_build.size());
   double m = 0.0;
-  for (std::size_t i = 0; i < n; ++i) m = std::max(m, (p_.x[i] - x_at_build_[i]).squaredNorm());
+  for (std::size_t i = 0; i < n; ++i) m = std::max(m, (p_.x[i] - cl_.x_at_build[i]).squaredNorm());
   return m;
 }
 
 void SolidSystem::compute_forces(double dt) {
-  if (need_rebuild_ || nbr_start_.size() != p_.size() + 1) rebuild_neighbors();
-  use_near_ = false;  // every owned entry
+  if (cl_.need_rebuild || cl_.nbr_start.size() != p_.size() + 1) rebuild_neighbors();
+  cl_.use_near = false;  // every owned entry
   (this->*forces_)(dt, 0.0, nullptr);
 }
 
 int SolidSystem::steps(double dt, long long first, int count, const BatchStop& stop) {
   int done = 0;
   while (done < count) {
-    const bool usual = !any_rigid_ && !any_periodic_ && x_at_build_.size() == p_.size() &&
-                       x_near_.size() == p_.size();
+    const bool usual = !any_rigid_ && !any_periodic_ && cl_.x_at_build.size() == p_.size() &&
+                       cl_.x_near.size() == p_.size();
     const int nt = threads_;
-    if (usual && count - done > 1 && nt > 1 && p_.size() > 200 && !need_rebuild_ &&
-        nbr_start_.size() == p_.size() + 1)
+    if (usual && count - done > 1 && nt > 1 && p_.size() > 200 && !cl_.need_rebuild &&
+        cl_.nbr_start.size() == p_.size() + 1)
       return done + steps_by_shards(dt, first + done, count - done, stop);
     if (usual && count - done > 1) {  // the rest in one region
       Drift drift{dt, static_cast<double>(first + done + 1) * dt, now()};
@@ -173,8 +159,8 @@ void SolidSystem::step(double dt, double time) {
   const double t0 = now();
   const int n = static_cast<int>(p_.size());
   const double h = 0.5 * dt;
-  const bool have_build = x_at_build_.size() == p_.size();
-  if (!any_rigid_ && !any_periodic_ && have_build && x_near_.size() == p_.size()) {
+  const bool have_build = cl_.x_at_build.size() == p_.size();
+  if (!any_rigid_ && !any_periodic_ && have_build && cl_.x_near.size() == p_.size()) {
     // The usual step: the first half kick and the drift in the parallel region of the force
     // evaluation (one region per step), which remakes the lists where needed in between.
     const Drift drift{dt, time, t0};
@@ -191,7 +177,7 @@ void SolidSystem::step(double dt, double time) {
   const Vec3* const F = p_.force.data();
   const Vec3* const F_ext = p_.f_ext.data();
   const Vec3* const T = p_.torque.data();
-  const Vec3* const X0 = x_at_build_.data();
+  const Vec3* const X0 = cl_.x_at_build.data();
   const double* const inv_m = p_.inv_mass.data();
   const double* const inv_i = p_.inv_inertia.data();
 #pragma omp parallel for num_threads(threads_) schedule(static) reduction(max : max_d2) if (n > 200)
@@ -209,7 +195,7 @@ void SolidSystem::step(double dt, double time) {
       if (!rigid_[p_.cls[i]]) continue;
       p_.x[i] += dt * p_.v[i];
       if (any_periodic_) p_.x[i] = grid_.wrap(p_.x[i]);
-      if (have_build) max_d2 = std::max(max_d2, (p_.x[i] - x_at_build_[i]).squaredNorm());
+      if (have_build) max_d2 = std::max(max_d2, (p_.x[i] - cl_.x_at_build[i]).squaredNorm());
     }
   }
   set_wall_time(time);
@@ -228,26 +214,6 @@ void SolidSystem::set_rigid_classes(const std::vector<char>& rigid) {
   any_rigid_ = std::find(rigid_.begin(), rigid_.end(), 1) != rigid_.end();
 }
 
-void SolidSystem::project_rigid(bool zero_spin) {
-  // After a kick of every particle by its own force, the mass-weighted mean velocity of a class
-  // is its common velocity kicked by the class's total force: the rigid translation.
-  const std::size_t nc = rigid_.size();
-  std::vector<Vec3> mom(nc, Vec3::Zero());
-  std::vector<double> mass(nc, 0.0);
-  for (std::size_t i = 0; i < p_.size(); ++i) {
-    const int c = p_.cls[i];
-    if (!rigid_[c]) continue;
-    mom[c] += p_.mass[i] * p_.v[i];
-    mass[c] += p_.mass[i];
-  }
-  for (std::size_t i = 0; i < p_.size(); ++i) {
-    const int c = p_.cls[i];
-    if (!rigid_[c]) continue;
-    p_.v[i] = mom[c] / mass[c];
-    if (zero_spin) p_.omega[i].setZero();
-  }
-}
-
 void SolidSystem::remove(const std::vector<char>& flag) {
   const int n = static_cast<int>(p_.size());
   std::vector<int> idx(n, -1);
@@ -256,37 +222,38 @@ void SolidSystem::remove(const std::vector<char>& flag) {
     if (!flag[i]) idx[i] = m++;
   if (m == n) return;
   // Neighbour lists: drop the removed, renumber the rest (order by j is preserved).
-  if (static_cast<int>(nbr_start_.size()) == n + 1) {
+  if (static_cast<int>(cl_.nbr_start.size()) == n + 1) {
     std::vector<int> s2(m + 1, 0), j2;
     std::vector<Vec3> xi2;
-    j2.reserve(nbr_j_.size());
-    xi2.reserve(nbr_j_.size());
+    j2.reserve(cl_.nbr_j.size());
+    xi2.reserve(cl_.nbr_j.size());
     for (int i = 0; i < n; ++i) {
       if (idx[i] < 0) continue;
       s2[idx[i]] = static_cast<int>(j2.size());
-      for (int k = nbr_start_[i]; k < nbr_start_[i + 1]; ++k)
-        if (idx[nbr_j_[k]] >= 0) {
-          j2.push_back(idx[nbr_j_[k]]);
-          xi2.push_back(nbr_xi_[k]);
+      for (int k = cl_.nbr_start[i]; k < cl_.nbr_start[i + 1]; ++k)
+        if (idx[cl_.nbr_j[k]] >= 0) {
+          j2.push_back(idx[cl_.nbr_j[k]]);
+          xi2.push_back(cl_.nbr_xi[k]);
         }
     }
     s2[m] = static_cast<int>(j2.size());
-    nbr_start_.swap(s2);
-    nbr_j_.swap(j2);
-    nbr_xi_.swap(xi2);
-    compute_mirrors();
+    cl_.nbr_start.swap(s2);
+    cl_.nbr_j.swap(j2);
+    cl_.nbr_xi.swap(xi2);
+    cl_.make_mirrors();
     std::vector<Vec3> xb(m);
     for (int i = 0; i < n; ++i)
-      if (idx[i] >= 0 && i < static_cast<int>(x_at_build_.size())) xb[idx[i]] = x_at_build_[i];
-    x_at_build_.swap(xb);
+      if (idx[i] >= 0 && i < static_cast<int>(cl_.x_at_build.size()))
+        xb[idx[i]] = cl_.x_at_build[i];
+    cl_.x_at_build.swap(xb);
   } else {
     // Stale lists (indices from before): drop them and their history rather than carry it to
     // the wrong pairs.
-    nbr_start_.clear();
-    nbr_j_.clear();
-    nbr_xi_.clear();
-    x_at_build_.clear();
-    need_rebuild_ = true;
+    cl_.nbr_start.clear();
+    cl_.nbr_j.clear();
+    cl_.nbr_xi.clear();
+    cl_.x_at_build.clear();
+    cl_.need_rebuild = true;
   }
   // Wall caches and slots, per particle blocks.
   move_particle_data(idx, m);
@@ -294,16 +261,16 @@ void SolidSystem::remove(const std::vector<char>& flag) {
 
 std::size_t SolidSystem::memory_bytes() const {
   std::size_t b = 0;
-  p_.for_each_field([&](const char*, const auto& a, bool) { b += vector_bytes(a); });
-  b += vector_bytes(nbr_start_, nbr_j_, nbr_xi_, nbr_mirror_, nbr_own_start_, owned_start_, owned_,
-                    slot_fc_, slot_m_, slot_on_, x_at_build_, new_start_, new_j_, new_xi_, own_f_,
-                    own_t_, own_c_);
-  b += vector_bytes(near_start_, near_, near_partner_start_, near_partner_k_, partner_start_,
-                    partner_k_, x_near_);
-  b += vector_bytes(wc_ref_, wc_budget_, wc_gap_, wc_skip2_, wc_plane_, wc_tris_, wall_slots_);
-  for (const auto& t : wc_tris_) b += vector_bytes(t);
+  p_.for_each_field([&](const char*, const auto& a, FieldUse) { b += vector_bytes(a); });
+  b +=
+      vector_bytes(cl_.nbr_start, cl_.nbr_j, cl_.nbr_xi, cl_.nbr_mirror, cl_.nbr_own_start,
+                   cl_.owned_start, cl_.owned, cl_.slot_fc, cl_.slot_m, cl_.slot_on, cl_.x_at_build,
+                   cl_.new_start, cl_.new_j, cl_.new_xi, cl_.own_f, cl_.own_t, cl_.own_c);
+  b += vector_bytes(cl_.near_start, cl_.near, cl_.near_partner_start, cl_.near_partner_k,
+                    cl_.partner_start, cl_.partner_k, cl_.x_near);
+  b += wc_.memory_bytes();
   for (const auto& sh : shards_)
-    b += sh->memory_bytes() + vector_bytes(sh->sh_parent_, sh->sh_entry_, sh->sh_local_);
+    b += sh->memory_bytes() + sh->halo_.memory_bytes() + vector_bytes(sh->sh_entry_);
   return b + grid_.memory_bytes();
 }
 
@@ -332,10 +299,10 @@ double SolidSystem::elastic_energy() const {
   };
   double e = 0.0;
   const int n = static_cast<int>(p_.size());
-  if (static_cast<int>(nbr_start_.size()) == n + 1) {
+  if (static_cast<int>(cl_.nbr_start.size()) == n + 1) {
     for (int i = 0; i < n; ++i)
-      for (int k = nbr_start_[i]; k < nbr_start_[i + 1]; ++k) {
-        const int j = nbr_j_[k];
+      for (int k = cl_.nbr_start[i]; k < cl_.nbr_start[i + 1]; ++k) {
+        const int j = cl_.nbr_j[k];
         if (j <= i) continue;
         const double rs = p_.radius[i] + p_.radius[j];
         const double dist = grid_.periodic_delta(p_.x[i] - p_.x[j]).norm();
@@ -347,8 +314,9 @@ double SolidSystem::elastic_energy() const {
   // Wall contacts: the same patches the force sees.
   for (int i = 0; i < n; ++i)
     for (std::size_t w = 0; w < walls_.size(); ++w) {
-      WallPatch patches[kWallSlots];
-      const int np = wall_patches(i, w, wall_pose_[w].to_reference(p_.x[i]), patches);
+      WallContacts::Patch patches[kWallSlots];
+      const int np = wc_.patches(wc_.entry(i, w), *walls_[w], wall_pose_[w].to_reference(p_.x[i]),
+                                 p_.radius[i], patches);
       for (int a = 0; a < np; ++a)
         e += energy(pair(p_.material[i], walls_[w]->material()), p_.radius[i] - patches[a].distance,
                     p_.radius[i]);
@@ -359,10 +327,11 @@ double SolidSystem::elastic_energy() const {
 std::vector<SolidSystem::PairHistory> SolidSystem::pair_history() const {
   std::vector<PairHistory> h;
   const int n = static_cast<int>(p_.size());
-  if (static_cast<int>(nbr_start_.size()) != n + 1) return h;
+  if (static_cast<int>(cl_.nbr_start.size()) != n + 1) return h;
   for (int i = 0; i < n; ++i)
-    for (int k = nbr_start_[i]; k < nbr_start_[i + 1]; ++k)
-      if (nbr_xi_[k].squaredNorm() > 0.0) h.push_back({p_.id[i], p_.id[nbr_j_[k]], nbr_xi_[k]});
+    for (int k = cl_.nbr_start[i]; k < cl_.nbr_start[i + 1]; ++k)
+      if (cl_.nbr_xi[k].squaredNorm() > 0.0)
+        h.push_back({p_.id[i], p_.id[cl_.nbr_j[k]], cl_.nbr_xi[k]});
   return h;
 }
 
@@ -378,32 +347,32 @@ void SolidSystem::set_pair_history(const std::vector<PairHistory>& h) {
   for (const auto& e : h) {
     const int i = find(e.id_i), j = find(e.id_j);
     if (i < 0 || j < 0) continue;
-    for (int k = nbr_start_[i]; k < nbr_start_[i + 1]; ++k)
-      if (nbr_j_[k] == j) {
-        nbr_xi_[k] = e.xi;
+    for (int k = cl_.nbr_start[i]; k < cl_.nbr_start[i + 1]; ++k)
+      if (cl_.nbr_j[k] == j) {
+        cl_.nbr_xi[k] = e.xi;
         // A pair with history was in contact: the pair loop zeroes the history when it opens.
-        slot_on_[k] = slot_on_[nbr_mirror_[k]] = e.xi.squaredNorm() > 0.0;
+        cl_.slot_on[k] = cl_.slot_on[cl_.nbr_mirror[k]] = e.xi.squaredNorm() > 0.0;
       }
   }
 }
 
 void SolidSystem::save_state(io::BinaryWriter& w) const {
-  p_.for_each_field([&](const char*, const auto& a, bool stored) {
-    if (stored) w.put_vector(a);
+  p_.for_each_field([&](const char*, const auto& a, FieldUse use) {
+    if (use.stored) w.put_vector(a);
   });
   w.put_vector(pair_history());
-  w.put_vector(wall_slots_);
+  w.put_vector(wc_.slots);
 }
 
 void SolidSystem::load_state(io::BinaryReader& r) {
-  p_.for_each_field([&](const char*, auto& a, bool stored) {
-    if (stored) a = r.get_vector<typename std::decay_t<decltype(a)>::value_type>();
+  p_.for_each_field([&](const char*, auto& a, FieldUse use) {
+    if (use.stored) a = r.get_vector<typename std::decay_t<decltype(a)>::value_type>();
   });
   const std::size_t np = p_.id.size();
   // The fields a checkpoint does not hold: the coupling sets them before the next step.
-  p_.for_each_field([&](const char*, auto& a, bool stored) {
+  p_.for_each_field([&](const char*, auto& a, FieldUse use) {
     using T = typename std::decay_t<decltype(a)>::value_type;
-    if (stored) return;
+    if (use.stored) return;
     if constexpr (std::is_same_v<T, Vec3>)  // (Eigen's default leaves a vector uninitialised)
       a.assign(np, Vec3::Zero());
     else
@@ -411,14 +380,14 @@ void SolidSystem::load_state(io::BinaryReader& r) {
   });
   p_.eps_fluid.assign(np, 1.0);
   bool same = true;
-  p_.for_each_field([&](const char*, const auto& a, bool) { same = same && a.size() == np; });
+  p_.for_each_field([&](const char*, const auto& a, FieldUse) { same = same && a.size() == np; });
   if (!same) throw Error("inconsistent particle arrays (corrupt checkpoint)");
   const auto history = r.get_vector<PairHistory>();
   auto slots = r.get_vector<WallSlot>();
   sync_sizes();
-  if (slots.size() != wall_slots_.size())
+  if (slots.size() != wc_.slots.size())
     throw Error(r.name() + ": checkpoint has a different set of walls than the case");
-  wall_slots_ = std::move(slots);
+  wc_.slots = std::move(slots);
   set_pair_history(history);
 }
 

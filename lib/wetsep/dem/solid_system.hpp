@@ -12,7 +12,11 @@
 #include "wetsep/core/binary_archive.hpp"
 #include "wetsep/core/spin_barrier.hpp"
 #include "wetsep/core/threads.hpp"
+#include "wetsep/decomposition/halo.hpp"
+#include "wetsep/dem/contact_lists.hpp"
+#include "wetsep/dem/integrator.hpp"
 #include "wetsep/dem/particles.hpp"
+#include "wetsep/dem/wall_contacts.hpp"
 #include "wetsep/geometry/mesh_wall.hpp"
 #include "wetsep/models/contact.hpp"
 #include "wetsep/neighbors/cell_grid.hpp"
@@ -85,7 +89,7 @@ class SolidSystem {
   // fixed step schedule so that restarts reproduce the same order.
   void sort_by_cell();
   // Mark the neighbour data stale (after insertion, removal or a restart).
-  void invalidate_neighbors() { need_rebuild_ = true; }
+  void invalidate_neighbors() { cl_.need_rebuild = true; }
 
   // What the last step() found of the particles in its final pass, where it reads them anyway:
   // how many are faster than the speed limit set here or not finite, and their bounding box.
@@ -132,17 +136,12 @@ class SolidSystem {
     std::uint64_t id_i, id_j;
     Vec3 xi;
   };
-  struct WallSlot {   // value-initialise (WallSlot{}) for an empty slot
-    Vec3 normal_ref;  // contact normal in the wall's frame
-    Vec3 xi;
-    int used;
-    int unused = 0;  // the padding, named so that a checkpoint's bytes are all defined
-  };
+  using WallSlot = WallContacts::Slot;
   std::vector<PairHistory> pair_history() const;
   void set_pair_history(const std::vector<PairHistory>& h);
-  static constexpr int kWallSlots = 6;  // contacts kept per particle and wall
-  std::vector<WallSlot>& wall_slots() { return wall_slots_; }
-  const std::vector<WallSlot>& wall_slots() const { return wall_slots_; }
+  static constexpr int kWallSlots = WallContacts::kSlots;  // contacts kept per particle and wall
+  std::vector<WallSlot>& wall_slots() { return wc_.slots; }
+  const std::vector<WallSlot>& wall_slots() const { return wc_.slots; }
   // Resize per-particle side arrays after particles were appended.
   void sync_sizes();
   // The state a checkpoint holds: the particles' stored fields (SolidParticles::for_each_field),
@@ -151,26 +150,9 @@ class SolidSystem {
   void load_state(io::BinaryReader& r);
 
  private:
-  // The displacements of a drift: the largest since the neighbour build (squared), their
-  // bounding box, and the largest since the near list's positions (squared). One per thread,
-  // a cache line each.
-  struct alignas(64) DriftBounds {
-    double max_d2, max_n2, lo[3], hi[3];
-    // The bounds of the drifts of parts[0, n) together (n >= 1).
-    static DriftBounds combined(const DriftBounds* parts, int n) {
-      DriftBounds all = parts[0];
-      for (int t = 1; t < n; ++t) {
-        const DriftBounds& p = parts[t];
-        all.max_d2 = std::max(all.max_d2, p.max_d2);
-        all.max_n2 = std::max(all.max_n2, p.max_n2);
-        for (int c = 0; c < 3; ++c) {
-          all.lo[c] = std::min(all.lo[c], p.lo[c]);
-          all.hi[c] = std::max(all.hi[c], p.hi[c]);
-        }
-      }
-      return all;
-    }
-  };
+  // The integrator's bounds of a drift and parts of a step's summary (integrator.hpp).
+  using DriftBounds = verlet::DriftBounds;
+  using StepPart = verlet::StepPart;
   struct ShardTeam;  // (below)
   // The first half kick and the drift of the usual step (no rigid classes, no periodic
   // boundaries), which forces_impl() does in its parallel region before the contacts.
@@ -186,21 +168,18 @@ class SolidSystem {
     const ShardTeam* team = nullptr;
   };
   int batch_done_ = 0;
-  // The first half kick (h) and the drift (dt) of particles [b, e), with their displacements.
-  // Store = false: the displacements alone, the particles left as they are.
+  // The first half kick (h) and the drift (dt) of particles [b, e), with their displacements
+  // (verlet::drift()). Store = false: the displacements alone, the particles left as they are.
   template <bool Store>
-  void drift_range(int b, int e, double h, double dt, DriftBounds& out);
-  // A thread's part of a step's summary in a run of steps (a cache line each).
-  struct alignas(64) StepPart {
-    int n_bad;
-    double lo[3], hi[3];
-  };
+  void drift_range(int b, int e, double h, double dt, DriftBounds& out) {
+    verlet::drift<Store>(p_, cl_.x_at_build.data(), cl_.x_near.data(), b, e, h, dt, out);
+  }
   std::vector<StepPart> step_parts_;
-  // The second half kick of particles [b, e), with their summary (lim2: the speed limit squared).
-  // Speeds: also the largest squared speed after the kick and squared acceleration, into
-  // speeds[0] and [1].
+  // The second half kick of particles [b, e), with their summary (verlet::kick()).
   template <bool Speeds>
-  void kick_range(int b, int e, double kick, double lim2, StepPart& out, double* speeds);
+  void kick_range(int b, int e, double kick, double lim2, StepPart& out, double* speeds) {
+    verlet::kick<Speeds>(p_, b, e, kick, lim2, out, speeds);
+  }
   // A run of steps by shards (two or more threads, the usual step): each thread steps a shard
   // of its own, a SolidSystem that holds the particles the thread owns (its range of this
   // system's, which is in cell order) and, as ghosts, their list neighbours that other threads
@@ -254,11 +233,12 @@ class SolidSystem {
   std::vector<std::unique_ptr<SolidSystem>> shards_;
   bool is_shard_ = false;
   int shard_index_ = 0;
-  std::vector<int> sh_parent_;  // per particle: its index in the parent
-  std::vector<int> sh_entry_;   // per list entry: the parent's entry
-  std::vector<int> sh_local_;   // per parent particle: its index here, or -1 (scratch)
-  std::vector<std::vector<int>> sh_send_, sh_recv_;  // per other shard: particles handed over
-  std::array<std::vector<std::vector<GhostForce>>, 2> sh_out_;  // by parity, per other shard
+  // As a shard: its part of the parent's particles (decomposition/halo.hpp: the owned ones and
+  // their list neighbours as ghosts, and the particles whose forces cross to each other shard),
+  // and the messages of those forces.
+  decomp::Halo halo_;
+  decomp::Mailbox<GhostForce> ghost_mail_;
+  std::vector<int> sh_entry_;  // per list entry: the parent's entry
   // Whether a run of steps stops after a step with these summaries (out of line: the force
   // evaluation's code is large enough already).
   [[gnu::noinline]] static bool batch_stops(const StepPart* parts, int n_parts,
@@ -270,7 +250,8 @@ class SolidSystem {
   void forces_impl(double dt, double kick, const Drift* drift);
   // Its phases (forces.cpp), each on one thread's range of particles.
   struct ForceLists;
-  struct OwnedEntry;
+  using OwnedEntry = ContactLists::OwnedEntry;
+  using SlotForce = ContactLists::SlotForce;
   ForceLists force_arrays();
   void load_force_lists(ForceLists& fl);
   template <class Range>
@@ -306,40 +287,20 @@ class SolidSystem {
   // since the last refresh of the wall cache.
   template <class Push>
   void wall_contact(int i, std::size_t w, double moved2, Push&& push);
-  // The contact patches of particle i with wall w (its position q in the wall's frame), at most
-  // kWallSlots, closest first. Uses the candidate cache, which must be fresh for q.
-  struct WallPatch {
-    Vec3 n_ref;  // unit normal from the wall to the sphere centre, wall frame
-    Vec3 c_ref;  // closest point, wall frame
-    double distance;
-  };
-  int wall_patches(int i, std::size_t w, const Vec3& q, WallPatch* out) const;
-  // The triangle whose plane is the whole contact until the next refresh, or -1.
-  int plane_contact_triangle(const MeshWall& wall, const Vec3& q,
-                             const std::vector<int>& tris) const;
   // mirrors = false: the mirrors, the owned and partners' entries and the slots are left to
-  // the next force evaluation (mirrors_stale_).
+  // the next force evaluation (ContactLists::mirrors_stale).
   void rebuild_neighbors(bool mirrors = true);
-  bool mirrors_stale_ = false;
   // The neighbours of particle i within the skin, sorted, appended to js, with the contact
   // history carried over from the lists before (xis).
   void search_row(int i, std::vector<int>& js, std::vector<Vec3>& xis) const;
   // The search of a neighbour build by the team: thread tid of `team` searches its share of the
-  // rows into row_parts_[tid]; the next rebuild_neighbors() (by one thread, after this) puts
-  // them together instead of searching. Every thread of the team calls it.
+  // rows into the lists' row_parts[tid]; the next rebuild_neighbors() (by one thread, after
+  // this) puts them together instead of searching. Every thread of the team calls it.
   void search_rows(int tid, int team, SpinBarrier& barrier);
-  struct RowPart {
-    std::vector<int> start, j;  // row starts within j, and the rows
-    std::vector<Vec3> xi;
-    std::exception_ptr error;
-  };
-  std::vector<RowPart> row_parts_;
-  bool rows_by_team_ = false;
-  void refresh_wall_cache(int i, int w);
   double max_displacement2() const;
 
   // Rigid classes: every particle of such a class gets the class's mass-weighted mean velocity.
-  void project_rigid(bool zero_spin);
+  void project_rigid(bool zero_spin) { verlet::project_rigid(p_, rigid_, zero_spin); }
   std::vector<char> rigid_;
   bool any_rigid_ = false;
 
@@ -362,8 +323,6 @@ class SolidSystem {
   std::vector<int> split_pairs_, split_sums_;
   std::vector<double> busy_pairs_, busy_sums_;
   long long balance_calls_ = 0;
-  static void even_split(std::vector<int>& split, int nt, int n);
-  static void rebalance(std::vector<int>& split, std::vector<double>& busy);
   StepSummary summary_;
   double force_time_ = 0.0;  // wall time of all force evaluations
 
@@ -372,86 +331,26 @@ class SolidSystem {
   std::vector<WallPose> wall_pose_;  // the walls at wall_time_
   double wall_time_ = 0.0;
 
-  // Verlet neighbour list (full: each pair appears for both particles), CSR, sorted by j.
-  // Each pair is evaluated once, by its owner (the lower index), which writes the result into
-  // its own entry only; a second pass sums, for each particle in list order, its own entries and
-  // (negated) the owner's entry of the pairs it does not own, found through the mirror index.
-  // Threads write only their own particles' entries: no atomics, no false sharing, and the
-  // result does not depend on the number of threads.
+  // The cells of the neighbour search and the periodic images.
   CellGrid grid_;
   std::array<bool, 3> periodic_{false, false, false};
   bool any_periodic_ = false;
-  std::vector<int> nbr_mirror_;     // index of the same pair in the partner's list
-  std::vector<int> nbr_own_start_;  // first entry of i with j > i (the pairs i owns)
-  // The owned entries of all particles in one flat list (entry, owner, partner and the partner's
-  // entry, side by side for the contact test), and where each particle's entries start (i's are
-  // [owned_start_[i], owned_start_[i + 1])).
-  struct OwnedEntry {
-    int k, i, j, mk;
-  };
-  std::vector<int> owned_start_;
-  std::vector<OwnedEntry> owned_;
-  // The same for the near entries only: pairs within near_gap_ at the positions x_near_, or in
-  // contact at the evaluation before. The contact test of a step runs over these (use_near_;
-  // all owned entries in compute_forces()); the list is made again from the positions of the
-  // step once some pair can have closed by near_gap_ since x_near_ (and after every build).
-  std::vector<int> near_start_;
-  std::vector<OwnedEntry> near_;
-  // The partners' entries of the near pairs, per particle in list order (i's are
-  // near_partner_k_[near_partner_start_[i] ...]): its sum reads only these (the others hold
-  // zero).
-  std::vector<int> near_partner_start_, near_partner_k_;
-  std::vector<int> partner_start_, partner_k_;  // the same for all the pairs
-  std::vector<Vec3> x_near_;
-  double near_gap_ = 0.0;
-  bool near_stale_ = true, use_near_ = false;
-  void build_near_list();  // by one thread, in one piece
-  // Room for the near list, then its rows: the owned entries of the owners, then the partners'
-  // entries (each thread those of its particles in a team).
-  void size_near_list();
-  void build_near_owned(int b, int e);     // the owned entries of particles [b, e)
-  void build_near_partners(int b, int e);  // their partners' entries (after all owners')
-  std::vector<int> near_flag_;  // per partner entry: its pair is near (int: see slot_on_)
-  std::vector<int> near_end_, near_partner_end_;  // a particle's entries: [start, end)
-  int near_team_ = 0;  // the team that made the near list in pieces (0: in one piece)
-  // Per list entry of a pair i < j: in i's entry (the owner's) on = in contact; in j's entry
-  // (the partner's) the pair's force on i, ft x n and rolling torque, and on again.
-  struct SlotForce {  // written together by the owner, read together by the partner
-    Vec3 f, c;
-  };
-  std::vector<SlotForce> slot_fc_;
-  std::vector<Vec3> slot_m_;
-  std::vector<int> slot_on_;         // int, not char: a char store may alias anything
-  std::vector<Vec3> own_f_, own_t_;  // per particle: the sums over the pairs it owns
-  std::vector<int> own_c_;
+  // The pair lists with their contact history (contact_lists.hpp).
+  ContactLists cl_;
+  // The near list by one thread, in one piece; the owned entries of particles [b, e) (a team's
+  // thread its own; then ContactLists::build_near_partners()).
+  void build_near_list();
+  void build_near_owned(int b, int e);
   bool one_particle_material_ = false;  // all particles of one material (set by a rebuild)
-  void compute_mirrors();
   // Room after every array the step goes through (see kArrayRoomBytes); call before taking
   // pointers into them.
   void keep_room_after_arrays();
-  void mark_contacts_on();  // slot_on_ from the history, in both entries of a pair
   // Move (or drop, new_index < 0) every particle's arrays, wall caches and wall slots.
   void move_particle_data(const std::vector<int>& new_index, std::size_t n_new);
   double skin_ = 0.0, cutoff_ = 0.0, max_d_ = 0.0;
-  bool need_rebuild_ = true;
-  std::vector<int> nbr_start_, nbr_j_;
-  std::vector<Vec3> nbr_xi_;
-  std::vector<Vec3> x_at_build_;
-  // scratch for rebuilds
-  std::vector<int> new_start_, new_j_;
-  std::vector<Vec3> new_xi_;
 
-  // Wall broad phase, per particle and wall: reference-frame position at the last refresh, the
-  // distance it may move before the next, and the candidate triangles.
-  std::vector<Vec3> wc_ref_;
-  std::vector<double> wc_budget_;
-  std::vector<double> wc_gap_;  // distance to the nearest candidate minus the radius, at refresh
-  // Squared move from the refresh position within which nothing can touch: the budget with no
-  // candidates, gap^2 with a positive gap; -1 with a contact since the refresh (no skipping).
-  std::vector<double> wc_skip2_;
-  std::vector<int> wc_plane_;  // a flat region: the triangle whose plane is the contact, or -1
-  std::vector<std::vector<int>> wc_tris_;
-  std::vector<WallSlot> wall_slots_;  // [(i * walls + w) * kWallSlots + k]
+  // The wall contacts' caches and history slots, per particle and wall.
+  WallContacts wc_;
 
   DemTimings timings_;
 };

@@ -1,74 +1,138 @@
-// The DEM against mesh walls: the broad-phase cache of each particle and wall, and the contact
-// patches (at most kWallSlots, one per patch of the surface) from the closest points.
-#include "wetsep/dem/solid_system.hpp"
-
-#include "wetsep/core/memory.hpp"
-#include "wetsep/core/spin_barrier.hpp"
-
-#include <omp.h>
-
-#if defined(__AVX2__)
-#include <immintrin.h>
-#endif
+// The DEM against mesh walls: the broad-phase cache of each particle and wall, the contact
+// patches (at most kSlots, one per patch of the surface) from the closest points, and the
+// entries' bookkeeping when particles come, go, are renumbered or handed to a shard.
+#include "wetsep/dem/wall_contacts.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
-#include <exception>
-#include <limits>
+#include <type_traits>
+#include <utility>
 
-#include "wetsep/core/error.hpp"
+#include "wetsep/core/memory.hpp"
 #include "wetsep/dem/solid_detail.hpp"
 #include "wetsep/geometry/closest_point.hpp"
-#include "wetsep/models/damping.hpp"
 
 namespace wetsep {
 
-void SolidSystem::refresh_wall_cache(int i, int w) {
-  const std::size_t k = static_cast<std::size_t>(i) * walls_.size() + w;
-  const MeshWall& wall = *walls_[w];
-  const Vec3 q = wall_pose_[w].to_reference(p_.x[i]);
-  const double r = p_.radius[i];
-  const double reach = r + skin_;
-  wc_ref_[k] = q;
-  wc_tris_[k].clear();
-  wc_plane_[k] = -1;
+void WallContacts::reset(std::size_t n, std::size_t walls) {
+  walls_ = walls;
+  fields([&](int per, const auto& empty, auto& a) { a.assign(n * walls_ * per, empty); }, *this);
+}
+
+void WallContacts::resize(std::size_t n) {
+  fields([&](int per, const auto& empty, auto& a) { a.resize(n * walls_ * per, empty); }, *this);
+}
+
+void WallContacts::renumber(const std::vector<int>& new_index, std::size_t n_new) {
+  const std::size_t nw = walls_;
+  if (nw == 0) return;
+  fields(
+      [&](int per, const auto& empty, auto& a) {
+        std::decay_t<decltype(a)> b(n_new * nw * per, empty);
+        for (std::size_t i = 0; i < new_index.size(); ++i) {
+          if (new_index[i] < 0) continue;
+          const std::size_t from = i * nw * per, to = new_index[i] * nw * per;
+          for (std::size_t k = 0; k < nw * per; ++k) std::swap(b[to + k], a[from + k]);
+        }
+        a.swap(b);
+      },
+      *this);
+}
+
+namespace {
+// Entry value `from` into `to`: the candidate lists by swapping (handed over and back without a
+// copy), the rest by copying.
+template <class T>
+void hand_over(T& to, T& from) {
+  if constexpr (std::is_same_v<T, std::vector<int>>)
+    to.swap(from);
+  else
+    to = from;
+}
+}  // namespace
+
+template <class F>
+void WallContacts::for_owned(const decomp::Halo& halo, WallContacts& whole, F&& f) {
+  const std::size_t nw = walls_;
+  fields(
+      [&](int per, const auto&, auto& mine, auto& theirs) {
+        for (int l = halo.owned_begin; l < halo.owned_end; ++l) {
+          const std::size_t a = static_cast<std::size_t>(halo.global[l]) * nw * per;
+          const std::size_t b = l * nw * per;
+          for (std::size_t k = 0; k < nw * per; ++k) f(mine[b + k], theirs[a + k]);
+        }
+      },
+      *this, whole);
+}
+
+void WallContacts::take_owned(WallContacts& from, const decomp::Halo& halo) {
+  reset(halo.global.size(), from.walls_);
+  for_owned(halo, from, [](auto& mine, auto& whole) { hand_over(mine, whole); });
+}
+
+void WallContacts::give_back(WallContacts& to, const decomp::Halo& halo) {
+  for_owned(halo, to, [](auto& mine, auto& whole) { hand_over(whole, mine); });
+}
+
+std::size_t WallContacts::memory_bytes() const {
+  std::size_t b = 0;
+  fields([&](int, const auto&, const auto& a) { b += vector_bytes(a); }, *this);
+  for (const auto& t : tris) b += vector_bytes(t);
+  return b;
+}
+
+void WallContacts::keep_room() {
+  fields(
+      [](int, const auto&, auto& a) {
+        if constexpr (!std::is_same_v<std::decay_t<decltype(a)>, std::vector<std::vector<int>>>)
+          keep_room_after(a);  // (the candidate lists are not gone through in order)
+      },
+      *this);
+}
+
+void WallContacts::refresh(std::size_t k, const MeshWall& wall, const WallPose& pose, const Vec3& x,
+                           double r, double skin) {
+  const Vec3 q = pose.to_reference(x);
+  const double reach = r + skin;
+  ref[k] = q;
+  tris[k].clear();
+  plane[k] = -1;
   const double d2 = wall.tree().squared_distance(q);
   if (d2 > reach * reach) {
     // Too far to touch anything until it has moved (relative to the wall) by d - r.
-    wc_budget_[k] = std::sqrt(d2) - r;
-    wc_gap_[k] = wc_budget_[k];
-    wc_skip2_[k] = wc_budget_[k] * wc_budget_[k];
+    budget[k] = std::sqrt(d2) - r;
+    gap[k] = budget[k];
+    skip2[k] = budget[k] * budget[k];
   } else {
-    auto& tris = wc_tris_[k];
-    wall.tree().triangles_in_box(q - Vec3::Constant(reach), q + Vec3::Constant(reach), tris);
+    auto& cand = tris[k];
+    wall.tree().triangles_in_box(q - Vec3::Constant(reach), q + Vec3::Constant(reach), cand);
     // Keep only the triangles really within reach (the box query returns a superset).
     const TriMesh& mesh = wall.reference_mesh();
     std::size_t kept = 0;
     double min_d2 = reach * reach;
-    for (int t : tris) {
+    for (int t : cand) {
       const auto& tri = mesh.triangles[t];
       ClosestFeature feat;
       const Vec3 c = closest_point_on_triangle(q, mesh.vertices[tri[0]], mesh.vertices[tri[1]],
                                                mesh.vertices[tri[2]], feat);
       const double dc2 = (q - c).squaredNorm();
       if (dc2 < reach * reach) {
-        tris[kept++] = t;
+        cand[kept++] = t;
         min_d2 = std::min(min_d2, dc2);
       }
     }
     // No contact is possible before the particle has moved by this gap (negative: touching).
-    wc_gap_[k] = std::sqrt(min_d2) - r;
-    tris.resize(kept);
-    std::sort(tris.begin(), tris.end());
-    wc_budget_[k] = skin_;
-    wc_skip2_[k] = wc_gap_[k] > 0.0 ? wc_gap_[k] * wc_gap_[k] : -1.0;
-    wc_plane_[k] = plane_contact_triangle(wall, q, tris);
+    gap[k] = std::sqrt(min_d2) - r;
+    cand.resize(kept);
+    std::sort(cand.begin(), cand.end());
+    budget[k] = skin;
+    skip2[k] = gap[k] > 0.0 ? gap[k] * gap[k] : -1.0;
+    plane[k] = plane_contact_triangle(wall, q, cand, skin);
   }
 }
 
-int SolidSystem::plane_contact_triangle(const MeshWall& wall, const Vec3& q,
-                                        const std::vector<int>& tris) const {
+int WallContacts::plane_contact_triangle(const MeshWall& wall, const Vec3& q,
+                                         const std::vector<int>& tris, double skin) {
   if (tris.empty()) return -1;
   const Vec3* pn = wall.plane_normals().data();
   const double* pd = wall.plane_offsets().data();
@@ -95,19 +159,17 @@ int SolidSystem::plane_contact_triangle(const MeshWall& wall, const Vec3& q,
       if (!(len > 0.0)) return -1;  // a degenerate triangle: the general path
       m /= len;
       if (m.dot(c - a) < 0.0) m = -m;  // towards the inside
-      inside = m.dot(foot - a) >= skin_;
+      inside = m.dot(foot - a) >= skin;
     }
     if (inside) return t;
   }
   return -1;
 }
 
-int SolidSystem::wall_patches(int i, std::size_t w, const Vec3& q, WallPatch* out) const {
-  const MeshWall& wall = *walls_[w];
-  const std::size_t kw = static_cast<std::size_t>(i) * walls_.size() + w;
-  const auto& cand = wc_tris_[kw];
-  const double r = p_.radius[i];
-  if (const int t = wc_plane_[kw]; t >= 0) {
+int WallContacts::patches(std::size_t kw, const MeshWall& wall, const Vec3& q, double r,
+                          Patch* out) const {
+  const auto& cand = tris[kw];
+  if (const int t = plane[kw]; t >= 0) {
     // A flat region (see plane_contact_triangle): the contact is with the plane.
     const Vec3& n = wall.plane_normals()[t];
     const double sd = plane_distance(n, wall.plane_offsets()[t], q);
@@ -159,10 +221,10 @@ int SolidSystem::wall_patches(int i, std::size_t w, const Vec3& q, WallPatch* ou
                               (hits[b].d2 == hits[b - 1].d2 && hits[b].tri < hits[b - 1].tri));
          --b)
       std::swap(hits[b], hits[b - 1]);
-  int accepted[kWallSlots];
+  int accepted[kSlots];
   int na = 0;
   const double tol = 1e-2 * r;
-  for (int h = 0; h < nh && na < kWallSlots; ++h) {
+  for (int h = 0; h < nh && na < kSlots; ++h) {
     const WallHit& hit = hits[h];
     const auto& tri = mesh.triangles[hit.tri];
     bool keep = true;

@@ -11,6 +11,7 @@
 #include <iomanip>
 #include <limits>
 #include <sstream>
+#include <type_traits>
 #include <unordered_map>
 
 #include "wetsep/core/binary_archive.hpp"
@@ -23,6 +24,39 @@
 #include "wetsep/sph/fluid_system.hpp"
 
 namespace wetsep {
+
+namespace {
+
+// The frame's points and the arrays of the fields that name one (FieldUse::frame), in the field
+// list's order; those written only where a fluid is coupled (FieldUse::coupled) where `coupled`.
+template <class Particles>
+void frame_arrays(const Particles& p, bool coupled, io::PolyData& d) {
+  const std::size_t n = p.size();
+  d.points.reserve(3 * n);
+  for (std::size_t i = 0; i < n; ++i)
+    d.points.insert(d.points.end(), {p.x[i][0], p.x[i][1], p.x[i][2]});
+  p.for_each_field([&](const char*, const auto& a, FieldUse use) {
+    if (!use.frame || (use.coupled && !coupled)) return;
+    using T = typename std::decay_t<decltype(a)>::value_type;
+    if constexpr (std::is_same_v<T, Vec3>) {
+      io::PointArray out{use.frame, 3, {}};
+      out.values.reserve(3 * n);
+      for (std::size_t i = 0; i < n; ++i)
+        out.values.insert(out.values.end(), {a[i][0], a[i][1], a[i][2]});
+      d.point_arrays.push_back(std::move(out));
+    } else if constexpr (std::is_floating_point_v<T>) {
+      d.point_arrays.push_back(
+          io::PointArray{use.frame, 1, std::vector<double>(a.begin(), a.begin() + n)});
+    } else {  // (ids, classes and counts as Int32)
+      io::IntArray out{use.frame, 1, {}};
+      out.values.reserve(n);
+      for (std::size_t i = 0; i < n; ++i) out.values.push_back(static_cast<int>(a[i]));
+      d.int_arrays.push_back(std::move(out));
+    }
+  });
+}
+
+}  // namespace
 
 void Simulation::collect_timings() {
   timings_.total = wall_now() - wall_start_;
@@ -51,24 +85,13 @@ void Simulation::write_frame() {
 
 void Simulation::write_fluid_parts() {
   const sph::FluidParticles& f = fluid_->particles();
-  const std::size_t n = f.size();
   io::PolyData d;
-  d.points.reserve(3 * n);
-  io::PointArray vel{"velocity", 3, {}}, prs{"pressure", 1, {}}, den{"density", 1, {}};
-  io::PointArray eps{"fluid_fraction", 1, {}};
-  io::IntArray ids{"id", 1, {}};
-  for (std::size_t i = 0; i < n; ++i) {
-    for (int a = 0; a < 3; ++a) {
-      d.points.push_back(f.x[i][a]);
-      vel.values.push_back(f.v[i][a]);
-    }
-    prs.values.push_back(f.p[i]);
-    den.values.push_back(f.rho[i] / f.eps[i]);
-    eps.values.push_back(f.eps[i]);
-    ids.values.push_back(static_cast<int>(f.id[i]));
-  }
-  d.point_arrays = {std::move(vel), std::move(prs), std::move(den), std::move(eps)};
-  d.int_arrays = {std::move(ids)};
+  frame_arrays(f, false, d);
+  // The density (the particles hold the superficial density eps rho).
+  io::PointArray den{"density", 1, {}};
+  den.values.reserve(f.size());
+  for (std::size_t i = 0; i < f.size(); ++i) den.values.push_back(f.rho[i] / f.eps[i]);
+  d.point_arrays.push_back(std::move(den));
   series_->write_part(static_cast<int>(frame_), time_, "fluid", d);
   if (!scene_.fluid->output_boundary) return;
   bool moving = false;
@@ -99,47 +122,14 @@ void Simulation::write_fluid_parts() {
 void Simulation::write_solids_part() {
   const SolidParticles& p = solids_->particles();
   io::PolyData d;
-  const std::size_t n = p.size();
-  d.points.reserve(3 * n);
-  io::PointArray vel{"velocity", 3, {}}, omg{"angular_velocity", 3, {}}, frc{"force", 3, {}};
-  io::PointArray rad{"radius", 1, {}}, den{"density", 1, {}};
-  io::IntArray cls{"class", 1, {}}, cnt{"contacts", 1, {}}, ids{"id", 1, {}};
-  for (std::size_t i = 0; i < n; ++i) {
-    for (int a = 0; a < 3; ++a) {
-      d.points.push_back(p.x[i][a]);
-      vel.values.push_back(p.v[i][a]);
-      omg.values.push_back(p.omega[i][a]);
-      frc.values.push_back(p.force[i][a]);
-    }
-    rad.values.push_back(p.radius[i]);
+  // With a fluid: the interaction with it that acted over the last step (set with f_ext before
+  // it, couple_forces(); zero for particles inserted since).
+  frame_arrays(p, coupling_ != nullptr, d);
+  io::PointArray den{"density", 1, {}};
+  den.values.reserve(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i)
     den.values.push_back(p.mass[i] / (4.0 / 3.0 * kPi * std::pow(p.radius[i], 3)));
-    cls.values.push_back(p.cls[i]);
-    cnt.values.push_back(p.contacts[i]);
-    ids.values.push_back(static_cast<int>(p.id[i]));
-  }
-  d.point_arrays = {std::move(vel), std::move(omg), std::move(rad), std::move(den), std::move(frc)};
-  d.int_arrays = {std::move(cls), std::move(cnt), std::move(ids)};
-  if (coupling_) {
-    // The interaction with the fluid that acted over the last step (set with f_ext before it,
-    // couple_forces(); zero for particles inserted since).
-    auto vec = [&](const char* name, const std::vector<Vec3>& v) {
-      io::PointArray a{name, 3, {}};
-      a.values.reserve(3 * n);
-      for (std::size_t i = 0; i < n; ++i)
-        a.values.insert(a.values.end(), {v[i][0], v[i][1], v[i][2]});
-      d.point_arrays.push_back(std::move(a));
-    };
-    auto sca = [&](const char* name, const std::vector<double>& v) {
-      d.point_arrays.push_back(
-          io::PointArray{name, 1, std::vector<double>(v.begin(), v.begin() + n)});
-    };
-    vec("interaction_force", p.f_ext);
-    vec("drag_force", p.f_drag);
-    vec("pressure_gradient_force", p.f_pressure);
-    vec("fluid_velocity", p.u_fluid);
-    sca("fluid_fraction", p.eps_fluid);
-    sca("reynolds_number", p.re_fluid);
-  }
+  d.point_arrays.push_back(std::move(den));
   std::vector<std::string> names;
   for (const auto& c : scene_.classes) names.push_back(c.name);
   d.field_strings = {{"class_names", names}};

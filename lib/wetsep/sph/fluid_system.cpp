@@ -552,7 +552,7 @@ void FluidSystem::remove_escaped() {
         keep = false;
     if (!keep) continue;
     if (k != i) {
-      p_.for_each_field([&](const char*, auto& a, bool) {
+      p_.for_each_field([&](const char*, auto& a, FieldUse) {
         if (a.size() == n) a[k] = a[i];
       });
       v_half_[k] = v_half_[i];
@@ -564,7 +564,7 @@ void FluidSystem::remove_escaped() {
   if (k == n) return;
   removed_ += static_cast<long long>(n - k);
   margin_.clear();  // measured again at the next step
-  p_.for_each_field([&](const char*, auto& a, bool) {
+  p_.for_each_field([&](const char*, auto& a, FieldUse) {
     if (a.size() == n) a.resize(k);
   });
   v_half_.resize(k);
@@ -578,7 +578,7 @@ void FluidSystem::sort_by_cell() {
   if (nf == 0) return;
   build_grid();
   perm_.assign(grid_.sorted().begin(), grid_.sorted().end());
-  p_.for_each_field([&](const char*, auto& a, bool) {
+  p_.for_each_field([&](const char*, auto& a, FieldUse) {
     if (a.size() != perm_.size()) return;  // (a_p before the first evaluation)
     using T = typename std::decay_t<decltype(a)>::value_type;
     if constexpr (std::is_same_v<T, Vec3>)
@@ -605,7 +605,7 @@ void FluidSystem::refresh_after_restart(double t) {
 
 std::size_t FluidSystem::memory_bytes() const {
   std::size_t b = 0;
-  p_.for_each_field([&](const char*, const auto& a, bool) { b += vector_bytes(a); });
+  p_.for_each_field([&](const char*, const auto& a, FieldUse) { b += vector_bytes(a); });
   b += vector_bytes(w_.x_ref, w_.x, w_.v_wall, w_.v_ghost, w_.p, w_.rho, w_.wet, w_.wall, w_.side_n,
                     w_.side_d, w_.side_n_ref, w_.side_foot_ref);
   b += vector_bytes(margin_, a_ext_, v_half_, rho_half_, wsum_, perm_, tmp_v3_, tmp_d_, tmp_u_,
@@ -634,8 +634,8 @@ double FluidSystem::max_speed() const {
 }
 
 void FluidSystem::save_state(io::BinaryWriter& w) const {
-  p_.for_each_field([&](const char*, const auto& a, bool stored) {
-    if (stored) w.put_vector(a);
+  p_.for_each_field([&](const char*, const auto& a, FieldUse use) {
+    if (use.stored) w.put_vector(a);
   });
   w.put_vector(w_.wet);
   w.put(removed_);
@@ -645,14 +645,14 @@ void FluidSystem::save_state(io::BinaryWriter& w) const {
 }
 
 void FluidSystem::load_state(io::BinaryReader& r, double t) {
-  p_.for_each_field([&](const char*, auto& a, bool stored) {
-    if (stored) a = r.get_vector<typename std::decay_t<decltype(a)>::value_type>();
+  p_.for_each_field([&](const char*, auto& a, FieldUse use) {
+    if (use.stored) a = r.get_vector<typename std::decay_t<decltype(a)>::value_type>();
   });
   const std::vector<double> wet = r.get_vector<double>();
   const std::size_t n = p_.id.size();
   p_.p.assign(n, 0.0);
   bool same = true;
-  p_.for_each_field([&](const char*, const auto& a, bool) { same = same && a.size() == n; });
+  p_.for_each_field([&](const char*, const auto& a, FieldUse) { same = same && a.size() == n; });
   if (!same || wet.size() != w_.size())
     throw Error("inconsistent fluid arrays (corrupt checkpoint)");
   removed_ = r.get<long long>();

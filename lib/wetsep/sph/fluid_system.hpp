@@ -75,16 +75,16 @@ struct FluidParticles : ParticleFields<FluidParticles> {
   // Every per-particle array, once (core/fields.hpp); p is not stored (it follows from rho).
   template <class P, class F>
   static void fields(P& q, F& f) {
-    f("id", q.id, true);
-    f("x", q.x, true);
-    f("v", q.v, true);
-    f("a", q.a, true);
-    f("rho", q.rho, true);
-    f("drho", q.drho, true);
-    f("p", q.p, false);
-    f("mass", q.mass, true);
-    f("eps", q.eps, true);
-    f("a_p", q.a_p, true);
+    f("id", q.id, stored_field("id"));
+    f("x", q.x, stored_field());  // (the frames' points)
+    f("v", q.v, stored_field("velocity"));
+    f("a", q.a, stored_field());
+    f("rho", q.rho, stored_field());  // (superficial: the frames show rho / eps as density)
+    f("drho", q.drho, stored_field());
+    f("p", q.p, scratch_field("pressure"));
+    f("mass", q.mass, stored_field());
+    f("eps", q.eps, stored_field("fluid_fraction"));
+    f("a_p", q.a_p, stored_field());
   }
 };
 

@@ -1,0 +1,1 @@
+wetsep_layer(wetsep_decomposition PUBLIC wetsep_core)
