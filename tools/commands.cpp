@@ -88,7 +88,35 @@ int run_case(const RunArgs& args, const Common& common, const std::atomic<bool>*
   return status == RunStatus::finished ? 0 : 130;
 }
 
-int validate_case(const std::string& file, const std::string& profile, const Common& common) {
+namespace {
+
+constexpr int kSplitMeasureSteps = 20;  // steps over which validate --ranks measures the costs
+
+void print_split(const SplitPlan& p) {
+  std::printf(
+      "  split over %d ranks: recursive bisection on cells of %.4g m, weighted by the cost "
+      "per particle and step measured over %d steps (fluid %.3g us, wall %.3g us, "
+      "solid %.3g us)\n",
+      p.ranks, p.cell, p.measured_steps, 1e6 * p.cost_fluid, 1e6 * p.cost_wall, 1e6 * p.cost_solid);
+  long long halo = 0, all = 0;
+  for (int r = 0; r < p.ranks; ++r) {
+    const Box& b = p.boxes[r];
+    std::printf(
+        "    rank %d: [%.4g %.4g %.4g] .. [%.4g %.4g %.4g] m, %lld fluid, %lld wall, %lld "
+        "solids, %.3g ms per step, %lld within one cell of a shared border\n",
+        r, b.min.x(), b.min.y(), b.min.z(), b.max.x(), b.max.y(), b.max.z(), p.fluid[r], p.wall[r],
+        p.solids[r], 1e3 * p.cost[r], p.halo[r]);
+    halo += p.halo[r];
+    all += p.fluid[r] + p.wall[r] + p.solids[r];
+  }
+  std::printf("    slowest rank over the mean: %.3f; halo %.1f %% of the particles\n", p.imbalance,
+              all ? 100.0 * static_cast<double>(halo) / static_cast<double>(all) : 0.0);
+}
+
+}  // namespace
+
+int validate_case(const std::string& file, const std::string& profile, int ranks,
+                  const Common& common) {
   (void)common;
   Logger log = make_logger(true);  // warnings only; the summary below says the rest
   Scene scene = load_case(file, profile);
@@ -109,6 +137,7 @@ int validate_case(const std::string& file, const std::string& profile, const Com
               << " triangles, box [" << b.min.transpose() << "] .. [" << b.max.transpose()
               << "] m\n";
   }
+  if (ranks > 0) print_split(sim.plan_split(ranks, kSplitMeasureSteps));
   return 0;
 }
 

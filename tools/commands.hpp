@@ -39,7 +39,10 @@ Logger make_logger(bool quiet);
 double cpu_seconds();
 
 int run_case(const RunArgs& args, const Common& common, const std::atomic<bool>* stop);
-int validate_case(const std::string& file, const std::string& profile, const Common& common);
+// ranks > 0: also how the domain would be split over so many ranks (costs measured over the
+// first steps).
+int validate_case(const std::string& file, const std::string& profile, int ranks,
+                  const Common& common);
 int bench(const BenchArgs& args, const Common& common);
 int bench_suite(const BenchArgs& args, const Common& common);
 int docs(const std::string& out, bool check);

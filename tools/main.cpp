@@ -48,6 +48,12 @@ int main(int argc, char** argv) {
   auto* val_cmd =
       app.add_subcommand("validate", "Check a case file (keys, values, meshes) without running it");
   val_cmd->add_option("case", validate_case, "Case file (TOML)")->required();
+  int validate_ranks = 0;
+  val_cmd
+      ->add_option("--ranks", validate_ranks,
+                   "Also show how the domain would be split over N ranks (costs measured over "
+                   "the first steps)")
+      ->check(CLI::PositiveNumber);
   val_cmd->add_option("--profile", validate_profile, "Apply the case's [profiles.NAME]");
 
   wetsep::cli::BenchArgs bench;
@@ -184,7 +190,8 @@ int main(int argc, char** argv) {
   }
   try {
     if (*run_cmd) return wetsep::cli::run_case(run, common, &g_stop);
-    if (*val_cmd) return wetsep::cli::validate_case(validate_case, validate_profile, common);
+    if (*val_cmd)
+      return wetsep::cli::validate_case(validate_case, validate_profile, validate_ranks, common);
     if (*bench_cmd) {
       if (bench_cmd->count("--suite") && bench.suite.empty()) bench.suite = {"all"};
       if (dam_break) bench.suite.push_back("dam-break");

@@ -1,7 +1,9 @@
 // The decomposition (lib/wetsep/decomposition): ranges that cover the particles and follow the
 // measured busy times, the owner of a particle, and each part's halo against brute force on
 // random points in cell-like order — its ghosts are exactly the partners of its owned particles
-// that others own, and what a part sends to another is, entry by entry, what that one receives.
+// that others own, and what a part sends to another is, entry by entry, what that one receives —
+// with the partners from a list (as the DEM's) and from a cell walk within a radius (as the
+// fluid's and the coupling's).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -13,6 +15,8 @@
 #include "wetsep/core/types.hpp"
 #include "wetsep/decomposition/halo.hpp"
 #include "wetsep/decomposition/partition.hpp"
+#include "wetsep/neighbors/cell_grid.hpp"
+#include "wetsep/neighbors/pair_driver.hpp"
 
 using wetsep::Vec3;
 namespace decomp = wetsep::decomp;
@@ -142,4 +146,31 @@ TEST(Decomposition, GatherAndScatterRoundTripTheOwnedParticles) {
     decomp::scatter_owned(h, back, mine);
   }
   EXPECT_EQ(back, field);
+}
+
+TEST(Decomposition, HalosFromACellWalkAreThoseFromTheList) {
+  // The fluid's relation: partners within a radius, found by the pair driver's cell walk (in the
+  // grid's order, the query itself included), gives the same halos as the sorted list.
+  const double r = 0.05;
+  const Points p = random_points(800, r, 11);
+  wetsep::CellGrid grid;
+  grid.setup(wetsep::Box{Vec3(0, 0, 0), Vec3(1, 0.2, 0.2)}, r, {false, false, false});
+  grid.build(p.x);
+  std::vector<int> split;
+  decomp::even_split(split, 3, 800);
+  for (int me = 0; me < 3; ++me) {
+    decomp::Halo from_list, from_cells;
+    from_list.build(split, me, [&](int g, auto&& visit) {
+      for (int k = p.start[g]; k < p.start[g + 1]; ++k) visit(p.partner[k]);
+    });
+    from_cells.build(split, me, [&](int g, auto&& visit) {
+      wetsep::pairs::for_each_partner(grid, p.x.data(), p.x[g], r * r,
+                                      [&](int j, const Vec3&, double) { visit(j); });
+    });
+    EXPECT_EQ(from_list.global, from_cells.global) << "part " << me;
+    EXPECT_EQ(from_list.send, from_cells.send) << "part " << me;
+    EXPECT_EQ(from_list.recv, from_cells.recv) << "part " << me;
+    std::printf("part %d: %d owned, %d ghosts\n", me, from_cells.owned_end - from_cells.owned_begin,
+                from_cells.ghosts());
+  }
 }

@@ -13,15 +13,17 @@ namespace wetsep {
 struct FieldUse {
   bool stored = true;           // a checkpoint holds it (else it is set again before it is used)
   const char* frame = nullptr;  // the name of its array in the frames, or null (not written)
-  bool coupled = false;         // written to the frames only where a fluid is coupled
+  // Written to the frames only where the part asks for its optional arrays (the solids' with a
+  // coupled fluid, the wall particles' on moving walls).
+  bool optional = false;
 };
 // A field a checkpoint holds, written to the frames as `frame` (null: not written).
 constexpr FieldUse stored_field(const char* frame = nullptr) {
   return {true, frame, false};
 }
-// A field a checkpoint does not hold (set again before each step).
-constexpr FieldUse scratch_field(const char* frame = nullptr, bool coupled = false) {
-  return {false, frame, coupled};
+// A field a checkpoint does not hold (set again before it is used).
+constexpr FieldUse scratch_field(const char* frame = nullptr, bool optional = false) {
+  return {false, frame, optional};
 }
 
 template <class P>

@@ -88,6 +88,7 @@ class Coupling {
   std::vector<Vec3>& fluid_acceleration_to_hand_over() { return fluid_accel_; }
 
   const CouplingParams& params() const { return params_; }
+  double support_radius() const { return support_; }  // the averaging kernel's (2 h_c)
   const SolidCouplingState& state() const { return state_; }
   long long clamped_total() const { return clamped_total_; }  // clamp events, whole run
   long long clamped_last() const { return clamped_last_; }    // at the last update

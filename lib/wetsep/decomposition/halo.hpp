@@ -38,7 +38,7 @@ struct Halo {
   }
 
   // Part `me` of the ranges `split` (partition.hpp); partners(g, visit) calls visit(j) for each
-  // partner j of particle g in ascending order (duplicates allowed).
+  // partner j of particle g, in any order (duplicates and g itself allowed).
   template <class Partners>
   void build(const std::vector<int>& split, int me, Partners&& partners);
 };

@@ -69,7 +69,7 @@ struct SolidParticles : ParticleFields<SolidParticles> {
 
   // Every per-particle array, once (core/fields.hpp), with its name in the frames; f_ext and the
   // interaction's parts are not stored (the coupling sets them again before each step) and are
-  // written only where a fluid is coupled.
+  // written only where a fluid is coupled (optional).
   template <class P, class F>
   static void fields(P& p, F& f) {
     f("id", p.id, stored_field("id"));

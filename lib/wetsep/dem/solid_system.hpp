@@ -51,6 +51,8 @@ class SolidSystem {
   // Classes whose particles move as one rigid body without rotation (a porous block): one
   // translational velocity per class, from the sum of its particles' forces. Indexed by class.
   void set_rigid_classes(const std::vector<char>& rigid);
+  // The distance within which two particles are neighbours (the largest diameter and the skin).
+  double interaction_range() const { return cutoff_; }
   // A position mapped into the domain along the periodic axes.
   Vec3 grid_wrap(const Vec3& x) const { return grid_.wrap(x); }
 

@@ -28,15 +28,15 @@ namespace wetsep {
 namespace {
 
 // The frame's points and the arrays of the fields that name one (FieldUse::frame), in the field
-// list's order; those written only where a fluid is coupled (FieldUse::coupled) where `coupled`.
+// list's order; the optional ones (FieldUse::optional) where `optional`.
 template <class Particles>
-void frame_arrays(const Particles& p, bool coupled, io::PolyData& d) {
+void frame_arrays(const Particles& p, bool optional, io::PolyData& d) {
   const std::size_t n = p.size();
   d.points.reserve(3 * n);
   for (std::size_t i = 0; i < n; ++i)
     d.points.insert(d.points.end(), {p.x[i][0], p.x[i][1], p.x[i][2]});
   p.for_each_field([&](const char*, const auto& a, FieldUse use) {
-    if (!use.frame || (use.coupled && !coupled)) return;
+    if (!use.frame || (use.optional && !optional)) return;
     using T = typename std::decay_t<decltype(a)>::value_type;
     if constexpr (std::is_same_v<T, Vec3>) {
       io::PointArray out{use.frame, 3, {}};
@@ -100,21 +100,10 @@ void Simulation::write_fluid_parts() {
     series_->add_entry({time_, "boundary", boundary_file_});
     return;
   }
-  const sph::WallParticles& w = fluid_->wall_particles();
+  // Fixed walls: written once (their pressure then is that of the first frame), without the
+  // optional arrays.
   io::PolyData b;
-  io::PointArray bp{"pressure", 1, {}}, bv{"velocity", 3, {}};
-  io::IntArray bw{"wall", 1, {}};
-  for (std::size_t i = 0; i < w.size(); ++i) {
-    for (int a = 0; a < 3; ++a) {
-      b.points.push_back(w.x[i][a]);
-      bv.values.push_back(w.v_wall[i][a]);
-    }
-    bp.values.push_back(w.p[i]);
-    bw.values.push_back(w.wall[i]);
-  }
-  // Fixed walls: written once (their pressure then is that of the first frame).
-  if (moving) b.point_arrays = {std::move(bp), std::move(bv)};
-  b.int_arrays = {std::move(bw)};
+  frame_arrays(fluid_->wall_particles(), moving, b);
   series_->write_part(static_cast<int>(frame_), time_, "boundary", b);
   if (!moving) boundary_file_ = series_->entries().back().file;
 }

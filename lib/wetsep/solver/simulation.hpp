@@ -53,6 +53,22 @@ struct RunOptions {
 enum class RunStatus { finished, interrupted };
 
 // Per-phase timing of a run (seconds), also written to run.json.
+// How the domain would be split over `ranks` ranks (Simulation::plan_split): recursive bisection
+// on cells of the longest interaction range, each particle weighted by its type's cost per fluid
+// step (measured over the first steps), and per rank the particles of each type, its cost and
+// the particles within one interaction range of a border it shares (its halo to send, at most).
+struct SplitPlan {
+  int ranks = 1;
+  double cell = 0.0;  // m: max(2h, 2 h_c, DEM neighbour range)
+  Box domain;
+  int measured_steps = 0;
+  double cost_fluid = 0.0, cost_wall = 0.0, cost_solid = 0.0;  // s per particle and step
+  std::vector<Box> boxes;
+  std::vector<long long> fluid, wall, solids, halo;
+  std::vector<double> cost;  // s per step
+  double imbalance = 1.0;    // the slowest rank's cost over the mean
+};
+
 struct RunTimings {
   double total = 0.0, cpu = 0.0, setup = 0.0, output = 0.0, insertion = 0.0, removal = 0.0;
   DemTimings dem;
@@ -114,6 +130,9 @@ class Simulation {
   analysis::SeparationState separation_state() const;
   std::string output_directory() const { return out_dir_; }
 
+  // How the domain at the present state would be split over `ranks` ranks, the costs measured
+  // over `measure_steps` steps taken here (after initialize(); they advance the run).
+  SplitPlan plan_split(int ranks, int measure_steps);
   // Write a checkpoint of the complete state now (atomically); returns its path.
   std::string write_checkpoint(const std::string& path = "");
 

@@ -606,8 +606,7 @@ void FluidSystem::refresh_after_restart(double t) {
 std::size_t FluidSystem::memory_bytes() const {
   std::size_t b = 0;
   p_.for_each_field([&](const char*, const auto& a, FieldUse) { b += vector_bytes(a); });
-  b += vector_bytes(w_.x_ref, w_.x, w_.v_wall, w_.v_ghost, w_.p, w_.rho, w_.wet, w_.wall, w_.side_n,
-                    w_.side_d, w_.side_n_ref, w_.side_foot_ref);
+  w_.for_each_field([&](const char*, const auto& a, FieldUse) { b += vector_bytes(a); });
   b += vector_bytes(margin_, a_ext_, v_half_, rho_half_, wsum_, perm_, tmp_v3_, tmp_d_, tmp_u_,
                     aux_, wall_aux_, near_fluid_, near_scratch_);
   // The wall bands: a hash set node per cell (key, next pointer) and its bucket.

@@ -88,7 +88,7 @@ struct FluidParticles : ParticleFields<FluidParticles> {
   }
 };
 
-struct WallParticles {
+struct WallParticles : ParticleFields<WallParticles> {
   std::vector<Vec3> x_ref;    // in the wall's reference frame
   std::vector<Vec3> x;        // world
   std::vector<Vec3> v_wall;   // velocity of the wall there
@@ -107,6 +107,24 @@ struct WallParticles {
   // periodic image included): behind the face of a one-sided particle. Never for the others.
   bool hidden(std::size_t w, const Vec3& from_wall) const {
     return (from_wall + side_d[w]).dot(side_n[w]) < 0.0;
+  }
+  // Every per-particle array, once (core/fields.hpp). None is stored (the wall particles are
+  // sampled from the walls again); a frame holds the wall index, and on moving walls the
+  // pressure and the wall's velocity (optional: a fixed wall is written once).
+  template <class P, class F>
+  static void fields(P& q, F& f) {
+    f("x_ref", q.x_ref, scratch_field());
+    f("x", q.x, scratch_field());  // (the frames' points)
+    f("v_wall", q.v_wall, scratch_field("velocity", true));
+    f("v_ghost", q.v_ghost, scratch_field());
+    f("p", q.p, scratch_field("pressure", true));
+    f("rho", q.rho, scratch_field());
+    f("wet", q.wet, scratch_field());
+    f("wall", q.wall, scratch_field("wall"));
+    f("side_n", q.side_n, scratch_field());
+    f("side_d", q.side_d, scratch_field());
+    f("side_n_ref", q.side_n_ref, scratch_field());
+    f("side_foot_ref", q.side_foot_ref, scratch_field());
   }
 };
 
@@ -159,6 +177,7 @@ class FluidSystem {
   TimeStepLimits stable_time_step() const;
 
   const FluidParams& params() const { return params_; }
+  double support_radius() const { return support_; }  // the kernel's, 2h for Wendland
   FluidParticles& particles() { return p_; }
   const FluidParticles& particles() const { return p_; }
   const WallParticles& wall_particles() const { return w_; }

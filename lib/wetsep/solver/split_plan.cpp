@@ -1,0 +1,83 @@
+// How a run would be split over ranks: the costs of the particle types measured over the first
+// steps, and the recursive bisection of the domain they weight (decomposition/bisection.hpp).
+#include <algorithm>
+
+#include "wetsep/core/error.hpp"
+#include "wetsep/coupling/coupling.hpp"
+#include "wetsep/decomposition/bisection.hpp"
+#include "wetsep/solver/simulation.hpp"
+#include "wetsep/sph/fluid_system.hpp"
+
+namespace wetsep {
+
+SplitPlan Simulation::plan_split(int ranks, int measure_steps) {
+  if (ranks < 1) throw Error("the number of ranks must be at least 1");
+  SplitPlan plan;
+  plan.ranks = ranks;
+  plan.domain = domain_;
+  // The particles where they are now, by type.
+  std::vector<Vec3> x;
+  std::vector<int> type;  // 0 fluid, 1 wall, 2 solid
+  auto take = [&](const std::vector<Vec3>& from, int t) {
+    x.insert(x.end(), from.begin(), from.end());
+    type.insert(type.end(), from.size(), t);
+  };
+  if (fluid_) {
+    take(fluid_->particles().x, 0);
+    take(fluid_->wall_particles().x, 1);
+  }
+  if (solids_) take(solids_->particles().x, 2);
+  const std::size_t counts[3] = {fluid_ ? fluid_->particles().size() : 0,
+                                 fluid_ ? fluid_->wall_particles().size() : 0,
+                                 solids_ ? solids_->particles().size() : 0};
+  // The cells: one interaction range of every phase, so that a rank's halo is one layer.
+  if (fluid_) plan.cell = std::max(plan.cell, fluid_->support_radius());
+  if (coupling_) plan.cell = std::max(plan.cell, coupling_->support_radius());
+  if (solids_) plan.cell = std::max(plan.cell, solids_->interaction_range());
+  if (!(plan.cell > 0.0)) throw Error("the case has no particles to split");
+  // The costs per particle and step, from the phases' times over the steps taken here: the
+  // fluid's passes but the wall particles' to the fluid particles, that one to the wall
+  // particles, the DEM (its sub-steps included) and the coupling to the solids.
+  collect_timings();
+  const RunTimings before = timings_;
+  const long long step0 = step_;
+  const long long want = std::max(1, measure_steps);
+  while (step_ - step0 < want && time_ < scene_.run.end_time)
+    advance_up_to(want - (step_ - step0));
+  collect_timings();
+  plan.measured_steps = static_cast<int>(step_ - step0);
+  const double steps = static_cast<double>(std::max<long long>(1, step_ - step0));
+  const RunTimings& t = timings_;
+  auto dem_time = [](const DemTimings& d) {
+    return d.neighbor + d.pair_contacts + d.wall_contacts + d.integrate;
+  };
+  const double fluid_time = (t.fluid_neighbours - before.fluid_neighbours) +
+                            (t.fluid_forces - before.fluid_forces) +
+                            (t.fluid_integrate - before.fluid_integrate);
+  const double wall_time = t.fluid_boundary - before.fluid_boundary;
+  const double solid_time = dem_time(t.dem) - dem_time(before.dem) + (t.coupling - before.coupling);
+  auto per = [&](double time, std::size_t n) {
+    return n ? time / (static_cast<double>(n) * steps) : 0.0;
+  };
+  plan.cost_fluid = per(fluid_time, counts[0]);
+  plan.cost_wall = per(wall_time, counts[1]);
+  plan.cost_solid = per(solid_time, counts[2]);
+  const double cost_of[3] = {plan.cost_fluid, plan.cost_wall, plan.cost_solid};
+  std::vector<double> w(x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) w[i] = cost_of[type[i]];
+  const decomp::Bisection b = decomp::bisect(domain_, plan.cell, ranks, x, w);
+  plan.boxes = b.boxes;
+  plan.cost = b.cost;
+  plan.imbalance = b.imbalance();
+  plan.halo = decomp::halo_counts(b, domain_, x, plan.cell);
+  plan.fluid.assign(ranks, 0);
+  plan.wall.assign(ranks, 0);
+  plan.solids.assign(ranks, 0);
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    std::vector<long long>* by_type[3] = {&plan.fluid, &plan.wall, &plan.solids};
+    ++(*by_type[type[i]])[b.part[i]];
+  }
+  return plan;
+}
+
+}  // namespace wetsep
