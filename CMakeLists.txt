@@ -32,6 +32,7 @@ add_compile_options(-fno-math-errno -fno-trapping-math)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED)
+find_package(MPI REQUIRED COMPONENTS CXX)  # Open MPI 4.1: runs across processes (parallel/)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(assimp REQUIRED)

@@ -60,6 +60,35 @@ wetsep_add_tests(unit)
 wetsep_add_tests(validation)
 wetsep_add_tests(regression)
 
+# Tests of runs across processes (tests/mpi): each file one program with its own main (it
+# initialises MPI), run without a launcher and under mpirun on 3 ranks, more than this machine's
+# cores (--oversubscribe); as root, Open MPI asks for consent through its environment.
+set(mpi_env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1)
+file(GLOB mpi_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mpi/test_*.cpp)
+foreach(src ${mpi_sources})
+  get_filename_component(stem ${src} NAME_WE)
+  string(REGEX REPLACE "^test_" "" name ${stem})
+  set(target mpi_${stem})
+  add_executable(${target} ${src})
+  wetsep_test_layers(${src} lib)
+  target_link_libraries(${target} PRIVATE ${lib} GTest::gtest)
+  add_test(NAME Mpi.${name}.OneRank COMMAND ${target})
+  add_test(NAME Mpi.${name}.ThreeRanks
+           COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 3 --oversubscribe
+                   $<TARGET_FILE:${target}>)
+  set_tests_properties(Mpi.${name}.OneRank Mpi.${name}.ThreeRanks PROPERTIES LABELS mpi
+                       ENVIRONMENT "${mpi_env}" TIMEOUT 120)
+endforeach()
+add_test(NAME Mpi.ranks.AnAbortOnOneRankStopsThemAll
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/abort_check.sh ${MPIEXEC_EXECUTABLE}
+                 $<TARGET_FILE:mpi_test_ranks>)
+add_test(NAME Mpi.cli.ValidateSplitsOverTheRanksAndErrorsStopThemAll
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/cli_check.sh ${MPIEXEC_EXECUTABLE}
+                 $<TARGET_FILE:wetsep_cli> ${CMAKE_SOURCE_DIR})
+set_tests_properties(Mpi.ranks.AnAbortOnOneRankStopsThemAll
+                     Mpi.cli.ValidateSplitsOverTheRanksAndErrorsStopThemAll
+                     PROPERTIES LABELS mpi ENVIRONMENT "${mpi_env}" TIMEOUT 300)
+
 # The paper's separation cases S1 and S2 at the CI resolution (`--profile coarse`): the two runs
 # are fixtures that start first and run at once (one thread each), the restart continues a copy
 # of S1 from its midway checkpoint, and separation_checks.cpp reads what they wrote.

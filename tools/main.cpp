@@ -9,12 +9,14 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 
 #include "commands.hpp"
 #include "mesh_commands.hpp"
 #include "render_commands.hpp"
 #include "wetsep/core/error.hpp"
 #include "wetsep/geometry/import/mesh_files.hpp"
+#include "wetsep/parallel/ranks.hpp"
 
 namespace {
 std::atomic<bool> g_stop{false};
@@ -24,6 +26,14 @@ void on_signal(int) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Under mpirun, every rank runs this; without it, one rank and no MPI.
+  std::optional<wetsep::parallel::Ranks> ranks;
+  try {
+    ranks.emplace(argc, argv);
+  } catch (const wetsep::Error& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  }
   CLI::App app{
       "wetsep: wet (float-sink) separation of particles, SPH-DEM.\n"
       "Case files are TOML; see docs/case_reference.md or `wetsep docs`."};
@@ -177,7 +187,26 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
+    if (!ranks->root()) return e.get_exit_code() == 0 ? 0 : 2;  // (rank 0 says it)
     return app.exit(e) == 0 ? 0 : 2;
+  }
+  if (ranks->size() > 1) {
+    // Several ranks: `validate` shows the split over them (rank 0 prints it). The systems do
+    // not run across ranks yet: every other command says so on rank 0, and all ranks stop with
+    // the status of bad input.
+    if (!*val_cmd) {
+      if (ranks->root())
+        std::cerr << "error: wetsep " << app.get_subcommands().front()->get_name()
+                  << " runs on one rank; started on " << ranks->size()
+                  << " ranks by mpirun (run it without mpirun, with -t THREADS for the cores; "
+                     "`mpirun -np N wetsep validate CASE` shows how the case would be split)\n";
+      return 2;
+    }
+    if (validate_ranks == 0) validate_ranks = ranks->size();
+    if (!ranks->root()) {
+      ranks->barrier();  // (rank 0 validates; an error there ends the run for all)
+      return 0;
+    }
   }
   if (app.get_subcommands().empty()) {
     std::cout << app.help();
@@ -188,10 +217,21 @@ int main(int argc, char** argv) {
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
   }
+  // An error ends the run with its status; on several ranks it stops them all (the others may be
+  // waiting for the one that failed).
+  auto fail = [&](const std::exception& e, int status) {
+    std::cerr << "error: " << e.what() << "\n";
+    if (ranks->size() > 1) ranks->abort(status);
+    return status;
+  };
   try {
     if (*run_cmd) return wetsep::cli::run_case(run, common, &g_stop);
-    if (*val_cmd)
-      return wetsep::cli::validate_case(validate_case, validate_profile, validate_ranks, common);
+    if (*val_cmd) {
+      const int status =
+          wetsep::cli::validate_case(validate_case, validate_profile, validate_ranks, common);
+      ranks->barrier();
+      return status;
+    }
     if (*bench_cmd) {
       if (bench_cmd->count("--suite") && bench.suite.empty()) bench.suite = {"all"};
       if (dam_break) bench.suite.push_back("dam-break");
@@ -207,17 +247,11 @@ int main(int argc, char** argv) {
     if (*mesh_cmd) return wetsep::cli::mesh_info(mesh_info);
     if (*drum_cmd) return wetsep::cli::make_drum(drum);
   } catch (const wetsep::InputError& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 2;
+    return fail(e, 2);
   } catch (const wetsep::InstabilityError& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 3;
-  } catch (const wetsep::Error& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 1;
-  } catch (const std::exception& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 1;
+    return fail(e, 3);
+  } catch (const std::exception& e) {  // (wetsep::Error included)
+    return fail(e, 1);
   }
   return 0;
 }
