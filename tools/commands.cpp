@@ -4,6 +4,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -157,8 +158,8 @@ void print_memory(const MemoryReport& m) {
 }
 
 // A cache line's round trip (us) between the cores of the team's first two threads: a flag
-// passed back and forth, up to 100 000 times or for 0.2 s. The two-thread speed-up depends on it
-// (see docs/performance.md). 0 where there are not two cores.
+// passed back and forth, up to 100 000 times or for 0.2 s, timed in blocks (the fastest). The
+// two-thread speed-up depends on it (see docs/performance.md). 0 where there are not two cores.
 double core_round_trip_us() {
   if (omp_get_num_procs() < 2) return 0.0;
   constexpr int kTrips = 100000;
@@ -175,12 +176,23 @@ double core_round_trip_us() {
       auto elapsed = [&]() {
         return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       };
+      // In blocks of 1024 trips, the fastest block's mean: a block in which the scheduler ran
+      // something else on one of the cores (a loaded machine) measures that, not the cores.
+      constexpr int kBlock = 1024;
       int trips = 0;
-      for (; trips < kTrips && ((trips & 1023) != 0 || elapsed() < 0.2); ++trips) {
+      double block_start = 0.0, best = 1e300;
+      for (; trips < kTrips && (trips % kBlock != 0 || elapsed() < 0.2); ++trips) {
+        if (trips % kBlock == 0) {
+          const double now = elapsed();
+          if (trips > 0) best = std::min(best, (now - block_start) / kBlock);
+          block_start = now;
+        }
         flag.store(2 * trips + 1, std::memory_order_release);
         await([&](int f) { return f == 2 * trips + 2; });
       }
-      us = trips > 0 ? 1e6 * elapsed() / trips : 0.0;
+      if (trips % kBlock == 0 && trips > 0)
+        best = std::min(best, (elapsed() - block_start) / kBlock);
+      us = best < 1e300 ? 1e6 * best : (trips > 0 ? 1e6 * elapsed() / trips : 0.0);
       flag.store(-1, std::memory_order_release);
     } else if (omp_get_num_threads() == 2) {
       for (int i = 0;; ++i) {

@@ -25,13 +25,15 @@ MeshWall::MeshWall(std::string name, TriMesh reference_mesh, int material, const
 namespace {
 // Ramp of a rate from 0 to full over `ramp`: returns the fraction of full rate at t and the
 // integral of that fraction over [0, t].
-void ramp(double t, double ramp_time, double& fraction, double& integral) {
+void ramp(double t, double ramp_time, double& fraction, double& integral, double& rate) {
   if (ramp_time > 0.0 && t < ramp_time) {
     fraction = t / ramp_time;
     integral = 0.5 * t * t / ramp_time;
+    rate = 1.0 / ramp_time;
   } else {
     fraction = 1.0;
     integral = t - 0.5 * ramp_time;
+    rate = 0.0;
   }
 }
 }  // namespace
@@ -39,8 +41,8 @@ void ramp(double t, double ramp_time, double& fraction, double& integral) {
 WallPose MeshWall::pose(double t) const {
   WallPose q;
   q.fixed = motion_.kind == WallMotion::Kind::fixed;
-  double f = 0.0, integral = 0.0;
-  ramp(std::max(t, 0.0), motion_.ramp_time, f, integral);
+  double f = 0.0, integral = 0.0, rate = 0.0;
+  ramp(std::max(t, 0.0), motion_.ramp_time, f, integral, rate);
   switch (motion_.kind) {
     case WallMotion::Kind::fixed:
       break;
@@ -49,12 +51,14 @@ WallPose MeshWall::pose(double t) const {
       q.rot = Eigen::AngleAxisd(motion_.omega * integral, axis).toRotationMatrix();
       q.shift = motion_.center - q.rot * motion_.center;
       q.omega = motion_.omega * f * axis;
+      q.alpha = motion_.omega * rate * axis;
       q.center = motion_.center;
       break;
     }
     case WallMotion::Kind::translation:
       q.shift = motion_.velocity * integral;
       q.velocity = motion_.velocity * f;
+      q.acceleration = motion_.velocity * rate;
       q.center = q.shift;
       break;
   }

@@ -20,6 +20,9 @@ struct WallPose {
   Vec3 omega = Vec3::Zero();
   Vec3 velocity = Vec3::Zero();
   Vec3 center = Vec3::Zero();  // the point about which omega turns
+  // The rates of velocity and omega (the ramps' accelerations; zero at constant motion).
+  Vec3 acceleration = Vec3::Zero();
+  Vec3 alpha = Vec3::Zero();
 
   Vec3 to_reference(const Vec3& world) const {
     return fixed ? world : Vec3(rot.transpose() * (world - shift));
@@ -29,6 +32,12 @@ struct WallPose {
   // Velocity of the wall's material point at world position p.
   Vec3 velocity_at(const Vec3& p) const { return velocity + omega.cross(p - center); }
   const Vec3& angular_velocity() const { return omega; }
+  // Acceleration of the wall's material point at world position p: the linear acceleration,
+  // the angular acceleration's alpha x r and the centripetal omega x (omega x r).
+  Vec3 acceleration_at(const Vec3& p) const {
+    const Vec3 r = p - center;
+    return acceleration + alpha.cross(r) + omega.cross(omega.cross(r));
+  }
   // Upper bound of the distance any point within `radius` of the rotation centre moves in dt
   // (a broad phase for moving walls).
   double max_speed(double radius) const { return velocity.norm() + omega.norm() * radius; }

@@ -311,8 +311,9 @@ void FluidSystem::wall_particles_from_fluid() {
     pairs::for_each_partner_within(grid_, p_.x.data(), xw, support_, sum);
     wsum_[w] = sw;
     if (sw > 0.0) {
-      const WallPose& wall = wall_pose_[w_.wall[w]];
-      const Vec3 a_wall = wall.angular_velocity().cross(w_.v_wall[w]);  // centripetal
+      // The wall's acceleration there (Adami et al. 2012, eq. 27): the ramps' linear and
+      // angular accelerations and the centripetal one.
+      const Vec3 a_wall = wall_pose_[w_.wall[w]].acceleration_at(xw);
       const double p_raw = (sp + (g - a_wall).dot(srho)) / sw;
       // Clipped at zero: above the free surface the hydrostatic extrapolation turns negative
       // and would pull the water up the wall.
