@@ -82,7 +82,11 @@ void Ranks::barrier() const {
 }
 
 void Ranks::abort(int status) const {
-  if (mpi_) MPI_Abort(MPI_COMM_WORLD, status);
+  // (MPI may have been initialised before this object: abort through it whenever it runs.)
+  int running = 0, done = 0;
+  MPI_Initialized(&running);
+  MPI_Finalized(&done);
+  if (running && !done) MPI_Abort(MPI_COMM_WORLD, status);
   std::exit(status);
 }
 

@@ -24,7 +24,7 @@ class Ranks {
   int rank() const { return rank_; }
   int size() const { return size_; }
   bool root() const { return rank_ == 0; }
-  bool mpi() const { return mpi_; }
+  bool mpi() const { return mpi_; }  // MPI initialised (and finalised) by this object
   // Whether the environment says a launcher started this process as one of several ranks.
   static bool launched();
 

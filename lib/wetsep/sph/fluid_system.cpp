@@ -312,8 +312,9 @@ void FluidSystem::wall_particles_from_fluid() {
     wsum_[w] = sw;
     if (sw > 0.0) {
       // The wall's acceleration there (Adami et al. 2012, eq. 27): the ramps' linear and
-      // angular accelerations and the centripetal one.
-      const Vec3 a_wall = wall_pose_[w_.wall[w]].acceleration_at(xw);
+      // angular accelerations and the centripetal one (none for a wall at rest).
+      const WallPose& pose = wall_pose_[w_.wall[w]];
+      const Vec3 a_wall = pose.fixed ? Vec3(Vec3::Zero()) : pose.acceleration_at(xw);
       const double p_raw = (sp + (g - a_wall).dot(srho)) / sw;
       // Clipped at zero: above the free surface the hydrostatic extrapolation turns negative
       // and would pull the water up the wall.
