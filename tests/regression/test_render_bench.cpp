@@ -30,11 +30,12 @@ TEST(BenchSuite, WritesTablesAndChartWithErrorsFallingUnderRefinement) {
   std::printf("%s", r.out.c_str());
   ASSERT_EQ(r.code, 0) << r.out;
   const auto t = wetsep::analysis::read_reference_table((dir / "out/speed_error.csv").string());
-  std::map<std::string, std::vector<double>> errors, cpu;
+  std::map<std::string, std::vector<double>> errors, cpu, work;
   for (std::size_t i = 0; i < t.rows.size(); ++i) {
     const std::string f = t.text(i, "family");
     errors[f].push_back(t.number(i, "error"));
     cpu[f].push_back(t.number(i, "cpu_s"));
+    work[f].push_back(t.number(i, "particles") * t.number(i, "steps"));
     EXPECT_GT(t.number(i, "steps"), 0) << f;
     EXPECT_GT(t.number(i, "particle_steps_per_cpu_s"), 0) << f;
     EXPECT_GT(t.number(i, "arrays_mb"), 0) << f;
@@ -47,7 +48,9 @@ TEST(BenchSuite, WritesTablesAndChartWithErrorsFallingUnderRefinement) {
                 cpu[family][0], cpu[family][1]);
     EXPECT_GT(e[0], 0.0) << family;
     EXPECT_LT(e[1], e[0]) << family << ": the finer run must be closer to the reference";
-    EXPECT_GT(cpu[family][1], cpu[family][0]) << family << ": and cost more";
+    // (The cost as work, particle-steps: the impact's runs take half a millisecond of CPU, less
+    // than the noise of a loaded machine.)
+    EXPECT_GT(work[family][1], work[family][0]) << family << ": and cost more";
   }
   const std::string md = read_text(dir / "out/speed_error.md");
   EXPECT_NE(md.find("| impact | dt = 0.5 t_R |"), std::string::npos) << md;
