@@ -48,8 +48,9 @@ function(wetsep_add_tests label)
       WETSEP_SHARED_DIR="${WETSEP_SHARED_DIR}"
       WETSEP_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
       WETSEP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
-      WETSEP_CLI="$<TARGET_FILE:wetsep_cli>")
-    if(stem MATCHES "^test_(cli|render)")
+      WETSEP_CLI="$<TARGET_FILE:wetsep_cli>"
+      WETSEP_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+    if(stem MATCHES "^test_(cli|render|dem_parts)")
       add_dependencies(${target} wetsep_cli)
     endif()
     gtest_discover_tests(${target} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
@@ -85,8 +86,12 @@ add_test(NAME Mpi.ranks.AnAbortOnOneRankStopsThemAll
 add_test(NAME Mpi.cli.ValidateSplitsOverTheRanksAndErrorsStopThemAll
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/cli_check.sh ${MPIEXEC_EXECUTABLE}
                  $<TARGET_FILE:wetsep_cli> ${CMAKE_SOURCE_DIR})
+add_test(NAME Mpi.runs.SignalsCheckpointAllRanksAndAKilledJobRestarts
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/runs_check.sh ${MPIEXEC_EXECUTABLE}
+                 $<TARGET_FILE:wetsep_cli> ${CMAKE_SOURCE_DIR})
 set_tests_properties(Mpi.ranks.AnAbortOnOneRankStopsThemAll
                      Mpi.cli.ValidateSplitsOverTheRanksAndErrorsStopThemAll
+                     Mpi.runs.SignalsCheckpointAllRanksAndAKilledJobRestarts
                      PROPERTIES LABELS mpi ENVIRONMENT "${mpi_env}" TIMEOUT 300)
 
 # The paper's separation cases S1 and S2 at the CI resolution (`--profile coarse`): the two runs

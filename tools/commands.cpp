@@ -17,6 +17,7 @@
 #include "wetsep/core/error.hpp"
 #include "wetsep/scene/case_file.hpp"
 #include "wetsep/solver/simulation.hpp"
+#include "wetsep/solver/solid_parts.hpp"
 #include "wetsep/sph/fluid_system.hpp"
 
 namespace wetsep::cli {
@@ -53,18 +54,21 @@ double cpu_seconds() {
 }
 
 int run_case(const RunArgs& args, const Common& common, const std::atomic<bool>* stop) {
-  Logger log = make_logger(common.quiet);
+  // (Under mpirun rank 0 speaks; an error is said by the rank that meets it.)
+  Logger log = args.root ? make_logger(common.quiet) : Logger([](LogLevel, const std::string&) {});
+  const bool quiet = common.quiet || !args.root;
   Scene scene = load_case(args.case_file, args.profile);  // input errors before any output
   if (args.end_time > 0.0) scene.run.end_time = args.end_time;
   Simulation sim(std::move(scene), log);
   RunOptions opt;
+  opt.transport = args.transport;
   opt.threads = args.threads;
   opt.stop = stop;
   opt.output_directory = args.output;
   opt.restart_from = args.restart;
   opt.end_time_override = args.end_time;
   const bool tty = isatty(fileno(stdout));
-  if (!common.quiet) {
+  if (!quiet) {
     opt.progress_interval = tty ? 0.5 : 10.0;
     opt.progress = [tty](const Progress& p) {
       char line[160];
@@ -79,9 +83,9 @@ int run_case(const RunArgs& args, const Common& common, const std::atomic<bool>*
     };
   }
   const RunStatus status = sim.run(opt);
-  if (tty && !common.quiet) std::cout << "\n";
+  if (tty && !quiet) std::cout << "\n";
   const RunTimings& t = sim.timings();
-  if (!common.quiet) {
+  if (!quiet) {
     std::printf("%s: %lld steps, %.2f s simulated, %.1f s wall, %.1f s CPU; output in %s\n",
                 status == RunStatus::finished ? "finished" : "interrupted", sim.steps(), sim.time(),
                 t.total, t.cpu, sim.output_directory().c_str());
@@ -208,12 +212,25 @@ double core_round_trip_us() {
 }  // namespace
 
 int bench(const BenchArgs& args, const Common& common) {
-  if (!args.suite.empty()) return bench_suite(args, common);
+  if (!args.suite.empty()) {
+    if (args.transport && args.transport->size() > 1)
+      throw InputError("bench", 0, 0, "--suite",
+                       "the speed-against-error suites run on one rank (without mpirun)");
+    return bench_suite(args, common);
+  }
   const std::string file =
       args.case_file.empty() ? std::string(WETSEP_CASES_DIR) + "/dry_drop.toml" : args.case_file;
-  std::printf("wetsep %s bench: %s%s (no output written)\n", WETSEP_VERSION, file.c_str(),
-              args.profile.empty() ? "" : (", profile " + args.profile).c_str());
-  std::printf("%-8s %-10s %-9s %-10s %-10s %-14s %-14s\n", "threads", "particles", "steps",
+  decomp::Transport* const ranks = args.transport;
+  const int n_ranks = ranks ? ranks->size() : 1;
+  // (Across ranks, rank 0 prints: the particles, particle-steps and CPU time summed over the
+  // ranks, the wall time its own, which the steps' reductions keep in step with the others'.)
+  auto printf_root = [&](const char* fmt, auto... a) {
+    if (args.root) std::printf(fmt, a...);
+  };
+  printf_root("wetsep %s bench: %s%s (no output written)%s\n", WETSEP_VERSION, file.c_str(),
+              args.profile.empty() ? "" : (", profile " + args.profile).c_str(),
+              n_ranks > 1 || ranks ? (", " + std::to_string(n_ranks) + " ranks").c_str() : "");
+  printf_root("%-8s %-10s %-9s %-10s %-10s %-14s %-14s\n", "threads", "particles", "steps",
               "wall_s", "cpu_s", "psteps/cpu_s", "psteps/wall_s");
   double base_wall = 0.0;
   MemoryReport last_memory;
@@ -231,11 +248,14 @@ int bench(const BenchArgs& args, const Common& common) {
       opt.threads = threads;
       opt.write_output = false;
       opt.end_time_override = args.end_time;
+      opt.transport = ranks;
       sim.initialize(opt);
       const double c0 = cpu_seconds();
       const auto w0 = std::chrono::steady_clock::now();
       double ps = 0.0;
-      auto count = [&]() {
+      auto count = [&]() -> std::size_t {
+        if (const SolidParts* parts = sim.solid_parts())
+          return static_cast<std::size_t>(parts->owned());
         return (sim.has_solids() ? sim.solids().particles().size() : 0) +
                (sim.has_fluid() ? sim.fluid().particles().size() : 0);
       };
@@ -248,17 +268,47 @@ int bench(const BenchArgs& args, const Common& common) {
       }
       const double wall =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
-      const double cpu = cpu_seconds() - c0;
+      double cpu = cpu_seconds() - c0;
       last_memory = sim.memory();
+      if (ranks) {
+        double sums[2] = {cpu, ps};
+        ranks->sum(sums, 2);
+        cpu = sums[0];
+        ps = sums[1];
+        if (const SolidParts* parts = sim.solid_parts(); parts && !common.quiet) {
+          // Per rank: owned and ghost particles, and the traffic per step.
+          const SolidParts::Traffic& t = parts->traffic();
+          char line[256];
+          std::snprintf(line, sizeof line,
+                        "# rank: %d owned, %d ghosts (%.1f %%); per step %.2f messages, %.0f "
+                        "bytes; %lld hand-overs, %lld particles to another rank; %.1f MiB "
+                        "resident",
+                        parts->owned(), parts->ghosts(),
+                        100.0 * parts->ghosts() / std::max(parts->owned(), 1),
+                        static_cast<double>(t.messages) / std::max(1LL, sim.steps()),
+                        static_cast<double>(t.bytes) / std::max(1LL, sim.steps()), t.handovers,
+                        t.migrated, last_memory.peak_resident / 1048576.0);
+          const std::vector<std::string> lines = ranks->gather(line);
+          if (rep == 0 && threads == args.threads.front())
+            for (std::size_t k = 0; k < lines.size(); ++k)
+              printf_root("%s (rank %zu)\n", lines[k].c_str(), k);
+        }
+      }
       if (cpu < best_cpu) {
         best_cpu = cpu;
         best_wall = wall;
         psteps = ps;
         particles = count();
+        if (ranks) {
+          long long total = static_cast<long long>(particles);
+          ranks->sum(&total, 1);
+          particles = static_cast<std::size_t>(total);
+        }
         steps = sim.steps();
         shards = sim.has_solids() ? sim.solids().shard_sizes() : decltype(shards){};
       }
-      if (!common.quiet && rep == 0 && threads == args.threads.front() && sim.has_fluid()) {
+      if (!common.quiet && args.root && rep == 0 && threads == args.threads.front() &&
+          sim.has_fluid()) {
         const sph::FluidTimings& t = sim.fluid().timings();
         std::printf(
             "# fluid: %zu particles, %zu wall particles; phases (wall s): neighbours "
@@ -266,7 +316,8 @@ int bench(const BenchArgs& args, const Common& common) {
             sim.fluid().particles().size(), sim.fluid().wall_particles().size(), t.neighbours,
             t.boundary, t.forces, t.integrate);
       }
-      if (!common.quiet && rep == 0 && threads == args.threads.front() && sim.has_solids()) {
+      if (!common.quiet && args.root && rep == 0 && threads == args.threads.front() &&
+          sim.has_solids()) {
         const DemTimings& t = sim.solids().timings();
         std::printf(
             "# phases (wall s): neighbour %.2f (%lld builds), pair contacts %.2f, "
@@ -276,15 +327,15 @@ int bench(const BenchArgs& args, const Common& common) {
       }
     }
     if (base_wall == 0.0) base_wall = best_wall;
-    std::printf("%-8d %-10zu %-9lld %-10.2f %-10.2f %-14.3e %-14.3e speed-up %.2f\n", threads,
+    printf_root("%-8d %-10zu %-9lld %-10.2f %-10.2f %-14.3e %-14.3e speed-up %.2f\n", threads,
                 particles, steps, best_wall, best_cpu, psteps / best_cpu, psteps / best_wall,
                 base_wall / best_wall);
     // (Where the host may place the cores near or far apart, this says which it was.)
-    if (threads > 1 && !common.quiet)
+    if (threads > 1 && !common.quiet && args.root)
       if (const double rt = core_round_trip_us(); rt > 0.0)
         std::printf("# %d threads: a cache line's round trip between the first two cores %.2f us\n",
                     threads, rt);
-    if (!shards.empty() && !common.quiet) {
+    if (!shards.empty() && !common.quiet && args.root) {
       std::string owned, ghosts;
       for (const auto& sh : shards) {
         owned += (owned.empty() ? "" : " + ") + std::to_string(sh.owned);
@@ -295,7 +346,7 @@ int bench(const BenchArgs& args, const Common& common) {
     }
     std::fflush(stdout);
   }
-  print_memory(last_memory);
+  if (args.root) print_memory(last_memory);
   return 0;
 }
 

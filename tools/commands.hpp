@@ -1,5 +1,7 @@
 #pragma once
 
+#include "wetsep/decomposition/transport.hpp"
+
 #include <atomic>
 #include <string>
 #include <vector>
@@ -15,8 +17,14 @@ struct RunArgs {
   std::string case_file, restart, output, profile;
   int threads = 0;
   double end_time = -1.0;
+  // Under mpirun: the ranks (every rank runs its part; rank 0 speaks). Null: one process.
+  wetsep::decomp::Transport* transport = nullptr;
+  bool root = true;
 };
 struct BenchArgs {
+  // Under mpirun: the ranks (each steps its part; rank 0 prints the sums). Null: one process.
+  wetsep::decomp::Transport* transport = nullptr;
+  bool root = true;
   std::string case_file;
   std::vector<int> threads{1, 2};
   double end_time = -1.0;

@@ -190,11 +190,16 @@ int main(int argc, char** argv) {
     if (!ranks->root()) return e.get_exit_code() == 0 ? 0 : 2;  // (rank 0 says it)
     return app.exit(e) == 0 ? 0 : 2;
   }
+  // Under mpirun, `run` runs across the ranks (each its part of the domain).
+  if (ranks->mpi()) {
+    run.transport = bench.transport = &*ranks;
+    run.root = bench.root = ranks->root();
+  }
   if (ranks->size() > 1) {
-    // Several ranks: `validate` shows the split over them (rank 0 prints it). The systems do
-    // not run across ranks yet: every other command says so on rank 0, and all ranks stop with
-    // the status of bad input.
-    if (!*val_cmd) {
+    // Several ranks: `run` runs across them, `validate` shows the split over them (rank 0
+    // prints it). Every other command says on rank 0 that it runs on one rank, and all ranks
+    // stop with the status of bad input.
+    if (!*val_cmd && !*run_cmd && !(*bench_cmd && !bench_cmd->count("--suite"))) {
       if (ranks->root())
         std::cerr << "error: wetsep " << app.get_subcommands().front()->get_name()
                   << " runs on one rank; started on " << ranks->size()
@@ -202,6 +207,8 @@ int main(int argc, char** argv) {
                      "`mpirun -np N wetsep validate CASE` shows how the case would be split)\n";
       return 2;
     }
+  }
+  if (ranks->size() > 1 && *val_cmd) {
     if (validate_ranks == 0) validate_ranks = ranks->size();
     if (!ranks->root()) {
       ranks->barrier();  // (rank 0 validates; an error there ends the run for all)

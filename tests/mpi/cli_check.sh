@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The command line under mpirun on 3 ranks: `validate` shows the split over the 3 ranks once
 # (rank 0), every particle in one of them; a bad case file stops all ranks with the status of
-# bad input (2) and its message, at once; `run` says it runs on one rank and stops all with 2.
+# bad input (2) and its message, at once; `run` of a case with water says that the ranks do not
+# support a fluid yet, and a command that runs on one rank says so; both stop all with 2.
 # Usage: cli_check.sh MPIEXEC WETSEP SOURCE_DIR
 set -u
 mpiexec=$1 wetsep=$2 src=$3
@@ -20,9 +21,14 @@ took=$(($(date +%s) - start))
 echo "bad case: status $rc after $took s"
 [ $rc -eq 2 ] || fail "a missing case file gave status $rc, not 2"
 echo "$out" | grep -q "missing.toml: cannot open" || fail "no message naming the file"
-out=$(timeout 60 "$mpiexec" -np 3 --oversubscribe "$wetsep" run "$src/cases/dry_drop.toml" -o /nonexistent 2>&1)
+out=$(timeout 60 "$mpiexec" -np 3 --oversubscribe "$wetsep" run "$src/cases/s1_separation.toml" -o /nonexistent 2>&1)
 rc=$?
-echo "run: status $rc"
-[ $rc -eq 2 ] || fail "run on 3 ranks gave status $rc, not 2"
-echo "$out" | grep -q "runs on one rank" || fail "run on 3 ranks does not say why it stops"
+echo "run of a case with water: status $rc"
+[ $rc -eq 2 ] || fail "run of a fluid case on 3 ranks gave status $rc, not 2"
+echo "$out" | grep -q "does not support a fluid" || fail "run of a fluid case on 3 ranks does not say why it stops"
+out=$(timeout 60 "$mpiexec" -np 3 --oversubscribe "$wetsep" mesh-info "$src/geometry/tank.stl" 2>&1)
+rc=$?
+echo "mesh-info: status $rc"
+[ $rc -eq 2 ] || fail "mesh-info on 3 ranks gave status $rc, not 2"
+echo "$out" | grep -q "runs on one rank" || fail "mesh-info on 3 ranks does not say why it stops"
 echo ok

@@ -82,6 +82,19 @@ TEST(Bisection, WeightsMoveTheCutIntoTheWater) {
   EXPECT_LT(b.imbalance(), 1.03);
 }
 
+TEST(Bisection, ABedOnTheFloorOfATallBoxIsCutUpright) {
+  // Particles in a layer 1 cm deep on the floor of a box 0.1 x 0.04 x 0.15 m (the dry drop's
+  // tank after the drop): the longest side of the box is its height, that of the particles the
+  // length. Two parts cut across the length, where the border (and the halo) is smallest.
+  const Box domain{Vec3(0, 0, 0), Vec3(0.1, 0.04, 0.15)};
+  const auto x = uniform(4000, Box{Vec3(0, 0, 0), Vec3(0.1, 0.04, 0.01)}, 5);
+  const decomp::Bisection b = decomp::bisect(domain, 0.0048, 2, x, std::vector<double>(4000, 1.0));
+  std::printf("cut: part 0 up to x = %.4f, z = %.4f m\n", b.boxes[0].max.x(), b.boxes[0].max.z());
+  EXPECT_EQ(b.boxes[0].max.z(), domain.max.z());
+  EXPECT_NEAR(b.boxes[0].max.x(), 0.05, 0.005);
+  EXPECT_LT(b.imbalance(), 1.05);
+}
+
 TEST(Bisection, HaloCountsAreTheParticlesNearASharedFace) {
   const Box domain{Vec3(0, 0, 0), Vec3(1, 0.1, 0.1)};
   const auto x = uniform(5000, domain, 9);

@@ -48,9 +48,19 @@ struct Bisector {
     // axis where it comes closest; across the longest side (the smallest border) unless another
     // comes closer by more than 5 % of the box's weight.
     const int parts_lo = parts / 2;
+    // The longest side of the particles' extent in the box first (a bed on the floor of a tall
+    // box is cut upright, not through its layers); the box's where it holds no particle.
+    std::array<int, 3> lo_c = box.hi, hi_c = box.lo;
+    for (int i : idx)
+      for (int a = 0; a < 3; ++a) {
+        lo_c[a] = std::min(lo_c[a], c[i][a]);
+        hi_c[a] = std::max(hi_c[a], c[i][a] + 1);
+      }
+    std::array<int, 3> extent;
+    for (int a = 0; a < 3; ++a) extent[a] = idx.empty() ? box.hi[a] - box.lo[a] : hi_c[a] - lo_c[a];
     std::array<int, 3> order{0, 1, 2};  // longest side first
     std::stable_sort(order.begin(), order.end(),
-                     [&](int a, int b) { return box.hi[a] - box.lo[a] > box.hi[b] - box.lo[b]; });
+                     [&](int a, int b) { return extent[a] > extent[b]; });
     double total = 0.0;
     for (int i : idx) total += w[i];
     int axis = order[0], cut = box.hi[axis];  // (a box of one cell: all below)

@@ -2,8 +2,8 @@
 // cells (the cell size the longest interaction range, so that a rank's halo is one layer of
 // cells), weighted by each particle's cost. Each cut divides the weight of its box in the ratio
 // of the ranks on either side (3 ranks: 1/3 and 2/3) and lies on a cell boundary, across the axis
-// where that ratio is met best (the longest side unless another meets it better by 5 % of the
-// weight).
+// where that ratio is met best (the longest side of the particles' extent in the box unless
+// another meets it better by 5 % of the weight).
 #pragma once
 
 #include <vector>

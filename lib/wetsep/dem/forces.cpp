@@ -193,7 +193,9 @@ bool SolidSystem::drift_and_remake(const Drift& drift, double kick, double step_
   if (tid == 0) set_wall_time(step_time);
   barrier.wait(team);
   // Every thread combines the bounds and decides alike.
-  const DriftBounds all = DriftBounds::combined(drift_parts_.data(), team);
+  // (A part of a decomposed run decides by the whole's bounds: see use_drift_bounds().)
+  const DriftBounds all =
+      use_whole_bounds_ ? whole_bounds_ : DriftBounds::combined(drift_parts_.data(), team);
   const int what = lists_to_remake(all, true, rebuild_asked, near_stale);
   const bool remake = what > 0;
   if (tid == 0) timings_.integrate += now() - t_step;  // (a remake: the neighbour phase)

@@ -107,6 +107,11 @@ void SolidSystem::rebuild_neighbors(bool mirrors) {
     cl_.make_mirrors();
   else
     cl_.mirrors_stale = true;
+  if (!pending_history_.empty()) {  // (particles put in by replace_particles())
+    if (!mirrors) cl_.make_mirrors();
+    apply_pair_history(pending_history_);
+    pending_history_.clear();
+  }
   cl_.x_at_build = p_.x;
   cl_.need_rebuild = false;
   one_particle_material_ = true;
@@ -115,18 +120,24 @@ void SolidSystem::rebuild_neighbors(bool mirrors) {
   timings_.neighbor += now() - t0;
 }
 
-void SolidSystem::sort_by_cell() {
-  const int n = static_cast<int>(p_.size());
-  if (n < 2) return;
-  if (cl_.need_rebuild || static_cast<int>(cl_.nbr_start.size()) != n + 1) rebuild_neighbors();
-  // Order by cell with the longest extent of the particle cloud as the slowest coordinate: the
-  // threads' static index ranges are then slabs across that axis, which share the fewest
-  // neighbours (less data crossing between cores).
-  Box cloud{p_.x[0], p_.x[0]};
+Box SolidSystem::particle_cloud() const {
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  Box cloud{Vec3::Constant(inf), Vec3::Constant(-inf)};
   for (const Vec3& x : p_.x) {
     cloud.min = cloud.min.cwiseMin(x);
     cloud.max = cloud.max.cwiseMax(x);
   }
+  return cloud;
+}
+
+void SolidSystem::sort_by_cell(const Box* whole_cloud) {
+  const int n = static_cast<int>(p_.size());
+  if (n < 1) return;
+  if (cl_.need_rebuild || static_cast<int>(cl_.nbr_start.size()) != n + 1) rebuild_neighbors();
+  // Order by cell with the longest extent of the particle cloud as the slowest coordinate: the
+  // threads' static index ranges are then slabs across that axis, which share the fewest
+  // neighbours (less data crossing between cores). Within a cell, by id (see order_cell).
+  const Box cloud = whole_cloud ? *whole_cloud : particle_cloud();
   int major = 0;
   for (int d = 1; d < 3; ++d)
     if (cloud.size()[d] > cloud.size()[major]) major = d;
@@ -139,7 +150,10 @@ void SolidSystem::sort_by_cell() {
   }
   std::vector<int> perm(n);  // perm[new] = old
   for (int i = 0; i < n; ++i) perm[i] = i;
-  std::stable_sort(perm.begin(), perm.end(), [&](int a, int b) { return key[a] < key[b]; });
+  const std::uint64_t* const id = p_.id.data();
+  std::sort(perm.begin(), perm.end(),
+            [&](int a, int b) { return key[a] != key[b] ? key[a] < key[b] : id[a] < id[b]; });
+  for (int i = 0; i < n; ++i) p_.order_cell[i] = key[i];
   std::vector<int> new_index(n);
   bool identity = true;
   for (int k = 0; k < n; ++k) {
@@ -186,7 +200,12 @@ int SolidSystem::lists_to_remake(const DriftBounds& b, bool have_build, bool reb
   // skin.
   const double ex = b.hi[0] - b.lo[0], ey = b.hi[1] - b.lo[1], ez = b.hi[2] - b.lo[2];
   const bool moved_apart = !(ex * ex + ey * ey + ez * ez <= skin_ * skin_);
-  if (rebuild_asked || !have_build || (b.max_d2 > 0.25 * skin_ * skin_ && moved_apart)) return 2;
+  // A part of a run across processes also builds where a particle has moved by half the
+  // interaction range, however the particles moved: it hands particles over to their new owners
+  // at the builds, and its halos are wide enough for that displacement (solver/solid_parts.hpp).
+  if (rebuild_asked || !have_build || (b.max_d2 > 0.25 * skin_ * skin_ && moved_apart) ||
+      (build_on_move_ && b.max_d2 > kMigrationMove * kMigrationMove * cutoff_ * cutoff_))
+    return 2;
   // Since the near list was made, a pair has closed by at most twice the largest displacement:
   // once that may be the near gap, the list is made again from the positions now (a cheap pass
   // over the owned entries).
@@ -194,7 +213,8 @@ int SolidSystem::lists_to_remake(const DriftBounds& b, bool have_build, bool reb
   return near_stale || !(closed < cl_.near_gap) ? 1 : 0;
 }
 
-void SolidSystem::remake_lists(const DriftBounds& b, bool have_build, bool near_by_team) {
+void SolidSystem::remake_lists(const DriftBounds& own, bool have_build, bool near_by_team) {
+  const DriftBounds& b = use_whole_bounds_ ? whole_bounds_ : own;
   const int what = lists_to_remake(b, have_build, cl_.need_rebuild, cl_.near_stale);
   if (what == 2) rebuild_neighbors();  // (which leaves the near list stale)
   if (any_rigid_ || any_periodic_) {   // (their drift is not the usual one)

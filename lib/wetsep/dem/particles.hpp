@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "wetsep/core/fields.hpp"
@@ -28,6 +29,13 @@ struct SolidParticles : ParticleFields<SolidParticles> {
   std::vector<Vec3> f_drag, f_pressure, u_fluid;
   std::vector<double> eps_fluid, re_fluid;
   std::vector<int> contacts;  // contact count of the last force evaluation
+  // The particle's place in the order of the particles: they are kept sorted by (order_cell,
+  // id), where order_cell is the cell key of the last renumbering by cell
+  // (SolidSystem::sort_by_cell()) and kAppended for those added since. The order is then a
+  // function of the particles alone, the same for any part of them (a rank's, in a run across
+  // processes) as for the whole.
+  std::vector<long long> order_cell;
+  static constexpr long long kAppended = std::numeric_limits<long long>::max();
 
   std::size_t size() const { return x.size(); }
 
@@ -53,6 +61,7 @@ struct SolidParticles : ParticleFields<SolidParticles> {
     eps_fluid.push_back(1.0);
     re_fluid.push_back(0.0);
     contacts.push_back(0);
+    order_cell.push_back(kAppended);
   }
 
   // Keep particle k at position new_index[k] (or drop it when new_index[k] < 0).
@@ -91,6 +100,7 @@ struct SolidParticles : ParticleFields<SolidParticles> {
     f("eps_fluid", p.eps_fluid, scratch_field("fluid_fraction", true));
     f("re_fluid", p.re_fluid, scratch_field("reynolds_number", true));
     f("contacts", p.contacts, stored_field("contacts"));
+    f("order_cell", p.order_cell, stored_field());
   }
 };
 

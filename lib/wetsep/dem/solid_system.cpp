@@ -337,6 +337,10 @@ std::vector<SolidSystem::PairHistory> SolidSystem::pair_history() const {
 
 void SolidSystem::set_pair_history(const std::vector<PairHistory>& h) {
   rebuild_neighbors();
+  apply_pair_history(h);
+}
+
+void SolidSystem::apply_pair_history(const std::vector<PairHistory>& h) {
   std::vector<std::pair<std::uint64_t, int>> by_id(p_.size());
   for (std::size_t i = 0; i < p_.size(); ++i) by_id[i] = {p_.id[i], static_cast<int>(i)};
   std::sort(by_id.begin(), by_id.end());
@@ -356,39 +360,141 @@ void SolidSystem::set_pair_history(const std::vector<PairHistory>& h) {
   }
 }
 
-void SolidSystem::save_state(io::BinaryWriter& w) const {
+void SolidSystem::save_state(io::BinaryWriter& w, const std::vector<char>* only) const {
+  const std::size_t n = p_.size();
+  auto kept = [&](std::size_t i) { return !only || (*only)[i]; };
   p_.for_each_field([&](const char*, const auto& a, FieldUse use) {
-    if (use.stored) w.put_vector(a);
+    if (!use.stored) return;
+    if (!only) return w.put_vector(a);
+    std::decay_t<decltype(a)> b;
+    for (std::size_t i = 0; i < n; ++i)
+      if (kept(i)) b.push_back(a[i]);
+    w.put_vector(b);
   });
-  w.put_vector(pair_history());
-  w.put_vector(wc_.slots);
+  std::vector<PairHistory> h;
+  if (cl_.nbr_start.size() == n + 1)
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!kept(i)) continue;
+      for (int k = cl_.nbr_start[i]; k < cl_.nbr_start[i + 1]; ++k)
+        if (cl_.nbr_xi[k].squaredNorm() > 0.0)
+          h.push_back({p_.id[i], p_.id[cl_.nbr_j[k]], cl_.nbr_xi[k]});
+    }
+  w.put_vector(h);
+  if (!only) return w.put_vector(wc_.slots);
+  const std::size_t per = walls_.size() * kWallSlots;
+  std::vector<WallSlot> slots;
+  for (std::size_t i = 0; i < n; ++i)
+    if (kept(i))
+      slots.insert(slots.end(), wc_.slots.begin() + i * per, wc_.slots.begin() + (i + 1) * per);
+  w.put_vector(slots);
 }
 
 void SolidSystem::load_state(io::BinaryReader& r) {
-  p_.for_each_field([&](const char*, auto& a, FieldUse use) {
-    if (use.stored) a = r.get_vector<typename std::decay_t<decltype(a)>::value_type>();
+  std::vector<io::BinaryReader> one;
+  one.push_back(std::move(r));
+  load_state(one);
+  r = std::move(one[0]);
+}
+
+void SolidSystem::load_state(std::vector<io::BinaryReader>& pieces) {
+  SolidParticles all;
+  std::vector<PairHistory> history;
+  std::vector<WallSlot> slots;
+  for (io::BinaryReader& r : pieces) {
+    SolidParticles q;
+    q.for_each_field([&](const char*, auto& a, FieldUse use) {
+      if (use.stored) a = r.get_vector<typename std::decay_t<decltype(a)>::value_type>();
+    });
+    const std::size_t np = q.id.size();
+    // The fields a checkpoint does not hold: the coupling sets them before the next step.
+    q.for_each_field([&](const char*, auto& a, FieldUse use) {
+      using T = typename std::decay_t<decltype(a)>::value_type;
+      if (use.stored) return;
+      if constexpr (std::is_same_v<T, Vec3>)  // (Eigen's default leaves a vector uninitialised)
+        a.assign(np, Vec3::Zero());
+      else
+        a.assign(np, T{});
+    });
+    q.eps_fluid.assign(np, 1.0);
+    bool same = true;
+    q.for_each_field([&](const char*, const auto& a, FieldUse) { same = same && a.size() == np; });
+    if (!same) throw Error("inconsistent particle arrays (corrupt checkpoint)");
+    const auto h = r.get_vector<PairHistory>();
+    const auto s = r.get_vector<WallSlot>();
+    if (s.size() != np * walls_.size() * kWallSlots)
+      throw Error(r.name() + ": checkpoint has a different set of walls than the case");
+    all.for_each_field_with(q, [&](const char*, auto& to, const auto& from, FieldUse) {
+      to.insert(to.end(), from.begin(), from.end());
+    });
+    history.insert(history.end(), h.begin(), h.end());
+    slots.insert(slots.end(), s.begin(), s.end());
+  }
+  // In the order of the particles (pieces of several ranks: interleaved).
+  const std::size_t n = all.id.size();
+  std::vector<int> perm(n);
+  for (std::size_t i = 0; i < n; ++i) perm[i] = static_cast<int>(i);
+  std::sort(perm.begin(), perm.end(), [&](int a, int b) {
+    return all.order_cell[a] != all.order_cell[b] ? all.order_cell[a] < all.order_cell[b]
+                                                  : all.id[a] < all.id[b];
   });
-  const std::size_t np = p_.id.size();
-  // The fields a checkpoint does not hold: the coupling sets them before the next step.
-  p_.for_each_field([&](const char*, auto& a, FieldUse use) {
-    using T = typename std::decay_t<decltype(a)>::value_type;
-    if (use.stored) return;
-    if constexpr (std::is_same_v<T, Vec3>)  // (Eigen's default leaves a vector uninitialised)
-      a.assign(np, Vec3::Zero());
-    else
-      a.assign(np, T{});
-  });
-  p_.eps_fluid.assign(np, 1.0);
-  bool same = true;
-  p_.for_each_field([&](const char*, const auto& a, FieldUse) { same = same && a.size() == np; });
-  if (!same) throw Error("inconsistent particle arrays (corrupt checkpoint)");
-  const auto history = r.get_vector<PairHistory>();
-  auto slots = r.get_vector<WallSlot>();
+  std::vector<int> new_index(n);
+  for (std::size_t k = 0; k < n; ++k) new_index[perm[k]] = static_cast<int>(k);
+  all.compact(new_index, n);
+  p_ = std::move(all);
   sync_sizes();
-  if (slots.size() != wc_.slots.size())
-    throw Error(r.name() + ": checkpoint has a different set of walls than the case");
-  wc_.slots = std::move(slots);
+  const std::size_t per = walls_.size() * kWallSlots;
+  for (std::size_t i = 0; i < n; ++i)
+    std::copy(slots.begin() + i * per, slots.begin() + (i + 1) * per,
+              wc_.slots.begin() + new_index[i] * per);
   set_pair_history(history);
+}
+
+verlet::DriftBounds SolidSystem::predict_drift(double dt) {
+  DriftBounds b;
+  const int n = static_cast<int>(p_.size());
+  if (cl_.x_at_build.size() != p_.size() || cl_.x_near.size() != p_.size()) {
+    constexpr double inf = std::numeric_limits<double>::infinity();
+    return {inf, inf, {-inf, -inf, -inf}, {inf, inf, inf}};
+  }
+  drift_range<false>(0, n, 0.5 * dt, dt, b);
+  return b;
+}
+
+void SolidSystem::pack_particle(int i, decomp::Bytes& out) const {
+  p_.for_each_field([&](const char*, const auto& a, FieldUse) { out.put(a[i]); });
+  wc_.pack(i, out);
+  // The history of its pairs, as its row holds it (both particles' ids).
+  std::vector<PairHistory> h;
+  if (cl_.nbr_start.size() == p_.size() + 1)
+    for (int k = cl_.nbr_start[i]; k < cl_.nbr_start[i + 1]; ++k)
+      if (cl_.nbr_xi[k].squaredNorm() > 0.0)
+        h.push_back({p_.id[i], p_.id[cl_.nbr_j[k]], cl_.nbr_xi[k]});
+  out.put_vector(h);
+}
+
+void SolidSystem::replace_particles(const std::vector<decomp::BytesReader>& packs) {
+  const std::size_t n = packs.size();
+  p_.for_each_field([&](const char*, auto& a, FieldUse) { a.resize(n); });
+  wc_.reset(n, walls_.size());
+  pending_history_.clear();
+  for (std::size_t k = 0; k < n; ++k) {
+    decomp::BytesReader r = packs[k];
+    p_.for_each_field([&](const char*, auto& a, FieldUse) {
+      a[k] = r.get<typename std::decay_t<decltype(a)>::value_type>();
+    });
+    wc_.unpack(k, r);
+    const auto h = r.get_vector<PairHistory>();
+    pending_history_.insert(pending_history_.end(), h.begin(), h.end());
+  }
+  // The lists are made anew at the next step, after its drift, as the whole's are (that step
+  // goes as the first after an insertion); until then no entry refers to these particles.
+  cl_.nbr_start.clear();
+  cl_.nbr_j.clear();
+  cl_.nbr_xi.clear();
+  cl_.x_at_build.clear();
+  cl_.x_near.clear();
+  cl_.need_rebuild = true;
+  cl_.near_stale = true;
 }
 
 }  // namespace wetsep

@@ -13,6 +13,7 @@
 #include "wetsep/core/spin_barrier.hpp"
 #include "wetsep/core/threads.hpp"
 #include "wetsep/decomposition/halo.hpp"
+#include "wetsep/decomposition/transport.hpp"
 #include "wetsep/dem/contact_lists.hpp"
 #include "wetsep/dem/integrator.hpp"
 #include "wetsep/dem/particles.hpp"
@@ -89,9 +90,41 @@ class SolidSystem {
   // Renumber the particles in cell order (memory locality; neighbours then mostly share a
   // thread's index range). Contact history and wall caches follow their particles. Call it on a
   // fixed step schedule so that restarts reproduce the same order.
-  void sort_by_cell();
+  // whole_cloud: the bounding box of all the particles of the run where this system holds a part
+  // of them (its axes order the cells); by default this system's particles'.
+  void sort_by_cell(const Box* whole_cloud = nullptr);
+  Box particle_cloud() const;  // the bounding box of the positions
   // Mark the neighbour data stale (after insertion, removal or a restart).
   void invalidate_neighbors() { cl_.need_rebuild = true; }
+
+  // As one part of a run decomposed over processes (solver/solid_parts.hpp): the system holds
+  // the particles the part owns and, as ghosts, those within reach of them, all in the order of
+  // the particles (order_cell, id), and its steps remake the lists where the whole's would.
+  // The bounds that the next step's drift will find (of every particle held; nothing moves).
+  verlet::DriftBounds predict_drift(double dt);
+  // Bounds to decide the next step's lists by in place of the step's own (those of the whole,
+  // combined over the parts); null: its own. Held for one step.
+  void use_drift_bounds(const verlet::DriftBounds* whole) {
+    if (whole) whole_bounds_ = *whole;
+    use_whole_bounds_ = whole != nullptr;
+  }
+  // Whether the lists are to be made anew whatever the drift (asked for, or none yet), and
+  // whether a drift with bounds b makes them anew where `stale` says so of the whole.
+  bool lists_stale() const { return cl_.need_rebuild || cl_.x_at_build.size() != p_.size(); }
+  bool lists_due(const verlet::DriftBounds& b, bool stale) const {
+    return lists_to_remake(b, true, stale, false) == 2;
+  }
+  // As a part: a build also follows a displacement of kMigrationMove times the interaction range
+  // since the last one (lists_to_remake()), however the particles moved (the parts hand their
+  // particles over at the builds). The results do not depend on when the lists are made.
+  static constexpr double kMigrationMove = 0.5;
+  void set_build_on_move(bool on) { build_on_move_ = on; }
+  // Particle i, its wall caches and slots and the history of its pairs, appended to out.
+  void pack_particle(int i, decomp::Bytes& out) const;
+  // The particles held become those of packs (each from pack_particle(), in this order: sorted
+  // by order_cell, id); the history of their pairs applies at the next neighbour build, which
+  // the next step makes.
+  void replace_particles(const std::vector<decomp::BytesReader>& packs);
 
   // What the last step() found of the particles in its final pass, where it reads them anyway:
   // how many are faster than the speed limit set here or not finite, and their bounding box.
@@ -148,8 +181,13 @@ class SolidSystem {
   void sync_sizes();
   // The state a checkpoint holds: the particles' stored fields (SolidParticles::for_each_field),
   // the pairs' history and the wall slots. load_state() throws Error on arrays that disagree.
-  void save_state(io::BinaryWriter& w) const;
+  // only: the particles to save (a rank's own in a run across ranks; all where null), with the
+  // history of their rows and their wall slots.
+  void save_state(io::BinaryWriter& w, const std::vector<char>* only = nullptr) const;
   void load_state(io::BinaryReader& r);
+  // The states that the ranks of a run saved (each its own particles), together: the particles
+  // in their order (order_cell, id) whatever the number of pieces.
+  void load_state(std::vector<io::BinaryReader>& pieces);
 
  private:
   // The integrator's bounds of a drift and parts of a step's summary (integrator.hpp).
@@ -350,6 +388,13 @@ class SolidSystem {
   // Move (or drop, new_index < 0) every particle's arrays, wall caches and wall slots.
   void move_particle_data(const std::vector<int>& new_index, std::size_t n_new);
   double skin_ = 0.0, cutoff_ = 0.0, max_d_ = 0.0;
+  // As a part of a decomposed run: the whole's bounds for the next step, and the history of
+  // the pairs of particles put in by replace_particles(), for the next build.
+  bool build_on_move_ = false;
+  verlet::DriftBounds whole_bounds_{};
+  bool use_whole_bounds_ = false;
+  std::vector<PairHistory> pending_history_;
+  void apply_pair_history(const std::vector<PairHistory>& h);
 
   // The wall contacts' caches and history slots, per particle and wall.
   WallContacts wc_;

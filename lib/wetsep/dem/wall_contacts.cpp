@@ -74,6 +74,37 @@ void WallContacts::give_back(WallContacts& to, const decomp::Halo& halo) {
   for_owned(halo, to, [](auto& mine, auto& whole) { hand_over(whole, mine); });
 }
 
+void WallContacts::pack(int i, decomp::Bytes& out) const {
+  const std::size_t nw = walls_;
+  fields(
+      [&](int per, const auto&, const auto& a) {
+        for (std::size_t k = 0; k < nw * per; ++k) {
+          const auto& v = a[static_cast<std::size_t>(i) * nw * per + k];
+          if constexpr (std::is_same_v<std::decay_t<decltype(v)>, std::vector<int>>)
+            out.put_vector(v);
+          else
+            out.put(v);
+        }
+      },
+      *this);
+}
+
+void WallContacts::unpack(int i, decomp::BytesReader& in) {
+  const std::size_t nw = walls_;
+  fields(
+      [&](int per, const auto&, auto& a) {
+        for (std::size_t k = 0; k < nw * per; ++k) {
+          auto& v = a[static_cast<std::size_t>(i) * nw * per + k];
+          using T = std::decay_t<decltype(v)>;
+          if constexpr (std::is_same_v<T, std::vector<int>>)
+            v = in.get_vector<int>();
+          else
+            v = in.get<T>();
+        }
+      },
+      *this);
+}
+
 std::size_t WallContacts::memory_bytes() const {
   std::size_t b = 0;
   fields([&](int, const auto&, const auto& a) { b += vector_bytes(a); }, *this);

@@ -10,6 +10,7 @@
 
 #include "wetsep/core/types.hpp"
 #include "wetsep/decomposition/halo.hpp"
+#include "wetsep/decomposition/transport.hpp"
 #include "wetsep/geometry/mesh_wall.hpp"
 
 namespace wetsep {
@@ -47,6 +48,10 @@ class WallContacts {
   // there).
   void take_owned(WallContacts& from, const decomp::Halo& halo);
   void give_back(WallContacts& to, const decomp::Halo& halo);
+  // Particle i's entries (every wall's) appended to out, and read into particle i's entries
+  // (sized by reset()).
+  void pack(int i, decomp::Bytes& out) const;
+  void unpack(int i, decomp::BytesReader& in);
   std::size_t memory_bytes() const;
   // Room after the arrays the force pass goes through (see SolidSystem::kArrayRoomBytes).
   void keep_room();

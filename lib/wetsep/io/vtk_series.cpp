@@ -387,10 +387,11 @@ Compression compression_from_string(const std::string& s) {
 }
 
 VtkSeries::VtkSeries(std::string directory, std::string case_name, Compression compression,
-                     std::vector<SeriesEntry> entries, double keep_until)
+                     std::vector<SeriesEntry> entries, double keep_until, bool collection)
     : directory_(std::move(directory)),
       case_name_(std::move(case_name)),
-      compression_(compression) {
+      compression_(compression),
+      collection_(collection) {
   if (directory_.empty()) throw Error("VTK output: empty output directory name");
   if (case_name_.empty() || case_name_.find_first_of("/\\") != std::string::npos) {
     throw Error("VTK output: invalid case name '" + case_name_ + "' for '" + directory_ +
@@ -408,6 +409,7 @@ VtkSeries::VtkSeries(std::string directory, std::string case_name, Compression c
       dropped.push_back(std::move(e));
     }
   }
+  if (!collection_) return;
   std::set<std::string> kept_files;
   for (const auto& e : entries_) kept_files.insert(e.file);
   for (const auto& e : dropped) {
@@ -453,6 +455,50 @@ void VtkSeries::write_part(int frame, double time, const std::string& part, cons
   entries_.push_back(SeriesEntry{time, part, rel});
 }
 
+void VtkSeries::write_piece(int frame, double time, const std::string& part, int piece, int pieces,
+                            const PolyData& data) {
+  check_part_name(part);
+  if (frame < 0 || piece < 0 || piece >= pieces || !std::isfinite(time))
+    throw Error("VTK output: piece " + std::to_string(piece) + " of " + std::to_string(pieces) +
+                " of part '" + part + "' frame " + std::to_string(frame) + " in '" + directory_ +
+                "': bad frame, piece or time");
+  const std::string rel = frame_file(part, frame);  // <part>/<part>_<frame>.vtp
+  const std::string stem = rel.substr(0, rel.size() - 4);
+  auto piece_name = [&](int k) { return stem + "_p" + std::to_string(k) + ".vtp"; };
+  const fs::path path = fs::path(directory_) / piece_name(piece);
+  check_poly_data(data, path.string());
+  create_directories(path.parent_path(), "VTK part");
+  write_vtp(to_vtk(data), path, compression_);
+  if (piece != 0) return;
+  // The index of the pieces: the arrays by name, type and components, as every piece has them.
+  const int one = 1;
+  const bool little = *reinterpret_cast<const char*>(&one) == 1;
+  std::string xml =
+      "<?xml version=\"1.0\"?>\n<VTKFile type=\"PPolyData\" version=\"1.0\" byte_order=\"";
+  xml += little ? "LittleEndian" : "BigEndian";
+  xml += "\" header_type=\"UInt64\">\n  <PPolyData GhostLevel=\"0\">\n    <PPointData>\n";
+  auto array = [&](const std::string& type, const std::string& name, int comps) {
+    xml += "      <PDataArray type=\"" + type + "\" Name=\"" + name + "\" NumberOfComponents=\"" +
+           std::to_string(comps) + "\"/>\n";
+  };
+  for (const PointArray& a : data.point_arrays) array("Float64", a.name, a.components);
+  for (const IntArray& a : data.int_arrays) array("Int32", a.name, a.components);
+  xml +=
+      "    </PPointData>\n    <PPoints>\n      <PDataArray type=\"Float64\" "
+      "NumberOfComponents=\"3\"/>\n    </PPoints>\n";
+  for (int k = 0; k < pieces; ++k)
+    xml += "    <Piece Source=\"" + fs::path(piece_name(k)).filename().string() + "\"/>\n";
+  xml += "  </PPolyData>\n</VTKFile>\n";
+  const std::string index = stem + ".pvtp";
+  write_file_atomically(fs::path(directory_) / index, xml);
+  for (auto& e : entries_)
+    if (e.part == part && e.file == index) {
+      e.time = time;
+      return;
+    }
+  entries_.push_back(SeriesEntry{time, part, index});
+}
+
 void VtkSeries::add_entry(const SeriesEntry& entry) {
   check_part_name(entry.part);
   if (!std::isfinite(entry.time)) {
@@ -463,6 +509,7 @@ void VtkSeries::add_entry(const SeriesEntry& entry) {
 }
 
 void VtkSeries::commit() {
+  if (!collection_) return;
   // Part index: order of first appearance of the part name.
   std::vector<std::string> parts;
   auto part_index = [&](const std::string& name) -> int {

@@ -43,8 +43,11 @@ class VtkSeries {
  public:
   // `directory` is created if missing. `case_name` names <case>.pvd. `entries` restores the
   // collection of an earlier run (restart); entries with time > `keep_until` are dropped.
+  // collection = false: a writer of pieces only (a rank other than 0 of a run across ranks),
+  // which neither writes the .pvd nor deletes a restart's later frames.
   VtkSeries(std::string directory, std::string case_name, Compression compression,
-            std::vector<SeriesEntry> entries = {}, double keep_until = 1e300);
+            std::vector<SeriesEntry> entries = {}, double keep_until = 1e300,
+            bool collection = true);
   ~VtkSeries();
   VtkSeries(const VtkSeries&) = delete;
   VtkSeries& operator=(const VtkSeries&) = delete;
@@ -52,6 +55,12 @@ class VtkSeries {
   // Write one part of frame `frame` at simulation `time` (file <part>/<part>_<frame>.vtp, written
   // to a temporary name and renamed). Does not touch the .pvd.
   void write_part(int frame, double time, const std::string& part, const PolyData& data);
+  // One piece of a part written by several processes (a run across ranks): piece k of n as
+  // <part>/<part>_<frame>_p<k>.vtp, the arrays of every piece alike. Piece 0's writer also writes
+  // <part>/<part>_<frame>.pvtp, which names all n pieces, and lists it under `part` at `time`
+  // (the .pvd then has one entry per part and frame). Does not touch the .pvd.
+  void write_piece(int frame, double time, const std::string& part, int piece, int pieces,
+                   const PolyData& data);
   // List an already written file under `part` at `time` as well (a fixed wall is written once
   // and referenced by every frame). Does not touch the .pvd.
   void add_entry(const SeriesEntry& entry);
@@ -66,6 +75,7 @@ class VtkSeries {
   std::string case_name_;
   Compression compression_;
   std::vector<SeriesEntry> entries_;
+  bool collection_ = true;
 };
 
 // Read a .vtp back (tests, restart checks): points, and the named arrays as doubles.

@@ -11,9 +11,11 @@
 #include <string>
 #include <vector>
 
+#include "wetsep/decomposition/transport.hpp"
+
 namespace wetsep::parallel {
 
-class Ranks {
+class Ranks final : public decomp::Transport {
  public:
   // Initialises MPI where launched by mpirun (once per process; throws Error if it fails).
   Ranks(int& argc, char**& argv);
@@ -21,8 +23,8 @@ class Ranks {
   Ranks(const Ranks&) = delete;
   Ranks& operator=(const Ranks&) = delete;
 
-  int rank() const { return rank_; }
-  int size() const { return size_; }
+  int rank() const override { return rank_; }
+  int size() const override { return size_; }
   bool root() const { return rank_ == 0; }
   bool mpi() const { return mpi_; }  // MPI initialised (and finalised) by this object
   // Whether the environment says a launcher started this process as one of several ranks.
@@ -36,6 +38,19 @@ class Ranks {
   std::vector<double> sum(const std::vector<double>& v) const;
   // Every rank's string, in rank order, at every rank.
   std::vector<std::string> gather(const std::string& s) const;
+  // The decomposition's transport (decomposition/transport.hpp): messages between the ranks
+  // (their sizes by MPI_Alltoall, the bytes point to point where there are any) and reductions.
+  void exchange(const std::vector<std::vector<char>>& out,
+                std::vector<std::vector<char>>& in) override;
+  void exchange_sized(const std::vector<std::vector<char>>& out,
+                      std::vector<std::vector<char>>& in) override;
+  void max(double* v, int n) override;
+  void min(double* v, int n) override;
+  void sum(double* v, int n) override;
+  void sum(long long* v, int n) override;
+  std::vector<std::string> gather(const std::string& s) override {
+    return static_cast<const Ranks*>(this)->gather(s);
+  }
   void barrier() const;
   // Stops every rank now with this exit status (after a rank's error that the others cannot
   // know of: none of them waits for a message that will never come).

@@ -4,6 +4,7 @@
 #include <time.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -18,13 +19,21 @@
 #include "wetsep/coupling/coupling.hpp"
 #include "wetsep/io/vtk_series.hpp"
 #include "wetsep/solver/run_support.hpp"
+#include "wetsep/solver/solid_parts.hpp"
 #include "wetsep/sph/fluid_system.hpp"
 
 namespace wetsep {
 
 namespace {
 constexpr std::uint64_t kCheckpointMagic = 0x4b43504553544557ULL;  // "WETSEPCK"
-constexpr std::uint32_t kCheckpointVersion = 5;                    // 5: the unstable stop's message
+// 5: the unstable stop's message; 6: the particles' order (order_cell), the solids in pieces
+constexpr std::uint32_t kCheckpointVersion = 6;
+constexpr std::uint64_t kPieceMagic = 0x4b50504553544557ULL;  // "WETSEPPK"
+// The file of rank k's piece of a checkpoint, relative to the checkpoint's folder.
+std::string piece_name(const std::string& checkpoint, int k) {
+  return std::filesystem::path(checkpoint).filename().string() + ".pieces/rank_" +
+         std::to_string(k) + ".bin";
+}
 }  // namespace
 
 std::string Simulation::write_checkpoint(const std::string& path_in) {
@@ -56,13 +65,38 @@ std::string Simulation::write_checkpoint(const std::string& path_in) {
   w.put_vector(removed_);
   w.put_vector(retry_step_);
   w.put_vector(inserted_mass_);
-  w.put_vector(product_mass_[0]);
-  w.put_vector(product_mass_[1]);
+  std::array<std::vector<double>, 2> product_mass = product_mass_;
+  if (transport_)  // (each rank's share of the products: the checkpoint holds their sum)
+    for (auto& m : product_mass) transport_->sum(m.data(), static_cast<int>(m.size()));
+  w.put_vector(product_mass[0]);
+  w.put_vector(product_mass[1]);
   w.put(product_mass_last_row_[0]);
   w.put(product_mass_last_row_[1]);
   w.put(last_row_time_);
-  w.put<std::uint8_t>(solids_ ? 1 : 0);
-  if (solids_) solids_->save_state(w);
+  // The solids: in this file (1), or in pieces, one per rank, each its own particles (2),
+  // written before this file names them.
+  w.put<std::uint8_t>(solids_ ? (parts_ ? 2 : 1) : 0);
+  if (solids_ && !parts_) solids_->save_state(w);
+  if (solids_ && parts_) {
+    const int rank = transport_->rank(), ranks = transport_->size();
+    io::BinaryWriter pw;
+    pw.put(kPieceMagic);
+    pw.put(kCheckpointVersion);
+    pw.put(step_);
+    pw.put(rank);
+    pw.put(ranks);
+    std::vector<char> own(solids_->particles().size(), 0);
+    for (std::size_t i = 0; i < own.size(); ++i) own[i] = parts_->owns(static_cast<int>(i));
+    solids_->save_state(pw, &own);
+    const std::filesystem::path folder = std::filesystem::path(path).parent_path();
+    const std::filesystem::path piece = folder / piece_name(path, rank);
+    std::filesystem::create_directories(piece.parent_path());
+    io::write_file_atomically(piece.string(), pw.bytes());
+    double written = 1.0;  // (every piece on disk before the checkpoint names them)
+    transport_->max(&written, 1);
+    w.put<std::uint64_t>(ranks);
+    for (int k = 0; k < ranks; ++k) w.put_string(piece_name(path, k));
+  }
   w.put<std::uint8_t>(fluid_ ? 1 : 0);
   if (fluid_) {
     fluid_->save_state(w);
@@ -83,14 +117,31 @@ std::string Simulation::write_checkpoint(const std::string& path_in) {
   }
   w.put<std::uint64_t>(wall_files_.size());
   for (const auto& f : wall_files_) w.put_string(f);
-  io::write_file_atomically(path, w.bytes());
+  if (root_) io::write_file_atomically(path, w.bytes());  // (last: it names the pieces)
   if (!path_in.empty()) return path;
   last_checkpoint_step_ = step_;
-  // Keep the last `keep` interval checkpoints.
+  // Keep the last `keep` interval checkpoints (the file first, then its pieces).
   checkpoints_written_.push_back(path);
   while (static_cast<int>(checkpoints_written_.size()) > std::max(scene_.checkpoint.keep, 1)) {
     std::error_code ec;
-    std::filesystem::remove(checkpoints_written_.front(), ec);
+    if (root_) std::filesystem::remove(checkpoints_written_.front(), ec);
+    if (parts_) {
+      const std::filesystem::path folder =
+          std::filesystem::path(checkpoints_written_.front()).parent_path();
+      std::filesystem::remove(folder / piece_name(checkpoints_written_.front(), transport_->rank()),
+                              ec);
+      if (root_) {  // (the folder once it is empty; the others' pieces may still be there)
+        double removed = 1.0;
+        transport_->max(&removed, 1);
+        std::filesystem::remove_all(
+            folder / (std::filesystem::path(checkpoints_written_.front()).filename().string() +
+                      ".pieces"),
+            ec);
+      } else {
+        double removed = 1.0;
+        transport_->max(&removed, 1);
+      }
+    }
     checkpoints_written_.erase(checkpoints_written_.begin());
   }
   return path;
@@ -152,12 +203,39 @@ void Simulation::read_checkpoint_unchecked(const std::string& path) {
   if (inserted_.size() != scene_.classes.size() || inserted_mass_.size() != scene_.classes.size() ||
       product_mass_[0].size() != scene_.classes.size())
     throw Error(path + ": checkpoint has a different number of particle classes than the case");
-  if ((r.get<std::uint8_t>() != 0) != (solids_ != nullptr))
+  const auto solids_in = r.get<std::uint8_t>();
+  if ((solids_in != 0) != (solids_ != nullptr))
     throw Error(path + ": the checkpoint and the case differ in having solid particles");
+  if (transport_ && !root_)  // (the products' sums are rank 0's share)
+    for (auto& m : product_mass_) std::fill(m.begin(), m.end(), 0.0);
   if (solids_) {
     if (retry_step_.size() != inserted_.size())
       throw Error("inconsistent particle arrays (corrupt checkpoint)");
-    solids_->load_state(r);
+    if (solids_in == 1) {
+      solids_->load_state(r);
+    } else {  // pieces, from any number of ranks
+      const auto n = r.get<std::uint64_t>();
+      if (n == 0 || n > 1000000) throw Error(path + ": corrupt list of checkpoint pieces");
+      std::vector<io::BinaryReader> pieces;
+      const std::filesystem::path folder = std::filesystem::path(path).parent_path();
+      for (std::uint64_t k = 0; k < n; ++k) {
+        const std::string file = (folder / r.get_string()).string();
+        pieces.emplace_back(io::read_file(file), file);
+        io::BinaryReader& pr = pieces.back();
+        if (pr.get<std::uint64_t>() != kPieceMagic || pr.get<std::uint32_t>() != kCheckpointVersion)
+          throw Error(file + ": not a piece of a wetsep checkpoint of this version");
+        const auto step = pr.get<long long>();
+        const auto rank = pr.get<int>();
+        const auto ranks = pr.get<int>();
+        if (step != step_ || rank != static_cast<int>(k) || ranks != static_cast<int>(n))
+          throw Error(file + ": a piece of another checkpoint (step " + std::to_string(step) +
+                      ", rank " + std::to_string(rank) + " of " + std::to_string(ranks) +
+                      "), not of step " + std::to_string(step_));
+      }
+      solids_->load_state(pieces);
+      for (const io::BinaryReader& pr : pieces)
+        if (!pr.at_end()) throw Error(pr.name() + ": trailing data in checkpoint piece");
+    }
     const SolidParticles& p = solids_->particles();
     for (std::size_t i = 0; i < p.size(); ++i)
       if (p.cls[i] < 0 || p.cls[i] >= static_cast<int>(scene_.classes.size()) ||
@@ -191,7 +269,7 @@ void Simulation::read_checkpoint_unchecked(const std::string& path) {
     std::filesystem::create_directories(out_dir_);
     series_ = std::make_unique<io::VtkSeries>(
         out_dir_, scene_.name, io::compression_from_string(scene_.output.compression),
-        std::move(entries), time_);
+        std::move(entries), time_, root_);
   }
 }
 

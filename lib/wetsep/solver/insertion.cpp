@@ -167,7 +167,7 @@ void Simulation::insert_due(double t) {
 }
 
 void Simulation::apply_removal() {
-  if (!solids_) return;
+  if (!solids_ || parts_) return;  // (the parts remove in their steps: step_parts())
   const double t0 = wall_now();
   SolidParticles& p = solids_->particles();
   const std::size_t n = p.size();
@@ -195,41 +195,42 @@ void Simulation::apply_removal() {
   remove_flag_.assign(n, 0);
   std::vector<std::vector<long long>> per_zone(scene_.removal_zones.size() + 1,
                                                std::vector<long long>(scene_.classes.size(), 0));
+  any = false;
   for (std::size_t i = 0; i < n; ++i) {
-    for (std::size_t z = 0; z < scene_.removal_zones.size(); ++z)
-      if (scene_.removal_zones[z].box.contains(p.x[i])) {
-        remove_flag_[i] = 1;
-        ++per_zone[z][p.cls[i]];
-        if (const auto product = scene_.removal_zones[z].product;
-            product != RemovalZone::Product::none)
-          product_mass_[product == RemovalZone::Product::sink ? 0 : 1][p.cls[i]] += p.mass[i];
-        break;
-      }
-    if (!remove_flag_[i] && !domain_.contains(p.x[i])) {
-      remove_flag_[i] = 1;
-      ++per_zone.back()[p.cls[i]];
-    }
-    any = any || remove_flag_[i];
+    const int z = removal_zone_of(p.x[i]);
+    if (z < 0) continue;
+    remove_flag_[i] = 1;
+    any = true;
+    ++per_zone[z][p.cls[i]];
+    if (z == static_cast<int>(scene_.removal_zones.size())) continue;
+    if (const auto product = scene_.removal_zones[z].product; product != RemovalZone::Product::none)
+      product_mass_[product == RemovalZone::Product::sink ? 0 : 1][p.cls[i]] += p.mass[i];
   }
   if (any) {
     solids_->remove(remove_flag_);
-    if (options_.write_output) {
-      std::vector<std::string> zones;
-      for (const auto& z : scene_.removal_zones) zones.push_back(z.name);
-      zones.push_back("outside_domain");
-      for (std::size_t z = 0; z < per_zone.size(); ++z)
-        for (std::size_t c = 0; c < scene_.classes.size(); ++c)
-          if (per_zone[z][c] > 0) {
-            removed_[c] += per_zone[z][c];
-            append_removed_row(out_dir_, time_, zones[z], scene_.classes[c].name, per_zone[z][c],
-                               removed_[c]);
-          }
-    } else {
-      for (auto& zone : per_zone)
-        for (std::size_t c = 0; c < zone.size(); ++c) removed_[c] += zone[c];
-    }
+    count_removed(per_zone);
   }
   timings_.removal += wall_now() - t0;
+}
+
+int Simulation::removal_zone_of(const Vec3& x) const {
+  for (std::size_t z = 0; z < scene_.removal_zones.size(); ++z)
+    if (scene_.removal_zones[z].box.contains(x)) return static_cast<int>(z);
+  return domain_.contains(x) ? -1 : static_cast<int>(scene_.removal_zones.size());
+}
+
+void Simulation::count_removed(const std::vector<std::vector<long long>>& per_zone) {
+  std::vector<std::string> zones;
+  for (const auto& z : scene_.removal_zones) zones.push_back(z.name);
+  zones.push_back("outside_domain");
+  for (std::size_t z = 0; z < per_zone.size(); ++z)
+    for (std::size_t c = 0; c < scene_.classes.size(); ++c)
+      if (per_zone[z][c] > 0) {
+        removed_[c] += per_zone[z][c];
+        if (options_.write_output && root_)
+          append_removed_row(out_dir_, time_, zones[z], scene_.classes[c].name, per_zone[z][c],
+                             removed_[c]);
+      }
 }
 
 }  // namespace wetsep

@@ -155,7 +155,9 @@ void Simulation::stop_unstable(const std::string& what) {
   m << "unstable at t = " << std::setprecision(6) << time_ << " s (step " << step_ << ", time step "
     << std::setprecision(4) << dt_ << " s): " << what;
   std::string msg = m.str();
-  if (options_.write_output) {
+  // (In a run across ranks the others do not know: writing would wait for them. The error
+  // stops every rank; the interval checkpoints hold the last good states.)
+  if (options_.write_output && !transport_) {
     // The state as it is, for a look in ParaView, and a checkpoint of it beside (not instead of)
     // the interval checkpoints, which hold the last good states; a restart refuses this one.
     try {

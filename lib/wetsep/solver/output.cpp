@@ -21,6 +21,7 @@
 #include "wetsep/io/vtk_series.hpp"
 #include "wetsep/solver/reports.hpp"
 #include "wetsep/solver/run_support.hpp"
+#include "wetsep/solver/solid_parts.hpp"
 #include "wetsep/sph/fluid_system.hpp"
 
 namespace wetsep {
@@ -76,8 +77,12 @@ void Simulation::write_frame() {
   const double t0 = wall_now();
   if (solids_) write_solids_part();
   if (fluid_) write_fluid_parts();
-  write_wall_parts();
-  series_->commit();
+  if (root_) write_wall_parts();
+  if (transport_) {  // (every rank's pieces written before the collection names them)
+    double done = 1.0;
+    transport_->max(&done, 1);
+  }
+  if (root_) series_->commit();
   write_stats_row();
   ++frame_;
   timings_.output += wall_now() - t0;
@@ -109,7 +114,7 @@ void Simulation::write_fluid_parts() {
 }
 
 void Simulation::write_solids_part() {
-  const SolidParticles& p = solids_->particles();
+  const SolidParticles p = owned_solids();
   io::PolyData d;
   // With a fluid: the interaction with it that acted over the last step (set with f_ext before
   // it, couple_forces(); zero for particles inserted since).
@@ -122,7 +127,11 @@ void Simulation::write_solids_part() {
   std::vector<std::string> names;
   for (const auto& c : scene_.classes) names.push_back(c.name);
   d.field_strings = {{"class_names", names}};
-  series_->write_part(static_cast<int>(frame_), time_, "solids", d);
+  if (parts_)  // (a piece per rank)
+    series_->write_piece(static_cast<int>(frame_), time_, "solids", transport_->rank(),
+                         transport_->size(), d);
+  else
+    series_->write_part(static_cast<int>(frame_), time_, "solids", d);
 }
 
 void Simulation::write_wall_parts() {
@@ -167,6 +176,7 @@ void Simulation::write_stats_row() {
   const std::size_t nc = scene_.classes.size();
   std::vector<ClassStats> s(nc);
   for (std::size_t i = 0; i < p.size(); ++i) {
+    if (parts_ && !parts_->owns(static_cast<int>(i))) continue;
     ClassStats& c = s[p.cls[i]];
     const double z = p.x[i].z();
     if (c.count == 0) c.min_z = c.max_z = z;
@@ -177,6 +187,30 @@ void Simulation::write_stats_row() {
     c.kinetic_energy +=
         0.5 * p.mass[i] * p.v[i].squaredNorm() + 0.5 / p.inv_inertia[i] * p.omega[i].squaredNorm();
   }
+  std::array<std::vector<double>, 2> product_mass = product_mass_;
+  if (transport_) {  // the classes' sums, extremes and counts over the ranks
+    std::vector<double> sums, lo, hi;
+    for (std::size_t c = 0; c < nc; ++c) {
+      const bool any = s[c].count > 0;
+      sums.insert(sums.end(), {static_cast<double>(s[c].count), s[c].mean_z, s[c].kinetic_energy});
+      lo.push_back(any ? s[c].min_z : std::numeric_limits<double>::infinity());
+      hi.push_back(any ? s[c].max_z : -std::numeric_limits<double>::infinity());
+    }
+    for (const auto& m : product_mass) sums.insert(sums.end(), m.begin(), m.end());
+    transport_->sum(sums.data(), static_cast<int>(sums.size()));
+    transport_->min(lo.data(), static_cast<int>(lo.size()));
+    transport_->max(hi.data(), static_cast<int>(hi.size()));
+    for (std::size_t c = 0; c < nc; ++c) {
+      s[c].count = static_cast<long long>(sums[3 * c]);
+      s[c].mean_z = sums[3 * c + 1];
+      s[c].kinetic_energy = sums[3 * c + 2];
+      s[c].min_z = s[c].count > 0 ? lo[c] : 0.0;
+      s[c].max_z = s[c].count > 0 ? hi[c] : 0.0;
+    }
+    for (std::size_t k = 0; k < 2; ++k)
+      for (std::size_t c = 0; c < nc; ++c) product_mass[k][c] = sums[3 * nc + k * nc + c];
+  }
+  if (!root_) return;  // (the tables are rank 0's)
   for (std::size_t c = 0; c < nc; ++c) {
     if (s[c].count > 0) s[c].mean_z /= s[c].count;
     s[c].removed = removed_[c];
@@ -205,9 +239,9 @@ void Simulation::write_stats_row() {
       double mass = 0.0, right = 0.0, fed_right = 0.0;
       bool known = separation_.has_value();
       for (std::size_t c = 0; c < nc; ++c) {
-        mass += product_mass_[k][c];
+        mass += product_mass[k][c];
         if (sink_class[c] == wanted) {
-          right += product_mass_[k][c];
+          right += product_mass[k][c];
           fed_right += inserted_mass_[c];
         }
       }
@@ -306,6 +340,28 @@ void Simulation::write_run_json(const std::string& status, const std::string& er
   rep.steps = step_;
   rep.end_time = time_;
   rep.particles = solids_ ? solids_->particles().size() : 0;
+  if (parts_) {  // (every rank calls this: the counts are gathered)
+    const SolidParts::Traffic& t = parts_->traffic();
+    std::ostringstream mine;
+    mine << parts_->owned() << ' ' << parts_->ghosts() << ' ' << t.messages << ' ' << t.bytes << ' '
+         << t.migrated << ' ' << t.handovers << ' ' << t.updates << ' ' << wall_now() - wall_start_;
+    const Box& box = parts_->boxes()[transport_->rank()];
+    for (int a = 0; a < 3; ++a) mine << ' ' << box.min[a];
+    for (int a = 0; a < 3; ++a) mine << ' ' << box.max[a];
+    rep.rebalances = parts_->rebalances();
+    rep.last_imbalance = parts_->last_imbalance();
+    rep.particles = 0;
+    for (const std::string& line : transport_->gather(mine.str())) {
+      std::istringstream in(line);
+      RunReport::Rank q;
+      in >> q.owned >> q.ghosts >> q.messages >> q.bytes >> q.migrated >> q.handovers >>
+          q.updates >> q.seconds;
+      for (double& b : q.box) in >> b;
+      rep.particles += static_cast<std::size_t>(q.owned);
+      rep.ranks.push_back(q);
+    }
+  }
+  if (!root_) return;  // (run.json is rank 0's)
   rep.timings = timings_;
   rep.memory = memory();
   rep.warnings = log_.warnings();

@@ -169,6 +169,21 @@ std::string run_json(const RunReport& r) {
     << ",\n  \"time_step_reason\": " << q(r.time_step_reason) << ",\n";
   o << "  \"steps\": " << r.steps << ",\n  \"simulated_time\": " << num(r.end_time) << ",\n";
   o << "  \"particles\": " << r.particles << ",\n  \"threads\": " << r.threads << ",\n";
+  o << "  \"ranks\": " << std::max<std::size_t>(1, r.ranks.size()) << ",\n";
+  if (!r.ranks.empty()) {
+    o << "  \"rank_parts\": [";
+    for (std::size_t k = 0; k < r.ranks.size(); ++k) {
+      const RunReport::Rank& q = r.ranks[k];
+      o << (k ? ",\n    " : "\n    ") << "{\"rank\": " << k << ", \"owned\": " << q.owned
+        << ", \"ghosts\": " << q.ghosts << ", \"messages\": " << q.messages
+        << ", \"bytes\": " << q.bytes << ", \"migrated\": " << q.migrated
+        << ", \"handovers\": " << q.handovers << ", \"updates\": " << q.updates
+        << ", \"seconds\": " << q.seconds << ", \"box\": [" << q.box[0] << ", " << q.box[1] << ", "
+        << q.box[2] << ", " << q.box[3] << ", " << q.box[4] << ", " << q.box[5] << "]}";
+    }
+    o << "\n  ],\n  \"rebalances\": " << r.rebalances
+      << ",\n  \"last_imbalance\": " << r.last_imbalance << ",\n";
+  }
   if (r.has_fluid)
     o << "  \"fluid\": {\"particles\": " << r.fluid_particles
       << ", \"wall_particles\": " << r.wall_particles << ", \"removed\": " << r.fluid_removed

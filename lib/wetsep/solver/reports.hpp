@@ -77,6 +77,17 @@ struct RunReport {
   analysis::SeparationState separation_final;
   analysis::PartitionCurve partition;
   int threads = 1;
+  // A run across ranks: per rank, the solids it owned and held as ghosts at the end, and what it
+  // sent (messages, bytes; particles handed to another owner; hand-overs; ghost updates).
+  struct Rank {
+    long long owned = 0, ghosts = 0, messages = 0, bytes = 0, migrated = 0, handovers = 0,
+              updates = 0;
+    double seconds = 0.0;                // wall time of the run at this rank
+    double box[6] = {0, 0, 0, 0, 0, 0};  // its box at the end (min, max)
+  };
+  std::vector<Rank> ranks;
+  int rebalances = 0;           // the boxes made anew during the run
+  double last_imbalance = 1.0;  // the busiest rank's stepping time over the mean, last checked
   RunTimings timings;
   std::vector<std::string> warnings;
   struct Cls {

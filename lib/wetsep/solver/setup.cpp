@@ -24,6 +24,7 @@
 #include "wetsep/models/diffusion.hpp"
 #include "wetsep/models/kernels.hpp"
 #include "wetsep/solver/run_support.hpp"
+#include "wetsep/solver/solid_parts.hpp"
 #include "wetsep/sph/fill.hpp"
 #include "wetsep/sph/fluid_system.hpp"
 

@@ -19,6 +19,7 @@
 #include "wetsep/io/vtk_series.hpp"
 #include "wetsep/solver/reports.hpp"
 #include "wetsep/solver/run_support.hpp"
+#include "wetsep/solver/solid_parts.hpp"
 #include "wetsep/sph/fluid_system.hpp"
 
 namespace wetsep {
@@ -47,6 +48,8 @@ void Simulation::couple_forces() {
 
 void Simulation::initialize(const RunOptions& options) {
   options_ = options;
+  transport_ = options.transport;
+  root_ = !transport_ || transport_->rank() == 0;
   if (!options.output_directory.empty()) out_dir_ = options.output_directory;
   if (options.end_time_override > 0.0) scene_.run.end_time = options.end_time_override;
   threads_ = threads_or_default(options.threads > 0 ? options.threads : scene_.run.threads);
@@ -76,7 +79,8 @@ void Simulation::initialize(const RunOptions& options) {
   const io::Compression comp = io::compression_from_string(scene_.output.compression);
   if (!options.restart_from.empty()) {
     read_checkpoint(options.restart_from);  // creates series_ with the earlier entries
-    if (options.write_output) {
+    if (transport_) start_parts();
+    if (options.write_output && root_) {
       truncate_table_after(out_dir_ + "/stats.csv", time_);
       truncate_table_after(out_dir_ + "/removed.csv", time_);
       if (fluid_) truncate_table_after(out_dir_ + "/fluid.csv", time_);
@@ -89,10 +93,12 @@ void Simulation::initialize(const RunOptions& options) {
     insert_due(0.0);
     if (options.write_output) {
       std::filesystem::create_directories(out_dir_);
-      series_ = std::make_unique<io::VtkSeries>(out_dir_, scene_.name, comp);
-      start_tables(out_dir_);
+      series_ = std::make_unique<io::VtkSeries>(out_dir_, scene_.name, comp,
+                                                std::vector<io::SeriesEntry>{}, 1e300, root_);
+      if (root_) start_tables(out_dir_);
     }
     if (solids_) solids_->compute_forces(dem_dt_);
+    if (transport_) start_parts();
     if (coupling_) {
       // Solids that start in the water displace it: the lattice keeps its spacing and each
       // fluid particle's superficial density and mass take its fluid fraction, so the water
@@ -145,8 +151,15 @@ long long Simulation::advance_up_to(long long max_steps) {
   insert_due(time_);
   // Renumber particles in cell order on a fixed schedule (a restart then reproduces the order).
   constexpr long long kSortInterval = 500;
-  if (solids_ && step_ % kSortInterval == 0) solids_->sort_by_cell();
-  if (!fluid_) {
+  if (solids_ && step_ % kSortInterval == 0) {
+    if (parts_)
+      parts_->sort_by_cell(*solids_);
+    else
+      solids_->sort_by_cell();
+  }
+  if (parts_) {
+    step_parts();  // (one step: the ranks exchange after each)
+  } else if (!fluid_) {
     // The steps until the next thing the driver does between steps (a sort, an insertion, an
     // output or checkpoint time, the end), in one parallel region; it stops early after a step
     // whose particles must be removed or are unstable.
@@ -231,7 +244,10 @@ RunStatus Simulation::run(const RunOptions& options) {
   const double run_start = last_report;
   while (time_ < end - 0.5 * dt_) {
     advance_up_to(kMaxBatch);
-    if (options.stop && options.stop->load()) {
+    // (Across ranks, every rank stops at the same step: one rank's signal stops them all; the
+    // step's reduction carries it.)
+    const bool stop = parts_ ? stop_asked_ : options.stop && options.stop->load();
+    if (stop) {
       const std::string path = write_checkpoint();
       log_.info("stopped at t = " + std::to_string(time_) + " s; checkpoint " + path);
       collect_timings();

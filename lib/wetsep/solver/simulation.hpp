@@ -23,6 +23,10 @@ namespace wetsep {
 namespace io {
 class VtkSeries;
 }
+namespace decomp {
+class Transport;
+}
+class SolidParts;
 namespace coupling {
 class Coupling;
 }
@@ -48,6 +52,10 @@ struct RunOptions {
   std::string output_directory;  // overrides the scene's
   std::string restart_from;      // checkpoint file to continue from
   double end_time_override = -1.0;
+  // A run across processes (the ranks mpirun started): what the ranks say to one another. Each
+  // rank steps its part of the domain and writes its pieces of the frames; the tables and the
+  // collection are written once. Null: one process, the whole domain.
+  decomp::Transport* transport = nullptr;
 };
 
 enum class RunStatus { finished, interrupted };
@@ -133,6 +141,8 @@ class Simulation {
   // How the domain at the present state would be split over `ranks` ranks, the costs measured
   // over `measure_steps` steps taken here (after initialize(); they advance the run).
   SplitPlan plan_split(int ranks, int measure_steps);
+  // In a run across ranks: the solids' decomposition (null otherwise).
+  const SolidParts* solid_parts() const { return parts_.get(); }
   // Write a checkpoint of the complete state now (atomically); returns its path.
   std::string write_checkpoint(const std::string& path = "");
 
@@ -214,6 +224,19 @@ class Simulation {
   long long step_at_start_ = 0;
   std::size_t resident_at_start_ = 0;  // after initialize()
   std::string unstable_reason_;        // set by stop_unstable(), stored in its checkpoint
+  // A run across ranks (RunOptions::transport): the solids' parts, and whether this rank
+  // writes what is written once (rank 0).
+  decomp::Transport* transport_ = nullptr;
+  std::unique_ptr<SolidParts> parts_;
+  bool root_ = true;
+  bool stop_asked_ = false;  // a rank was asked to stop (signal), from the last step's reduction
+  void start_parts();        // the checks of what such a run supports, and the parts
+  void step_parts();         // one step of the solids' parts, with their removal
+  // The removal zone that holds x (index into the scene's zones), the number of zones where x
+  // is outside the domain, or -1.
+  int removal_zone_of(const Vec3& x) const;
+  void count_removed(const std::vector<std::vector<long long>>& per_zone);
+  SolidParticles owned_solids() const;  // the particles this rank owns (all without parts)
 };
 
 }  // namespace wetsep

@@ -42,8 +42,7 @@ SplitPlan Simulation::plan_split(int ranks, int measure_steps) {
   const RunTimings before = timings_;
   const long long step0 = step_;
   const long long want = std::max(1, measure_steps);
-  while (step_ - step0 < want && time_ < scene_.run.end_time)
-    advance_up_to(want - (step_ - step0));
+  while (step_ - step0 < want && time_ < scene_.run.end_time) advance_up_to(want - (step_ - step0));
   collect_timings();
   plan.measured_steps = static_cast<int>(step_ - step0);
   const double steps = static_cast<double>(std::max<long long>(1, step_ - step0));

@@ -1,0 +1,86 @@
+// A run across ranks (RunOptions::transport): the solids stepped by parts of the domain
+// (solid_parts.hpp), their removal counted once, and what each rank writes.
+#include <algorithm>
+#include <string>
+#include <vector>
+
+#include "wetsep/core/error.hpp"
+#include "wetsep/decomposition/transport.hpp"
+#include "wetsep/solver/run_support.hpp"
+#include "wetsep/solver/simulation.hpp"
+#include "wetsep/solver/solid_parts.hpp"
+
+namespace wetsep {
+
+void Simulation::start_parts() {
+  auto refuse = [&](const std::string& what) {
+    throw InputError(scene_.source_path, 0, 0, "",
+                     "a run across " + std::to_string(transport_->size()) +
+                         " ranks does not support " + what +
+                         " yet; run it as one process (without mpirun)");
+  };
+  if (fluid_) refuse("a fluid ([fluid]): the decomposition covers the solids only");
+  if (!solids_) refuse("a scene without solids");
+  for (const auto& c : scene_.classes)
+    if (c.rigid) refuse("rigid classes (class '" + c.name + "')");
+  for (const bool p : scene_.run.periodic)
+    if (p) refuse("periodic boundaries");
+  for (std::size_t c = 0; c < scene_.classes.size(); ++c)
+    if (inserted_[c] < scene_.classes[c].count)
+      refuse("insertion after the start (class '" + scene_.classes[c].name + "' places " +
+             std::to_string(inserted_[c]) + " of its " + std::to_string(scene_.classes[c].count) +
+             " particles at t = 0)");
+  parts_ = std::make_unique<SolidParts>(*transport_, domain_);
+  parts_->start(*solids_);
+}
+
+void Simulation::step_parts() {
+  SolidSystem& s = *solids_;
+  parts_->before_step(s, dt_);
+  const double t_step = wall_now();
+  s.step(dt_, static_cast<double>(step_ + 1) * dt_);
+  parts_->add_busy(wall_now() - t_step);
+  ++step_;
+  time_ = static_cast<double>(step_) * dt_;
+  // Removal: each rank decides for the particles it owns; the counts are summed.
+  const double t0 = wall_now();
+  const SolidParticles& p = s.particles();
+  const std::size_t nz = scene_.removal_zones.size(), nc = scene_.classes.size();
+  remove_flag_.assign(p.size(), 0);
+  std::vector<long long> counts((nz + 1) * nc, 0);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (!parts_->owns(static_cast<int>(i))) continue;
+    const int z = removal_zone_of(p.x[i]);
+    if (z < 0) continue;
+    remove_flag_[i] = 1;
+    ++counts[z * nc + p.cls[i]];
+    if (z == static_cast<int>(nz)) continue;
+    if (const auto product = scene_.removal_zones[z].product; product != RemovalZone::Product::none)
+      product_mass_[product == RemovalZone::Product::sink ? 0 : 1][p.cls[i]] += p.mass[i];
+  }
+  const SolidParts::StepEnd end =
+      parts_->after_step(s, remove_flag_, options_.stop && options_.stop->load(), dt_);
+  stop_asked_ = end.stop;
+  if (end.removed) {  // (a rank removed particles: the counts of all)
+    transport_->sum(counts.data(), static_cast<int>(counts.size()));
+    std::vector<std::vector<long long>> per_zone(nz + 1, std::vector<long long>(nc, 0));
+    for (std::size_t z = 0; z <= nz; ++z)
+      for (std::size_t c = 0; c < nc; ++c) per_zone[z][c] = counts[z * nc + c];
+    count_removed(per_zone);
+  }
+  timings_.removal += wall_now() - t0;
+}
+
+SolidParticles Simulation::owned_solids() const {
+  const SolidParticles& p = solids_->particles();
+  if (!parts_) return p;
+  SolidParticles q;
+  q.for_each_field_with(p, [&](const char*, auto& to, const auto& from, FieldUse) {
+    to.clear();
+    for (std::size_t i = 0; i < from.size(); ++i)
+      if (parts_->owns(static_cast<int>(i))) to.push_back(from[i]);
+  });
+  return q;
+}
+
+}  // namespace wetsep

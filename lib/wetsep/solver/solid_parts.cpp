@@ -1,0 +1,390 @@
+#include "wetsep/solver/solid_parts.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <string>
+#include <utility>
+
+#include "wetsep/core/error.hpp"
+#include "wetsep/decomposition/bisection.hpp"
+
+namespace wetsep {
+
+namespace {
+
+// A ghost's state after a step, as its owner has it.
+struct GhostState {
+  Vec3 x, v, omega, force, torque;
+  int contacts;
+  int removed;  // by its owner, after this step
+};
+
+// A particle handed over: its place in the order, its new owner and its packed state.
+struct Arrival {
+  long long order_cell;
+  std::uint64_t id;
+  int owner;
+  const char* data;
+  std::size_t size;
+};
+
+std::vector<std::pair<std::uint64_t, int>> index_by_id(const SolidParticles& p) {
+  std::vector<std::pair<std::uint64_t, int>> by_id(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) by_id[i] = {p.id[i], static_cast<int>(i)};
+  std::sort(by_id.begin(), by_id.end());
+  return by_id;
+}
+
+int find_id(const std::vector<std::pair<std::uint64_t, int>>& by_id, std::uint64_t id) {
+  auto it = std::lower_bound(by_id.begin(), by_id.end(), std::make_pair(id, -1));
+  return it != by_id.end() && it->first == id ? it->second : -1;
+}
+
+}  // namespace
+
+SolidParts::SolidParts(decomp::Transport& transport, const Box& domain)
+    : t_(transport), me_(transport.rank()), parts_(transport.size()), domain_(domain) {}
+
+int SolidParts::owned() const {
+  return static_cast<int>(std::count(owner_.begin(), owner_.end(), me_));
+}
+
+int SolidParts::owner_by_position(const Vec3& x) const {
+  const Vec3 c = x.cwiseMax(domain_.min).cwiseMin(domain_.max);
+  for (int u = 0; u < parts_; ++u) {
+    const Box& b = boxes_[u];
+    if ((c.array() >= b.min.array()).all() && (c.array() <= b.max.array()).all()) return u;
+  }
+  return parts_ - 1;  // (not reached: the boxes tile the domain)
+}
+
+bool SolidParts::within_halo(const Vec3& x, int u) const {
+  const Box& b = boxes_[u];
+  const Vec3 d = (b.min - x).cwiseMax(x - b.max).cwiseMax(Vec3::Zero());
+  return d.squaredNorm() < halo_ * halo_;
+}
+
+void SolidParts::count(const std::vector<std::vector<char>>& out) {
+  for (int u = 0; u < parts_; ++u)
+    if (u != me_ && !out[u].empty()) {
+      ++traffic_.messages;
+      traffic_.bytes += static_cast<long long>(out[u].size());
+    }
+}
+
+void SolidParts::start(SolidSystem& s) {
+  s.set_build_on_move(true);
+  const SolidParticles& p = s.particles();
+  const double range = s.interaction_range();
+  // Between two builds a particle moves by at most kMigrationMove ranges and one step's drift
+  // (held below a quarter range in before_step()).
+  halo_ = (1.0 + 2.0 * SolidSystem::kMigrationMove + 0.25) * range;
+  cell_ = range;
+  const decomp::Bisection b =
+      decomp::bisect(domain_, cell_, parts_, p.x, std::vector<double>(p.size(), 1.0));
+  busy_ = 0.0;
+  steps_since_check_ = 0;
+  boxes_ = b.boxes;
+  const int n = static_cast<int>(p.size());
+  std::vector<char> drop(n, 0);
+  std::vector<int> owner;
+  for (int i = 0; i < n; ++i) {
+    const int o = owner_by_position(p.x[i]);
+    if (o == me_ || within_halo(p.x[i], me_))
+      owner.push_back(o);
+    else
+      drop[i] = 1;
+  }
+  s.remove(drop);
+  owner_ = std::move(owner);
+  have_next_ = false;
+  // Every rank knows where every particle is: the lists without a message.
+  send_.assign(parts_, {});
+  recv_.assign(parts_, {});
+  for (int i = 0; i < static_cast<int>(owner_.size()); ++i) {
+    if (owner_[i] != me_) {
+      recv_[owner_[i]].push_back(i);
+      continue;
+    }
+    for (int u = 0; u < parts_; ++u)
+      if (u != me_ && within_halo(s.particles().x[i], u)) send_[u].push_back(i);
+  }
+}
+
+double SolidParts::reduce_next(SolidSystem& s, double dt, double flag_a, double flag_b) {
+  const verlet::DriftBounds own = s.predict_drift(dt);
+  // The largest of each over the ranks (lo by its negative), with one step's largest drift and
+  // the flags.
+  const SolidParticles& p = s.particles();
+  double step2 = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Vec3 a = (p.force[i] + p.f_ext[i]) * p.inv_mass[i];
+    step2 = std::max(step2, (dt * (p.v[i] + 0.5 * dt * a)).squaredNorm());
+  }
+  double m[12] = {own.max_d2, own.max_n2, own.hi[0],  own.hi[1], own.hi[2],
+                  -own.lo[0], -own.lo[1], -own.lo[2], step2,     s.lists_stale() ? 1.0 : 0.0,
+                  flag_a,     flag_b};
+  t_.max(m, 12);
+  next_ = {m[0], m[1], {-m[5], -m[6], -m[7]}, {m[2], m[3], m[4]}};
+  // One step's drift stays well inside the halo's margin (a quarter range).
+  const double quarter = 0.25 * s.interaction_range();
+  if (!(m[8] < quarter * quarter))
+    throw Error("DEM: a particle moves " + std::to_string(std::sqrt(m[8])) +
+                " m in one step, more than a quarter of the interaction range (" +
+                std::to_string(quarter) + " m): the decomposed run's halos do not hold it");
+  next_due_ = s.lists_due(next_, m[9] > 0.0);
+  have_next_ = true;
+  next_flags_[0] = m[10];
+  next_flags_[1] = m[11];
+  return m[10];
+}
+
+void SolidParts::before_step(SolidSystem& s, double dt) {
+  if (!have_next_) reduce_next(s, dt);
+  have_next_ = false;
+  s.use_drift_bounds(&next_);
+  ++steps_since_check_;
+  if (!next_due_) return;
+  if (parts_ > 1 && steps_since_check_ >= kBalanceSteps) balance(s);
+  hand_over(s);
+}
+
+void SolidParts::balance(SolidSystem& s) {
+  // The ranks' stepping times and owned particles: their sums and largest.
+  double load[4] = {busy_, static_cast<double>(owned()), busy_, static_cast<double>(owned())};
+  t_.sum(load, 2);
+  t_.max(load + 2, 2);
+  const double mean_time = load[0] / parts_, mean_owned = load[1] / parts_;
+  last_imbalance_ = mean_time > 0.0 ? load[2] / mean_time : 1.0;
+  const double by_count = mean_owned > 0.0 ? load[3] / mean_owned : 1.0;
+  busy_ = 0.0;
+  steps_since_check_ = 0;
+  // New boxes where the time is out of balance because the particles are: a rank slower for
+  // another reason (a busy core) would only push its particles back and forth.
+  if (!(last_imbalance_ > kImbalance && by_count > kCountImbalance)) return;
+  const double per_particle = 1.0;
+  // The weight of each cell of the bisection that holds owned particles (a cell's centre
+  // stands for them), from every rank, in rank order: the same bisection at every rank.
+  const SolidParticles& p = s.particles();
+  std::map<std::array<int, 3>, double> cells;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (owner_[i] != me_) continue;
+    std::array<int, 3> c;
+    for (int a = 0; a < 3; ++a)
+      c[a] = static_cast<int>(std::floor(
+          (std::clamp(p.x[i][a], domain_.min[a], domain_.max[a]) - domain_.min[a]) / cell_));
+    cells[c] += per_particle;
+  }
+  decomp::Bytes mine;
+  for (const auto& [c, w] : cells) {
+    mine.put(c);
+    mine.put(w);
+  }
+  std::vector<Vec3> x;
+  std::vector<double> w;
+  for (const std::string& part : t_.gather(std::string(mine.data.begin(), mine.data.end()))) {
+    decomp::BytesReader r(part.data(), part.size());
+    while (!r.done()) {
+      const auto c = r.get<std::array<int, 3>>();
+      Vec3 centre;
+      for (int a = 0; a < 3; ++a)
+        centre[a] = std::min(domain_.min[a] + (c[a] + 0.5) * cell_, domain_.max[a]);
+      x.push_back(centre);
+      w.push_back(r.get<double>());
+    }
+  }
+  boxes_ = decomp::bisect(domain_, cell_, parts_, x, w).boxes;
+  ++rebalances_;
+}
+
+void SolidParts::hand_over(SolidSystem& s) {
+  const SolidParticles& p = s.particles();
+  std::vector<std::vector<char>> out(parts_);
+  decomp::Bytes one;
+  for (int i = 0; i < static_cast<int>(p.size()); ++i) {
+    if (owner_[i] != me_) continue;
+    const int o = owner_by_position(p.x[i]);
+    one.data.clear();
+    s.pack_particle(i, one);
+    for (int u = 0; u < parts_; ++u) {
+      if (u != o && !within_halo(p.x[i], u)) continue;
+      decomp::Bytes head;
+      head.put(p.order_cell[i]);
+      head.put(p.id[i]);
+      head.put(o);
+      head.put<std::uint64_t>(one.data.size());
+      std::vector<char>& m = out[u];
+      m.insert(m.end(), head.data.begin(), head.data.end());
+      m.insert(m.end(), one.data.begin(), one.data.end());
+      if (u != me_ && o == u) ++traffic_.migrated;
+    }
+  }
+  count(out);
+  std::vector<std::vector<char>> in;
+  t_.exchange(out, in);
+  std::vector<Arrival> arrivals;
+  for (const std::vector<char>& m : in) {
+    decomp::BytesReader r(m);
+    std::size_t at = 0;
+    while (!r.done()) {
+      Arrival a{};
+      a.order_cell = r.get<long long>();
+      a.id = r.get<std::uint64_t>();
+      a.owner = r.get<int>();
+      a.size = r.get<std::uint64_t>();
+      at += sizeof(long long) + sizeof(std::uint64_t) + sizeof(int) + sizeof(std::uint64_t);
+      if (a.size > m.size() - at) throw Error("decomposition: a hand-over message ended early");
+      a.data = m.data() + at;
+      at += a.size;
+      r = decomp::BytesReader(m.data() + at, m.size() - at);
+      arrivals.push_back(a);
+    }
+  }
+  std::sort(arrivals.begin(), arrivals.end(), [](const Arrival& a, const Arrival& b) {
+    return a.order_cell != b.order_cell ? a.order_cell < b.order_cell : a.id < b.id;
+  });
+  std::vector<decomp::BytesReader> packs;
+  owner_.clear();
+  for (const Arrival& a : arrivals) {
+    packs.emplace_back(a.data, a.size);
+    owner_.push_back(a.owner);
+  }
+  s.replace_particles(packs);
+  ++traffic_.handovers;
+  make_lists(s);
+}
+
+void SolidParts::make_lists(SolidSystem& s) {
+  const SolidParticles& p = s.particles();
+  recv_.assign(parts_, {});
+  send_.assign(parts_, {});
+  for (int i = 0; i < static_cast<int>(owner_.size()); ++i)
+    if (owner_[i] != me_) recv_[owner_[i]].push_back(i);
+  // Each owner learns which of its particles each rank holds (in the order of the particles,
+  // which both sides share).
+  std::vector<std::vector<char>> out(parts_), in;
+  for (int u = 0; u < parts_; ++u) {
+    if (recv_[u].empty()) continue;
+    decomp::Bytes b;
+    std::vector<std::uint64_t> ids;
+    for (const int i : recv_[u]) ids.push_back(p.id[i]);
+    b.put_vector(ids);
+    out[u] = std::move(b.data);
+  }
+  count(out);
+  t_.exchange(out, in);
+  const auto by_id = index_by_id(p);
+  for (int v = 0; v < parts_; ++v) {
+    if (v == me_ || in[v].empty()) continue;
+    decomp::BytesReader r(in[v]);
+    for (const std::uint64_t id : r.get_vector<std::uint64_t>()) {
+      const int i = find_id(by_id, id);
+      if (i < 0 || owner_[i] != me_)
+        throw Error("decomposition: rank " + std::to_string(v) + " holds particle " +
+                    std::to_string(id) + " as a ghost of rank " + std::to_string(me_) +
+                    ", which does not own it");
+      send_[v].push_back(i);
+    }
+  }
+}
+
+SolidParts::StepEnd SolidParts::after_step(SolidSystem& s, const std::vector<char>& remove,
+                                           bool stop_here, double dt) {
+  SolidParticles& p = s.particles();
+  s.use_drift_bounds(nullptr);
+  // The ghosts' state, a record each, in the order both sides share: every rank knows the size
+  // of what it receives.
+  std::vector<std::vector<char>> out(parts_), in(parts_);
+  for (int u = 0; u < parts_; ++u) {
+    if (u == me_) continue;
+    out[u].resize(send_[u].size() * sizeof(GhostState));
+    in[u].resize(recv_[u].size() * sizeof(GhostState));
+    GhostState* st = reinterpret_cast<GhostState*>(out[u].data());
+    for (std::size_t a = 0; a < send_[u].size(); ++a) {
+      const int i = send_[u][a];
+      st[a] = {p.x[i], p.v[i], p.omega[i], p.force[i], p.torque[i], p.contacts[i], remove[i]};
+    }
+  }
+  count(out);
+  ++traffic_.updates;
+  t_.exchange_sized(out, in);
+  const int n = static_cast<int>(p.size());
+  std::vector<char> flag(n, 0);
+  bool any = false;
+  for (int i = 0; i < n; ++i)
+    if (owner_[i] == me_ && remove[i]) flag[i] = 1, any = true;
+  for (int v = 0; v < parts_; ++v) {
+    if (v == me_) continue;
+    const GhostState* st = reinterpret_cast<const GhostState*>(in[v].data());
+    for (std::size_t a = 0; a < recv_[v].size(); ++a) {
+      const int i = recv_[v][a];
+      p.x[i] = st[a].x;
+      p.v[i] = st[a].v;
+      p.omega[i] = st[a].omega;
+      p.force[i] = st[a].force;
+      p.torque[i] = st[a].torque;
+      p.contacts[i] = st[a].contacts;
+      if (st[a].removed) flag[i] = 1, any = true;
+    }
+  }
+  bool removed_here = false;
+  for (int i = 0; i < n; ++i) removed_here = removed_here || (owner_[i] == me_ && remove[i]);
+  if (any) drop(s, flag);
+  StepEnd end;
+  end.removed = reduce_next(s, dt, removed_here ? 1.0 : 0.0, stop_here ? 1.0 : 0.0) > 0.0;
+  end.stop = next_flags_[1] > 0.0;
+  return end;
+}
+
+void SolidParts::drop(SolidSystem& s, const std::vector<char>& flag) {
+  const int n = static_cast<int>(flag.size());
+  std::vector<int> new_index(n, -1);
+  int m = 0;
+  for (int i = 0; i < n; ++i)
+    if (!flag[i]) new_index[i] = m++;
+  s.remove(flag);
+  std::vector<int> owner(m);
+  for (int i = 0; i < n; ++i)
+    if (new_index[i] >= 0) owner[new_index[i]] = owner_[i];
+  owner_.swap(owner);
+  for (auto* lists : {&send_, &recv_})
+    for (std::vector<int>& l : *lists) {
+      std::vector<int> kept;
+      for (const int i : l)
+        if (new_index[i] >= 0) kept.push_back(new_index[i]);
+      l.swap(kept);
+    }
+}
+
+void SolidParts::sort_by_cell(SolidSystem& s) {
+  const Box own = s.particle_cloud();
+  double m[6] = {own.max.x(), own.max.y(), own.max.z(), -own.min.x(), -own.min.y(), -own.min.z()};
+  t_.max(m, 6);
+  const Box cloud{Vec3(-m[3], -m[4], -m[5]), Vec3(m[0], m[1], m[2])};
+  // The lists by id across the renumbering.
+  const SolidParticles& p = s.particles();
+  std::vector<std::pair<std::uint64_t, int>> owner_of_id(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) owner_of_id[i] = {p.id[i], owner_[i]};
+  std::vector<std::vector<std::uint64_t>> send_ids(parts_), recv_ids(parts_);
+  for (int u = 0; u < parts_; ++u) {
+    for (const int i : send_[u]) send_ids[u].push_back(p.id[i]);
+    for (const int i : recv_[u]) recv_ids[u].push_back(p.id[i]);
+  }
+  s.sort_by_cell(&cloud);
+  have_next_ = false;  // (made again before the next step)
+  const auto by_id = index_by_id(s.particles());
+  for (const auto& [id, o] : owner_of_id) owner_[find_id(by_id, id)] = o;
+  for (int u = 0; u < parts_; ++u) {
+    for (auto [ids, list] :
+         {std::pair{&send_ids[u], &send_[u]}, std::pair{&recv_ids[u], &recv_[u]}}) {
+      list->clear();
+      for (const std::uint64_t id : *ids) list->push_back(find_id(by_id, id));
+      std::sort(list->begin(), list->end());
+    }
+  }
+}
+
+}  // namespace wetsep

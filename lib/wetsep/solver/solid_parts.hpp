@@ -1,0 +1,109 @@
+// The solids of a run decomposed over processes (ranks). Each rank steps a SolidSystem of its
+// own that holds the particles it owns — those in its box of a recursive bisection of the
+// domain — and, as ghosts, every particle within the halo width of its box. The ranks talk
+// through decomp::Transport only (MPI in a run across processes); the DEM does not know of them.
+//
+// The result is that of one rank, bit for bit:
+// - The particles are held in the order of the particles (SolidParticles::order_cell, id), the
+//   same for a rank's part as for the whole, so a rank's lists and sums run in the whole's order.
+// - A step's drift has, at every rank, the bounds of the whole (a reduction of each rank's
+//   prediction, SolidSystem::predict_drift()), so the lists are remade at the same steps.
+// - A pair of an owned particle and a ghost is evaluated at both ranks alike. After each step the
+//   owners send their particles' state (position, velocity, spin, force, torque) to the ranks that
+//   hold them as ghosts, which then start the next step as the owner does.
+// - At every neighbour build the particles move to the rank whose box holds them, with their
+//   wall caches and the history of their pairs, and the halos are made anew. A build follows a
+//   displacement of half the interaction range at the latest (SolidSystem::kMigrationMove), so a
+//   halo of twice the interaction range holds every particle a rank's owned ones can meet until
+//   the next build.
+// - A particle removed by its owner (a removal zone, out of the domain) is removed at every rank
+//   in the same step.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "wetsep/core/types.hpp"
+#include "wetsep/decomposition/transport.hpp"
+#include "wetsep/dem/solid_system.hpp"
+
+namespace wetsep {
+
+class SolidParts {
+ public:
+  SolidParts(decomp::Transport& transport, const Box& domain);
+
+  // At the start of a run, where every rank holds the same particles (the insertion is the same
+  // everywhere): the boxes by bisection of the particles, and each rank keeps its own and its
+  // ghosts. Also after a restart, from the particles read (every rank the same).
+  void start(SolidSystem& s);
+  // Before each step of length dt: the whole's bounds of the drift, and a hand-over of the
+  // particles where that step makes the lists anew.
+  void before_step(SolidSystem& s, double dt);
+  // After each step: `remove` flags the owned particles that leave the run (ghosts' flags are
+  // ignored); the ghosts get their owners' state and the removed ones go at every rank. Then
+  // the bounds of the next step's drift (of length dt) over the ranks, in one reduction with
+  // whether a rank removed a particle and whether a rank was asked to stop (stop_here): the
+  // result, the same at every rank.
+  struct StepEnd {
+    bool removed = false, stop = false;
+  };
+  StepEnd after_step(SolidSystem& s, const std::vector<char>& remove, bool stop_here, double dt);
+  // Renumbering by cell, in the whole's order (the cloud's axes by a reduction).
+  void sort_by_cell(SolidSystem& s);
+
+  // The time this rank spent stepping (its own work, no waits), for the balance of the boxes.
+  void add_busy(double seconds) { busy_ += seconds; }
+  // The boxes are made anew at a hand-over when the busiest rank's stepping time since the last
+  // check exceeds the mean by more than kImbalance and its owned particles exceed the mean by
+  // more than kCountImbalance, checked at the first hand-over after every kBalanceSteps steps:
+  // by bisection of the particles (the counts of the cells gathered from the ranks).
+  static constexpr double kImbalance = 1.1, kCountImbalance = 1.05;
+  static constexpr long long kBalanceSteps = 1000;
+  int rebalances() const { return rebalances_; }
+  double last_imbalance() const { return last_imbalance_; }
+
+  // Per particle held: whether this rank owns it.
+  bool owns(int i) const { return owner_[i] == me_; }
+  int owned() const;
+  int ghosts() const { return static_cast<int>(owner_.size()) - owned(); }
+  const std::vector<Box>& boxes() const { return boxes_; }
+  double halo_width() const { return halo_; }
+
+  // What the exchanges cost (since the start): messages sent, bytes sent, particles handed over,
+  // hand-overs (one per neighbour build).
+  struct Traffic {
+    long long messages = 0, bytes = 0, migrated = 0, handovers = 0, updates = 0;
+  };
+  const Traffic& traffic() const { return traffic_; }
+
+ private:
+  int owner_by_position(const Vec3& x) const;
+  bool within_halo(const Vec3& x, int part) const;
+  void hand_over(SolidSystem& s);   // the particles to their owners, the halos anew
+  void make_lists(SolidSystem& s);  // the ghost lists from the owners (a message each way)
+  void drop(SolidSystem& s, const std::vector<char>& flag);  // removed particles, and the lists
+  void count(const std::vector<std::vector<char>>& out);
+  // The whole's bounds of the next drift and whether it remakes the lists, with two flags of the
+  // ranks (their largest): from the last after_step(), or made by before_step().
+  double reduce_next(SolidSystem& s, double dt, double flag_a = 0.0, double flag_b = 0.0);
+  void balance(SolidSystem& s);  // at a hand-over: the check, and new boxes where it fails
+  double busy_ = 0.0, last_imbalance_ = 1.0;
+  long long steps_since_check_ = 0;
+  int rebalances_ = 0;
+  double cell_ = 0.0;  // of the bisection
+  verlet::DriftBounds next_{};
+  bool have_next_ = false, next_due_ = false;
+  double next_flags_[2] = {0.0, 0.0};
+
+  decomp::Transport& t_;
+  int me_ = 0, parts_ = 1;
+  Box domain_;
+  std::vector<Box> boxes_;
+  double halo_ = 0.0;
+  std::vector<int> owner_;                     // per particle held
+  std::vector<std::vector<int>> send_, recv_;  // per rank: particles held (ascending)
+  Traffic traffic_;
+};
+
+}  // namespace wetsep

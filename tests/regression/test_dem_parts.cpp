@@ -1,0 +1,243 @@
+// Runs across ranks (mpirun, 1 to 3 ranks on this machine's cores, --oversubscribe) of dry
+// scenes: the solids' state of every frame is that of the run as one process, bit for bit;
+// removed particles are counted once; a checkpoint written on N ranks continues on M.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "wetsep/io/vtk_series.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kCli = WETSEP_CLI;
+const std::string kMpiexec = WETSEP_MPIEXEC;
+
+fs::path work_dir() {
+  static const fs::path d = [] {
+    fs::path p = fs::temp_directory_path() / ("wetsep_dem_parts_" + std::to_string(::getpid()));
+    fs::remove_all(p);
+    fs::create_directories(p);
+    return p;
+  }();
+  return d;
+}
+
+// Runs `args` of wetsep on `ranks` ranks (0: without mpirun); returns the exit status.
+int run_cli(int ranks, const std::string& args) {
+  ::setenv("OMPI_ALLOW_RUN_AS_ROOT", "1", 1);
+  ::setenv("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1", 1);
+  std::string cmd =
+      ranks > 0 ? kMpiexec + " -np " + std::to_string(ranks) + " --oversubscribe " : "";
+  cmd += kCli + " " + args + " > " + (work_dir() / "last.log").string() + " 2>&1";
+  const int rc = std::system(cmd.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+std::string log_text() {
+  std::ifstream in(work_dir() / "last.log");
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// A frame's solids by id: position, velocity and spin, as the frame holds them (Float64).
+using Frame = std::map<long long, std::vector<double>>;
+
+Frame read_solids(const fs::path& run, int frame) {
+  char digits[16];
+  std::snprintf(digits, sizeof digits, "%06d", frame);
+  const fs::path stem = run / "solids" / (std::string("solids_") + digits);
+  std::vector<fs::path> files;
+  if (fs::exists(stem.string() + ".vtp")) files.push_back(stem.string() + ".vtp");
+  for (int k = 0; fs::exists(stem.string() + "_p" + std::to_string(k) + ".vtp"); ++k)
+    files.push_back(stem.string() + "_p" + std::to_string(k) + ".vtp");
+  Frame f;
+  for (const fs::path& file : files) {
+    const wetsep::io::ReadBack rb = wetsep::io::read_vtp(file.string());
+    const std::vector<double>*id = nullptr, *v = nullptr, *w = nullptr;
+    for (const auto& a : rb.arrays) {
+      if (a.name == "id") id = &a.values;
+      if (a.name == "velocity") v = &a.values;
+      if (a.name == "angular_velocity") w = &a.values;
+    }
+    if (!id || !v || !w) {
+      ADD_FAILURE() << file << ": no id, velocity or angular_velocity array";
+      return f;
+    }
+    for (std::size_t i = 0; i < id->size(); ++i) {
+      const long long key = static_cast<long long>((*id)[i]);
+      if (f.count(key)) ADD_FAILURE() << file << ": particle " << key << " in two pieces";
+      std::vector<double>& q = f[key];
+      for (int c = 0; c < 3; ++c) q.push_back(rb.points[3 * i + c]);
+      for (int c = 0; c < 3; ++c) q.push_back((*v)[3 * i + c]);
+      for (int c = 0; c < 3; ++c) q.push_back((*w)[3 * i + c]);
+    }
+  }
+  return f;
+}
+
+int last_frame(const fs::path& run) {
+  int last = -1;
+  for (const auto& e : fs::directory_iterator(run / "solids")) {
+    const std::string n = e.path().filename().string();  // solids_000123[ _pK].vtp / .pvtp
+    if (n.size() >= 13) last = std::max(last, std::atoi(n.substr(7, 6).c_str()));
+  }
+  return last;
+}
+
+// The particles that differ at all (their count), and the largest difference of a position.
+struct Difference {
+  std::size_t missing = 0, differ = 0;
+  double max_dx = 0.0;
+};
+
+Difference compare(const Frame& a, const Frame& b) {
+  Difference d;
+  for (const auto& [id, q] : a) {
+    const auto it = b.find(id);
+    if (it == b.end()) {
+      ++d.missing;
+      continue;
+    }
+    if (q != it->second) ++d.differ;
+    for (int c = 0; c < 3; ++c) d.max_dx = std::max(d.max_dx, std::abs(q[c] - it->second[c]));
+  }
+  d.missing += b.size() > a.size() - d.missing ? b.size() - (a.size() - d.missing) : 0;
+  return d;
+}
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+const std::string kDryDrop = std::string(WETSEP_SOURCE_DIR) + "/cases/dry_drop.toml";
+const std::string kRemoval = std::string(WETSEP_TEST_DATA_DIR) + "/dry_drop_removal.toml";
+
+// The one-process runs, once for all tests.
+const fs::path& serial_run(const std::string& name, const std::string& case_file, double end) {
+  static std::map<std::string, fs::path> done;
+  if (!done.count(name)) {
+    const fs::path out = work_dir() / name;
+    std::ostringstream a;
+    a << "run " << case_file << " -t 1 -q --end-time " << end << " -o " << out;
+    EXPECT_EQ(run_cli(0, a.str()), 0) << log_text();
+    done[name] = out;
+  }
+  return done[name];
+}
+
+}  // namespace
+
+TEST(DemParts, DryDropOnOneToThreeRanksIsTheOneProcessRunBitForBit) {
+  const fs::path& one = serial_run("dry_drop", kDryDrop, 0.3);
+  const int frames = last_frame(one);
+  ASSERT_EQ(frames, 30);
+  for (const int ranks : {1, 2, 3}) {
+    const fs::path out = work_dir() / ("dry_drop_np" + std::to_string(ranks));
+    std::ostringstream a;
+    a << "run " << kDryDrop << " -t 1 -q --end-time 0.3 -o " << out;
+    ASSERT_EQ(run_cli(ranks, a.str()), 0) << log_text();
+    ASSERT_EQ(last_frame(out), frames);
+    // Every frame: the particles falling, piling up and at rest.
+    std::size_t differ = 0;
+    for (int f = 0; f <= frames; ++f) {
+      const Difference d = compare(read_solids(one, f), read_solids(out, f));
+      EXPECT_EQ(d.missing, 0u) << ranks << " ranks, frame " << f;
+      differ += d.differ;
+      if (d.differ) {
+        ADD_FAILURE() << ranks << " ranks, frame " << f << ": " << d.differ
+                      << " particles differ, positions by up to " << d.max_dx << " m";
+      }
+    }
+    std::printf(
+        "dry drop on %d rank(s): %d frames of 1000 particles, %zu particle states differ "
+        "from the one-process run\n",
+        ranks, frames + 1, differ);
+    // Each frame is one entry per part: a .pvtp naming one piece per rank.
+    const std::string pvd = read_text(out / "dry_drop.pvd");
+    EXPECT_NE(pvd.find("solids/solids_000030.pvtp"), std::string::npos);
+    const std::string pvtp = read_text(out / "solids" / "solids_000030.pvtp");
+    for (int k = 0; k < ranks; ++k)
+      EXPECT_NE(pvtp.find("solids_000030_p" + std::to_string(k) + ".vtp"), std::string::npos);
+    EXPECT_EQ(pvtp.find("_p" + std::to_string(ranks) + ".vtp"), std::string::npos);
+    // run.json: the ranks' parts, every particle owned once.
+    const std::string json = read_text(out / "run.json");
+    EXPECT_NE(json.find("\"ranks\": " + std::to_string(ranks)), std::string::npos);
+    EXPECT_NE(json.find("\"particles\": 1000"), std::string::npos);
+    // Particles went from rank to rank (the spheres fall through the borders of the boxes).
+    long long migrated = 0;
+    for (std::size_t at = json.find("\"migrated\": "); at != std::string::npos;
+         at = json.find("\"migrated\": ", at + 1))
+      migrated += std::atoll(json.c_str() + at + 12);
+    if (ranks > 1) {
+      EXPECT_GT(migrated, 0);
+    }
+    std::printf("  %lld particles handed to another rank\n", migrated);
+  }
+}
+
+TEST(DemParts, RemovedParticlesAreCountedOnceWhicheverRankOwnedThem) {
+  const fs::path& one = serial_run("removal", kRemoval, 0.3);
+  const std::string removed_one = read_text(one / "removed.csv");
+  ASSERT_GT(std::count(removed_one.begin(), removed_one.end(), '\n'), 2) << removed_one;
+  for (const int ranks : {2, 3}) {
+    const fs::path out = work_dir() / ("removal_np" + std::to_string(ranks));
+    std::ostringstream a;
+    a << "run " << kRemoval << " -t 1 -q --end-time 0.3 -o " << out;
+    ASSERT_EQ(run_cli(ranks, a.str()), 0) << log_text();
+    // The same rows, zone by zone and class by class, at the same times.
+    EXPECT_EQ(read_text(out / "removed.csv"), removed_one) << ranks << " ranks";
+    const int f = last_frame(one);
+    const Difference d = compare(read_solids(one, f), read_solids(out, f));
+    EXPECT_EQ(d.missing + d.differ, 0u) << ranks << " ranks";
+    std::printf(
+        "removal on %d ranks: removed.csv as the one-process run's (%zu bytes), last "
+        "frame: %zu particles missing or different\n",
+        ranks, removed_one.size(), d.missing + d.differ);
+  }
+}
+
+TEST(DemParts, CheckpointsContinueOnAnotherNumberOfRanks) {
+  const fs::path& one = serial_run("dry_drop", kDryDrop, 0.3);
+  // 2 ranks to 0.2 s (the final checkpoint: pieces named by a file written last), then 1 rank
+  // (no mpirun) on to 0.3 s; and one process to 0.2 s, then 3 ranks on.
+  struct Leg {
+    int first, second;
+  };
+  for (const Leg leg : {Leg{2, 0}, Leg{0, 3}}) {
+    const fs::path out =
+        work_dir() / ("restart_" + std::to_string(leg.first) + "_" + std::to_string(leg.second));
+    std::ostringstream a;
+    a << "run " << kDryDrop << " -t 1 -q --end-time 0.2 -o " << out;
+    ASSERT_EQ(run_cli(leg.first, a.str()), 0) << log_text();
+    std::string ckpt;
+    for (const auto& e : fs::directory_iterator(out / "checkpoints"))
+      if (e.path().extension() == ".ckpt") ckpt = std::max(ckpt, e.path().string());
+    ASSERT_FALSE(ckpt.empty());
+    EXPECT_EQ(fs::exists(ckpt + ".pieces"), leg.first > 0);
+    std::ostringstream b;
+    b << "run " << kDryDrop << " -t 1 -q --end-time 0.3 -o " << out << " --restart " << ckpt;
+    ASSERT_EQ(run_cli(leg.second, b.str()), 0) << log_text();
+    const int f = last_frame(one);
+    const Difference d = compare(read_solids(one, f), read_solids(out, f));
+    EXPECT_EQ(d.missing + d.differ, 0u)
+        << leg.first << " -> " << leg.second << " ranks: positions by up to " << d.max_dx;
+    std::printf("restart %d -> %d ranks at 0.2 s: at 0.3 s %zu particles missing or different\n",
+                std::max(leg.first, 1), std::max(leg.second, 1), d.missing + d.differ);
+  }
+}
