@@ -127,6 +127,16 @@ std::string read_text(const fs::path& p) {
 
 const std::string kDryDrop = std::string(WETSEP_SOURCE_DIR) + "/cases/dry_drop.toml";
 const std::string kRemoval = std::string(WETSEP_TEST_DATA_DIR) + "/dry_drop_removal.toml";
+const std::string kColumn = std::string(WETSEP_TEST_DATA_DIR) + "/column_collapse.toml";
+
+// run.json's numbers of a key, in order (the ranks' parts).
+std::vector<double> json_numbers(const std::string& json, const std::string& key) {
+  std::vector<double> v;
+  const std::string k = "\"" + key + "\": ";
+  for (std::size_t at = json.find(k); at != std::string::npos; at = json.find(k, at + 1))
+    v.push_back(std::atof(json.c_str() + at + k.size()));
+  return v;
+}
 
 // The one-process runs, once for all tests.
 const fs::path& serial_run(const std::string& name, const std::string& case_file, double end) {
@@ -181,9 +191,7 @@ TEST(DemParts, DryDropOnOneToThreeRanksIsTheOneProcessRunBitForBit) {
     EXPECT_NE(json.find("\"particles\": 1000"), std::string::npos);
     // Particles went from rank to rank (the spheres fall through the borders of the boxes).
     long long migrated = 0;
-    for (std::size_t at = json.find("\"migrated\": "); at != std::string::npos;
-         at = json.find("\"migrated\": ", at + 1))
-      migrated += std::atoll(json.c_str() + at + 12);
+    for (const double m : json_numbers(json, "migrated")) migrated += static_cast<long long>(m);
     if (ranks > 1) {
       EXPECT_GT(migrated, 0);
     }
@@ -240,4 +248,30 @@ TEST(DemParts, CheckpointsContinueOnAnotherNumberOfRanks) {
     std::printf("restart %d -> %d ranks at 0.2 s: at 0.3 s %zu particles missing or different\n",
                 std::max(leg.first, 1), std::max(leg.second, 1), d.missing + d.differ);
   }
+}
+
+TEST(DemParts, TheBoxesFollowTheLoadAndTheResultStaysTheSame) {
+  // The column stands at the left end, one box above the other; it is thrown along the tank
+  // and spreads along the floor, into the lower box: the boxes are made anew (cut across the
+  // length) and the ranks own about as many particles again.
+  const fs::path& one = serial_run("column", kColumn, 0.5);
+  const fs::path out = work_dir() / "column_np2";
+  std::ostringstream a;
+  a << "run " << kColumn << " -t 1 -q --end-time 0.5 -o " << out;
+  ASSERT_EQ(run_cli(2, a.str()), 0) << log_text();
+  const std::string json = read_text(out / "run.json");
+  const std::vector<double> rebalances = json_numbers(json, "rebalances");
+  const std::vector<double> owned = json_numbers(json, "owned");
+  ASSERT_EQ(rebalances.size(), 1u);
+  ASSERT_EQ(owned.size(), 2u);
+  EXPECT_GE(rebalances[0], 1.0);
+  const double imbalance = std::max(owned[0], owned[1]) / (0.5 * (owned[0] + owned[1]));
+  EXPECT_LT(imbalance, 1.15);
+  const int f = last_frame(one);
+  const Difference d = compare(read_solids(one, f), read_solids(out, f));
+  EXPECT_EQ(d.missing + d.differ, 0u) << "positions by up to " << d.max_dx;
+  std::printf(
+      "column collapse on 2 ranks: %g rebalances, owned %g + %g at the end (largest over "
+      "the mean %.3f); at the last frame (%d) %zu particles missing or different\n",
+      rebalances[0], owned[0], owned[1], imbalance, f, d.missing + d.differ);
 }
