@@ -98,6 +98,27 @@ TEST(Render, SnapshotsAndClassHeightsOfADryDrop) {
   fs::remove_all(dir);
 }
 
+// A run across 2 ranks: each frame of the solids a .pvtp naming a piece per rank; the picture
+// holds the particles of both pieces.
+TEST(Render, ARunAcrossTwoRanks) {
+  const fs::path dir = temp_dir("render_ranks");
+  const fs::path out = dir / "out";
+  Result r = wetsep::test::run_command(
+      "env OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 " +
+          std::string(WETSEP_MPIEXEC) + " -np 2 --oversubscribe",
+      WETSEP_CLI,
+      "run " + std::string(WETSEP_SOURCE_DIR) + "/cases/dry_drop.toml -t 1 --end-time 0.05 -o " +
+          out.string() + " --quiet");
+  ASSERT_EQ(r.code, 0) << r.out;
+  ASSERT_TRUE(fs::exists(out / "solids" / "solids_000005.pvtp"));
+  const fs::path pics = dir / "pictures";
+  r = run("render " + out.string() + " --time 0.05 --size 640x360 -o " + pics.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("1000 solids"), std::string::npos) << r.out;
+  expect_picture(pics / "snapshot_front_t0.05.png", 640, 360);
+  fs::remove_all(dir);
+}
+
 TEST(Render, PartitionCurve) {
   const fs::path dir = temp_dir("render_partition");
   const fs::path csv = dir / "partition.csv";

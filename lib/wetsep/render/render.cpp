@@ -44,6 +44,7 @@
 #include <vtkTextProperty.h>
 #include <vtkUnsignedCharArray.h>
 #include <vtkWindowToImageFilter.h>
+#include <vtkXMLPPolyDataReader.h>
 #include <vtkXMLPolyDataReader.h>
 
 #include <algorithm>
@@ -98,11 +99,16 @@ vtkSmartPointer<vtkPolyData> read_part(const fs::path& file) {
                      "missing VTK file (listed in the run's .pvd collection)");
   }
   vtkNew<ErrorCollector> errors;
-  vtkNew<vtkXMLPolyDataReader> reader;
+  // A part of a run across ranks: a .pvtp naming one piece per rank, read together.
+  vtkSmartPointer<vtkXMLReader> reader;
+  if (file.extension() == ".pvtp")
+    reader = vtkSmartPointer<vtkXMLPPolyDataReader>::New();
+  else
+    reader = vtkSmartPointer<vtkXMLPolyDataReader>::New();
   reader->AddObserver(vtkCommand::ErrorEvent, errors);
   reader->SetFileName(file.string().c_str());
   reader->Update();
-  vtkPolyData* out = reader->GetOutput();
+  vtkPolyData* out = vtkPolyData::SafeDownCast(reader->GetOutputDataObject(0));
   if (errors->errors() || !out) {
     throw InputError(file.string(), 0, 0, "", "cannot read VTK file: " + errors->text());
   }
