@@ -79,7 +79,7 @@ int run_case(const RunArgs& args, const Common& common, const std::atomic<bool>*
       if (tty)
         std::cout << "\r" << line << "   " << std::flush;
       else
-        std::cout << line << "\n";
+        std::cout << line << std::endl;  // (a batch job's log shows each line as it comes)
     };
   }
   const RunStatus status = sim.run(opt);

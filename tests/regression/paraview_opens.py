@@ -1,15 +1,20 @@
 """ParaView reads a wetsep series as written: run with pvbatch by tests/regression/paraview_opens.sh
 and scripts/paraview_check. Checks that ParaView reports the time values the .pvd lists (every
-one, to 1e-9 s), that the parts load with points, and that the point arrays are there; exits
-non-zero otherwise.
+one, to 1e-9 s), that the parts load with points, that their blocks carry the parts' names (solids,
+fluid, wall_<name>: what the Pipeline Browser and the Multiblock Inspector show), and that the
+point arrays are there; exits non-zero otherwise.
     pvbatch paraview_opens.py RUN.pvd [ARRAY ...]   (arrays beyond the solids' standard ones)"""
 import sys
 import xml.etree.ElementTree as ET
 
+from paraview import servermanager
 from paraview.simple import PVDReader
+from vtkmodules.vtkCommonDataModel import vtkCompositeDataSet
 
 pvd, extra = sys.argv[1], set(sys.argv[2:])
-listed = sorted({float(d.get("timestep")) for d in ET.parse(pvd).getroot().iter("DataSet")})
+entries = list(ET.parse(pvd).getroot().iter("DataSet"))
+listed = sorted({float(d.get("timestep")) for d in entries})
+parts = sorted({d.get("name") for d in entries})
 reader = PVDReader(FileName=pvd)
 reader.UpdatePipelineInformation()
 times = list(reader.TimestepValues)
@@ -25,6 +30,13 @@ if len(times) != len(listed) or any(abs(a - b) > 1e-9 for a, b in zip(times, lis
     ok = False
 if not need <= arrays:
     print(f"paraview: missing arrays {sorted(need - arrays)}")
+    ok = False
+data = servermanager.Fetch(reader)
+blocks = sorted(data.GetMetaData(i).Get(vtkCompositeDataSet.NAME())
+                for i in range(data.GetNumberOfBlocks())) if data.IsA("vtkMultiBlockDataSet") else []
+print(f"paraview: blocks {blocks}")
+if None in parts or blocks != parts:
+    print(f"paraview: the blocks are not named after the parts {parts}")
     ok = False
 if info.GetNumberOfPoints() == 0:
     print("paraview: no points")

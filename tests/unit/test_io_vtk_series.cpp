@@ -229,17 +229,21 @@ TEST_F(VtkSeriesTest, PvdListsEveryPartAndTimeWithFullPrecision) {
     std::snprintf(t, sizeof t, "%.17g", times[f]);
     char frame[16];
     std::snprintf(frame, sizeof frame, "%06d", f);
-    EXPECT_NE(text.find(std::string("timestep=\"") + t +
-                        "\" group=\"\" part=\"0\" file=\"walls/walls_" + frame + ".vtp\""),
-              std::string::npos)
+    EXPECT_NE(
+        text.find(std::string("timestep=\"") + t +
+                  "\" group=\"\" part=\"0\" name=\"walls\" file=\"walls/walls_" + frame + ".vtp\""),
+        std::string::npos)
         << text;
     EXPECT_NE(text.find(std::string("timestep=\"") + t +
-                        "\" group=\"\" part=\"1\" file=\"solids/solids_" + frame + ".vtp\""),
+                        "\" group=\"\" part=\"1\" name=\"solids\" file=\"solids/solids_" + frame +
+                        ".vtp\""),
               std::string::npos)
         << text;
   }
-  EXPECT_NE(text.find("timestep=\"2\" group=\"\" part=\"2\" file=\"fluid/fluid_000005.vtp\""),
-            std::string::npos)
+  EXPECT_NE(
+      text.find(
+          "timestep=\"2\" group=\"\" part=\"2\" name=\"fluid\" file=\"fluid/fluid_000005.vtp\""),
+      std::string::npos)
       << text;
 
   const auto entries = read_pvd(series.pvd_path());
@@ -310,8 +314,12 @@ TEST_F(VtkSeriesTest, RestartDropsLaterEntriesAndTheirFiles) {
   restarted.write_part(4, times[4], "solids", make_cloud(3));
   restarted.commit();
   const std::string text = read_text(pvd);
-  EXPECT_NE(text.find("part=\"0\" file=\"solids/solids_000004.vtp\""), std::string::npos) << text;
-  EXPECT_NE(text.find("part=\"1\" file=\"walls/walls_000004.vtp\""), std::string::npos) << text;
+  EXPECT_NE(text.find("part=\"0\" name=\"solids\" file=\"solids/solids_000004.vtp\""),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("part=\"1\" name=\"walls\" file=\"walls/walls_000004.vtp\""),
+            std::string::npos)
+      << text;
   EXPECT_EQ(read_pvd(pvd).size(), 10u);
 }
 

@@ -543,8 +543,11 @@ void VtkSeries::commit() {
   xml += "\">\n  <Collection>\n";
   for (const Row& r : rows) {
     const SeriesEntry& e = entries_[r.order];
+    // (name: what ParaView calls the part's block, in the Pipeline Browser and the Multiblock
+    // Inspector.)
     xml += "    <DataSet timestep=\"" + format_time(e.time) + "\" group=\"\" part=\"" +
-           std::to_string(r.part) + "\" file=\"" + xml_escape(e.file) + "\"/>\n";
+           std::to_string(r.part) + "\" name=\"" + xml_escape(e.part) + "\" file=\"" +
+           xml_escape(e.file) + "\"/>\n";
   }
   xml += "  </Collection>\n</VTKFile>\n";
   write_file_atomically(pvd_path(), xml);
@@ -654,9 +657,12 @@ std::vector<SeriesEntry> read_pvd(const std::string& path) {
       }
     }
     e.file = file;
-    // The part name is the file's folder (<part>/<part>_<frame>.vtp); fall back to the index.
+    // The part's name: its `name`, else the file's folder (<part>/<part>_<frame>.vtp), else the
+    // index.
     const fs::path fp(e.file);
-    if (fp.has_parent_path()) {
+    if (const char* name = ds->GetAttribute("name"); name && *name) {
+      e.part = name;
+    } else if (fp.has_parent_path()) {
       e.part = fp.parent_path().filename().string();
     } else {
       const char* part = ds->GetAttribute("part");
