@@ -137,6 +137,7 @@ class SolidSystem {
     std::size_t n = 0;  // particles counted
   };
   void set_speed_limit(double v) { speed_limit_ = v; }
+  const StepSummary& step_summary() const { return summary_; }  // (without taking it)
   StepSummary take_step_summary() {
     StepSummary s = summary_;
     summary_.valid = false;

@@ -48,7 +48,15 @@ void Simulation::step_parts() {
   const std::size_t nz = scene_.removal_zones.size(), nc = scene_.classes.size();
   remove_flag_.assign(p.size(), 0);
   std::vector<long long> counts((nz + 1) * nc, 0);
-  for (std::size_t i = 0; i < p.size(); ++i) {
+  // (The step's summary holds the bounding box of the particles held: where it lies inside the
+  // domain and meets no zone, none is removed.)
+  const SolidSystem::StepSummary& sum = s.step_summary();
+  bool any =
+      !sum.valid || sum.n != p.size() || !(domain_.contains(sum.lo) && domain_.contains(sum.hi));
+  for (const auto& z : scene_.removal_zones)
+    any = any || ((sum.lo.array() <= z.box.max.array()).all() &&
+                  (sum.hi.array() >= z.box.min.array()).all());
+  for (std::size_t i = 0; any && i < p.size(); ++i) {
     if (!parts_->owns(static_cast<int>(i))) continue;
     const int z = removal_zone_of(p.x[i]);
     if (z < 0) continue;
