@@ -201,6 +201,8 @@ void SolidParts::balance(SolidSystem& s) {
 }
 
 void SolidParts::hand_over(SolidSystem& s) {
+  ++traffic_.handovers;
+  if (parts_ == 1) return;  // (every particle stays: the step makes the lists as it is due to)
   const SolidParticles& p = s.particles();
   std::vector<std::vector<char>> out(parts_);
   decomp::Bytes one;
@@ -253,7 +255,6 @@ void SolidParts::hand_over(SolidSystem& s) {
     owner_.push_back(a.owner);
   }
   s.replace_particles(packs);
-  ++traffic_.handovers;
   make_lists(s);
 }
 
