@@ -278,16 +278,18 @@ int bench(const BenchArgs& args, const Common& common) {
         if (const SolidParts* parts = sim.solid_parts(); parts && !common.quiet) {
           // Per rank: owned and ghost particles, and the traffic per step.
           const SolidParts::Traffic& t = parts->traffic();
-          char line[256];
+          char line[384];
           std::snprintf(line, sizeof line,
                         "# rank: %d owned, %d ghosts (%.1f %%); per step %.2f messages, %.0f "
                         "bytes; %lld hand-overs, %lld particles to another rank; %.1f MiB "
-                        "resident",
+                        "resident; wall s in hand-overs %.2f, ghost updates %.2f, reductions "
+                        "%.2f",
                         parts->owned(), parts->ghosts(),
                         100.0 * parts->ghosts() / std::max(parts->owned(), 1),
                         static_cast<double>(t.messages) / std::max(1LL, sim.steps()),
                         static_cast<double>(t.bytes) / std::max(1LL, sim.steps()), t.handovers,
-                        t.migrated, last_memory.peak_resident / 1048576.0);
+                        t.migrated, last_memory.peak_resident / 1048576.0, t.handover_s, t.update_s,
+                        t.reduce_s);
           const std::vector<std::string> lines = ranks->gather(line);
           if (rep == 0 && threads == args.threads.front())
             for (std::size_t k = 0; k < lines.size(); ++k)

@@ -465,27 +465,45 @@ void SolidSystem::pack_particle(int i, decomp::Bytes& out) const {
   wc_.pack(i, out);
   // The history of its pairs, as its row holds it (both particles' ids).
   std::vector<PairHistory> h;
-  if (cl_.nbr_start.size() == p_.size() + 1)
-    for (int k = cl_.nbr_start[i]; k < cl_.nbr_start[i + 1]; ++k)
-      if (cl_.nbr_xi[k].squaredNorm() > 0.0)
-        h.push_back({p_.id[i], p_.id[cl_.nbr_j[k]], cl_.nbr_xi[k]});
+  row_history(i, h);
   out.put_vector(h);
 }
 
-void SolidSystem::replace_particles(const std::vector<decomp::BytesReader>& packs) {
-  const std::size_t n = packs.size();
-  p_.for_each_field([&](const char*, auto& a, FieldUse) { a.resize(n); });
-  wc_.reset(n, walls_.size());
-  pending_history_.clear();
+void SolidSystem::row_history(int i, std::vector<PairHistory>& h) const {
+  if (cl_.nbr_start.size() != p_.size() + 1) return;
+  for (int k = cl_.nbr_start[i]; k < cl_.nbr_start[i + 1]; ++k)
+    if (cl_.nbr_xi[k].squaredNorm() > 0.0)
+      h.push_back({p_.id[i], p_.id[cl_.nbr_j[k]], cl_.nbr_xi[k]});
+}
+
+void SolidSystem::replace_particles(const std::vector<ParticleSource>& from) {
+  const std::size_t n = from.size();
+  SolidParticles q;
+  q.for_each_field([&](const char*, auto& a, FieldUse) { a.resize(n); });
+  WallContacts w;
+  w.reset(n, walls_.size());
+  std::vector<PairHistory> history;
   for (std::size_t k = 0; k < n; ++k) {
-    decomp::BytesReader r = packs[k];
-    p_.for_each_field([&](const char*, auto& a, FieldUse) {
+    const ParticleSource& src = from[k];
+    if (src.local >= 0) {  // (held here: its arrays, wall entries and rows as they are)
+      const int i = src.local;
+      q.for_each_field_with(
+          p_, [&](const char*, auto& to, const auto& fr, FieldUse) { to[k] = fr[i]; });
+      w.copy_entries(static_cast<int>(k), wc_, i);
+      row_history(i, history);
+      continue;
+    }
+    decomp::BytesReader r(src.data, src.size);
+    q.for_each_field([&](const char*, auto& a, FieldUse) {
       a[k] = r.get<typename std::decay_t<decltype(a)>::value_type>();
     });
-    wc_.unpack(k, r);
+    w.unpack(static_cast<int>(k), r);
     const auto h = r.get_vector<PairHistory>();
-    pending_history_.insert(pending_history_.end(), h.begin(), h.end());
+    history.insert(history.end(), h.begin(), h.end());
   }
+  p_ = std::move(q);
+  wc_ = std::move(w);
+  pending_history_ = std::move(history);
   // The lists are made anew at the next step, after its drift, as the whole's are (that step
   // goes as the first after an insertion); until then no entry refers to these particles.
   cl_.nbr_start.clear();

@@ -121,10 +121,15 @@ class SolidSystem {
   void set_build_on_move(bool on) { build_on_move_ = on; }
   // Particle i, its wall caches and slots and the history of its pairs, appended to out.
   void pack_particle(int i, decomp::Bytes& out) const;
-  // The particles held become those of packs (each from pack_particle(), in this order: sorted
-  // by order_cell, id); the history of their pairs applies at the next neighbour build, which
-  // the next step makes.
-  void replace_particles(const std::vector<decomp::BytesReader>& packs);
+  // The particles held become those of `from`, in this order (sorted by order_cell, id): each
+  // one held here already (local >= 0: its index) or a pack of pack_particle() (data, size). The
+  // history of their pairs applies at the next neighbour build, which the next step makes.
+  struct ParticleSource {
+    int local = -1;
+    const char* data = nullptr;
+    std::size_t size = 0;
+  };
+  void replace_particles(const std::vector<ParticleSource>& from);
 
   // What the last step() found of the particles in its final pass, where it reads them anyway:
   // how many are faster than the speed limit set here or not finite, and their bounding box.
@@ -396,6 +401,7 @@ class SolidSystem {
   bool use_whole_bounds_ = false;
   std::vector<PairHistory> pending_history_;
   void apply_pair_history(const std::vector<PairHistory>& h);
+  void row_history(int i, std::vector<PairHistory>& h) const;  // particle i's row's, appended
 
   // The wall contacts' caches and history slots, per particle and wall.
   WallContacts wc_;

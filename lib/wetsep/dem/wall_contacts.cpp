@@ -105,6 +105,17 @@ void WallContacts::unpack(int i, decomp::BytesReader& in) {
       *this);
 }
 
+void WallContacts::copy_entries(int i, const WallContacts& from, int j) {
+  const std::size_t nw = walls_;
+  fields(
+      [&](int per, const auto&, auto& mine, const auto& theirs) {
+        const std::size_t a = static_cast<std::size_t>(i) * nw * per;
+        const std::size_t b = static_cast<std::size_t>(j) * nw * per;
+        for (std::size_t k = 0; k < nw * per; ++k) mine[a + k] = theirs[b + k];
+      },
+      *this, from);
+}
+
 std::size_t WallContacts::memory_bytes() const {
   std::size_t b = 0;
   fields([&](int, const auto&, const auto& a) { b += vector_bytes(a); }, *this);

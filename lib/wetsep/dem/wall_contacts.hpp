@@ -52,6 +52,8 @@ class WallContacts {
   // (sized by reset()).
   void pack(int i, decomp::Bytes& out) const;
   void unpack(int i, decomp::BytesReader& in);
+  // Particle i's entries copied from particle j's of `from` (the same walls).
+  void copy_entries(int i, const WallContacts& from, int j);
   std::size_t memory_bytes() const;
   // Room after the arrays the force pass goes through (see SolidSystem::kArrayRoomBytes).
   void keep_room();

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -27,8 +28,7 @@ struct Arrival {
   long long order_cell;
   std::uint64_t id;
   int owner;
-  const char* data;
-  std::size_t size;
+  SolidSystem::ParticleSource source;  // (its own that a rank keeps: the index, no pack)
 };
 
 std::vector<std::pair<std::uint64_t, int>> index_by_id(const SolidParticles& p) {
@@ -36,6 +36,10 @@ std::vector<std::pair<std::uint64_t, int>> index_by_id(const SolidParticles& p) 
   for (std::size_t i = 0; i < p.size(); ++i) by_id[i] = {p.id[i], static_cast<int>(i)};
   std::sort(by_id.begin(), by_id.end());
   return by_id;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 int find_id(const std::vector<std::pair<std::uint64_t, int>>& by_id, std::uint64_t id) {
@@ -115,6 +119,7 @@ void SolidParts::start(SolidSystem& s) {
 }
 
 double SolidParts::reduce_next(SolidSystem& s, double dt, double flag_a, double flag_b) {
+  const auto t0 = std::chrono::steady_clock::now();
   const verlet::DriftBounds own = s.predict_drift(dt);
   // The largest of each over the ranks (lo by its negative), with one step's largest drift and
   // the flags.
@@ -139,6 +144,7 @@ double SolidParts::reduce_next(SolidSystem& s, double dt, double flag_a, double 
   have_next_ = true;
   next_flags_[0] = m[10];
   next_flags_[1] = m[11];
+  traffic_.reduce_s += seconds_since(t0);
   return m[10];
 }
 
@@ -203,59 +209,69 @@ void SolidParts::balance(SolidSystem& s) {
 void SolidParts::hand_over(SolidSystem& s) {
   ++traffic_.handovers;
   if (parts_ == 1) return;  // (every particle stays: the step makes the lists as it is due to)
+  const auto t0 = std::chrono::steady_clock::now();
   const SolidParticles& p = s.particles();
-  std::vector<std::vector<char>> out(parts_);
+  std::vector<decomp::Bytes> msg(parts_);
+  std::vector<Arrival> arrivals;  // (this rank's own that it keeps, then what the others send)
   decomp::Bytes one;
   for (int i = 0; i < static_cast<int>(p.size()); ++i) {
     if (owner_[i] != me_) continue;
     const int o = owner_by_position(p.x[i]);
     one.data.clear();
-    s.pack_particle(i, one);
     for (int u = 0; u < parts_; ++u) {
       if (u != o && !within_halo(p.x[i], u)) continue;
-      decomp::Bytes head;
-      head.put(p.order_cell[i]);
-      head.put(p.id[i]);
-      head.put(o);
-      head.put<std::uint64_t>(one.data.size());
-      std::vector<char>& m = out[u];
-      m.insert(m.end(), head.data.begin(), head.data.end());
-      m.insert(m.end(), one.data.begin(), one.data.end());
-      if (u != me_ && o == u) ++traffic_.migrated;
+      if (u == me_) {
+        arrivals.push_back({p.order_cell[i], p.id[i], o, {i, nullptr, 0}});
+        continue;
+      }
+      if (one.data.empty()) s.pack_particle(i, one);
+      decomp::Bytes& m = msg[u];
+      m.put(p.order_cell[i]);
+      m.put(p.id[i]);
+      m.put(o);
+      m.put<std::uint64_t>(one.data.size());
+      m.data.insert(m.data.end(), one.data.begin(), one.data.end());
+      if (o == u) ++traffic_.migrated;
     }
   }
+  std::vector<std::vector<char>> out(parts_);
+  for (int u = 0; u < parts_; ++u) out[u] = std::move(msg[u].data);
   count(out);
   std::vector<std::vector<char>> in;
   t_.exchange(out, in);
-  std::vector<Arrival> arrivals;
-  for (const std::vector<char>& m : in) {
-    decomp::BytesReader r(m);
-    std::size_t at = 0;
-    while (!r.done()) {
+  for (int v = 0; v < parts_; ++v) {
+    if (v == me_) continue;
+    const std::vector<char>& m = in[v];
+    constexpr std::size_t head =
+        sizeof(long long) + sizeof(std::uint64_t) + sizeof(int) + sizeof(std::uint64_t);
+    for (std::size_t at = 0; at < m.size();) {
+      if (m.size() - at < head) throw Error("decomposition: a hand-over message ended early");
+      decomp::BytesReader r(m.data() + at, head);
       Arrival a{};
       a.order_cell = r.get<long long>();
       a.id = r.get<std::uint64_t>();
       a.owner = r.get<int>();
-      a.size = r.get<std::uint64_t>();
-      at += sizeof(long long) + sizeof(std::uint64_t) + sizeof(int) + sizeof(std::uint64_t);
-      if (a.size > m.size() - at) throw Error("decomposition: a hand-over message ended early");
-      a.data = m.data() + at;
-      at += a.size;
-      r = decomp::BytesReader(m.data() + at, m.size() - at);
+      a.source.size = r.get<std::uint64_t>();
+      at += head;
+      if (a.source.size > m.size() - at)
+        throw Error("decomposition: a hand-over message ended early");
+      a.source.data = m.data() + at;
+      at += a.source.size;
       arrivals.push_back(a);
     }
   }
   std::sort(arrivals.begin(), arrivals.end(), [](const Arrival& a, const Arrival& b) {
     return a.order_cell != b.order_cell ? a.order_cell < b.order_cell : a.id < b.id;
   });
-  std::vector<decomp::BytesReader> packs;
+  std::vector<SolidSystem::ParticleSource> from;
   owner_.clear();
   for (const Arrival& a : arrivals) {
-    packs.emplace_back(a.data, a.size);
+    from.push_back(a.source);
     owner_.push_back(a.owner);
   }
-  s.replace_particles(packs);
+  s.replace_particles(from);
   make_lists(s);
+  traffic_.handover_s += seconds_since(t0);
 }
 
 void SolidParts::make_lists(SolidSystem& s) {
@@ -294,6 +310,7 @@ void SolidParts::make_lists(SolidSystem& s) {
 
 SolidParts::StepEnd SolidParts::after_step(SolidSystem& s, const std::vector<char>& remove,
                                            bool stop_here, double dt) {
+  const auto t0 = std::chrono::steady_clock::now();
   SolidParticles& p = s.particles();
   s.use_drift_bounds(nullptr);
   // The ghosts' state, a record each, in the order both sides share: every rank knows the size
@@ -331,6 +348,7 @@ SolidParts::StepEnd SolidParts::after_step(SolidSystem& s, const std::vector<cha
       if (st[a].removed) flag[i] = 1, any = true;
     }
   }
+  traffic_.update_s += seconds_since(t0);
   bool removed_here = false;
   for (int i = 0; i < n; ++i) removed_here = removed_here || (owner_[i] == me_ && remove[i]);
   if (any) drop(s, flag);

@@ -74,6 +74,9 @@ class SolidParts {
   // hand-overs (one per neighbour build).
   struct Traffic {
     long long messages = 0, bytes = 0, migrated = 0, handovers = 0, updates = 0;
+    // Wall seconds in the hand-overs, in the ghosts' updates and in the steps' reductions (each
+    // with the waits for the other ranks).
+    double handover_s = 0.0, update_s = 0.0, reduce_s = 0.0;
   };
   const Traffic& traffic() const { return traffic_; }
 
