@@ -47,7 +47,8 @@ void Simulation::step_parts() {
   const SolidParticles& p = s.particles();
   const std::size_t nz = scene_.removal_zones.size(), nc = scene_.classes.size();
   remove_flag_.assign(p.size(), 0);
-  std::vector<long long> counts((nz + 1) * nc, 0);
+  std::vector<long long>& counts = removed_counts_;  // (kept from step to step)
+  counts.assign((nz + 1) * nc, 0);
   // (The step's summary holds the bounding box of the particles held: where it lies inside the
   // domain and meets no zone, none is removed.)
   const SolidSystem::StepSummary& sum = s.step_summary();

@@ -232,6 +232,7 @@ class Simulation {
   bool stop_asked_ = false;  // a rank was asked to stop (signal), from the last step's reduction
   void start_parts();        // the checks of what such a run supports, and the parts
   void step_parts();         // one step of the solids' parts, with their removal
+  std::vector<long long> removed_counts_;  // (its per zone and class, kept from step to step)
   // The removal zone that holds x (index into the scene's zones), the number of zones where x
   // is outside the domain, or -1.
   int removal_zone_of(const Vec3& x) const;

@@ -315,7 +315,11 @@ SolidParts::StepEnd SolidParts::after_step(SolidSystem& s, const std::vector<cha
   s.use_drift_bounds(nullptr);
   // The ghosts' state, a record each, in the order both sides share: every rank knows the size
   // of what it receives.
-  std::vector<std::vector<char>> out(parts_), in(parts_);
+  // (The buffers are kept from step to step: no allocation in the loop of steps.)
+  std::vector<std::vector<char>>& out = update_out_;
+  std::vector<std::vector<char>>& in = update_in_;
+  out.resize(parts_);
+  in.resize(parts_);
   for (int u = 0; u < parts_; ++u) {
     if (u == me_) continue;
     out[u].resize(send_[u].size() * sizeof(GhostState));
@@ -330,10 +334,12 @@ SolidParts::StepEnd SolidParts::after_step(SolidSystem& s, const std::vector<cha
   ++traffic_.updates;
   t_.exchange_sized(out, in);
   const int n = static_cast<int>(p.size());
-  std::vector<char> flag(n, 0);
-  bool any = false;
+  std::vector<char>& flag = flag_;
+  flag.assign(n, 0);
+  bool removed_here = false;
   for (int i = 0; i < n; ++i)
-    if (owner_[i] == me_ && remove[i]) flag[i] = 1, any = true;
+    if (owner_[i] == me_ && remove[i]) flag[i] = 1, removed_here = true;
+  bool any = removed_here;
   for (int v = 0; v < parts_; ++v) {
     if (v == me_) continue;
     const GhostState* st = reinterpret_cast<const GhostState*>(in[v].data());
@@ -349,8 +355,6 @@ SolidParts::StepEnd SolidParts::after_step(SolidSystem& s, const std::vector<cha
     }
   }
   traffic_.update_s += seconds_since(t0);
-  bool removed_here = false;
-  for (int i = 0; i < n; ++i) removed_here = removed_here || (owner_[i] == me_ && remove[i]);
   if (any) drop(s, flag);
   StepEnd end;
   end.removed = reduce_next(s, dt, removed_here ? 1.0 : 0.0, stop_here ? 1.0 : 0.0) > 0.0;

@@ -104,8 +104,10 @@ class SolidParts {
   Box domain_;
   std::vector<Box> boxes_;
   double halo_ = 0.0;
-  std::vector<int> owner_;                     // per particle held
-  std::vector<std::vector<int>> send_, recv_;  // per rank: particles held (ascending)
+  std::vector<int> owner_;                                 // per particle held
+  std::vector<std::vector<int>> send_, recv_;              // per rank: particles held (ascending)
+  std::vector<std::vector<char>> update_out_, update_in_;  // the ghosts' records, per rank
+  std::vector<char> flag_;                                 // per particle held: removed
   Traffic traffic_;
 };
 
