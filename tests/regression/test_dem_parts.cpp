@@ -266,6 +266,8 @@ TEST(DemParts, TheBoxesFollowTheLoadAndTheResultStaysTheSame) {
   ASSERT_EQ(owned.size(), 2u);
   EXPECT_GE(rebalances[0], 1.0);
   const double imbalance = std::max(owned[0], owned[1]) / (0.5 * (owned[0] + owned[1]));
+  // (The boxes are made anew where the counts exceed the mean by 5 %, looked at every 1000
+  // steps: 1.15 leaves the spreading of one such interval after the last look.)
   EXPECT_LT(imbalance, 1.15);
   const int f = last_frame(one);
   const Difference d = compare(read_solids(one, f), read_solids(out, f));
