@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "wetsep/core/error.hpp"
+#include "wetsep/decomposition/parts_info.hpp"
 #include "wetsep/scene/case_file.hpp"
 #include "wetsep/solver/simulation.hpp"
 #include "wetsep/solver/solid_parts.hpp"
@@ -254,7 +255,7 @@ int bench(const BenchArgs& args, const Common& common) {
       const auto w0 = std::chrono::steady_clock::now();
       double ps = 0.0;
       auto count = [&]() -> std::size_t {
-        if (const SolidParts* parts = sim.solid_parts())
+        if (const decomp::PartsInfo* parts = sim.parts_info())
           return static_cast<std::size_t>(parts->owned());
         return (sim.has_solids() ? sim.solids().particles().size() : 0) +
                (sim.has_fluid() ? sim.fluid().particles().size() : 0);
@@ -275,9 +276,9 @@ int bench(const BenchArgs& args, const Common& common) {
         ranks->sum(sums, 2);
         cpu = sums[0];
         ps = sums[1];
-        if (const SolidParts* parts = sim.solid_parts(); parts && !common.quiet) {
+        if (const decomp::PartsInfo* parts = sim.parts_info(); parts && !common.quiet) {
           // Per rank: owned and ghost particles, and the traffic per step.
-          const SolidParts::Traffic& t = parts->traffic();
+          const decomp::Traffic& t = parts->traffic();
           char line[384];
           std::snprintf(line, sizeof line,
                         "# rank: %d owned, %d ghosts (%.1f %%); per step %.2f messages, %.0f "

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The command line under mpirun on 3 ranks: `validate` shows the split over the 3 ranks once
 # (rank 0), every particle in one of them; a bad case file stops all ranks with the status of
-# bad input (2) and its message, at once; `run` of a case with water says that the ranks do not
-# support a fluid yet, and a command that runs on one rank says so; both stop all with 2.
+# bad input (2) and its message, at once; `run` of a case with water and spheres says that the
+# ranks do not support a fluid with solids yet, and a command that runs on one rank says so; both
+# stop all with 2.
 # Usage: cli_check.sh MPIEXEC WETSEP SOURCE_DIR
 set -u
 mpiexec=$1 wetsep=$2 src=$3
@@ -23,9 +24,9 @@ echo "bad case: status $rc after $took s"
 echo "$out" | grep -q "missing.toml: cannot open" || fail "no message naming the file"
 out=$(timeout 60 "$mpiexec" -np 3 --oversubscribe "$wetsep" run "$src/cases/s1_separation.toml" -o /nonexistent 2>&1)
 rc=$?
-echo "run of a case with water: status $rc"
-[ $rc -eq 2 ] || fail "run of a fluid case on 3 ranks gave status $rc, not 2"
-echo "$out" | grep -q "does not support a fluid" || fail "run of a fluid case on 3 ranks does not say why it stops"
+echo "run of a case with water and spheres: status $rc"
+[ $rc -eq 2 ] || fail "run of a coupled case on 3 ranks gave status $rc, not 2"
+echo "$out" | grep -q "does not support a fluid with solids" || fail "run of a coupled case on 3 ranks does not say why it stops"
 out=$(timeout 60 "$mpiexec" -np 3 --oversubscribe "$wetsep" mesh-info "$src/geometry/tank.stl" 2>&1)
 rc=$?
 echo "mesh-info: status $rc"

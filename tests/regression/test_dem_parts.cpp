@@ -4,20 +4,17 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <cstdlib>
+#include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <sstream>
 #include <string>
 #include <vector>
 
-#include <sys/wait.h>
-#include <unistd.h>
-
-#include "wetsep/io/vtk_series.hpp"
+#include "support/rank_runs.hpp"
 
 namespace fs = std::filesystem;
+using namespace wetsep::test;
 
 namespace {
 
@@ -25,118 +22,30 @@ const std::string kCli = WETSEP_CLI;
 const std::string kMpiexec = WETSEP_MPIEXEC;
 
 fs::path work_dir() {
-  static const fs::path d = [] {
-    fs::path p = fs::temp_directory_path() / ("wetsep_dem_parts_" + std::to_string(::getpid()));
-    fs::remove_all(p);
-    fs::create_directories(p);
-    return p;
-  }();
-  return d;
+  return rank_runs_dir("dem_parts");
 }
 
 // Runs `args` of wetsep on `ranks` ranks (0: without mpirun); returns the exit status.
 int run_cli(int ranks, const std::string& args) {
-  ::setenv("OMPI_ALLOW_RUN_AS_ROOT", "1", 1);
-  ::setenv("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1", 1);
-  std::string cmd =
-      ranks > 0 ? kMpiexec + " -np " + std::to_string(ranks) + " --oversubscribe " : "";
-  cmd += kCli + " " + args + " > " + (work_dir() / "last.log").string() + " 2>&1";
-  const int rc = std::system(cmd.c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  return run_on_ranks(kMpiexec, kCli, work_dir(), ranks, args);
 }
 
 std::string log_text() {
-  std::ifstream in(work_dir() / "last.log");
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
+  return read_text(work_dir() / "log.txt");
 }
 
 // A frame's solids by id: position, velocity and spin, as the frame holds them (Float64).
-using Frame = std::map<long long, std::vector<double>>;
-
 Frame read_solids(const fs::path& run, int frame) {
-  char digits[16];
-  std::snprintf(digits, sizeof digits, "%06d", frame);
-  const fs::path stem = run / "solids" / (std::string("solids_") + digits);
-  std::vector<fs::path> files;
-  if (fs::exists(stem.string() + ".vtp")) files.push_back(stem.string() + ".vtp");
-  for (int k = 0; fs::exists(stem.string() + "_p" + std::to_string(k) + ".vtp"); ++k)
-    files.push_back(stem.string() + "_p" + std::to_string(k) + ".vtp");
-  Frame f;
-  for (const fs::path& file : files) {
-    const wetsep::io::ReadBack rb = wetsep::io::read_vtp(file.string());
-    const std::vector<double>*id = nullptr, *v = nullptr, *w = nullptr;
-    for (const auto& a : rb.arrays) {
-      if (a.name == "id") id = &a.values;
-      if (a.name == "velocity") v = &a.values;
-      if (a.name == "angular_velocity") w = &a.values;
-    }
-    if (!id || !v || !w) {
-      ADD_FAILURE() << file << ": no id, velocity or angular_velocity array";
-      return f;
-    }
-    for (std::size_t i = 0; i < id->size(); ++i) {
-      const long long key = static_cast<long long>((*id)[i]);
-      if (f.count(key)) ADD_FAILURE() << file << ": particle " << key << " in two pieces";
-      std::vector<double>& q = f[key];
-      for (int c = 0; c < 3; ++c) q.push_back(rb.points[3 * i + c]);
-      for (int c = 0; c < 3; ++c) q.push_back((*v)[3 * i + c]);
-      for (int c = 0; c < 3; ++c) q.push_back((*w)[3 * i + c]);
-    }
-  }
-  return f;
+  return read_frame(run, "solids", frame, {"velocity", "angular_velocity"});
 }
 
 int last_frame(const fs::path& run) {
-  int last = -1;
-  for (const auto& e : fs::directory_iterator(run / "solids")) {
-    const std::string n = e.path().filename().string();  // solids_000123[ _pK].vtp / .pvtp
-    if (n.size() >= 13) last = std::max(last, std::atoi(n.substr(7, 6).c_str()));
-  }
-  return last;
-}
-
-// The particles that differ at all (their count), and the largest difference of a position.
-struct Difference {
-  std::size_t missing = 0, differ = 0;
-  double max_dx = 0.0;
-};
-
-Difference compare(const Frame& a, const Frame& b) {
-  Difference d;
-  for (const auto& [id, q] : a) {
-    const auto it = b.find(id);
-    if (it == b.end()) {
-      ++d.missing;
-      continue;
-    }
-    if (q != it->second) ++d.differ;
-    for (int c = 0; c < 3; ++c) d.max_dx = std::max(d.max_dx, std::abs(q[c] - it->second[c]));
-  }
-  d.missing += b.size() > a.size() - d.missing ? b.size() - (a.size() - d.missing) : 0;
-  return d;
-}
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
+  return wetsep::test::last_frame(run, "solids");
 }
 
 const std::string kDryDrop = std::string(WETSEP_SOURCE_DIR) + "/cases/dry_drop.toml";
 const std::string kRemoval = std::string(WETSEP_TEST_DATA_DIR) + "/dry_drop_removal.toml";
 const std::string kColumn = std::string(WETSEP_TEST_DATA_DIR) + "/column_collapse.toml";
-
-// run.json's numbers of a key, in order (the ranks' parts).
-std::vector<double> json_numbers(const std::string& json, const std::string& key) {
-  std::vector<double> v;
-  const std::string k = "\"" + key + "\": ";
-  for (std::size_t at = json.find(k); at != std::string::npos; at = json.find(k, at + 1))
-    v.push_back(std::atof(json.c_str() + at + k.size()));
-  return v;
-}
 
 // The one-process runs, once for all tests.
 const fs::path& serial_run(const std::string& name, const std::string& case_file, double end) {

@@ -22,6 +22,7 @@ struct Bisector {
   std::array<int, 3> dims;
   const std::vector<std::array<int, 3>>& c;  // each particle's cell
   const std::vector<double>& w;
+  std::array<bool, 3> cut_axes;
   Bisection& out;
 
   Box to_box(const CellBox& b) const {
@@ -63,11 +64,17 @@ struct Bisector {
                      [&](int a, int b) { return extent[a] > extent[b]; });
     double total = 0.0;
     for (int i : idx) total += w[i];
-    int axis = order[0], cut = box.hi[axis];  // (a box of one cell: all below)
+    int axis = order[0];
+    for (int a : order)
+      if (cut_axes[a]) {
+        axis = a;
+        break;
+      }
+    int cut = box.hi[axis];  // (a box of one cell, or no axis to cut: all below)
     double best = 1e300;
     for (int a : order) {
       const int n_cells = box.hi[a] - box.lo[a];
-      if (n_cells < 2) continue;
+      if (n_cells < 2 || !cut_axes[a]) continue;
       std::vector<double> slab(n_cells, 0.0);
       for (int i : idx) slab[c[i][a] - box.lo[a]] += w[i];
       const double target = total * parts_lo / parts;
@@ -106,7 +113,7 @@ double Bisection::imbalance() const {
 }
 
 Bisection bisect(const Box& domain, double cell, int parts, const std::vector<Vec3>& x,
-                 const std::vector<double>& w) {
+                 const std::vector<double>& w, std::array<bool, 3> cut) {
   if (!(cell > 0.0)) throw Error("domain decomposition: the cell size must be positive");
   if (parts < 1) throw Error("domain decomposition: at least one part");
   if (w.size() != x.size()) throw Error("domain decomposition: one weight per particle");
@@ -125,7 +132,7 @@ Bisection bisect(const Box& domain, double cell, int parts, const std::vector<Ve
   out.part.assign(x.size(), 0);
   std::vector<int> idx(x.size());
   std::iota(idx.begin(), idx.end(), 0);
-  Bisector b{domain, cell, dims, c, w, out};
+  Bisector b{domain, cell, dims, c, w, cut, out};
   b.split(CellBox{{0, 0, 0}, dims}, idx, 0, parts);
   return out;
 }

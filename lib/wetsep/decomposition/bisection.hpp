@@ -6,6 +6,7 @@
 // another meets it better by 5 % of the weight).
 #pragma once
 
+#include <array>
 #include <vector>
 
 #include "wetsep/core/types.hpp"
@@ -23,8 +24,10 @@ struct Bisection {
 // `parts` boxes of `domain` for the particles at x with weights w (x outside the domain counts
 // in the nearest border cell). cell > 0; parts >= 1. A box is at least one cell wide where the
 // domain has enough cells; with more parts than cells along every axis some boxes are empty.
+// Only the axes with `cut` set are cut (a periodic axis is left whole: every box spans the
+// period, so the wrap stays inside a part).
 Bisection bisect(const Box& domain, double cell, int parts, const std::vector<Vec3>& x,
-                 const std::vector<double>& w);
+                 const std::vector<double>& w, std::array<bool, 3> cut = {true, true, true});
 
 // How many particles lie within `range` of a face of their part's box that another part's box
 // shares (the ones a neighbour holds as ghosts, at most), per part.

@@ -18,6 +18,7 @@
 #include "wetsep/core/error.hpp"
 #include "wetsep/coupling/coupling.hpp"
 #include "wetsep/io/vtk_series.hpp"
+#include "wetsep/solver/fluid_parts.hpp"
 #include "wetsep/solver/run_support.hpp"
 #include "wetsep/solver/solid_parts.hpp"
 #include "wetsep/sph/fluid_system.hpp"
@@ -26,8 +27,10 @@ namespace wetsep {
 
 namespace {
 constexpr std::uint64_t kCheckpointMagic = 0x4b43504553544557ULL;  // "WETSEPCK"
-// 5: the unstable stop's message; 6: the particles' order (order_cell), the solids in pieces
-constexpr std::uint32_t kCheckpointVersion = 6;
+// 5: the unstable stop's message; 6: the particles' order (order_cell), the solids in pieces;
+// 7: the fluid particles' order (order_cell) and drift since their renumbering, the fluid in
+// pieces, the list of pieces before the phases
+constexpr std::uint32_t kCheckpointVersion = 7;
 constexpr std::uint64_t kPieceMagic = 0x4b50504553544557ULL;  // "WETSEPPK"
 // The file of rank k's piece of a checkpoint, relative to the checkpoint's folder.
 std::string piece_name(const std::string& checkpoint, int k) {
@@ -73,11 +76,10 @@ std::string Simulation::write_checkpoint(const std::string& path_in) {
   w.put(product_mass_last_row_[0]);
   w.put(product_mass_last_row_[1]);
   w.put(last_row_time_);
-  // The solids: in this file (1), or in pieces, one per rank, each its own particles (2),
-  // written before this file names them.
-  w.put<std::uint8_t>(solids_ ? (parts_ ? 2 : 1) : 0);
-  if (solids_ && !parts_) solids_->save_state(w);
-  if (solids_ && parts_) {
+  // The phases decomposed over ranks are in pieces, one per rank, each its own particles (the
+  // solids' state, then the fluid particles' fields), written before this file names them.
+  const bool pieces = parts_ || fparts_;
+  if (pieces) {
     const int rank = transport_->rank(), ranks = transport_->size();
     io::BinaryWriter pw;
     pw.put(kPieceMagic);
@@ -85,9 +87,16 @@ std::string Simulation::write_checkpoint(const std::string& path_in) {
     pw.put(step_);
     pw.put(rank);
     pw.put(ranks);
-    std::vector<char> own(solids_->particles().size(), 0);
-    for (std::size_t i = 0; i < own.size(); ++i) own[i] = parts_->owns(static_cast<int>(i));
-    solids_->save_state(pw, &own);
+    if (parts_) {
+      std::vector<char> own(solids_->particles().size(), 0);
+      for (std::size_t i = 0; i < own.size(); ++i) own[i] = parts_->owns(static_cast<int>(i));
+      solids_->save_state(pw, &own);
+    }
+    if (fparts_) {
+      std::vector<char> own(fluid_->particles().size(), 0);
+      for (std::size_t i = 0; i < own.size(); ++i) own[i] = fluid_->owns(i);
+      fluid_->save_particles(pw, &own);
+    }
     const std::filesystem::path folder = std::filesystem::path(path).parent_path();
     const std::filesystem::path piece = folder / piece_name(path, rank);
     std::filesystem::create_directories(piece.parent_path());
@@ -96,10 +105,29 @@ std::string Simulation::write_checkpoint(const std::string& path_in) {
     transport_->max(&written, 1);
     w.put<std::uint64_t>(ranks);
     for (int k = 0; k < ranks; ++k) w.put_string(piece_name(path, k));
+  } else {
+    w.put<std::uint64_t>(0);
   }
-  w.put<std::uint8_t>(fluid_ ? 1 : 0);
+  // The solids: in this file (1), or in the pieces (2).
+  w.put<std::uint8_t>(solids_ ? (parts_ ? 2 : 1) : 0);
+  if (solids_ && !parts_) solids_->save_state(w);
+  // The fluid: in this file (1), or its particles in the pieces and the rest here (2): the wall
+  // particles' weights from the rank whose box holds each, the counts summed.
+  w.put<std::uint8_t>(fluid_ ? (fparts_ ? 2 : 1) : 0);
   if (fluid_) {
-    fluid_->save_state(w);
+    if (!fparts_) {
+      fluid_->save_state(w);
+    } else {
+      const sph::WallParticles& wp = fluid_->wall_particles();
+      std::vector<double> wet(wp.size(), 0.0);
+      for (std::size_t i = 0; i < wp.size(); ++i)
+        if (fparts_->owner_by_position(wp.x[i]) == transport_->rank()) wet[i] = wp.wet[i];
+      transport_->sum(wet.data(), static_cast<int>(wet.size()));
+      long long counts[2] = {fluid_->removed(), fluid_->pushed_back()};
+      transport_->sum(counts, 2);
+      fluid_->save_rest(w, wet, counts[0], counts[1]);
+    }
+    w.put(fluid_drift_);
     w.put(timings_.bound_cfl);
     w.put(timings_.bound_viscous);
     w.put(timings_.bound_force);
@@ -125,7 +153,7 @@ std::string Simulation::write_checkpoint(const std::string& path_in) {
   while (static_cast<int>(checkpoints_written_.size()) > std::max(scene_.checkpoint.keep, 1)) {
     std::error_code ec;
     if (root_) std::filesystem::remove(checkpoints_written_.front(), ec);
-    if (parts_) {
+    if (parts_ || fparts_) {
       const std::filesystem::path folder =
           std::filesystem::path(checkpoints_written_.front()).parent_path();
       std::filesystem::remove(folder / piece_name(checkpoints_written_.front(), transport_->rank()),
@@ -203,6 +231,32 @@ void Simulation::read_checkpoint_unchecked(const std::string& path) {
   if (inserted_.size() != scene_.classes.size() || inserted_mass_.size() != scene_.classes.size() ||
       product_mass_[0].size() != scene_.classes.size())
     throw Error(path + ": checkpoint has a different number of particle classes than the case");
+  // The pieces of the phases decomposed over ranks, from any number of ranks.
+  std::vector<io::BinaryReader> pieces;
+  {
+    const auto n = r.get<std::uint64_t>();
+    if (n > 1000000) throw Error(path + ": corrupt list of checkpoint pieces");
+    const std::filesystem::path folder = std::filesystem::path(path).parent_path();
+    for (std::uint64_t k = 0; k < n; ++k) {
+      const std::string file = (folder / r.get_string()).string();
+      pieces.emplace_back(io::read_file(file), file);
+      io::BinaryReader& pr = pieces.back();
+      if (pr.get<std::uint64_t>() != kPieceMagic || pr.get<std::uint32_t>() != kCheckpointVersion)
+        throw Error(file + ": not a piece of a wetsep checkpoint of this version");
+      const auto step = pr.get<long long>();
+      const auto rank = pr.get<int>();
+      const auto ranks = pr.get<int>();
+      if (step != step_ || rank != static_cast<int>(k) || ranks != static_cast<int>(n))
+        throw Error(file + ": a piece of another checkpoint (step " + std::to_string(step) +
+                    ", rank " + std::to_string(rank) + " of " + std::to_string(ranks) +
+                    "), not of step " + std::to_string(step_));
+    }
+  }
+  const auto in_pieces = [&](std::uint8_t how, const char* phase) {
+    if (how == 2 && pieces.empty())
+      throw Error(path + ": the " + std::string(phase) + " are in pieces, but none is listed");
+    return how == 2;
+  };
   const auto solids_in = r.get<std::uint8_t>();
   if ((solids_in != 0) != (solids_ != nullptr))
     throw Error(path + ": the checkpoint and the case differ in having solid particles");
@@ -211,31 +265,10 @@ void Simulation::read_checkpoint_unchecked(const std::string& path) {
   if (solids_) {
     if (retry_step_.size() != inserted_.size())
       throw Error("inconsistent particle arrays (corrupt checkpoint)");
-    if (solids_in == 1) {
+    if (!in_pieces(solids_in, "solids"))
       solids_->load_state(r);
-    } else {  // pieces, from any number of ranks
-      const auto n = r.get<std::uint64_t>();
-      if (n == 0 || n > 1000000) throw Error(path + ": corrupt list of checkpoint pieces");
-      std::vector<io::BinaryReader> pieces;
-      const std::filesystem::path folder = std::filesystem::path(path).parent_path();
-      for (std::uint64_t k = 0; k < n; ++k) {
-        const std::string file = (folder / r.get_string()).string();
-        pieces.emplace_back(io::read_file(file), file);
-        io::BinaryReader& pr = pieces.back();
-        if (pr.get<std::uint64_t>() != kPieceMagic || pr.get<std::uint32_t>() != kCheckpointVersion)
-          throw Error(file + ": not a piece of a wetsep checkpoint of this version");
-        const auto step = pr.get<long long>();
-        const auto rank = pr.get<int>();
-        const auto ranks = pr.get<int>();
-        if (step != step_ || rank != static_cast<int>(k) || ranks != static_cast<int>(n))
-          throw Error(file + ": a piece of another checkpoint (step " + std::to_string(step) +
-                      ", rank " + std::to_string(rank) + " of " + std::to_string(ranks) +
-                      "), not of step " + std::to_string(step_));
-      }
+    else
       solids_->load_state(pieces);
-      for (const io::BinaryReader& pr : pieces)
-        if (!pr.at_end()) throw Error(pr.name() + ": trailing data in checkpoint piece");
-    }
     const SolidParticles& p = solids_->particles();
     for (std::size_t i = 0; i < p.size(); ++i)
       if (p.cls[i] < 0 || p.cls[i] >= static_cast<int>(scene_.classes.size()) ||
@@ -243,15 +276,26 @@ void Simulation::read_checkpoint_unchecked(const std::string& path) {
         throw Error("particle " + std::to_string(p.id[i]) +
                     " refers to a class or material the case does not define");
   }
-  if ((r.get<std::uint8_t>() != 0) != (fluid_ != nullptr))
+  const auto fluid_in = r.get<std::uint8_t>();
+  if ((fluid_in != 0) != (fluid_ != nullptr))
     throw Error(path + ": the checkpoint and the case differ in having a fluid");
   if (fluid_) {
-    fluid_->load_state(r, time_);
+    if (!in_pieces(fluid_in, "fluid particles"))
+      fluid_->load_state(r, time_);
+    else
+      fluid_->load_state(pieces, r, time_);
+    if (transport_ && !root_) {  // (the counts are rank 0's share)
+      fluid_->set_removed(0);
+      fluid_->set_pushed_back(0);
+    }
+    fluid_drift_ = r.get<double>();
     timings_.bound_cfl = r.get<long long>();
     timings_.bound_viscous = r.get<long long>();
     timings_.bound_force = r.get<long long>();
     timings_.bound_fixed = r.get<long long>();
   }
+  for (const io::BinaryReader& pr : pieces)
+    if (!pr.at_end()) throw Error(pr.name() + ": trailing data in checkpoint piece");
   if ((r.get<std::uint8_t>() != 0) != (coupling_ != nullptr))
     throw Error(path + ": the checkpoint and the case differ in coupling fluid and solids");
   if (coupling_) coupling_->set_clamped_total(r.get<long long>());

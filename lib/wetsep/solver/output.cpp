@@ -19,6 +19,7 @@
 #include "wetsep/core/memory.hpp"
 #include "wetsep/coupling/coupling.hpp"
 #include "wetsep/io/vtk_series.hpp"
+#include "wetsep/solver/fluid_parts.hpp"
 #include "wetsep/solver/reports.hpp"
 #include "wetsep/solver/run_support.hpp"
 #include "wetsep/solver/solid_parts.hpp"
@@ -89,7 +90,8 @@ void Simulation::write_frame() {
 }
 
 void Simulation::write_fluid_parts() {
-  const sph::FluidParticles& f = fluid_->particles();
+  const sph::FluidParticles owned = fparts_ ? owned_fluid() : sph::FluidParticles{};
+  const sph::FluidParticles& f = fparts_ ? owned : fluid_->particles();
   io::PolyData d;
   frame_arrays(f, false, d);
   // The density (the particles hold the superficial density eps rho).
@@ -97,20 +99,38 @@ void Simulation::write_fluid_parts() {
   den.values.reserve(f.size());
   for (std::size_t i = 0; i < f.size(); ++i) den.values.push_back(f.rho[i] / f.eps[i]);
   d.point_arrays.push_back(std::move(den));
-  series_->write_part(static_cast<int>(frame_), time_, "fluid", d);
+  const int frame = static_cast<int>(frame_);
+  if (fparts_)  // (a piece per rank)
+    series_->write_piece(frame, time_, "fluid", transport_->rank(), transport_->size(), d);
+  else
+    series_->write_part(frame, time_, "fluid", d);
   if (!scene_.fluid->output_boundary) return;
   bool moving = false;
   for (const auto& w : walls_) moving = moving || w->moving();
   if (!moving && !boundary_file_.empty()) {
-    series_->add_entry({time_, "boundary", boundary_file_});
+    if (root_) series_->add_entry({time_, "boundary", boundary_file_});
     return;
   }
   // Fixed walls: written once (their pressure then is that of the first frame), without the
-  // optional arrays.
+  // optional arrays. Across ranks each rank writes the wall particles in its box (their
+  // pressure is its fluid's).
   io::PolyData b;
-  frame_arrays(fluid_->wall_particles(), moving, b);
-  series_->write_part(static_cast<int>(frame_), time_, "boundary", b);
-  if (!moving) boundary_file_ = series_->entries().back().file;
+  if (!fparts_) {
+    frame_arrays(fluid_->wall_particles(), moving, b);
+    series_->write_part(frame, time_, "boundary", b);
+    if (!moving) boundary_file_ = series_->entries().back().file;
+    return;
+  }
+  const sph::WallParticles& all = fluid_->wall_particles();
+  sph::WallParticles mine;
+  mine.for_each_field_with(all, [&](const char*, auto& to, const auto& from, FieldUse) {
+    if (from.size() != all.size()) return;
+    for (std::size_t i = 0; i < from.size(); ++i)
+      if (fparts_->owner_by_position(all.x[i]) == transport_->rank()) to.push_back(from[i]);
+  });
+  frame_arrays(mine, moving, b);
+  series_->write_piece(frame, time_, "boundary", transport_->rank(), transport_->size(), b);
+  if (!moving) boundary_file_ = root_ ? series_->entries().back().file : std::string("(pieces)");
 }
 
 void Simulation::write_solids_part() {
@@ -160,16 +180,32 @@ void Simulation::write_stats_row() {
   if (fluid_) {
     const sph::FluidParticles& f = fluid_->particles();
     double drho = 0.0;
-    for (std::size_t i = 0; i < f.size(); ++i)
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < f.size(); ++i) {
+      if (!fluid_->owns(i)) continue;
       drho = std::max(drho, std::abs(f.rho[i] / f.eps[i] / fluid_->params().eos.rho0 - 1.0));
+      ++n;
+    }
     FluidStats fs;
-    fs.particles = f.size();
+    fs.particles = n;
     fs.removed = fluid_->removed();
     fs.kinetic_energy = fluid_->kinetic_energy();
     fs.max_speed = fluid_->max_speed();
     fs.max_density_deviation = drho;
     fs.time_step = dt_;
-    append_fluid_row(out_dir_, time_, step_, fs, frame_ == 0);
+    if (transport_) {  // (the owned particles' sums and extremes over the ranks)
+      double sums[3] = {static_cast<double>(fs.particles), static_cast<double>(fs.removed),
+                        fs.kinetic_energy};
+      double highs[2] = {fs.max_speed, fs.max_density_deviation};
+      transport_->sum(sums, 3);
+      transport_->max(highs, 2);
+      fs.particles = static_cast<std::size_t>(sums[0]);
+      fs.removed = static_cast<long long>(sums[1]);
+      fs.kinetic_energy = sums[2];
+      fs.max_speed = highs[0];
+      fs.max_density_deviation = highs[1];
+    }
+    if (root_) append_fluid_row(out_dir_, time_, step_, fs, frame_ == 0);
   }
   if (!solids_) return;
   const SolidParticles& p = solids_->particles();
@@ -340,25 +376,34 @@ void Simulation::write_run_json(const std::string& status, const std::string& er
   rep.steps = step_;
   rep.end_time = time_;
   rep.particles = solids_ ? solids_->particles().size() : 0;
-  if (parts_) {  // (every rank calls this: the counts are gathered)
-    const SolidParts::Traffic& t = parts_->traffic();
+  if (const decomp::PartsInfo* parts = parts_info()) {  // (every rank: the counts gathered)
+    const decomp::Traffic& t = parts->traffic();
     std::ostringstream mine;
-    mine << parts_->owned() << ' ' << parts_->ghosts() << ' ' << t.messages << ' ' << t.bytes << ' '
+    mine << parts->owned() << ' ' << parts->ghosts() << ' ' << t.messages << ' ' << t.bytes << ' '
          << t.migrated << ' ' << t.handovers << ' ' << t.updates << ' ' << wall_now() - wall_start_;
-    const Box& box = parts_->boxes()[transport_->rank()];
+    const Box& box = parts->boxes()[transport_->rank()];
     for (int a = 0; a < 3; ++a) mine << ' ' << box.min[a];
     for (int a = 0; a < 3; ++a) mine << ' ' << box.max[a];
-    rep.rebalances = parts_->rebalances();
-    rep.last_imbalance = parts_->last_imbalance();
-    rep.particles = 0;
+    rep.rebalances = parts->rebalances();
+    rep.last_imbalance = parts->last_imbalance();
+    std::size_t owned = 0;
     for (const std::string& line : transport_->gather(mine.str())) {
       std::istringstream in(line);
       RunReport::Rank q;
       in >> q.owned >> q.ghosts >> q.messages >> q.bytes >> q.migrated >> q.handovers >>
           q.updates >> q.seconds;
       for (double& b : q.box) in >> b;
-      rep.particles += static_cast<std::size_t>(q.owned);
+      owned += static_cast<std::size_t>(q.owned);
       rep.ranks.push_back(q);
+    }
+    if (parts_) rep.particles = owned;
+    if (fparts_) {
+      rep.fluid_particles = owned;
+      double n[2] = {static_cast<double>(rep.fluid_removed),
+                     static_cast<double>(rep.fluid_put_back)};
+      transport_->sum(n, 2);
+      rep.fluid_removed = static_cast<long long>(n[0]);
+      rep.fluid_put_back = static_cast<long long>(n[1]);
     }
   }
   if (!root_) return;  // (run.json is rank 0's)

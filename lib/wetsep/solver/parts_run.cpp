@@ -1,14 +1,17 @@
-// A run across ranks (RunOptions::transport): the solids stepped by parts of the domain
-// (solid_parts.hpp), their removal counted once, and what each rank writes.
+// A run across ranks (RunOptions::transport): the solids or the fluid stepped by parts of the
+// domain (solid_parts.hpp, fluid_parts.hpp), the solids' removal counted once, and what each
+// rank writes.
 #include <algorithm>
 #include <string>
 #include <vector>
 
 #include "wetsep/core/error.hpp"
 #include "wetsep/decomposition/transport.hpp"
+#include "wetsep/solver/fluid_parts.hpp"
 #include "wetsep/solver/run_support.hpp"
 #include "wetsep/solver/simulation.hpp"
 #include "wetsep/solver/solid_parts.hpp"
+#include "wetsep/sph/fluid_system.hpp"
 
 namespace wetsep {
 
@@ -19,8 +22,14 @@ void Simulation::start_parts() {
                          " ranks does not support " + what +
                          " yet; run it as one process (without mpirun)");
   };
-  if (fluid_) refuse("a fluid ([fluid]): the decomposition covers the solids only");
-  if (!solids_) refuse("a scene without solids");
+  if (fluid_ && solids_)
+    refuse("a fluid with solids: the decomposition covers the fluid alone and the solids alone");
+  if (fluid_) {  // (periodic axes: the boxes span them whole)
+    fparts_ = std::make_unique<FluidParts>(*transport_, domain_, scene_.run.periodic);
+    fparts_->start(*fluid_);
+    return;
+  }
+  if (!solids_) refuse("a scene without solids or fluid");
   for (const auto& c : scene_.classes)
     if (c.rigid) refuse("rigid classes (class '" + c.name + "')");
   for (const bool p : scene_.run.periodic)
@@ -88,6 +97,19 @@ SolidParticles Simulation::owned_solids() const {
     to.clear();
     for (std::size_t i = 0; i < from.size(); ++i)
       if (parts_->owns(static_cast<int>(i))) to.push_back(from[i]);
+  });
+  return q;
+}
+
+sph::FluidParticles Simulation::owned_fluid() const {
+  const sph::FluidParticles& p = fluid_->particles();
+  if (!fparts_) return p;
+  sph::FluidParticles q;
+  q.for_each_field_with(p, [&](const char*, auto& to, const auto& from, FieldUse) {
+    to.clear();
+    if (from.size() != p.size()) return;
+    for (std::size_t i = 0; i < from.size(); ++i)
+      if (fluid_->owns(i)) to.push_back(from[i]);
   });
   return q;
 }

@@ -23,6 +23,7 @@
 #include "wetsep/models/contact.hpp"
 #include "wetsep/models/diffusion.hpp"
 #include "wetsep/models/kernels.hpp"
+#include "wetsep/solver/fluid_parts.hpp"
 #include "wetsep/solver/run_support.hpp"
 #include "wetsep/solver/solid_parts.hpp"
 #include "wetsep/sph/fill.hpp"

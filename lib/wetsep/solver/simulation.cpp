@@ -17,6 +17,7 @@
 #include "wetsep/core/threads.hpp"
 #include "wetsep/coupling/coupling.hpp"
 #include "wetsep/io/vtk_series.hpp"
+#include "wetsep/solver/fluid_parts.hpp"
 #include "wetsep/solver/reports.hpp"
 #include "wetsep/solver/run_support.hpp"
 #include "wetsep/solver/solid_parts.hpp"
@@ -112,6 +113,7 @@ void Simulation::initialize(const RunOptions& options) {
       }
     }
     if (fluid_) fluid_->compute(0.0);
+    if (fparts_) stop_asked_ = fparts_->exchange(*fluid_, false);  // (each rank its own)
     if (coupling_) couple_forces();
     next_output_ = 0.0;
     next_checkpoint_ = scene_.checkpoint.interval > 0 ? scene_.checkpoint.interval : 1e300;
@@ -168,46 +170,7 @@ long long Simulation::advance_up_to(long long max_steps) {
     step_ += solids_->steps(dt_, step_, n, dem_batch_stop_);
     time_ = step_ * dt_;
   } else {
-    constexpr long long kFluidSortInterval = 50;
-    if (step_ % kFluidSortInterval == 0) fluid_->sort_by_cell();
-    const FluidSettings& f = *scene_.fluid;
-    if (f.time_step) {
-      dt_ = *f.time_step;
-      ++timings_.bound_fixed;
-    } else {
-      const sph::TimeStepLimits lim = fluid_->stable_time_step();
-      dt_ = lim.dt;
-      switch (lim.binding) {
-        case sph::TimeStepLimits::Binding::cfl:
-          ++timings_.bound_cfl;
-          break;
-        case sph::TimeStepLimits::Binding::viscous:
-          ++timings_.bound_viscous;
-          break;
-        case sph::TimeStepLimits::Binding::force:
-          ++timings_.bound_force;
-          break;
-      }
-    }
-    const double t_new = time_ + dt_;
-    if (coupling_) couple_forces();
-    if (solids_) {
-      // The DEM sub-cycles inside the fluid step with its own (smaller) step.
-      const long long n =
-          std::max<long long>(1, static_cast<long long>(std::ceil(dt_ / dem_dt_ - 1e-9)));
-      const double h = dt_ / n;
-      for (long long k = 1; k <= n; ++k) solids_->step(h, time_ + k * h);
-      timings_.dem_substeps += n;
-    }
-    fluid_->kick_drift(dt_, t_new);
-    // The fluid fraction at the new positions of both phases, before the fluid's forces.
-    if (coupling_) {
-      coupling_->update_fluid_fraction(solids_->particles(), fluid_->particles());
-      fluid_->swap_fluid_fraction(coupling_->fluid_fraction_to_hand_over());
-    }
-    fluid_->compute_and_kick(dt_, t_new);
-    ++step_;
-    time_ = t_new;
+    step_fluid();
   }
   check_stability();
   apply_removal();
@@ -237,6 +200,72 @@ void Simulation::finish() {
   if (options_.write_output) write_run_json("finished");
 }
 
+void Simulation::step_fluid() {
+  const FluidSettings& f = *scene_.fluid;
+  if (f.time_step) {
+    dt_ = *f.time_step;
+    ++timings_.bound_fixed;
+  } else {
+    const sph::TimeStepLimits lim = fluid_->stable_time_step();
+    dt_ = lim.dt;
+    switch (lim.binding) {
+      case sph::TimeStepLimits::Binding::cfl:
+        ++timings_.bound_cfl;
+        break;
+      case sph::TimeStepLimits::Binding::viscous:
+        ++timings_.bound_viscous;
+        break;
+      case sph::TimeStepLimits::Binding::force:
+        ++timings_.bound_force;
+        break;
+    }
+  }
+  // Renumbered in cell order (and across ranks handed over) every kFluidSortInterval steps, and
+  // before the bound of the drift since the last time would pass kDrift supports: from the
+  // whole's largest speed and acceleration, the same at every rank and in a run as one process.
+  constexpr long long kFluidSortInterval = 50;
+  const std::array<double, 3> d = fluid_->step_diagnostics();
+  const double drift = dt_ * (d[1] + 2.0 * dt_ * d[0]);
+  if (step_ % kFluidSortInterval == 0 ||
+      fluid_drift_ + drift > FluidParts::kDrift * fluid_->support_radius()) {
+    if (fparts_)
+      fparts_->hand_over(*fluid_);
+    else
+      fluid_->sort_by_cell();
+    fluid_drift_ = 0.0;
+  }
+  fluid_drift_ += drift;
+  const double t_new = time_ + dt_;
+  const double t_busy = wall_now();
+  if (coupling_) couple_forces();
+  if (solids_) {
+    // The DEM sub-cycles inside the fluid step with its own (smaller) step.
+    const long long n =
+        std::max<long long>(1, static_cast<long long>(std::ceil(dt_ / dem_dt_ - 1e-9)));
+    const double h = dt_ / n;
+    for (long long k = 1; k <= n; ++k) solids_->step(h, time_ + k * h);
+    timings_.dem_substeps += n;
+  }
+  fluid_->kick_drift(dt_, t_new);
+  // The fluid fraction at the new positions of both phases, before the fluid's forces.
+  if (coupling_) {
+    coupling_->update_fluid_fraction(solids_->particles(), fluid_->particles());
+    fluid_->swap_fluid_fraction(coupling_->fluid_fraction_to_hand_over());
+  }
+  fluid_->compute_and_kick(dt_, t_new);
+  ++step_;
+  time_ = t_new;
+  if (fparts_) {
+    fparts_->add_busy(wall_now() - t_busy);
+    stop_asked_ = fparts_->after_step(*fluid_, options_.stop && options_.stop->load());
+  }
+}
+
+const decomp::PartsInfo* Simulation::parts_info() const {
+  if (parts_) return parts_.get();
+  return fparts_.get();
+}
+
 RunStatus Simulation::run(const RunOptions& options) {
   initialize(options);
   const double end = scene_.run.end_time;
@@ -246,7 +275,7 @@ RunStatus Simulation::run(const RunOptions& options) {
     advance_up_to(kMaxBatch);
     // (Across ranks, every rank stops at the same step: one rank's signal stops them all; the
     // step's reduction carries it.)
-    const bool stop = parts_ ? stop_asked_ : options.stop && options.stop->load();
+    const bool stop = transport_ ? stop_asked_ : options.stop && options.stop->load();
     if (stop) {
       const std::string path = write_checkpoint();
       log_.info("stopped at t = " + std::to_string(time_) + " s; checkpoint " + path);

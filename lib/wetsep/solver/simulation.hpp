@@ -27,11 +27,16 @@ namespace decomp {
 class Transport;
 }
 class SolidParts;
+class FluidParts;
+namespace decomp {
+class PartsInfo;
+}  // namespace decomp
 namespace coupling {
 class Coupling;
 }
 namespace sph {
 class FluidSystem;
+struct FluidParticles;
 struct FluidTimings;
 }  // namespace sph
 
@@ -143,6 +148,8 @@ class Simulation {
   SplitPlan plan_split(int ranks, int measure_steps);
   // In a run across ranks: the solids' decomposition (null otherwise).
   const SolidParts* solid_parts() const { return parts_.get(); }
+  // The decomposed phase of a run across ranks (the solids' or the fluid's parts), or null.
+  const decomp::PartsInfo* parts_info() const;
   // Write a checkpoint of the complete state now (atomically); returns its path.
   std::string write_checkpoint(const std::string& path = "");
 
@@ -228,7 +235,13 @@ class Simulation {
   // writes what is written once (rank 0).
   decomp::Transport* transport_ = nullptr;
   std::unique_ptr<SolidParts> parts_;
+  std::unique_ptr<FluidParts> fparts_;  // (a fluid without solids)
   bool root_ = true;
+  // The bound of the fluid particles' drift since their last renumbering (the fluid's parts'
+  // hand-over): a renumbering follows before a step would take it past FluidParts::kDrift
+  // supports, in a run as one process as across ranks.
+  double fluid_drift_ = 0.0;
+  void step_fluid();         // one step of the fluid (and the solids it carries, coupled or not)
   bool stop_asked_ = false;  // a rank was asked to stop (signal), from the last step's reduction
   void start_parts();        // the checks of what such a run supports, and the parts
   void step_parts();         // one step of the solids' parts, with their removal
@@ -237,7 +250,8 @@ class Simulation {
   // is outside the domain, or -1.
   int removal_zone_of(const Vec3& x) const;
   void count_removed(const std::vector<std::vector<long long>>& per_zone);
-  SolidParticles owned_solids() const;  // the particles this rank owns (all without parts)
+  SolidParticles owned_solids() const;      // the particles this rank owns (all without parts)
+  sph::FluidParticles owned_fluid() const;  // the same of the fluid
 };
 
 }  // namespace wetsep

@@ -5,12 +5,12 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <map>
 #include <string>
 #include <utility>
 
 #include "wetsep/core/error.hpp"
 #include "wetsep/decomposition/bisection.hpp"
+#include "wetsep/decomposition/rebalance.hpp"
 
 namespace wetsep {
 
@@ -57,18 +57,11 @@ int SolidParts::owned() const {
 }
 
 int SolidParts::owner_by_position(const Vec3& x) const {
-  const Vec3 c = x.cwiseMax(domain_.min).cwiseMin(domain_.max);
-  for (int u = 0; u < parts_; ++u) {
-    const Box& b = boxes_[u];
-    if ((c.array() >= b.min.array()).all() && (c.array() <= b.max.array()).all()) return u;
-  }
-  return parts_ - 1;  // (not reached: the boxes tile the domain)
+  return decomp::box_holding(boxes_, domain_, x);
 }
 
 bool SolidParts::within_halo(const Vec3& x, int u) const {
-  const Box& b = boxes_[u];
-  const Vec3 d = (b.min - x).cwiseMax(x - b.max).cwiseMax(Vec3::Zero());
-  return d.squaredNorm() < halo_ * halo_;
+  return decomp::within_box_halo(boxes_[u], x, halo_);
 }
 
 void SolidParts::count(const std::vector<std::vector<char>>& out) {
@@ -159,50 +152,18 @@ void SolidParts::before_step(SolidSystem& s, double dt) {
 }
 
 void SolidParts::balance(SolidSystem& s) {
-  // The ranks' stepping times and owned particles: their sums and largest.
-  double load[4] = {busy_, static_cast<double>(owned()), busy_, static_cast<double>(owned())};
-  t_.sum(load, 2);
-  t_.max(load + 2, 2);
-  const double mean_time = load[0] / parts_, mean_owned = load[1] / parts_;
-  last_imbalance_ = mean_time > 0.0 ? load[2] / mean_time : 1.0;
-  const double by_count = mean_owned > 0.0 ? load[3] / mean_owned : 1.0;
+  const decomp::Load load = decomp::measure_load(t_, busy_, owned());
+  last_imbalance_ = load.time;
   busy_ = 0.0;
   steps_since_check_ = 0;
   // New boxes where the time is out of balance because the particles are: a rank slower for
   // another reason (a busy core) would only push its particles back and forth.
-  if (!(last_imbalance_ > kImbalance && by_count > kCountImbalance)) return;
-  const double per_particle = 1.0;
-  // The weight of each cell of the bisection that holds owned particles (a cell's centre
-  // stands for them), from every rank, in rank order: the same bisection at every rank.
+  if (!(last_imbalance_ > kImbalance && load.count > kCountImbalance)) return;
   const SolidParticles& p = s.particles();
-  std::map<std::array<int, 3>, double> cells;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    if (owner_[i] != me_) continue;
-    std::array<int, 3> c;
-    for (int a = 0; a < 3; ++a)
-      c[a] = static_cast<int>(std::floor(
-          (std::clamp(p.x[i][a], domain_.min[a], domain_.max[a]) - domain_.min[a]) / cell_));
-    cells[c] += per_particle;
-  }
-  decomp::Bytes mine;
-  for (const auto& [c, w] : cells) {
-    mine.put(c);
-    mine.put(w);
-  }
   std::vector<Vec3> x;
-  std::vector<double> w;
-  for (const std::string& part : t_.gather(std::string(mine.data.begin(), mine.data.end()))) {
-    decomp::BytesReader r(part.data(), part.size());
-    while (!r.done()) {
-      const auto c = r.get<std::array<int, 3>>();
-      Vec3 centre;
-      for (int a = 0; a < 3; ++a)
-        centre[a] = std::min(domain_.min[a] + (c[a] + 0.5) * cell_, domain_.max[a]);
-      x.push_back(centre);
-      w.push_back(r.get<double>());
-    }
-  }
-  boxes_ = decomp::bisect(domain_, cell_, parts_, x, w).boxes;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (owner_[i] == me_) x.push_back(p.x[i]);
+  boxes_ = decomp::bisect_gathered(t_, domain_, cell_, x, std::vector<double>(x.size(), 1.0)).boxes;
   ++rebalances_;
 }
 

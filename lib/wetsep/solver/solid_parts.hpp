@@ -24,12 +24,13 @@
 #include <vector>
 
 #include "wetsep/core/types.hpp"
+#include "wetsep/decomposition/parts_info.hpp"
 #include "wetsep/decomposition/transport.hpp"
 #include "wetsep/dem/solid_system.hpp"
 
 namespace wetsep {
 
-class SolidParts {
+class SolidParts : public decomp::PartsInfo {
  public:
   SolidParts(decomp::Transport& transport, const Box& domain);
 
@@ -60,25 +61,19 @@ class SolidParts {
   // by bisection of the particles (the counts of the cells gathered from the ranks).
   static constexpr double kImbalance = 1.1, kCountImbalance = 1.05;
   static constexpr long long kBalanceSteps = 1000;
-  int rebalances() const { return rebalances_; }
-  double last_imbalance() const { return last_imbalance_; }
+  int rebalances() const override { return rebalances_; }
+  double last_imbalance() const override { return last_imbalance_; }
 
   // Per particle held: whether this rank owns it.
   bool owns(int i) const { return owner_[i] == me_; }
-  int owned() const;
-  int ghosts() const { return static_cast<int>(owner_.size()) - owned(); }
-  const std::vector<Box>& boxes() const { return boxes_; }
+  int owned() const override;
+  int ghosts() const override { return static_cast<int>(owner_.size()) - owned(); }
+  const std::vector<Box>& boxes() const override { return boxes_; }
   double halo_width() const { return halo_; }
 
-  // What the exchanges cost (since the start): messages sent, bytes sent, particles handed over,
-  // hand-overs (one per neighbour build).
-  struct Traffic {
-    long long messages = 0, bytes = 0, migrated = 0, handovers = 0, updates = 0;
-    // Wall seconds in the hand-overs, in the ghosts' updates and in the steps' reductions (each
-    // with the waits for the other ranks).
-    double handover_s = 0.0, update_s = 0.0, reduce_s = 0.0;
-  };
-  const Traffic& traffic() const { return traffic_; }
+  // What the exchanges cost (a hand-over per neighbour build).
+  using Traffic = decomp::Traffic;
+  const Traffic& traffic() const override { return traffic_; }
 
  private:
   int owner_by_position(const Vec3& x) const;

@@ -1,6 +1,7 @@
 // How a run would be split over ranks: the costs of the particle types measured over the first
 // steps, and the recursive bisection of the domain they weight (decomposition/bisection.hpp).
 #include <algorithm>
+#include <array>
 
 #include "wetsep/core/error.hpp"
 #include "wetsep/coupling/coupling.hpp"
@@ -64,7 +65,10 @@ SplitPlan Simulation::plan_split(int ranks, int measure_steps) {
   const double cost_of[3] = {plan.cost_fluid, plan.cost_wall, plan.cost_solid};
   std::vector<double> w(x.size());
   for (std::size_t i = 0; i < x.size(); ++i) w[i] = cost_of[type[i]];
-  const decomp::Bisection b = decomp::bisect(domain_, plan.cell, ranks, x, w);
+  // (A periodic axis is not cut: every box spans it, as the fluid's parts do.)
+  std::array<bool, 3> cut;
+  for (int a = 0; a < 3; ++a) cut[a] = !scene_.run.periodic[a];
+  const decomp::Bisection b = decomp::bisect(domain_, plan.cell, ranks, x, w, cut);
   plan.boxes = b.boxes;
   plan.cost = b.cost;
   plan.imbalance = b.imbalance();

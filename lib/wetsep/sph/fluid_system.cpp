@@ -84,6 +84,7 @@ void FluidSystem::add_particles(const std::vector<Vec3>& x, const std::vector<do
     p_.mass.push_back(mass[i]);
     p_.eps.push_back(1.0);
     p_.id.push_back(next_id_++);
+    p_.order_cell.push_back(0);
   }
 }
 
@@ -177,7 +178,7 @@ void FluidSystem::keep_out_of_walls(double dt) {
       const double vn_half = (v_half_[i] - vw).dot(nw);
       if (vn_half < 0.0) v_half_[i] -= vn_half * nw;
       margin = 0.0;
-      ++pushed;
+      pushed += owns(i);
     }
     margin_[i] = static_cast<float>(margin);
   }
@@ -387,7 +388,16 @@ void FluidSystem::pair_forces() {
     t.cmax = std::max(t.cmax, e.cmax);
     t.fwx += e.fwx, t.fwy += e.fwy, t.fwz += e.fwz;
   };
-  const auto particle = [&](int a, Reduced& e) {
+  // The particles evaluated: all, or in a run across ranks the owned ones.
+  const bool all = p_.owner.empty();
+  if (!all) {
+    active_.clear();
+    for (int i = 0; i < nf; ++i)
+      if (p_.owner[i] == rank_u()) active_.push_back(i);
+  }
+  const int* const active = active_.data();
+  const auto particle = [&](int k, Reduced& e) {
+    const int a = all ? k : active[k];
     FluidLanes L;  // (on the stack, not initialised)
     const Vec3 xa = xs[a], va = vs[a];
     const double rhoa = ax[a].rho, inv_rhoa = ax[a].inv_rho, epsa = p_.eps[a];
@@ -465,7 +475,8 @@ void FluidSystem::pair_forces() {
     e.vmax = std::max(e.vmax, va.squaredNorm());
     e.cmax = std::max(e.cmax, eos.sound_speed(rho_true_a));
   };
-  const Reduced red = pairs::reduce_queries(nf, {threads_, 128}, Reduced{}, particle, join);
+  const int nq = all ? nf : static_cast<int>(active_.size());
+  const Reduced red = pairs::reduce_queries(nq, {threads_, 128}, Reduced{}, particle, join);
   const double amax = red.amax, vmax = red.vmax, cmax = red.cmax;
   const double fwx = red.fwx, fwy = red.fwy, fwz = red.fwz;
   wall_force_ = Vec3(fwx, fwy, fwz);
@@ -538,11 +549,13 @@ void FluidSystem::compute_and_kick(double dt, double t_new) {
 void FluidSystem::remove_escaped() {
   const std::size_t n = p_.size();
   std::size_t k = 0;
+  last_removed_.clear();
+  long long removed_owned = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const bool finite = std::isfinite(p_.x[i].squaredNorm()) &&
                         std::isfinite(p_.v[i].squaredNorm()) && std::isfinite(p_.rho[i]) &&
                         p_.rho[i] > 0.0;
-    if (!finite && !non_finite_) {
+    if (!finite && !non_finite_ && owns(i)) {
       const char* q = !std::isfinite(p_.x[i].squaredNorm())   ? "position"
                       : !std::isfinite(p_.v[i].squaredNorm()) ? "velocity"
                                                               : "density";
@@ -552,7 +565,11 @@ void FluidSystem::remove_escaped() {
     for (int d = 0; d < 3 && keep; ++d)
       if (!periodic_[d] && (p_.x[i][d] < domain_.min[d] || p_.x[i][d] > domain_.max[d]))
         keep = false;
-    if (!keep) continue;
+    if (!keep) {
+      last_removed_.push_back(static_cast<int>(i));
+      removed_owned += owns(i);
+      continue;
+    }
     if (k != i) {
       p_.for_each_field([&](const char*, auto& a, FieldUse) {
         if (a.size() == n) a[k] = a[i];
@@ -564,7 +581,7 @@ void FluidSystem::remove_escaped() {
     ++k;
   }
   if (k == n) return;
-  removed_ += static_cast<long long>(n - k);
+  removed_ += removed_owned;
   margin_.clear();  // measured again at the next step
   p_.for_each_field([&](const char*, auto& a, FieldUse) {
     if (a.size() == n) a.resize(k);
@@ -580,6 +597,12 @@ void FluidSystem::sort_by_cell() {
   if (nf == 0) return;
   build_grid();
   perm_.assign(grid_.sorted().begin(), grid_.sorted().end());
+  // By id within a cell (the grid lists a cell's particles in their order before).
+  const int cells = static_cast<int>(grid_.dims()[0]) * grid_.dims()[1] * grid_.dims()[2];
+  const auto by_id = [&](int a, int b) { return p_.id[a] < p_.id[b]; };
+  for (int c = 0; c < cells; ++c)
+    if (grid_.cell_end(c) - grid_.cell_begin(c) > 1)
+      std::sort(perm_.begin() + grid_.cell_begin(c), perm_.begin() + grid_.cell_end(c), by_id);
   p_.for_each_field([&](const char*, auto& a, FieldUse) {
     if (a.size() != perm_.size()) return;  // (a_p before the first evaluation)
     using T = typename std::decay_t<decltype(a)>::value_type;
@@ -590,6 +613,8 @@ void FluidSystem::sort_by_cell() {
     else
       permute(a, perm_, tmp_u_);
   });
+  for (int i = 0; i < nf; ++i)
+    p_.order_cell[i] = static_cast<std::uint64_t>(grid_.cell_of(p_.x[i]));
   if (a_ext_.size() == perm_.size()) permute(a_ext_, perm_, tmp_v3_);
 }
 
@@ -618,29 +643,46 @@ std::size_t FluidSystem::memory_bytes() const {
 
 double FluidSystem::kinetic_energy() const {
   double e = 0.0;
-  for (std::size_t i = 0; i < p_.size(); ++i) e += 0.5 * p_.mass[i] * p_.v[i].squaredNorm();
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    if (owns(i)) e += 0.5 * p_.mass[i] * p_.v[i].squaredNorm();
   return e;
 }
 
 Vec3 FluidSystem::momentum() const {
   Vec3 m = Vec3::Zero();
-  for (std::size_t i = 0; i < p_.size(); ++i) m += p_.mass[i] * p_.v[i];
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    if (owns(i)) m += p_.mass[i] * p_.v[i];
   return m;
 }
 
 double FluidSystem::max_speed() const {
   double v = 0.0;
-  for (const auto& u : p_.v) v = std::max(v, u.squaredNorm());
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    if (owns(i)) v = std::max(v, p_.v[i].squaredNorm());
   return std::sqrt(v);
 }
 
 void FluidSystem::save_state(io::BinaryWriter& w) const {
+  save_particles(w, nullptr);
+  save_rest(w, w_.wet, removed_, pushed_back_);
+}
+
+void FluidSystem::save_particles(io::BinaryWriter& w, const std::vector<char>* only) const {
   p_.for_each_field([&](const char*, const auto& a, FieldUse use) {
-    if (use.stored) w.put_vector(a);
+    if (!use.stored) return;
+    if (!only) return w.put_vector(a);
+    std::decay_t<decltype(a)> some;
+    for (std::size_t i = 0; i < a.size(); ++i)
+      if ((*only)[i]) some.push_back(a[i]);
+    w.put_vector(some);
   });
-  w.put_vector(w_.wet);
-  w.put(removed_);
-  w.put(pushed_back_);
+}
+
+void FluidSystem::save_rest(io::BinaryWriter& w, const std::vector<double>& wet, long long removed,
+                            long long pushed_back) const {
+  w.put_vector(wet);
+  w.put(removed);
+  w.put(pushed_back);
   w.put(next_id_);
   for (double d : step_diagnostics()) w.put(d);
 }
@@ -649,11 +691,66 @@ void FluidSystem::load_state(io::BinaryReader& r, double t) {
   p_.for_each_field([&](const char*, auto& a, FieldUse use) {
     if (use.stored) a = r.get_vector<typename std::decay_t<decltype(a)>::value_type>();
   });
+  load_rest(r, t);
+}
+
+void FluidSystem::load_state(std::vector<io::BinaryReader>& pieces, io::BinaryReader& rest,
+                             double t) {
+  FluidParticles all;
+  for (io::BinaryReader& r : pieces) {
+    FluidParticles q;
+    q.for_each_field([&](const char*, auto& a, FieldUse use) {
+      if (use.stored) a = r.get_vector<typename std::decay_t<decltype(a)>::value_type>();
+    });
+    const std::size_t n = q.id.size();
+    bool same = true;
+    q.for_each_field([&](const char*, const auto& a, FieldUse use) {
+      same = same && (!use.stored || a.size() == n);
+    });
+    if (!same) throw Error(r.name() + ": inconsistent fluid arrays (corrupt checkpoint piece)");
+    all.for_each_field_with(q, [&](const char*, auto& to, const auto& from, FieldUse use) {
+      if (use.stored) to.insert(to.end(), from.begin(), from.end());
+    });
+  }
+  // The order of the particles (order_cell, id), however many pieces hold them.
+  const std::size_t n = all.id.size();
+  std::vector<int> perm(n);
+  for (std::size_t i = 0; i < n; ++i) perm[i] = static_cast<int>(i);
+  std::sort(perm.begin(), perm.end(), [&](int a, int b) {
+    return all.order_cell[a] != all.order_cell[b] ? all.order_cell[a] < all.order_cell[b]
+                                                  : all.id[a] < all.id[b];
+  });
+  std::vector<std::uint64_t> ids = all.id;
+  std::sort(ids.begin(), ids.end());
+  for (std::size_t i = 1; i < n; ++i)
+    if (ids[i] == ids[i - 1])
+      throw Error("fluid particle " + std::to_string(ids[i]) +
+                  " is in two checkpoint pieces (corrupt checkpoint)");
+  p_ = FluidParticles{};
+  p_.for_each_field_with(all, [&](const char*, auto& to, const auto& from, FieldUse use) {
+    if (!use.stored) return;
+    to.resize(n);
+    for (std::size_t i = 0; i < n; ++i) to[i] = from[perm[i]];
+  });
+  load_rest(rest, t);
+}
+
+void FluidSystem::replace_particles(FluidParticles&& q) {
+  p_ = std::move(q);
+  p_.p.assign(p_.size(), 0.0);
+  margin_.clear();
+  if (!a_ext_.empty()) a_ext_.assign(p_.size(), Vec3::Zero());
+}
+
+void FluidSystem::load_rest(io::BinaryReader& r, double t) {
   const std::vector<double> wet = r.get_vector<double>();
   const std::size_t n = p_.id.size();
   p_.p.assign(n, 0.0);
+  p_.owner.clear();
   bool same = true;
-  p_.for_each_field([&](const char*, const auto& a, FieldUse) { same = same && a.size() == n; });
+  p_.for_each_field([&](const char*, const auto& a, FieldUse use) {
+    same = same && (a.size() == n || (!use.stored && a.empty()));
+  });
   if (!same || wet.size() != w_.size())
     throw Error("inconsistent fluid arrays (corrupt checkpoint)");
   removed_ = r.get<long long>();

@@ -70,6 +70,13 @@ struct FluidParticles : ParticleFields<FluidParticles> {
   std::vector<double> mass;
   std::vector<double> eps;  // fluid fraction (1 without solids)
   std::vector<std::uint64_t> id;
+  // The particle's place in the order of the particles: they are kept sorted by (order_cell,
+  // id), where order_cell is the cell of the last renumbering (FluidSystem::sort_by_cell()). A
+  // rank of a run across ranks holds its part in the same order, and a checkpoint written in
+  // pieces is put back in it.
+  std::vector<std::uint64_t> order_cell;
+  // In a run across ranks: the rank that owns the particle (empty in a run as one process).
+  std::vector<std::uint64_t> owner;
   std::size_t size() const { return x.size(); }
 
   // Every per-particle array, once (core/fields.hpp); p is not stored (it follows from rho).
@@ -85,6 +92,8 @@ struct FluidParticles : ParticleFields<FluidParticles> {
     f("mass", q.mass, stored_field());
     f("eps", q.eps, stored_field("fluid_fraction"));
     f("a_p", q.a_p, stored_field());
+    f("order_cell", q.order_cell, stored_field());
+    f("owner", q.owner, scratch_field());
   }
 };
 
@@ -206,8 +215,29 @@ class FluidSystem {
   int threads() const { return threads_; }
   double kinetic_energy() const;
   double max_speed() const;
-  // Renumber fluid particles in cell order (memory locality of the pair loop).
+  // Renumber fluid particles in cell order (memory locality of the pair loop), by id within a
+  // cell: the order does not depend on the order before, so every rank of a run across ranks
+  // holds its part in the whole's order.
   void sort_by_cell();
+
+  // A run across ranks: this rank's number. Where particles().owner is set, the pair loop
+  // evaluates the particles this rank owns only (the others, its ghosts, get their owners'
+  // state after each step), and the counts, extremes and sums below are over the owned ones.
+  void set_rank(int rank) { rank_ = rank; }
+  bool owns(std::size_t i) const { return p_.owner.empty() || p_.owner[i] == rank_u(); }
+  // The particles held become `q` (their derivatives and state as they are; the scratch of the
+  // integrator and the walls' margins are made anew).
+  void replace_particles(FluidParticles&& q);
+  // The indices (before the compaction) of the particles the last drift removed, ascending.
+  const std::vector<int>& last_removed() const { return last_removed_; }
+  // The state in pieces (a checkpoint of a run across ranks): the stored fields of the
+  // particles with only[i] set (all for null), and the rest (wall weights, counters, the
+  // adaptive step's diagnostics) apart; load_state() of pieces puts the particles of all of
+  // them back in the order of the particles (order_cell, id).
+  void save_particles(io::BinaryWriter& w, const std::vector<char>* only) const;
+  void save_rest(io::BinaryWriter& w, const std::vector<double>& wet, long long removed,
+                 long long pushed_back) const;
+  void load_state(std::vector<io::BinaryReader>& pieces, io::BinaryReader& rest, double t);
   // What the adaptive step is computed from (max |a|, max |u|, max c), for exact restarts.
   std::array<double, 3> step_diagnostics() const { return {max_accel_, max_speed_, max_sound_}; }
   void set_step_diagnostics(const std::array<double, 3>& d) {
@@ -227,6 +257,11 @@ class FluidSystem {
 
  private:
   int threads_ = default_threads();
+  int rank_ = 0;
+  std::uint64_t rank_u() const { return static_cast<std::uint64_t>(rank_); }
+  std::vector<int> last_removed_;
+  std::vector<int> active_;  // the particles the pair loop evaluates (the owned ones)
+  void load_rest(io::BinaryReader& r, double t);
   // compute() for kernel K, in its three passes: the equation of state (and the per-particle
   // factors of the pair terms), the wall particles' pressure and velocity from the fluid around
   // them, and the pair loop of the fluid's accelerations and density rates.
