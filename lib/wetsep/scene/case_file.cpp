@@ -233,6 +233,7 @@ class Reader {
     run.rayleigh_fraction = r.f("rayleigh_fraction");
     run.max_speed = r.opt_f("max_speed");
     run.gravity = r.v3("gravity");
+    if (r.has("up")) run.up = up_from_name(r.s("up"));
     run.seed = static_cast<std::uint64_t>(r.i("seed"));
     run.threads = r.i32("threads");
     if (const Tbl d = r.sub("domain"); d.present()) run.domain = read_box(d);

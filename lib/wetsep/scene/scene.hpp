@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "wetsep/core/types.hpp"
+#include "wetsep/core/up.hpp"
 
 namespace wetsep {
 
@@ -127,7 +128,7 @@ struct FluidFillRegion {
   Kind kind = Kind::box;
   Box box;                      // Kind::box
   std::string wall;             // Kind::wall: fill the fluid side of this wall mesh
-  std::optional<double> level;  // water level (z); default: the top of the box / the wall
+  std::optional<double> level;  // water level (height along up); default: the box's / wall's top
   SourceRef where;
 };
 
@@ -167,7 +168,7 @@ struct CouplingSettings {
 
 // How a float-sink run is measured (cases with fluid and solids; [separation]).
 struct SeparationSettings {
-  std::optional<double> height;  // m, separating height; default: the middle of the water
+  std::optional<double> height;  // m, along up; default: the middle of the water
   double criterion = 0.95;       // fraction of each class on its side for "separated"
   SourceRef where;
 };
@@ -184,12 +185,19 @@ struct RunSettings {
   double rayleigh_fraction = 0.2;
   std::optional<double> max_speed;  // m/s; the stability monitor's limit (default: derived)
   Vec3 gravity = Vec3(0.0, 0.0, -9.81);
+  std::optional<UpAxis> up;  // run.up; default: the axis nearest -gravity (up_of())
   std::uint64_t seed = 1;
   int threads = 0;            // 0 = OpenMP default
   std::optional<Box> domain;  // particles leaving it are removed; default: walls' box + margin
   std::array<bool, 3> periodic{false, false, false};  // periodic axes (need `domain`)
   SourceRef periodic_where;
 };
+
+// Up for this run: run.up as given, else the coordinate axis nearest -gravity
+// (core/up.hpp).
+inline UpAxis up_of(const RunSettings& run) {
+  return run.up ? *run.up : up_from_gravity(run.gravity);
+}
 
 struct OutputSettings {
   std::string directory;   // as given, relative to the working directory; default out/<case name>

@@ -89,7 +89,7 @@ std::vector<Key> build_schema() {
   Builder b;
   // ---------------------------------------------------------------- top level
   b.key("case", T, "Name and description of the case.");
-  b.key("run", T, "Time span, time step, gravity, random seed, threads, domain.").req();
+  b.key("run", T, "Time span, time step, gravity, up axis, random seed, threads, domain.").req();
   b.key("contact", T, "Choice of the DEM contact laws.");
   b.key("materials", A, "Materials, referred to by name from classes, walls and pairs.");
   b.key("pairs", A, "Per-pair overrides of the mixed contact parameters.");
@@ -139,6 +139,14 @@ std::vector<Key> build_schema() {
           "solids: 10 x (free fall over the scene + fastest wall + insertion speed); fluid: "
           "the speed of sound c0");
   b.key("run.gravity", V, "Gravitational acceleration.").def(V3{0.0, 0.0, -9.81}).unit("m/s^2");
+  b.key("run.up", S,
+        "The axis heights are measured along: stats.csv's heights, the free surface, "
+        "`separation.height`, `fluid.fill[].level`, the layout of fill and insertion regions, "
+        "the render's views. `y` or `+y`: y points up; `-z`: z points down.")
+      .one_of({"x", "y", "z", "+x", "+y", "+z", "-x", "-y", "-z"})
+      .note(
+          "-gravity's axis (gravity [0, -9.81, 0]: +y); a tilted gravity: the axis of its "
+          "largest component; none: +z");
   b.key("run.seed", I, "Seed of the random numbers (insertion positions, sampled diameters).")
       .def(std::int64_t{1})
       .ge(0);
@@ -470,7 +478,7 @@ std::vector<Key> build_schema() {
   b.key("fluid.fill[].wall", S,
         "Fill the inside (the side the normals point to) of this wall's mesh, within its "
         "bounding box, up to `level`.");
-  b.key("fluid.fill[].level", F, "Water level (z of the free surface).")
+  b.key("fluid.fill[].level", F, "Water level (the height of the free surface along `run.up`).")
       .unit("m")
       .note("the top of the box or wall");
 
@@ -513,8 +521,8 @@ std::vector<Key> build_schema() {
 
   // ---------------------------------------------------------------- [separation]
   b.key("separation.height", F,
-        "Separating height: particles above it form the float product, below it the sink "
-        "product.")
+        "Separating height (along `run.up`): particles above it form the float product, below it "
+        "the sink product.")
       .unit("m")
       .note("the middle of the initial water depth");
   b.key("separation.criterion", F,
