@@ -32,8 +32,9 @@ SeparationSetup make_separation_setup(const std::vector<std::string>& names,
                                       const std::vector<double>& densities, double fluid_density,
                                       double floor, double initial_level,
                                       std::optional<double> height, double max_diameter,
-                                      double criterion) {
+                                      double criterion, const UpAxis& up) {
   SeparationSetup s;
+  s.up = up;
   s.class_names = names;
   s.class_density = densities;
   for (double rho : densities)
@@ -79,6 +80,12 @@ double free_surface_level(const std::vector<double>& fluid_z, double floor, doub
   return floor;
 }
 
+std::vector<double> heights(const std::vector<Vec3>& x, const UpAxis& up) {
+  std::vector<double> h(x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) h[i] = up.height(x[i]);
+  return h;
+}
+
 SeparationState evaluate_separation(const SeparationSetup& s, const std::vector<Vec3>& x,
                                     const std::vector<int>& cls, double level) {
   SeparationState st;
@@ -91,7 +98,7 @@ SeparationState evaluate_separation(const SeparationSetup& s, const std::vector<
     const int c = cls[i];
     if (c < 0 || static_cast<std::size_t>(c) >= nc) continue;
     ClassSeparation& k = st.cls[c];
-    const double z = x[i].z();
+    const double z = s.up.height(x[i]);
     ++k.count;
     sum[c] += z;
     (z >= middle ? k.top : k.bottom) += 1;
@@ -122,7 +129,7 @@ SeparationState evaluate_separation(const SeparationSetup& s, const std::vector<
   for (std::size_t i = 0; i < x.size(); ++i) {
     const int c = cls[i];
     if (c < 0 || static_cast<std::size_t>(c) >= nc) continue;
-    const double d = x[i].z() - st.cls[c].mean_z;
+    const double d = s.up.height(x[i]) - st.cls[c].mean_z;
     sum2[c] += d * d;
   }
   for (std::size_t c = 0; c < nc; ++c)

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "wetsep/core/types.hpp"
+#include "wetsep/core/up.hpp"
 
 namespace wetsep::analysis {
 
@@ -21,8 +22,9 @@ struct SeparationSetup {
   std::vector<std::string> class_names;
   std::vector<double> class_density;  // kg/m^3
   std::vector<Product> product;       // per class
-  double floor = 0.0;                 // z of the container floor under the water
-  double initial_level = 0.0;         // z of the free surface at the start
+  UpAxis up;                          // heights are coordinates along it (core/up.hpp)
+  double floor = 0.0;                 // height of the container floor under the water
+  double initial_level = 0.0;         // height of the free surface at the start
   double height = 0.0;                // separating height: above = float product
   double criterion = 0.95;            // fraction of each class on its side for "separated"
   double surface_band = 0.0;          // a particle floats when its centre is this close below
@@ -30,26 +32,29 @@ struct SeparationSetup {
                                       // floaters pile up in more than one layer
 };
 // Classes lighter than `fluid_density` float, heavier ones sink, equal ones belong to neither.
-// Without `height`, the middle of the initial water depth.
+// Without `height`, the middle of the initial water depth. Heights (floor, level, height) are
+// along `up`.
 SeparationSetup make_separation_setup(const std::vector<std::string>& names,
                                       const std::vector<double>& densities, double fluid_density,
                                       double floor, double initial_level,
                                       std::optional<double> height, double max_diameter,
-                                      double criterion = 0.95);
+                                      double criterion = 0.95, const UpAxis& up = {});
 
 // The free surface: the top of the highest horizontal layer (thickness dx) that holds at least
 // half the fluid particles of a full layer (the fullest layer below `full_below`, the lower half
 // of the initial water), so splashed drops and the water pushed up between floating particles
-// do not count.
+// do not count. `fluid_z`: the fluid particles' heights (fluid_heights()).
 double free_surface_level(const std::vector<double>& fluid_z, double floor, double dx,
                           double full_below);
+// The heights of points along `up` (exactly their z with up = +z).
+std::vector<double> heights(const std::vector<Vec3>& x, const UpAxis& up);
 
 struct ClassSeparation {
   long long count = 0;
-  double mean_z = 0.0, std_z = 0.0;
-  long long top = 0, bottom = 0;  // centre above / below the middle of the water (now)
-  long long floating = 0;         // centre within `surface_band` below the free surface, or above
-  long long above = 0;            // centre above the separating height: in the float product
+  double mean_z = 0.0, std_z = 0.0;  // of the height along up
+  long long top = 0, bottom = 0;     // centre above / below the middle of the water (now)
+  long long floating = 0;  // centre within `surface_band` below the free surface, or above
+  long long above = 0;     // centre above the separating height: in the float product
 };
 struct SeparationState {
   double level = 0.0;  // free surface used for top/bottom/floating
@@ -58,7 +63,8 @@ struct SeparationState {
   double sink_purity = 0.0, sink_recovery = 0.0;
   bool separated = false;  // >= criterion of every float class above, of every sink class below
 };
-// `cls` holds each particle's class index; `level` is the free surface now.
+// `cls` holds each particle's class index; `level` is the free surface now. Heights are along
+// s.up.
 SeparationState evaluate_separation(const SeparationSetup& s, const std::vector<Vec3>& x,
                                     const std::vector<int>& cls, double level);
 

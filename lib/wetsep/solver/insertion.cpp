@@ -68,6 +68,10 @@ int Simulation::insert_particles(int cls, int n) {
     return s.diameter;
   };
 
+  // Positions are drawn in the case frame (e1, e2, up; core/up.hpp): with up = +z the region
+  // itself; a case turned onto another up axis draws the turned positions.
+  const UpAxis up = up_of(scene_.run);
+  const Box region = up.to_frame(c.insertion.region);
   int placed = 0;
   for (int k = 0; k < n; ++k) {
     const double d = draw_diameter();
@@ -78,19 +82,19 @@ int Simulation::insert_particles(int cls, int n) {
     const int attempts = lattice ? 1 : c.insertion.max_attempts;
     for (int attempt = 0; attempt < attempts && !ok; ++attempt) {
       if (lattice) {
-        // Site number inserted_ + k, x fastest.
+        // Site number inserted_ + k, e1 (x) fastest, up slowest.
         const double s = c.insertion.spacing;
-        const Vec3 ext = c.insertion.region.size();
+        const Vec3 ext = region.size();
         const long long nx = static_cast<long long>(std::floor(ext.x() / s + 1e-9));
         const long long ny = static_cast<long long>(std::floor(ext.y() / s + 1e-9));
         const long long site = inserted_[cls] + k;
         const Vec3 idx(static_cast<double>(site % nx), static_cast<double>((site / nx) % ny),
                        static_cast<double>(site / (nx * ny)));
-        pos = c.insertion.region.min + s * (idx + Vec3::Constant(0.5));
+        pos = up.from_frame(region.min + s * (idx + Vec3::Constant(0.5)));
       } else {
         for (int a = 0; a < 3; ++a)
-          pos[a] = c.insertion.region.min[a] + r +
-                   (c.insertion.region.max[a] - c.insertion.region.min[a] - d) * u01(rng_);
+          pos[a] = region.min[a] + r + (region.max[a] - region.min[a] - d) * u01(rng_);
+        pos = up.from_frame(pos);
       }
       ok = true;
       const long long ci = static_cast<long long>(std::floor(pos.x() / cell));

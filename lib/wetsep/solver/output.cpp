@@ -174,11 +174,12 @@ void Simulation::write_stats_row() {
   if (!solids_) return;
   const SolidParticles& p = solids_->particles();
   const std::size_t nc = scene_.classes.size();
+  const UpAxis up = up_of(scene_.run);  // heights along up: with +z exactly the z coordinates
   std::vector<ClassStats> s(nc);
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (parts_ && !parts_->owns(static_cast<int>(i))) continue;
     ClassStats& c = s[p.cls[i]];
-    const double z = p.x[i].z();
+    const double z = up.height(p.x[i]);
     if (c.count == 0) c.min_z = c.max_z = z;
     ++c.count;
     c.mean_z += z;
@@ -263,8 +264,7 @@ void Simulation::write_stats_row() {
 
 analysis::SeparationState Simulation::separation_state() const {
   const sph::FluidParticles& f = fluid_->particles();
-  std::vector<double> fz(f.size());
-  for (std::size_t a = 0; a < f.size(); ++a) fz[a] = f.x[a].z();
+  const std::vector<double> fz = analysis::heights(f.x, separation_->up);
   const double level = analysis::free_surface_level(fz, water_floor_, scene_.fluid->spacing,
                                                     0.5 * (water_floor_ + water_level0_));
   const SolidParticles& p = solids_->particles();
@@ -297,6 +297,7 @@ void Simulation::write_run_json(const std::string& status, const std::string& er
   rep.case_name = scene_.name;
   rep.case_file = scene_.source_path;
   rep.checksum = scene_.checksum;
+  rep.up = up_of(scene_.run).name();
   if (solids_)
     rep.models = {{"normal", scene_.contact.normal},
                   {"tangential", scene_.contact.tangential},

@@ -160,6 +160,7 @@ std::string run_json(const RunReport& r) {
   if (!r.error.empty()) o << "  \"error\": " << q(r.error) << ",\n";
   o << "  \"case\": " << q(r.case_name) << ",\n  \"case_file\": " << q(r.case_file) << ",\n";
   o << "  \"case_checksum\": " << q(r.checksum) << ",\n";
+  o << "  \"up\": " << q(r.up) << ",\n";
   if (!r.profile.empty()) o << "  \"profile\": " << q(r.profile) << ",\n";
   o << "  \"models\": {";
   for (std::size_t i = 0; i < r.models.size(); ++i)

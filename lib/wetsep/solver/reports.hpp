@@ -14,7 +14,7 @@ namespace wetsep {
 
 struct ClassStats {
   long long count = 0;
-  double mean_z = 0.0, min_z = 0.0, max_z = 0.0;
+  double mean_z = 0.0, min_z = 0.0, max_z = 0.0;  // heights along up (run.up)
   double kinetic_energy = 0.0;
   long long removed = 0;
 };
@@ -57,6 +57,7 @@ struct RunReport {
   std::vector<std::pair<std::string, std::string>> models;
   double time_step = 0.0;
   std::string time_step_reason;
+  std::string up = "+z";  // the axis heights are measured along (run.up)
   long long steps = 0;
   double end_time = 0.0;
   std::size_t particles = 0;

@@ -77,7 +77,8 @@ Simulation::Simulation(Scene scene, Logger& log) : scene_(std::move(scene)), log
                            " m is not inside the water (" + std::to_string(water_floor_) + " to " +
                            std::to_string(water_level0_) + " m)");
     separation_ = analysis::make_separation_setup(names, rho, scene_.fluid->density, water_floor_,
-                                                  water_level0_, ss.height, dmax, ss.criterion);
+                                                  water_level0_, ss.height, dmax, ss.criterion,
+                                                  up_of(scene_.run));
   }
   inserted_.assign(scene_.classes.size(), 0);
   retry_step_.assign(scene_.classes.size(), 0);
@@ -357,8 +358,9 @@ void Simulation::build_fluid() {
   // Fill regions: lattice points, their level, on the fluid side of the walls.
   std::vector<std::string> wall_names;
   for (const auto& w : scene_.walls) wall_names.push_back(w.name);
+  const UpAxis up = up_of(scene_.run);
   const sph::LatticeFill filled =
-      sph::fill_regions(f.fills, file, walls_, wall_names, dx, domain_, scene_.run.periodic);
+      sph::fill_regions(f.fills, file, walls_, wall_names, dx, domain_, scene_.run.periodic, up);
   const double zmin = filled.floor, zmax = filled.top;
   const Vec3 lattice_origin = filled.origin;
   water_floor_ = zmin;
@@ -397,11 +399,11 @@ void Simulation::build_fluid() {
          std::string(e.what()) + " (the fluid's kernel support 2h = " + std::to_string(support) +
              " m)");
   }
-  // A column periodic in z has no free surface to hang from: it starts at uniform density
+  // A column periodic along up has no free surface to hang from: it starts at uniform density
   // (with solids, a mean pressure gradient may carry its weight).
-  const double gz = scene_.run.periodic[2] ? 0.0 : std::max(0.0, -g.z());
+  const double gz = scene_.run.periodic[up.axis] ? 0.0 : std::max(0.0, -up.along(g));
   for (const sph::FilledRegion& fl : filled.regions) {
-    const sph::FluidFill hydrostatic = sph::hydrostatic_fill(fl, dx, fp.eos, gz);
+    const sph::FluidFill hydrostatic = sph::hydrostatic_fill(fl, dx, fp.eos, gz, up);
     fluid_->add_particles(hydrostatic.x, hydrostatic.density, hydrostatic.mass);
   }
 
