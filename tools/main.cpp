@@ -112,8 +112,14 @@ int main(int argc, char** argv) {
       ->required();
   render_cmd->add_option("--time", render.times,
                          "Simulation times (s); the nearest frames (default: first and last)");
-  render_cmd->add_option("--view", render.views, "front (along +y), side, top, iso")
+  render_cmd
+      ->add_option("--view", render.views,
+                   "front (horizontal, up up: along +y with z up), side, top, iso")
       ->check(CLI::IsMember({"front", "side", "top", "iso"}));
+  render_cmd
+      ->add_option("--up", render.up,
+                   "Up axis of the views: +z, -y, ... (default: the run's, from run.json)")
+      ->check(CLI::IsMember({"x", "y", "z", "+x", "+y", "+z", "-x", "-y", "-z"}));
   render_cmd->add_option("-o,--output", render.output, "Picture folder (default OUTDIR/pictures)");
   render_cmd->add_option("--size", render.size, "WIDTHxHEIGHT in pixels (default 1280x720)");
   render_cmd->add_flag("--no-fluid", render.no_fluid, "Leave out the fluid particles");

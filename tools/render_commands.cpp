@@ -55,6 +55,7 @@ int render(const RenderArgs& args, const Common& common) {
   options.output_dir = args.output;
   options.fluid = !args.no_fluid;
   options.walls = !args.no_walls;
+  options.up = args.up;
   render::find_collection(args.run);  // a missing run fails before an X server starts
 
   const render::DisplayGuard display = open_display(options.width, options.height, common);

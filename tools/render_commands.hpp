@@ -17,6 +17,7 @@ struct RenderArgs {
   std::string output;  // default: <run>/pictures
   std::string size = "1280x720";
   bool no_fluid = false, no_walls = false;
+  std::string up;  // empty: the run's (run.json), else +z
 };
 struct PlotHeightsArgs {
   std::vector<std::string> runs;    // directories holding stats.csv

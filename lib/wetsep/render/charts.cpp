@@ -283,7 +283,14 @@ int plot_class_heights(const std::vector<HeightSeries>& runs, const std::string&
 
   ChartWindow cw(options.width, options.height,
                  options.title.empty() ? "Mean height of each particle class" : options.title);
-  cw.axis_titles("time (s)", "mean height z (m)");
+  // The heights are along each run's up axis (run.json): z, or the axis the runs share.
+  std::string along = "z";
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    const UpAxis u = run_up_axis(runs[r].run_dir);
+    const std::string name = u == UpAxis{} ? "z" : "along " + u.name();
+    along = r == 0 || name == along ? name : "along the runs' up axes";
+  }
+  cw.axis_titles("time (s)", "mean height " + along + " (m)");
   const int styles[] = {vtkPen::SOLID_LINE, vtkPen::DASH_LINE, vtkPen::DOT_LINE,
                         vtkPen::DASH_DOT_LINE, vtkPen::DASH_DOT_DOT_LINE};
   int drawn = 0;

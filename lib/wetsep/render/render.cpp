@@ -160,19 +160,19 @@ struct Camera {
   std::array<double, 3> direction, up;
 };
 
-Camera camera_of(View view) {
-  switch (view) {
-    case View::front:
-      return {{0, 1, 0}, {0, 0, 1}};
-    case View::side:
-      return {{-1, 0, 0}, {0, 0, 1}};
-    case View::top:
-      return {{0, 0, -1}, {0, 1, 0}};
-    case View::iso:
-      break;
-  }
+// In the case frame (e1, e2, up; core/up.hpp): front along e2 with up up, side along -e1, top
+// along -up with e2 up, iso along (e1 + e2 - up) / sqrt(3). With up = +z: front along +y, z up.
+Camera camera_of(View view, const UpAxis& up_axis) {
   const double s = 1.0 / std::sqrt(3.0);
-  return {{s, s, -s}, {0, 0, 1}};
+  Camera c{{s, s, -s}, {0, 0, 1}};  // iso
+  if (view == View::front) c = {{0, 1, 0}, {0, 0, 1}};
+  if (view == View::side) c = {{-1, 0, 0}, {0, 0, 1}};
+  if (view == View::top) c = {{0, 0, -1}, {0, 1, 0}};
+  auto world = [&](const std::array<double, 3>& f) {
+    const Vec3 w = up_axis.from_frame(Vec3(f[0], f[1], f[2]));
+    return std::array<double, 3>{w[0], w[1], w[2]};
+  };
+  return {world(c.direction), world(c.up)};
 }
 
 std::array<double, 3> cross(const std::array<double, 3>& a, const std::array<double, 3>& b) {
@@ -212,8 +212,9 @@ struct Bounds {
 
 // Parallel projection along the view's direction that fits `bounds` with a margin, leaving room
 // for the title above.
-void place_camera(vtkRenderer* renderer, View view, const Bounds& bounds, double aspect) {
-  const Camera c = camera_of(view);
+void place_camera(vtkRenderer* renderer, View view, const UpAxis& up_axis, const Bounds& bounds,
+                  double aspect) {
+  const Camera c = camera_of(view, up_axis);
   const auto d = normalized(c.direction);
   const auto right = normalized(cross(d, c.up));
   const auto up = normalized(cross(right, d));
@@ -272,8 +273,8 @@ FrameData read_frame(const fs::path& base, const Frame& frame, const SnapshotOpt
 }
 
 // Draws one frame in one view into `window` (one renderer, rebuilt each time).
-void draw_frame(vtkRenderWindow* window, const FrameData& data, View view, const std::string& title,
-                int width, int height) {
+void draw_frame(vtkRenderWindow* window, const FrameData& data, View view, const UpAxis& up,
+                const std::string& title, int width, int height) {
   vtkNew<vtkRenderer> renderer;
   renderer->SetBackground(1.0, 1.0, 1.0);
   renderer->UseDepthPeelingOff();
@@ -415,7 +416,7 @@ void draw_frame(vtkRenderWindow* window, const FrameData& data, View view, const
     const double unit[6] = {0, 1, 0, 1, 0, 1};
     bounds.add(unit);
   }
-  place_camera(renderer, view, bounds, static_cast<double>(width) / height);
+  place_camera(renderer, view, up, bounds, static_cast<double>(width) / height);
 
   window->GetRenderers()->RemoveAllItems();
   window->AddRenderer(renderer);
@@ -533,6 +534,31 @@ std::string find_collection(const std::string& path) {
   return found.front().string();
 }
 
+UpAxis run_up_axis(const std::string& run_dir, const std::string& given) {
+  if (!given.empty()) {
+    try {
+      return up_from_name(given);
+    } catch (const Error& e) {
+      throw InputError(given, 0, 0, "--up", e.what());
+    }
+  }
+  std::ifstream f(fs::path(run_dir) / "run.json");
+  if (!f) return {};
+  std::stringstream ss;
+  ss << f.rdbuf();
+  const std::string text = ss.str();
+  const std::string key = "\"up\": \"";
+  const std::size_t at = text.find(key);
+  if (at == std::string::npos) return {};
+  const std::size_t end = text.find('"', at + key.size());
+  if (end == std::string::npos) return {};
+  try {
+    return up_from_name(text.substr(at + key.size(), end - at - key.size()));
+  } catch (const Error& e) {
+    throw InputError((fs::path(run_dir) / "run.json").string(), 0, 0, "up", e.what());
+  }
+}
+
 std::vector<Snapshot> render_snapshots(const std::string& run, const SnapshotOptions& options,
                                        const std::function<void(const Snapshot&)>& on_written) {
   if (options.width < 16 || options.height < 16 || options.width > 8192 || options.height > 8192) {
@@ -584,6 +610,7 @@ std::vector<Snapshot> render_snapshots(const std::string& run, const SnapshotOpt
   const std::vector<View> views =
       options.views.empty() ? std::vector<View>{View::front} : options.views;
   const std::string case_name = fs::path(pvd).stem().string();
+  const UpAxis up = run_up_axis(base.string(), options.up);
 
   create_output_dir(out_dir);
   vtkSmartPointer<vtkRenderWindow> window = offscreen_window(options.width, options.height);
@@ -596,7 +623,7 @@ std::vector<Snapshot> render_snapshots(const std::string& run, const SnapshotOpt
       const auto t0 = std::chrono::steady_clock::now();
       const FrameData data = read_frame(base, *frame, options);
       const std::string title = case_name + "    t = " + format_fixed(frame->time, decimals) + " s";
-      draw_frame(window, data, view, title, options.width, options.height);
+      draw_frame(window, data, view, up, title, options.width, options.height);
       Snapshot s;
       s.time = frame->time;
       s.view = view;

@@ -9,11 +9,15 @@
 #include <string>
 #include <vector>
 
+#include "wetsep/core/up.hpp"
+
 namespace wetsep::render {
 
-// Where the camera looks (parallel projection): front along +y (x to the right, z up: the
-// paper's Fig. 1), side along -x (y to the right), top along -z (x to the right, y up), iso
-// from (-x, -y, +z).
+// Where the camera looks (parallel projection), in the run's case frame (e1, e2, up;
+// core/up.hpp): front horizontally along e2 with up up on the screen (e1 to the right), side
+// along -e1 (e2 to the right), top along -up (e1 to the right, e2 up), iso from (-e1, -e2, +up).
+// With z up (e1, e2 = x, y): front along +y, x to the right, z up (the paper's Fig. 1); with
+// y up (x, -z): front along -z, x to the right, y up.
 enum class View { front, side, top, iso };
 View view_from_string(const std::string& name);  // throws wetsep::InputError
 std::string view_name(View view);
@@ -24,6 +28,7 @@ struct SnapshotOptions {
   std::string output_dir;                // empty: <run dir>/pictures
   int width = 1280, height = 720;        // pixels
   bool fluid = true, walls = true;       // draw these parts when the series has them
+  std::string up;                        // "+z", "-y", ...; empty: the run's (run.json), else +z
 };
 
 struct Snapshot {
@@ -37,6 +42,11 @@ struct Snapshot {
 // The .pvd collection of a run: `path` is the run's output directory (holding one <case>.pvd)
 // or the .pvd itself. Throws wetsep::InputError naming the path if there is none.
 std::string find_collection(const std::string& path);
+
+// The up axis of a run: `given` ("+y", "z", ...) if not empty, else run.json's "up" in
+// `run_dir`, else +z (a run from before the key, or one still running). A bad name:
+// wetsep::InputError.
+UpAxis run_up_axis(const std::string& run_dir, const std::string& given = "");
 
 // One PNG per requested time and view: <output_dir>/snapshot_<view>_t<time>.png. Solids as
 // shaded spheres of their radius coloured by class (legend from the field data class_names),
@@ -59,7 +69,7 @@ struct PlotOptions {
   std::string title;  // empty: a default
 };
 
-// Mean vertical coordinate of each particle class over time (columns `time` and
+// Mean height (along the run's up axis) of each particle class over time (columns `time` and
 // `<class>_mean_z` of each run's stats.csv), all runs in one chart, legend "<label> <class>".
 // Returns the number of curves drawn. A missing or malformed stats.csv: wetsep::InputError.
 int plot_class_heights(const std::vector<HeightSeries>& runs, const std::string& png_path,
