@@ -8,8 +8,12 @@ Point Gaussian spheres of their radius coloured by class (names from the field d
 class_names), the fluid as translucent points and the walls as translucent surfaces, and writes
 OUTDIR/snapshot_<view>_t<time>.png for each TIME (default 0 0.3 1.0, clamped to the series; the
 nearest frame is shown). Prints the time values and the point-data arrays it found.
-Options: --view front|side|top|iso (default front: looking along +y), --size WxH (1280x720).
+Options: --view front|side|top|iso (default front: looking horizontally with up up on the
+screen; along +y for a run with z up), --size WxH (1280x720). The views are set in the run's
+case frame (e1, e2, up) as `wetsep render` sets them (docs/output.md): up is run.json's "up"
+beside the .pvd, +z without it.
 """
+import json
 import os
 import shutil
 import sys
@@ -24,9 +28,32 @@ LIGHT_BLUE = [0.45, 0.70, 0.95]
 DARK = [0.08, 0.08, 0.10]
 CLASS_COLOURS = [[0.90, 0.55, 0.10], [0.15, 0.30, 0.70], [0.20, 0.62, 0.25], [0.80, 0.15, 0.15],
                  [0.55, 0.35, 0.72], [0.55, 0.38, 0.28], [0.90, 0.45, 0.72], [0.45, 0.45, 0.45]]
-# camera direction (where it looks) and view up
+# camera direction (where it looks) and view up, in the case frame (e1, e2, up)
 VIEWS = {"front": ([0, 1, 0], [0, 0, 1]), "side": ([-1, 0, 0], [0, 0, 1]),
          "top": ([0, 0, -1], [0, 1, 0]), "iso": ([1, 1, -1], [0, 0, 1])}
+
+
+def run_up_axis(pvd):
+    """The run's up axis as (axis index, sign): run.json's "up" ("+y", ...), else +z."""
+    try:
+        with open(os.path.join(os.path.dirname(os.path.abspath(pvd)), "run.json")) as f:
+            name = json.load(f).get("up", "+z")
+    except (OSError, ValueError):
+        name = "+z"
+    sign = -1 if name.startswith("-") else 1
+    return "xyz".index(name.lstrip("+-")), sign
+
+
+def to_world(v, up):
+    """A vector given in the case frame (e1, e2, up) in world coordinates (core/up.hpp): e1 the
+    first axis across up, e2 = up x e1."""
+    axis, sign = up
+    e1 = 1 if axis == 0 else 0
+    e2 = 3 - axis - e1
+    s2 = sign * (1 if (axis + 1) % 3 == e1 else -1)
+    w = [0.0, 0.0, 0.0]
+    w[e1], w[e2], w[axis] = v[0], s2 * v[1], sign * v[2]
+    return w
 
 
 def usage(message):
@@ -185,7 +212,7 @@ def draw(pvd, outdir, wanted, view_name, size, parts):
     title_rep.FontSize = 24
     title_rep.Color = DARK
 
-    direction, up = VIEWS[view_name]
+    direction, up = (to_world(v, run_up_axis(pvd)) for v in VIEWS[view_name])
     view.ResetCamera()
     focal = list(view.CameraFocalPoint)
     distance = 10.0 * max(view.CameraParallelScale, 0.1)
