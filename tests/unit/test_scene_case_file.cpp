@@ -545,6 +545,8 @@ TEST_F(CaseFile, RunSettings) {
                         "domain = { min = [-1, -1, -1], max = [1, 1, 1] }"));
   EXPECT_EQ(s.run.time_step, 1e-5);
   EXPECT_EQ(s.run.gravity, Vec3(0, -9.81, 0));
+  EXPECT_FALSE(s.run.up.has_value());
+  EXPECT_EQ(up_of(s.run), (UpAxis{1, 1}));  // -gravity: y up
   EXPECT_EQ(s.run.seed, 42u);
   EXPECT_EQ(s.run.threads, 4);
   ASSERT_TRUE(s.run.domain.has_value());
@@ -553,6 +555,15 @@ TEST_F(CaseFile, RunSettings) {
                "run.rayleigh_fraction", "not used when time_step is given");
   expect_error(insert_after(kBase, 5, "domain = { min = [1, 1, 1], max = [2, 2, 2] }"), 22, 24,
                "solids.class[0].insertion.region", "not inside run.domain");
+}
+
+TEST_F(CaseFile, UpAxis) {
+  EXPECT_EQ(up_of(load(kBase).run), (UpAxis{2, 1}));  // gravity's default: z up
+  const Scene s = load(insert_after(kBase, 5, "gravity = [9.81, 0, 0]\nup = \"-y\""));
+  ASSERT_TRUE(s.run.up.has_value());
+  EXPECT_EQ(up_of(s.run), (UpAxis{1, -1}));  // as given, whatever gravity says
+  EXPECT_EQ(up_of(load(insert_after(kBase, 5, "up = \"x\"")).run), (UpAxis{0, 1}));
+  expect_error(insert_after(kBase, 5, "up = \"y-\""), 6, 6, "run.up", "expected one of: x, y, z");
 }
 
 TEST_F(CaseFile, ContactSettings) {
