@@ -106,11 +106,11 @@ void FluidParts::balance(sph::FluidSystem& f) {
   // The weights: this rank's measured cost per owned fluid particle (its neighbour search, pair
   // loop and integration since the last look) and per wet wall particle in its box (the wall
   // pass), so that a cell weighs what its particles cost.
-  const sph::FluidTimings now = f.timings();
-  const double fluid_s = (now.neighbours - timings_at_check_.neighbours) +
-                         (now.forces - timings_at_check_.forces) +
-                         (now.integrate - timings_at_check_.integrate);
-  const double wall_s = now.boundary - timings_at_check_.boundary;
+  const sph::FluidTimings& t = f.timings();
+  const std::array<double, 4> now{t.neighbours, t.boundary, t.forces, t.integrate};
+  const double fluid_s = (now[0] - timings_at_check_[0]) + (now[2] - timings_at_check_[2]) +
+                         (now[3] - timings_at_check_[3]);
+  const double wall_s = now[1] - timings_at_check_[1];
   timings_at_check_ = now;
   if (!(last_imbalance_ > kImbalance && load.count > kCountImbalance)) return;
   const sph::FluidParticles& p = f.particles();
@@ -126,6 +126,7 @@ void FluidParts::balance(sph::FluidSystem& f) {
   const double c_wall = n_wall ? wall_s / static_cast<double>(n_wall) : 0.0;
   std::vector<double> w(x.size(), c_fluid);
   std::fill(w.begin() + static_cast<std::ptrdiff_t>(n_fluid), w.end(), c_wall);
+
   boxes_ = decomp::bisect_gathered(t_, domain_, cell_, x, w, cut_).boxes;
   ++rebalances_;
 }

@@ -28,7 +28,10 @@
 #include "wetsep/core/types.hpp"
 #include "wetsep/decomposition/parts_info.hpp"
 #include "wetsep/decomposition/transport.hpp"
-#include "wetsep/sph/fluid_system.hpp"
+
+namespace wetsep::sph {
+class FluidSystem;
+}  // namespace wetsep::sph
 
 namespace wetsep {
 
@@ -85,7 +88,8 @@ class FluidParts : public decomp::PartsInfo {
   double busy_ = 0.0, last_imbalance_ = 1.0;
   long long steps_since_check_ = 0;
   int rebalances_ = 0;
-  sph::FluidTimings timings_at_check_{};  // the fluid's phase times at the last look
+  // The fluid's phase times at the last look: neighbours, boundary, forces, integration.
+  std::array<double, 4> timings_at_check_{};
   decomp::Traffic traffic_;
 };
 

@@ -346,6 +346,8 @@ void Simulation::write_run_json(const std::string& status, const std::string& er
     rep.models.push_back({"fluid_integrator", "kick-drift-kick velocity Verlet, adaptive step"});
     rep.fluid_particles = fluid_->particles().size();
     rep.wall_particles = fluid_->wall_particles().size();
+    rep.active_wall_particles = fluid_->active_wall_particles().size();
+    rep.wall_selections = fluid_->wall_selections();
     rep.fluid_removed = fluid_->removed();
     rep.fluid_put_back = fluid_->pushed_back();
     rep.has_fluid = true;
@@ -405,6 +407,9 @@ void Simulation::write_run_json(const std::string& status, const std::string& er
       transport_->sum(n, 2);
       rep.fluid_removed = static_cast<long long>(n[0]);
       rep.fluid_put_back = static_cast<long long>(n[1]);
+      double active = static_cast<double>(rep.active_wall_particles);
+      transport_->sum(&active, 1);
+      rep.active_wall_particles = static_cast<std::size_t>(active);
     }
   }
   if (!root_) return;  // (run.json is rank 0's)

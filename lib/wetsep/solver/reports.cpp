@@ -187,7 +187,9 @@ std::string run_json(const RunReport& r) {
   }
   if (r.has_fluid)
     o << "  \"fluid\": {\"particles\": " << r.fluid_particles
-      << ", \"wall_particles\": " << r.wall_particles << ", \"removed\": " << r.fluid_removed
+      << ", \"wall_particles\": " << r.wall_particles
+      << ", \"active_wall_particles\": " << r.active_wall_particles
+      << ", \"wall_selections\": " << r.wall_selections << ", \"removed\": " << r.fluid_removed
       << ", \"put_back_from_walls\": " << r.fluid_put_back
       << ", \"steps_bound_by\": {\"cfl\": " << r.timings.bound_cfl
       << ", \"viscous\": " << r.timings.bound_viscous << ", \"force\": " << r.timings.bound_force

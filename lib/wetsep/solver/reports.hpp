@@ -63,6 +63,10 @@ struct RunReport {
   std::size_t particles = 0;
   bool has_fluid = false;
   std::size_t fluid_particles = 0, wall_particles = 0;
+  // The wall particles within reach of the fluid at the end (summed over the ranks: each holds
+  // those near its fluid), and how often they were chosen.
+  std::size_t active_wall_particles = 0;
+  long long wall_selections = 0;
   long long fluid_removed = 0;
   long long fluid_put_back = 0;  // particles put back on the water side of a wall
   bool has_coupling = false;

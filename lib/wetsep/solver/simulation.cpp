@@ -33,7 +33,7 @@ std::size_t Simulation::fluid_particle_count() const {
 
 void Simulation::couple_forces() {
   SolidParticles& sp = solids_->particles();
-  coupling_->compute_forces(sp, fluid_->particles(), fluid_->wall_particles());
+  coupling_->compute_forces(sp, fluid_->particles(), fluid_->active_wall_particles());
   fluid_->swap_external_acceleration(coupling_->fluid_acceleration_to_hand_over());
   // The interaction and its parts, kept with the particles (the frames show them).
   const coupling::SolidCouplingState& c = coupling_->state();

@@ -93,18 +93,20 @@ void FluidSystem::add_wall_particles(std::shared_ptr<const MeshWall> wall,
   const int index = static_cast<int>(walls_.size());
   walls_.push_back(std::move(wall));
   wall_pose_.push_back(walls_.back()->pose(wall_time_));
+  WallParticles& aw = all_w_;
   for (const Vec3& r : x_ref) {
-    w_.x_ref.push_back(r);
-    w_.x.push_back(wall_pose_.back().to_world(r));
-    w_.v_wall.push_back(Vec3::Zero());
-    w_.v_ghost.push_back(Vec3::Zero());
-    w_.p.push_back(0.0);
-    w_.rho.push_back(params_.eos.rho0);
-    w_.wall.push_back(index);
-    for (auto* v : {&w_.side_n, &w_.side_d, &w_.side_n_ref, &w_.side_foot_ref})
+    aw.x_ref.push_back(r);
+    aw.x.push_back(wall_pose_.back().to_world(r));
+    aw.v_wall.push_back(Vec3::Zero());
+    aw.v_ghost.push_back(Vec3::Zero());
+    aw.p.push_back(0.0);
+    aw.rho.push_back(params_.eos.rho0);
+    aw.wet.push_back(1.0);
+    aw.wall.push_back(index);
+    for (auto* v : {&aw.side_n, &aw.side_d, &aw.side_n_ref, &aw.side_foot_ref})
       v->push_back(Vec3::Zero());
   }
-  wall_grid_built_ = false;
+  wall_selected_ = false;
   // The band of cells around the surface where keep_out_of_walls() looks.
   const MeshWall& wl = *walls_.back();
   wall_sd_.push_back(std::make_unique<SignedDistance>(wl.reference_mesh(), wl.tree()));
@@ -189,21 +191,23 @@ void FluidSystem::add_one_sided_wall_particles(const std::vector<OneSidedSample>
   if (walls_.empty()) throw Error("one-sided wall particles need their wall first");
   const int index = static_cast<int>(walls_.size()) - 1;
   const WallPose& wall = wall_pose_.back();
+  WallParticles& aw = all_w_;
   for (const OneSidedSample& o : samples) {
-    w_.x_ref.push_back(o.x);
-    w_.x.push_back(wall.to_world(o.x));
-    w_.v_wall.push_back(Vec3::Zero());
-    w_.v_ghost.push_back(Vec3::Zero());
-    w_.p.push_back(0.0);
-    w_.rho.push_back(params_.eos.rho0);
-    w_.wall.push_back(index);
-    w_.side_n_ref.push_back(o.normal);
-    w_.side_foot_ref.push_back(o.foot);
-    w_.side_n.push_back(wall.direction_to_world(o.normal));
-    w_.side_d.push_back(wall.to_world(o.x) - wall.to_world(o.foot));
+    aw.x_ref.push_back(o.x);
+    aw.x.push_back(wall.to_world(o.x));
+    aw.v_wall.push_back(Vec3::Zero());
+    aw.v_ghost.push_back(Vec3::Zero());
+    aw.p.push_back(0.0);
+    aw.rho.push_back(params_.eos.rho0);
+    aw.wet.push_back(1.0);
+    aw.wall.push_back(index);
+    aw.side_n_ref.push_back(o.normal);
+    aw.side_foot_ref.push_back(o.foot);
+    aw.side_n.push_back(wall.direction_to_world(o.normal));
+    aw.side_d.push_back(wall.to_world(o.x) - wall.to_world(o.foot));
   }
-  w_.one_sided += samples.size();
-  wall_grid_built_ = false;
+  aw.one_sided += samples.size();
+  wall_selected_ = false;
 }
 
 void FluidSystem::set_wall_time(double t) {
@@ -211,36 +215,100 @@ void FluidSystem::set_wall_time(double t) {
   for (std::size_t w = 0; w < walls_.size(); ++w) wall_pose_[w] = walls_[w]->pose(t);
 }
 
-void FluidSystem::update_walls(double t) {
-  set_wall_time(t);
-  const int nw = static_cast<int>(w_.size());
-  const bool one_sided = w_.one_sided > 0;
+void FluidSystem::place_walls(WallParticles& w) const {
+  const int nw = static_cast<int>(w.size());
+  const bool one_sided = w.one_sided > 0;
 #pragma omp parallel for num_threads(threads_) schedule(static)
   for (int i = 0; i < nw; ++i) {
-    if (!walls_[w_.wall[i]]->moving()) continue;
-    const WallPose& wall = wall_pose_[w_.wall[i]];
-    const Vec3 x = wall.to_world(w_.x_ref[i]);
-    w_.x[i] = grid_.wrap(x);
-    w_.v_wall[i] = wall.velocity_at(w_.x[i]);
-    if (one_sided && w_.side_n_ref[i].squaredNorm() > 0.0) {
-      w_.side_n[i] = wall.direction_to_world(w_.side_n_ref[i]);
-      w_.side_d[i] = x - wall.to_world(w_.side_foot_ref[i]);
+    if (!walls_[w.wall[i]]->moving()) continue;
+    const WallPose& wall = wall_pose_[w.wall[i]];
+    const Vec3 x = wall.to_world(w.x_ref[i]);
+    w.x[i] = grid_.wrap(x);
+    w.v_wall[i] = wall.velocity_at(w.x[i]);
+    if (one_sided && w.side_n_ref[i].squaredNorm() > 0.0) {
+      w.side_n[i] = wall.direction_to_world(w.side_n_ref[i]);
+      w.side_d[i] = x - wall.to_world(w.side_foot_ref[i]);
     }
   }
 }
 
 void FluidSystem::build_grid() {
   grid_.build(p_.x);
-  bool moving = false;
-  for (const auto& w : walls_) moving = moving || w->moving();
-  if (moving || !wall_grid_built_) wall_grid_.build(w_.x);
-  wall_grid_built_ = true;
+}
+
+void FluidSystem::select_wall_particles() {
+  // Every wall particle placed at the walls' time; the active ones those whose cell has fluid
+  // within kWallReach cells (all without gravity: their weight in the coupling is then 1 dry or
+  // wet).
+  WallParticles& aw = all_w_;
+  place_walls(aw);
+  const std::size_t na = aw.size();
+  const bool dry_is_out = g_.norm() > 0.0;
+  if (dry_is_out) grid_.occupied_within(kWallReach, near_wall_, near_scratch_);
+  wall_active_.assign(na, 0);
+  wall_index_.clear();
+  for (std::size_t i = 0; i < na; ++i)
+    if (!dry_is_out || near_wall_[grid_.cell_of(aw.x[i])]) {
+      wall_active_[i] = 1;
+      wall_index_.push_back(static_cast<int>(i));
+    }
+  const std::size_t nk = wall_index_.size();
+  w_.for_each_field_with(aw, [&](const char*, auto& to, const auto& from, FieldUse) {
+    to.resize(nk);
+    for (std::size_t k = 0; k < nk; ++k) to[k] = from[wall_index_[k]];
+  });
+  w_.one_sided = 0;
+  for (std::size_t k = 0; k < nk; ++k) w_.one_sided += w_.side_n[k].squaredNorm() > 0.0;
+  wall_drift_ = 0.0;
+  wall_selected_ = true;
+  wall_grid_built_ = false;
+  ++wall_selections_;
+}
+
+const WallParticles& FluidSystem::wall_particles() const {
+  if (!all_dirty_) return all_w_;
+  // The inactive ones where their walls are now, dry; the active ones as evaluated.
+  WallParticles& aw = all_w_;
+  place_walls(aw);
+  const double dry = g_.norm() > 0.0 ? 0.0 : 1.0;
+  for (std::size_t i = 0; i < aw.size(); ++i) {
+    if (wall_active_.size() == aw.size() && wall_active_[i]) continue;
+    aw.p[i] = 0.0;
+    aw.rho[i] = params_.eos.rho0;
+    aw.wet[i] = dry;
+    aw.v_ghost[i] = aw.v_wall[i];
+  }
+  for (std::size_t k = 0; k < wall_index_.size(); ++k) {
+    const int i = wall_index_[k];
+    aw.x[i] = w_.x[k];
+    aw.v_wall[i] = w_.v_wall[k];
+    aw.v_ghost[i] = w_.v_ghost[k];
+    aw.p[i] = w_.p[k];
+    aw.rho[i] = w_.rho[k];
+    aw.wet[i] = w_.wet[k];
+    aw.side_n[i] = w_.side_n[k];
+    aw.side_d[i] = w_.side_d[k];
+  }
+  all_dirty_ = false;
+  return all_w_;
 }
 
 void FluidSystem::compute(double t) {
   double t0 = now();
-  update_walls(t);
+  set_wall_time(t);
   build_grid();
+  // The wall particles within reach of the fluid: chosen anew once the fluid and the walls may
+  // have moved kWallReselect supports towards each other (the result does not depend on when:
+  // the others are beyond the reach of any fluid particle, and the active ones keep their order).
+  if (!wall_selected_ || wall_drift_ > kWallReselect * support_)
+    select_wall_particles();
+  else
+    place_walls(w_);
+  bool moving = false;
+  for (const auto& w : walls_) moving = moving || w->moving();
+  if (moving || !wall_grid_built_) wall_grid_.build(w_.x);
+  wall_grid_built_ = true;
+  all_dirty_ = true;
   timings_.neighbours += now() - t0;
   (this->*compute_kernel_)();
 }
@@ -526,6 +594,20 @@ void FluidSystem::kick_drift(double dt, double t_new) {
     p_.rho[i] = rh + hdt * p_.drho[i];
   }
   if (!walls_.empty()) keep_out_of_walls(dt);
+  // How far the fluid and the walls may have closed in on each other since the wall particles
+  // were chosen: the fluid's largest drift and the walls' largest speed over the domain (at a
+  // corner of it: the speed of a rigid motion is convex in the position).
+  double wall_speed = 0.0;
+  for (std::size_t w = 0; w < walls_.size(); ++w) {
+    if (!walls_[w]->moving()) continue;
+    for (int c = 0; c < 8; ++c) {
+      const Vec3 corner((c & 1) ? domain_.max.x() : domain_.min.x(),
+                        (c & 2) ? domain_.max.y() : domain_.min.y(),
+                        (c & 4) ? domain_.max.z() : domain_.min.z());
+      wall_speed = std::max(wall_speed, wall_pose_[w].velocity_at(corner).norm());
+    }
+  }
+  wall_drift_ += dt * (max_speed_ + 2.0 * dt * max_accel_ + wall_speed);
   timings_.integrate += now() - t0;
   remove_escaped();
 }
@@ -634,6 +716,8 @@ std::size_t FluidSystem::memory_bytes() const {
   std::size_t b = 0;
   p_.for_each_field([&](const char*, const auto& a, FieldUse) { b += vector_bytes(a); });
   w_.for_each_field([&](const char*, const auto& a, FieldUse) { b += vector_bytes(a); });
+  all_w_.for_each_field([&](const char*, const auto& a, FieldUse) { b += vector_bytes(a); });
+  b += vector_bytes(wall_index_, wall_active_, near_wall_);
   b += vector_bytes(margin_, a_ext_, v_half_, rho_half_, wsum_, perm_, tmp_v3_, tmp_d_, tmp_u_,
                     aux_, wall_aux_, near_fluid_, near_scratch_);
   // The wall bands: a hash set node per cell (key, next pointer) and its bucket.
@@ -664,7 +748,7 @@ double FluidSystem::max_speed() const {
 
 void FluidSystem::save_state(io::BinaryWriter& w) const {
   save_particles(w, nullptr);
-  save_rest(w, w_.wet, removed_, pushed_back_);
+  save_rest(w, wall_particles().wet, removed_, pushed_back_);
 }
 
 void FluidSystem::save_particles(io::BinaryWriter& w, const std::vector<char>* only) const {
@@ -740,6 +824,7 @@ void FluidSystem::replace_particles(FluidParticles&& q) {
   p_.p.assign(p_.size(), 0.0);
   margin_.clear();
   if (!a_ext_.empty()) a_ext_.assign(p_.size(), Vec3::Zero());
+  wall_selected_ = false;  // (the fluid may now lie elsewhere: its wall particles chosen anew)
 }
 
 void FluidSystem::load_rest(io::BinaryReader& r, double t) {
@@ -751,7 +836,7 @@ void FluidSystem::load_rest(io::BinaryReader& r, double t) {
   p_.for_each_field([&](const char*, const auto& a, FieldUse use) {
     same = same && (a.size() == n || (!use.stored && a.empty()));
   });
-  if (!same || wet.size() != w_.size())
+  if (!same || wet.size() != all_w_.size())
     throw Error("inconsistent fluid arrays (corrupt checkpoint)");
   removed_ = r.get<long long>();
   pushed_back_ = r.get<long long>();
@@ -763,7 +848,8 @@ void FluidSystem::load_rest(io::BinaryReader& r, double t) {
   const std::vector<Vec3> a_p = p_.a_p;
   refresh_after_restart(t);
   p_.a_p = a_p;
-  w_.wet = wet;
+  for (std::size_t k = 0; k < wall_index_.size(); ++k) w_.wet[k] = wet[wall_index_[k]];
+  (void)wall_particles();  // (the inactive ones' weights: dry, as stored)
 }
 
 }  // namespace wetsep::sph

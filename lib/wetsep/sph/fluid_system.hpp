@@ -189,8 +189,19 @@ class FluidSystem {
   double support_radius() const { return support_; }  // the kernel's, 2h for Wendland
   FluidParticles& particles() { return p_; }
   const FluidParticles& particles() const { return p_; }
-  const WallParticles& wall_particles() const { return w_; }
-  void set_wall_wet(const std::vector<double>& wet) { w_.wet = wet; }
+  // Every wall particle sampled, as the last evaluation left it: the active ones (within reach
+  // of the fluid) with their pressure, velocity and weight; the others where their walls are,
+  // dry (pressure 0, weight 0 with gravity). Made up from the active ones when asked for.
+  const WallParticles& wall_particles() const;
+  // The active wall particles only (those a fluid particle can reach before they are chosen
+  // anew), in the order of the sample: what the pair loops and the coupling see.
+  const WallParticles& active_wall_particles() const { return w_; }
+  // How often the active wall particles were chosen.
+  long long wall_selections() const { return wall_selections_; }
+  // The reach of the choice (cells of half a support around a wall particle's cell that hold
+  // fluid: 2.5 supports), and the approach of fluid and walls after which it is made anew.
+  static constexpr int kWallReach = 5;
+  static constexpr double kWallReselect = 0.5;
   long long removed() const { return removed_; }
   // A particle whose position, velocity or density was not finite after a drift: removed with
   // the escaped ones (the grid cannot hold it) but recorded here for the stability monitor.
@@ -226,7 +237,7 @@ class FluidSystem {
   void set_rank(int rank) { rank_ = rank; }
   bool owns(std::size_t i) const { return p_.owner.empty() || p_.owner[i] == rank_u(); }
   // The particles held become `q` (their derivatives and state as they are; the scratch of the
-  // integrator and the walls' margins are made anew).
+  // integrator, the walls' margins and the active wall particles are made anew).
   void replace_particles(FluidParticles&& q);
   // The indices (before the compaction) of the particles the last drift removed, ascending.
   const std::vector<int>& last_removed() const { return last_removed_; }
@@ -272,8 +283,9 @@ class FluidSystem {
   void wall_particles_from_fluid();
   template <class K>
   void pair_forces();
-  // The walls' poses at time t, and the wall particles moved with them.
-  void update_walls(double t);
+  // The wall particles of `w` placed where their walls are at the walls' time.
+  void place_walls(WallParticles& w) const;
+  void select_wall_particles();  // the active ones, from every one sampled
   void build_grid();
   void remove_escaped();
 
@@ -285,7 +297,17 @@ class FluidSystem {
   CellGrid wall_grid_;  // wall particles (rebuilt only when a wall moves)
   bool wall_grid_built_ = false;
   FluidParticles p_;
-  WallParticles w_;
+  WallParticles w_;  // the active wall particles
+  // Every wall particle sampled (brought up to date from w_ when asked for: all_dirty_), which
+  // of them are active, and for each active one its index here.
+  mutable WallParticles all_w_;
+  mutable bool all_dirty_ = false;
+  std::vector<char> wall_active_;
+  std::vector<int> wall_index_;
+  std::vector<unsigned char> near_wall_;
+  bool wall_selected_ = false;
+  double wall_drift_ = 0.0;  // the bound of the approach of fluid and walls since the choice
+  long long wall_selections_ = 0;
   std::vector<std::shared_ptr<const MeshWall>> walls_;
   std::vector<WallPose> wall_pose_;  // the walls at wall_time_
   double wall_time_ = 0.0;
