@@ -125,7 +125,7 @@ wetsep_test_layers(${CMAKE_CURRENT_SOURCE_DIR}/regression/separation_checks.cpp 
 target_link_libraries(regression_separation_checks PRIVATE ${lib} GTest::gtest GTest::gtest_main)
 target_include_directories(regression_separation_checks PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(regression_separation_checks PRIVATE
-  WETSEP_SEPARATION_DIR="${separation_dir}")
+  WETSEP_SEPARATION_DIR="${separation_dir}" WETSEP_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(regression_separation_checks DISCOVERY_TIMEOUT 60
   PROPERTIES LABELS regression
              FIXTURES_REQUIRED separation)

@@ -124,6 +124,30 @@ TEST(Separation, S2SeparatesLaterThanS1) {
   }
 }
 
+TEST(Separation, TheReadmeGivesTheSeparationTimesOfTheseRuns) {
+  // The README's first screen gives S1's and S2's separation times at the CI resolution,
+  // "(T1 and T2 s at the CI resolution)": they are these runs' (to the README's two decimals).
+  const std::string readme = read_text(fs::path(WETSEP_SOURCE_DIR) / "README.md");
+  const std::string tail = " s at the CI resolution)";
+  const auto end = readme.find(tail);
+  ASSERT_NE(end, std::string::npos) << "README.md gives no separation times at the CI resolution";
+  const auto open = readme.rfind('(', end);
+  ASSERT_NE(open, std::string::npos);
+  std::istringstream in(readme.substr(open + 1, end - open - 1));
+  double r1 = 0.0, r2 = 0.0;
+  std::string word;
+  in >> r1 >> word >> r2;
+  ASSERT_EQ(word, "and") << readme.substr(open, end - open + tail.size());
+  const double t1 = separation_time("s1"), t2 = separation_time("s2");
+  std::printf("README: S1 %.2f s, S2 %.2f s at the CI resolution; these runs: %.3f and %.3f s\n",
+              r1, r2, t1, t2);
+  // (The README's are one host's: -march=native vectorises the sums for the CPU at hand, and a
+  // change of rounding moves the times by a few output intervals: the README had 0.99 and
+  // 1.65 s, these runs gave 0.98 and 1.60 s when this check was added. Allowed: 4 %.)
+  EXPECT_NEAR(r1, t1, 0.04 * t1) << "README.md's S1 separation time at the CI resolution";
+  EXPECT_NEAR(r2, t2, 0.04 * t2) << "README.md's S2 separation time at the CI resolution";
+}
+
 TEST(Separation, NoParticleIsLostOrDuplicated) {
   for (const char* run : {"s1", "s2"}) {
     const Table s = read_table(kRuns / run / "stats.csv");

@@ -9,6 +9,7 @@
 #include <map>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "support/rank_runs.hpp"
 
@@ -86,17 +87,22 @@ TEST(FluidParts, DamBreakOnOneToThreeRanksIsTheOneProcessRunBitForBit) {
       sum_migrated += migrated[k];
     }
     EXPECT_EQ(sum_owned, 6400.0);
+    // The boxes cut the column across its height; it falls into the lower ones, and at the
+    // first look (after 1000 steps) the boxes are made anew.
+    const std::vector<double> rebalances = json_numbers(json, "rebalances");
+    ASSERT_EQ(rebalances.size(), 1u);
     if (ranks > 1) {
       EXPECT_GT(sum_ghosts, 0.0);
       EXPECT_GT(sum_migrated, 0.0);
+      EXPECT_GE(rebalances[0], 1.0);
     }
     // Each frame is one entry per part: a .pvtp naming one piece per rank.
     const std::string pvd = read_text(out / "dam_break.pvd");
     EXPECT_NE(pvd.find("fluid/fluid_000020.pvtp"), std::string::npos);
     std::printf(
         "dam break on %d rank(s): %d frames of %zu particles, %zu particle states differ from "
-        "the one-process run; ghosts %.0f, handed to another rank %.0f\n",
-        ranks, frames + 1, particles, differ, sum_ghosts, sum_migrated);
+        "the one-process run; ghosts %.0f, handed to another rank %.0f, %.0f rebalances\n",
+        ranks, frames + 1, particles, differ, sum_ghosts, sum_migrated, rebalances[0]);
   }
 }
 
