@@ -117,9 +117,7 @@ TEST(FluidParts, CheckpointsContinueOnAnotherNumberOfRanks) {
     std::ostringstream a;
     a << "run " << kDamBreak << " -t 1 -q --end-time 0.05 -o " << out;
     ASSERT_EQ(run_cli(leg.first, a.str()), 0) << log_text();
-    std::string ckpt;
-    for (const auto& e : fs::directory_iterator(out / "checkpoints"))
-      if (e.path().extension() == ".ckpt") ckpt = std::max(ckpt, e.path().string());
+    const std::string ckpt = latest_checkpoint(out);
     ASSERT_FALSE(ckpt.empty());
     EXPECT_EQ(fs::exists(ckpt + ".pieces"), leg.first > 0);
     std::ostringstream b;

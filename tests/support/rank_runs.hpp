@@ -63,6 +63,15 @@ inline std::vector<double> json_numbers(const std::string& json, const std::stri
   return v;
 }
 
+// The newest checkpoint of a run's folder (checkpoints/step_*.ckpt; empty: none).
+inline std::string latest_checkpoint(const fs::path& run) {
+  std::string ckpt;
+  if (fs::exists(run / "checkpoints"))
+    for (const auto& e : fs::directory_iterator(run / "checkpoints"))
+      if (e.path().extension() == ".ckpt") ckpt = std::max(ckpt, e.path().string());
+  return ckpt;
+}
+
 // A frame of a part by particle id: its position and the named arrays, as the frame holds them.
 using Frame = std::map<long long, std::vector<double>>;
 

@@ -1,5 +1,6 @@
 #include "wetsep/dem/solid_system.hpp"
 
+#include "wetsep/core/particle_order.hpp"
 #include "wetsep/core/memory.hpp"
 #include "wetsep/core/spin_barrier.hpp"
 
@@ -431,12 +432,7 @@ void SolidSystem::load_state(std::vector<io::BinaryReader>& pieces) {
   }
   // In the order of the particles (pieces of several ranks: interleaved).
   const std::size_t n = all.id.size();
-  std::vector<int> perm(n);
-  for (std::size_t i = 0; i < n; ++i) perm[i] = static_cast<int>(i);
-  std::sort(perm.begin(), perm.end(), [&](int a, int b) {
-    return all.order_cell[a] != all.order_cell[b] ? all.order_cell[a] < all.order_cell[b]
-                                                  : all.id[a] < all.id[b];
-  });
+  const std::vector<int> perm = particle_order(all.order_cell, all.id);
   std::vector<int> new_index(n);
   for (std::size_t k = 0; k < n; ++k) new_index[perm[k]] = static_cast<int>(k);
   all.compact(new_index, n);

@@ -8,6 +8,7 @@
 
 #include "wetsep/core/error.hpp"
 #include "wetsep/decomposition/bisection.hpp"
+#include "wetsep/decomposition/ghost_records.hpp"
 #include "wetsep/decomposition/rebalance.hpp"
 #include "wetsep/sph/fluid_system.hpp"
 
@@ -223,35 +224,19 @@ bool FluidParts::exchange(sph::FluidSystem& f, bool stop_here) {
   if (static_cast<int>(p.size()) != held_)
     throw Error("decomposition: the fluid holds " + std::to_string(p.size()) +
                 " particles, its lists " + std::to_string(held_));
-  std::vector<std::vector<char>>& out = update_out_;
-  std::vector<std::vector<char>>& in = update_in_;
-  out.resize(parts_);
-  in.resize(parts_);
-  for (int u = 0; u < parts_; ++u) {
-    if (u == me_) continue;
-    out[u].resize(send_[u].size() * sizeof(GhostState));
-    in[u].resize(recv_[u].size() * sizeof(GhostState));
-    GhostState* st = reinterpret_cast<GhostState*>(out[u].data());
-    for (std::size_t k = 0; k < send_[u].size(); ++k) {
-      const int i = send_[u][k];
-      st[k] = {p.x[i], p.v[i], p.a[i], p.rho[i], p.drho[i]};
-    }
-  }
-  count(out);
-  ++traffic_.updates;
-  t_.exchange_sized(out, in);
-  for (int v = 0; v < parts_; ++v) {
-    if (v == me_) continue;
-    const GhostState* st = reinterpret_cast<const GhostState*>(in[v].data());
-    for (std::size_t k = 0; k < recv_[v].size(); ++k) {
-      const int i = recv_[v][k];
-      p.x[i] = st[k].x;
-      p.v[i] = st[k].v;
-      p.a[i] = st[k].a;
-      p.rho[i] = st[k].rho;
-      p.drho[i] = st[k].drho;
-    }
-  }
+  decomp::exchange_records<GhostState>(
+      t_, send_, recv_, update_out_, update_in_,
+      [&](int i) {
+        return GhostState{p.x[i], p.v[i], p.a[i], p.rho[i], p.drho[i]};
+      },
+      [&](int i, const GhostState& st) {
+        p.x[i] = st.x;
+        p.v[i] = st.v;
+        p.a[i] = st.a;
+        p.rho[i] = st.rho;
+        p.drho[i] = st.drho;
+      },
+      traffic_);
   traffic_.update_s += seconds_since(t0);
   // The adaptive step of the whole (the owned particles' extremes) and the stop.
   t0 = std::chrono::steady_clock::now();

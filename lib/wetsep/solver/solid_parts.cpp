@@ -10,6 +10,7 @@
 
 #include "wetsep/core/error.hpp"
 #include "wetsep/decomposition/bisection.hpp"
+#include "wetsep/decomposition/ghost_records.hpp"
 #include "wetsep/decomposition/rebalance.hpp"
 
 namespace wetsep {
@@ -274,26 +275,7 @@ SolidParts::StepEnd SolidParts::after_step(SolidSystem& s, const std::vector<cha
   const auto t0 = std::chrono::steady_clock::now();
   SolidParticles& p = s.particles();
   s.use_drift_bounds(nullptr);
-  // The ghosts' state, a record each, in the order both sides share: every rank knows the size
-  // of what it receives.
-  // (The buffers are kept from step to step: no allocation in the loop of steps.)
-  std::vector<std::vector<char>>& out = update_out_;
-  std::vector<std::vector<char>>& in = update_in_;
-  out.resize(parts_);
-  in.resize(parts_);
-  for (int u = 0; u < parts_; ++u) {
-    if (u == me_) continue;
-    out[u].resize(send_[u].size() * sizeof(GhostState));
-    in[u].resize(recv_[u].size() * sizeof(GhostState));
-    GhostState* st = reinterpret_cast<GhostState*>(out[u].data());
-    for (std::size_t a = 0; a < send_[u].size(); ++a) {
-      const int i = send_[u][a];
-      st[a] = {p.x[i], p.v[i], p.omega[i], p.force[i], p.torque[i], p.contacts[i], remove[i]};
-    }
-  }
-  count(out);
-  ++traffic_.updates;
-  t_.exchange_sized(out, in);
+  // The ghosts' state, a record each (decomposition/ghost_records.hpp).
   const int n = static_cast<int>(p.size());
   std::vector<char>& flag = flag_;
   flag.assign(n, 0);
@@ -301,20 +283,22 @@ SolidParts::StepEnd SolidParts::after_step(SolidSystem& s, const std::vector<cha
   for (int i = 0; i < n; ++i)
     if (owner_[i] == me_ && remove[i]) flag[i] = 1, removed_here = true;
   bool any = removed_here;
-  for (int v = 0; v < parts_; ++v) {
-    if (v == me_) continue;
-    const GhostState* st = reinterpret_cast<const GhostState*>(in[v].data());
-    for (std::size_t a = 0; a < recv_[v].size(); ++a) {
-      const int i = recv_[v][a];
-      p.x[i] = st[a].x;
-      p.v[i] = st[a].v;
-      p.omega[i] = st[a].omega;
-      p.force[i] = st[a].force;
-      p.torque[i] = st[a].torque;
-      p.contacts[i] = st[a].contacts;
-      if (st[a].removed) flag[i] = 1, any = true;
-    }
-  }
+  decomp::exchange_records<GhostState>(
+      t_, send_, recv_, update_out_, update_in_,
+      [&](int i) {
+        return GhostState{p.x[i],      p.v[i],        p.omega[i], p.force[i],
+                          p.torque[i], p.contacts[i], remove[i]};
+      },
+      [&](int i, const GhostState& st) {
+        p.x[i] = st.x;
+        p.v[i] = st.v;
+        p.omega[i] = st.omega;
+        p.force[i] = st.force;
+        p.torque[i] = st.torque;
+        p.contacts[i] = st.contacts;
+        if (st.removed) flag[i] = 1, any = true;
+      },
+      traffic_);
   traffic_.update_s += seconds_since(t0);
   if (any) drop(s, flag);
   StepEnd end;

@@ -1,6 +1,7 @@
 #include "wetsep/sph/fluid_system.hpp"
 
 #include "wetsep/core/memory.hpp"
+#include "wetsep/core/particle_order.hpp"
 
 #include "wetsep/geometry/wall_sampling.hpp"
 
@@ -28,6 +29,20 @@ namespace {
 
 double now() {
   return omp_get_wtime();
+}
+
+// A wall particle of wall `index` appended to w, at rest: its reference and world positions
+// (the side arrays are the caller's).
+void push_wall_particle(WallParticles& w, const Vec3& x_ref, const Vec3& x, double rho0,
+                        int index) {
+  w.x_ref.push_back(x_ref);
+  w.x.push_back(x);
+  w.v_wall.push_back(Vec3::Zero());
+  w.v_ghost.push_back(Vec3::Zero());
+  w.p.push_back(0.0);
+  w.rho.push_back(rho0);
+  w.wet.push_back(1.0);
+  w.wall.push_back(index);
 }
 
 template <class T>
@@ -95,14 +110,7 @@ void FluidSystem::add_wall_particles(std::shared_ptr<const MeshWall> wall,
   wall_pose_.push_back(walls_.back()->pose(wall_time_));
   WallParticles& aw = all_w_;
   for (const Vec3& r : x_ref) {
-    aw.x_ref.push_back(r);
-    aw.x.push_back(wall_pose_.back().to_world(r));
-    aw.v_wall.push_back(Vec3::Zero());
-    aw.v_ghost.push_back(Vec3::Zero());
-    aw.p.push_back(0.0);
-    aw.rho.push_back(params_.eos.rho0);
-    aw.wet.push_back(1.0);
-    aw.wall.push_back(index);
+    push_wall_particle(aw, r, wall_pose_.back().to_world(r), params_.eos.rho0, index);
     for (auto* v : {&aw.side_n, &aw.side_d, &aw.side_n_ref, &aw.side_foot_ref})
       v->push_back(Vec3::Zero());
   }
@@ -193,14 +201,7 @@ void FluidSystem::add_one_sided_wall_particles(const std::vector<OneSidedSample>
   const WallPose& wall = wall_pose_.back();
   WallParticles& aw = all_w_;
   for (const OneSidedSample& o : samples) {
-    aw.x_ref.push_back(o.x);
-    aw.x.push_back(wall.to_world(o.x));
-    aw.v_wall.push_back(Vec3::Zero());
-    aw.v_ghost.push_back(Vec3::Zero());
-    aw.p.push_back(0.0);
-    aw.rho.push_back(params_.eos.rho0);
-    aw.wet.push_back(1.0);
-    aw.wall.push_back(index);
+    push_wall_particle(aw, o.x, wall.to_world(o.x), params_.eos.rho0, index);
     aw.side_n_ref.push_back(o.normal);
     aw.side_foot_ref.push_back(o.foot);
     aw.side_n.push_back(wall.direction_to_world(o.normal));
@@ -798,12 +799,7 @@ void FluidSystem::load_state(std::vector<io::BinaryReader>& pieces, io::BinaryRe
   }
   // The order of the particles (order_cell, id), however many pieces hold them.
   const std::size_t n = all.id.size();
-  std::vector<int> perm(n);
-  for (std::size_t i = 0; i < n; ++i) perm[i] = static_cast<int>(i);
-  std::sort(perm.begin(), perm.end(), [&](int a, int b) {
-    return all.order_cell[a] != all.order_cell[b] ? all.order_cell[a] < all.order_cell[b]
-                                                  : all.id[a] < all.id[b];
-  });
+  const std::vector<int> perm = particle_order(all.order_cell, all.id);
   std::vector<std::uint64_t> ids = all.id;
   std::sort(ids.begin(), ids.end());
   for (std::size_t i = 1; i < n; ++i)
