@@ -92,25 +92,8 @@ void write_turned_stl(const std::string& from, const std::string& to) {
   out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
 }
 
-struct Table {
-  std::vector<std::string> head;
-  std::vector<std::vector<std::string>> rows;
-};
-Table read_csv(const fs::path& path) {
-  Table t;
-  std::ifstream f(path);
-  std::string line;
-  auto split = [](const std::string& s) {
-    std::vector<std::string> out;
-    std::stringstream ss(s);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) out.push_back(cell);
-    return out;
-  };
-  if (std::getline(f, line)) t.head = split(line);
-  while (std::getline(f, line)) t.rows.push_back(split(line));
-  return t;
-}
+using Table = wetsep::test::CsvTable;
+using wetsep::test::read_csv;
 
 bool ends_with(const std::string& s, const std::string& tail) {
   return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace wetsep::test {
 
@@ -26,6 +27,31 @@ inline std::string read_text(const std::filesystem::path& path) {
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+// A CSV table as text: its header's names and its rows' cells (empty lines skipped).
+struct CsvTable {
+  std::vector<std::string> head;
+  std::vector<std::vector<std::string>> rows;
+};
+
+inline std::vector<std::string> split_csv_line(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) out.push_back(cell);
+  return out;
+}
+
+// The table in `path` (empty if it cannot be read).
+inline CsvTable read_csv(const std::filesystem::path& path) {
+  CsvTable t;
+  std::ifstream f(path);
+  std::string line;
+  if (std::getline(f, line)) t.head = split_csv_line(line);
+  while (std::getline(f, line))
+    if (!line.empty()) t.rows.push_back(split_csv_line(line));
+  return t;
 }
 
 }  // namespace wetsep::test

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "support/files.hpp"
 #include "wetsep/io/vtk_series.hpp"
 
 namespace wetsep::test {
@@ -45,13 +46,6 @@ inline int run_on_ranks(const std::string& mpiexec, const std::string& cli, cons
   cmd += cli + " " + args + " > " + (dir / "log.txt").string() + " 2>&1";
   const int rc = std::system(cmd.c_str());
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
-
-inline std::string read_text(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 // run.json's numbers of a key, in order (e.g. the ranks' parts).
