@@ -20,7 +20,8 @@ namespace {
 
 const std::string kCli = WETSEP_CLI;
 const std::string kMpiexec = WETSEP_MPIEXEC;
-const std::string kDamBreak = std::string(WETSEP_SOURCE_DIR) + "/cases/validation/dam_break.toml";
+const std::string kDamBreakCase =
+    std::string(WETSEP_SOURCE_DIR) + "/cases/validation/dam_break.toml";
 // The surge front runs 2.2 column widths along the floor by 0.1 s (T = 1.85): the column falls
 // through the border of the boxes cut across its height and spreads into the lower box.
 constexpr double kEnd = 0.1;
@@ -28,6 +29,14 @@ const std::vector<std::string> kArrays = {"velocity", "density"};
 
 const fs::path& dir() {
   return rank_runs_dir("fluid_parts");
+}
+
+// The dam break whose boxes are made anew wherever the particle counts are out of balance, as the
+// clocks of a machine busy with other tests would not say it reliably (run.rebalance_above = 1).
+const std::string& dam_break() {
+  static const std::string c =
+      case_copy_with_run_keys(kDamBreakCase, dir(), "rebalance_above = 1.0");
+  return c;
 }
 
 int run_cli(int ranks, const std::string& args) {
@@ -42,7 +51,7 @@ const fs::path& serial_run() {
   static const fs::path out = [] {
     const fs::path o = dir() / "one";
     std::ostringstream a;
-    a << "run " << kDamBreak << " -t 1 -q --end-time " << kEnd << " -o " << o;
+    a << "run " << dam_break() << " -t 1 -q --end-time " << kEnd << " -o " << o;
     EXPECT_EQ(run_cli(0, a.str()), 0) << log_text();
     return o;
   }();
@@ -60,7 +69,7 @@ TEST(FluidParts, DamBreakOnOneToThreeRanksIsTheOneProcessRunBitForBit) {
   for (const int ranks : {1, 2, 3}) {
     const fs::path out = dir() / ("np" + std::to_string(ranks));
     std::ostringstream a;
-    a << "run " << kDamBreak << " -t 1 -q --end-time " << kEnd << " -o " << out;
+    a << "run " << dam_break() << " -t 1 -q --end-time " << kEnd << " -o " << out;
     ASSERT_EQ(run_cli(ranks, a.str()), 0) << log_text();
     ASSERT_EQ(last_frame(out, "fluid"), frames);
     std::size_t differ = 0;
@@ -115,13 +124,13 @@ TEST(FluidParts, CheckpointsContinueOnAnotherNumberOfRanks) {
     const fs::path out =
         dir() / ("restart_" + std::to_string(leg.first) + "_" + std::to_string(leg.second));
     std::ostringstream a;
-    a << "run " << kDamBreak << " -t 1 -q --end-time 0.05 -o " << out;
+    a << "run " << dam_break() << " -t 1 -q --end-time 0.05 -o " << out;
     ASSERT_EQ(run_cli(leg.first, a.str()), 0) << log_text();
     const std::string ckpt = latest_checkpoint(out);
     ASSERT_FALSE(ckpt.empty());
     EXPECT_EQ(fs::exists(ckpt + ".pieces"), leg.first > 0);
     std::ostringstream b;
-    b << "run " << kDamBreak << " -t 1 -q --end-time " << kEnd << " -o " << out << " --restart "
+    b << "run " << dam_break() << " -t 1 -q --end-time " << kEnd << " -o " << out << " --restart "
       << ckpt;
     ASSERT_EQ(run_cli(leg.second, b.str()), 0) << log_text();
     const int f = last_frame(one, "fluid");

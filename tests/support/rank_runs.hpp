@@ -48,6 +48,35 @@ inline int run_on_ranks(const std::string& mpiexec, const std::string& cli, cons
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }
 
+// A copy of the case file `src` in `dir` with `lines` added to its [run] table and its meshes'
+// relative paths made absolute (so that the copy reads the same meshes): e.g. a case of the
+// repository with `rebalance_above = 1.0` for a test of the rebalancing. Returns the copy's path.
+inline fs::path case_copy_with_run_keys(const fs::path& src, const fs::path& dir,
+                                        const std::string& lines) {
+  std::ifstream in(src);
+  EXPECT_TRUE(in.good()) << "cannot read " << src;
+  std::ostringstream out;
+  std::string line;
+  bool added = false;
+  while (std::getline(in, line)) {
+    const std::string key = "mesh = \"";
+    if (line.rfind(key, 0) == 0 && line.size() > key.size() && line[key.size()] != '/') {
+      const std::size_t end = line.find('"', key.size());
+      const fs::path rel = line.substr(key.size(), end - key.size());
+      line = key + fs::weakly_canonical(src.parent_path() / rel).string() + line.substr(end);
+    }
+    out << line << "\n";
+    if (!added && line == "[run]") {
+      out << lines << "\n";
+      added = true;
+    }
+  }
+  EXPECT_TRUE(added) << src << " has no [run] table";
+  const fs::path copy = dir / src.filename();
+  std::ofstream(copy) << out.str();
+  return copy;
+}
+
 // run.json's numbers of a key, in order (e.g. the ranks' parts).
 inline std::vector<double> json_numbers(const std::string& json, const std::string& key) {
   std::vector<double> v;

@@ -24,4 +24,16 @@ struct Load {
 };
 Load measure_load(Transport& t, double busy, double owned);
 
+// When the boxes are made anew: the busiest rank's time over the mean above `time_above` (the
+// case's run.rebalance_above) and its owned particles over the mean above `count_above` (a rank
+// slower for another reason, a busy core, would only push its particles back and forth). A
+// time_above of 1 leaves the counts alone to decide: the boxes follow the particles at every
+// look where they are out of balance, whatever the clocks measured.
+struct BalanceRule {
+  double time_above = 1.1, count_above = 1.05;
+  bool due(const Load& l) const {
+    return (time_above <= 1.0 || l.time > time_above) && l.count > count_above;
+  }
+};
+
 }  // namespace wetsep::decomp

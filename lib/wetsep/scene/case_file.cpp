@@ -236,6 +236,7 @@ class Reader {
     if (r.has("up")) run.up = up_from_name(r.s("up"));
     run.seed = static_cast<std::uint64_t>(r.i("seed"));
     run.threads = r.i32("threads");
+    run.rebalance_above = r.f("rebalance_above");
     if (const Tbl d = r.sub("domain"); d.present()) run.domain = read_box(d);
     const std::string per = r.s("periodic");
     for (int a = 0; a < 3; ++a) run.periodic[a] = per.find("xyz"[a]) != std::string::npos;

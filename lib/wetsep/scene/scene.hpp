@@ -187,8 +187,9 @@ struct RunSettings {
   Vec3 gravity = Vec3(0.0, 0.0, -9.81);
   std::optional<UpAxis> up;  // run.up; default: the axis nearest -gravity (up_of())
   std::uint64_t seed = 1;
-  int threads = 0;            // 0 = OpenMP default
-  std::optional<Box> domain;  // particles leaving it are removed; default: walls' box + margin
+  int threads = 0;               // 0 = OpenMP default
+  double rebalance_above = 1.1;  // runs across ranks: the time imbalance that remakes the boxes
+  std::optional<Box> domain;     // particles leaving it are removed; default: walls' box + margin
   std::array<bool, 3> periodic{false, false, false};  // periodic axes (need `domain`)
   SourceRef periodic_where;
 };

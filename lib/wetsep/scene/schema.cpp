@@ -154,6 +154,12 @@ std::vector<Key> build_schema() {
         "OpenMP threads; 0 = the OpenMP default (`OMP_NUM_THREADS` or all cores).")
       .def(std::int64_t{0})
       .ge(0);
+  b.key("run.rebalance_above", F,
+        "Runs across ranks: the boxes of the ranks are made anew (looked at every 1000 steps) "
+        "where the slowest rank's measured step time exceeds the mean by this factor and its "
+        "particles the mean by 5 %; 1 = wherever the particle counts are out of balance.")
+      .def(1.1)
+      .ge(1.0);
   b.key("run.domain", T, "Simulation box; particles leaving it are removed.")
       .note("bounding box of the walls plus a margin")
       .notes(

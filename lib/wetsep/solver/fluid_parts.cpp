@@ -113,7 +113,7 @@ void FluidParts::balance(sph::FluidSystem& f) {
                          (now[3] - timings_at_check_[3]);
   const double wall_s = now[1] - timings_at_check_[1];
   timings_at_check_ = now;
-  if (!(last_imbalance_ > kImbalance && load.count > kCountImbalance)) return;
+  if (!rule_.due(load)) return;
   const sph::FluidParticles& p = f.particles();
   const sph::WallParticles& wp = f.wall_particles();
   std::vector<Vec3> x;

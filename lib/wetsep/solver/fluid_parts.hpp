@@ -27,6 +27,7 @@
 
 #include "wetsep/core/types.hpp"
 #include "wetsep/decomposition/parts_info.hpp"
+#include "wetsep/decomposition/rebalance.hpp"
 #include "wetsep/decomposition/transport.hpp"
 
 namespace wetsep::sph {
@@ -55,10 +56,10 @@ class FluidParts : public decomp::PartsInfo {
   bool after_step(sph::FluidSystem& f, bool stop_here);
 
   // The stepping time of this rank (its own work, no waits), for the balance of the boxes: at
-  // the first hand-over after kBalanceSteps steps, new boxes where the busiest rank's time
-  // exceeds the mean by more than kImbalance and its owned particles the mean by kCountImbalance.
+  // the first hand-over after kBalanceSteps steps, new boxes where the rule says so (by default
+  // the busiest rank's time exceeds the mean by more than 10 % and its owned particles by 5 %).
   void add_busy(double seconds) { busy_ += seconds; }
-  static constexpr double kImbalance = 1.1, kCountImbalance = 1.05;
+  void set_balance_rule(const decomp::BalanceRule& r) { rule_ = r; }
   static constexpr long long kBalanceSteps = 1000;
 
   int owned() const override { return owned_; }
@@ -86,6 +87,7 @@ class FluidParts : public decomp::PartsInfo {
   std::vector<std::vector<char>> update_out_, update_in_;  // the ghosts' records, per rank
   std::vector<int> new_index_;
   double busy_ = 0.0, last_imbalance_ = 1.0;
+  decomp::BalanceRule rule_;
   long long steps_since_check_ = 0;
   int rebalances_ = 0;
   // The fluid's phase times at the last look: neighbours, boundary, forces, integration.

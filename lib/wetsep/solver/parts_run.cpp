@@ -26,6 +26,7 @@ void Simulation::start_parts() {
     refuse("a fluid with solids: the decomposition covers the fluid alone and the solids alone");
   if (fluid_) {  // (periodic axes: the boxes span them whole)
     fparts_ = std::make_unique<FluidParts>(*transport_, domain_, scene_.run.periodic);
+    fparts_->set_balance_rule({scene_.run.rebalance_above});
     fparts_->start(*fluid_);
     return;
   }
@@ -40,6 +41,7 @@ void Simulation::start_parts() {
              std::to_string(inserted_[c]) + " of its " + std::to_string(scene_.classes[c].count) +
              " particles at t = 0)");
   parts_ = std::make_unique<SolidParts>(*transport_, domain_);
+  parts_->set_balance_rule({scene_.run.rebalance_above});
   parts_->start(*solids_);
 }
 

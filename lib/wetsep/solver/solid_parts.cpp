@@ -159,7 +159,7 @@ void SolidParts::balance(SolidSystem& s) {
   steps_since_check_ = 0;
   // New boxes where the time is out of balance because the particles are: a rank slower for
   // another reason (a busy core) would only push its particles back and forth.
-  if (!(last_imbalance_ > kImbalance && load.count > kCountImbalance)) return;
+  if (!rule_.due(load)) return;
   const SolidParticles& p = s.particles();
   std::vector<Vec3> x;
   for (std::size_t i = 0; i < p.size(); ++i)

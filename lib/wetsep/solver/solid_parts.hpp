@@ -25,6 +25,7 @@
 
 #include "wetsep/core/types.hpp"
 #include "wetsep/decomposition/parts_info.hpp"
+#include "wetsep/decomposition/rebalance.hpp"
 #include "wetsep/decomposition/transport.hpp"
 #include "wetsep/dem/solid_system.hpp"
 
@@ -55,11 +56,11 @@ class SolidParts : public decomp::PartsInfo {
 
   // The time this rank spent stepping (its own work, no waits), for the balance of the boxes.
   void add_busy(double seconds) { busy_ += seconds; }
-  // The boxes are made anew at a hand-over when the busiest rank's stepping time since the last
-  // check exceeds the mean by more than kImbalance and its owned particles exceed the mean by
-  // more than kCountImbalance, checked at the first hand-over after every kBalanceSteps steps:
+  // The boxes are made anew at a hand-over when the rule says so (decomp::BalanceRule; by default
+  // the busiest rank's stepping time since the last check exceeds the mean by more than 10 % and
+  // its owned particles by 5 %), checked at the first hand-over after every kBalanceSteps steps:
   // by bisection of the particles (the counts of the cells gathered from the ranks).
-  static constexpr double kImbalance = 1.1, kCountImbalance = 1.05;
+  void set_balance_rule(const decomp::BalanceRule& r) { rule_ = r; }
   static constexpr long long kBalanceSteps = 1000;
   int rebalances() const override { return rebalances_; }
   double last_imbalance() const override { return last_imbalance_; }
@@ -87,6 +88,7 @@ class SolidParts : public decomp::PartsInfo {
   double reduce_next(SolidSystem& s, double dt, double flag_a = 0.0, double flag_b = 0.0);
   void balance(SolidSystem& s);  // at a hand-over: the check, and new boxes where it fails
   double busy_ = 0.0, last_imbalance_ = 1.0;
+  decomp::BalanceRule rule_;
   long long steps_since_check_ = 0;
   int rebalances_ = 0;
   double cell_ = 0.0;  // of the bisection
