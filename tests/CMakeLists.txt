@@ -50,7 +50,7 @@ function(wetsep_add_tests label)
       WETSEP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
       WETSEP_CLI="$<TARGET_FILE:wetsep_cli>"
       WETSEP_MPIEXEC="${MPIEXEC_EXECUTABLE}")
-    if(stem MATCHES "^test_(cli|render|dem_parts|fluid_parts)")
+    if(stem MATCHES "^test_(cli|render|dem_parts|fluid_parts|coupled_parts)")
       add_dependencies(${target} wetsep_cli)
     endif()
     gtest_discover_tests(${target} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)

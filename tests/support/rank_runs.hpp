@@ -48,11 +48,12 @@ inline int run_on_ranks(const std::string& mpiexec, const std::string& cli, cons
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }
 
-// A copy of the case file `src` in `dir` with `lines` added to its [run] table and its meshes'
-// relative paths made absolute (so that the copy reads the same meshes): e.g. a case of the
-// repository with `rebalance_above = 1.0` for a test of the rebalancing. Returns the copy's path.
+// A copy of the case file `src` in `dir` with `lines` added to its [run] table, `tail` at its
+// end (e.g. another [[removal]] zone) and its meshes' relative paths made absolute (so that the
+// copy reads the same meshes): e.g. a case of the repository with `rebalance_above = 1.0` for a
+// test of the rebalancing. Returns the copy's path.
 inline fs::path case_copy_with_run_keys(const fs::path& src, const fs::path& dir,
-                                        const std::string& lines) {
+                                        const std::string& lines, const std::string& tail = "") {
   std::ifstream in(src);
   EXPECT_TRUE(in.good()) << "cannot read " << src;
   std::ostringstream out;
@@ -72,6 +73,7 @@ inline fs::path case_copy_with_run_keys(const fs::path& src, const fs::path& dir
     }
   }
   EXPECT_TRUE(added) << src << " has no [run] table";
+  out << tail;
   const fs::path copy = dir / src.filename();
   std::ofstream(copy) << out.str();
   return copy;

@@ -9,6 +9,7 @@
 
 #include "wetsep/core/binary_archive.hpp"
 #include "wetsep/core/error.hpp"
+#include "wetsep/core/exact_sum.hpp"
 
 namespace wetsep::analysis {
 
@@ -50,16 +51,18 @@ SeparationSetup make_separation_setup(const std::vector<std::string>& names,
 }
 
 double free_surface_level(const std::vector<double>& fluid_z, double floor, double dx,
-                          double full_below) {
-  if (fluid_z.empty() || dx <= 0.0) return floor;
+                          double full_below, const OverRanks* ranks) {
+  if (dx <= 0.0 || (fluid_z.empty() && !ranks)) return floor;
   double top = floor;
   for (double z : fluid_z) top = std::max(top, z);
+  if (ranks) ranks->max(&top, 1);
   const int n = std::max(1, static_cast<int>(std::ceil((top - floor) / dx)) + 1);
   std::vector<long long> count(n, 0);
   for (double z : fluid_z) {
     const int k = static_cast<int>(std::floor((z - floor) / dx));
     if (k >= 0 && k < n) ++count[k];
   }
+  if (ranks) ranks->sum(count.data(), n);
   long long fullest = 0;
   const int below = std::clamp(static_cast<int>((full_below - floor) / dx), 1, n);
   for (int k = 0; k < below; ++k) fullest = std::max(fullest, count[k]);
@@ -69,13 +72,18 @@ double free_surface_level(const std::vector<double>& fluid_z, double floor, doub
     if (static_cast<double>(count[k]) >= 0.5 * full) {
       // Particles sit half a spacing below the surface they represent; the layer's mean height
       // plus dx/2 is the surface.
-      double sum = 0.0;
-      long long m = 0;
+      ExactSum sum;
       for (double z : fluid_z) {
         const int kk = static_cast<int>(std::floor((z - floor) / dx));
-        if (kk == k) sum += z, ++m;
+        if (kk == k) sum.add(z);
       }
-      return sum / static_cast<double>(m) + 0.5 * dx;
+      if (ranks) {
+        long long w[ExactSum::kWords];
+        sum.to_words(w);
+        ranks->sum(w, ExactSum::kWords);
+        sum.from_words(w);
+      }
+      return sum.value() / static_cast<double>(count[k]) + 0.5 * dx;
     }
   return floor;
 }
@@ -87,30 +95,56 @@ std::vector<double> heights(const std::vector<Vec3>& x, const UpAxis& up) {
 }
 
 SeparationState evaluate_separation(const SeparationSetup& s, const std::vector<Vec3>& x,
-                                    const std::vector<int>& cls, double level) {
+                                    const std::vector<int>& cls, double level,
+                                    const OverRanks* ranks) {
   SeparationState st;
   st.level = level;
   const std::size_t nc = s.class_names.size();
   st.cls.assign(nc, ClassSeparation{});
   const double middle = 0.5 * (s.floor + level);
-  std::vector<double> sum(nc, 0.0), sum2(nc, 0.0);
+  std::vector<ExactSum> sum(nc), sum2(nc);
+  // The classes' sums over the ranks: 5 counts and ExactSum's words of one sum per class.
+  const auto over_ranks = [&](std::vector<ExactSum>& sums, bool counts) {
+    if (!ranks) return;
+    constexpr int kw = ExactSum::kWords;
+    const int per = (counts ? 5 : 0) + kw;
+    std::vector<long long> w(nc * per);
+    for (std::size_t c = 0; c < nc; ++c) {
+      long long* at = w.data() + c * per;
+      const ClassSeparation& k = st.cls[c];
+      if (counts)
+        at[0] = k.count, at[1] = k.top, at[2] = k.bottom, at[3] = k.floating, at[4] = k.above,
+        at += 5;
+      sums[c].to_words(at);
+    }
+    ranks->sum(w.data(), static_cast<int>(w.size()));
+    for (std::size_t c = 0; c < nc; ++c) {
+      const long long* at = w.data() + c * per;
+      ClassSeparation& k = st.cls[c];
+      if (counts)
+        k.count = at[0], k.top = at[1], k.bottom = at[2], k.floating = at[3], k.above = at[4],
+        at += 5;
+      sums[c].from_words(at);
+    }
+  };
   for (std::size_t i = 0; i < x.size(); ++i) {
     const int c = cls[i];
     if (c < 0 || static_cast<std::size_t>(c) >= nc) continue;
     ClassSeparation& k = st.cls[c];
     const double z = s.up.height(x[i]);
     ++k.count;
-    sum[c] += z;
+    sum[c].add(z);
     (z >= middle ? k.top : k.bottom) += 1;
     if (z >= level - s.surface_band) ++k.floating;
     if (z >= s.height) ++k.above;
   }
+  over_ranks(sum, true);
   long long float_total = 0, sink_total = 0, float_right = 0, sink_right = 0;
   long long float_class_total = 0, sink_class_total = 0;
   bool separated = true, any = false;
   for (std::size_t c = 0; c < nc; ++c) {
     ClassSeparation& k = st.cls[c];
-    if (k.count > 0) k.mean_z = sum[c] / static_cast<double>(k.count);
+    if (k.count > 0) k.mean_z = sum[c].value() / static_cast<double>(k.count);
     float_total += k.above;
     sink_total += k.count - k.above;
     if (s.product[c] == Product::float_product) {
@@ -130,10 +164,12 @@ SeparationState evaluate_separation(const SeparationSetup& s, const std::vector<
     const int c = cls[i];
     if (c < 0 || static_cast<std::size_t>(c) >= nc) continue;
     const double d = s.up.height(x[i]) - st.cls[c].mean_z;
-    sum2[c] += d * d;
+    sum2[c].add(d * d);
   }
+  over_ranks(sum2, false);
   for (std::size_t c = 0; c < nc; ++c)
-    if (st.cls[c].count > 0) st.cls[c].std_z = std::sqrt(sum2[c] / st.cls[c].count);
+    if (st.cls[c].count > 0)
+      st.cls[c].std_z = std::sqrt(sum2[c].value() / static_cast<double>(st.cls[c].count));
   st.float_purity = ratio(float_right, float_total);
   st.float_recovery = ratio(float_right, float_class_total);
   st.sink_purity = ratio(sink_right, sink_total);

@@ -6,6 +6,7 @@
 // and the ecart probable Ep = (rho75 - rho25) / 2.
 #pragma once
 
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -40,12 +41,21 @@ SeparationSetup make_separation_setup(const std::vector<std::string>& names,
                                       std::optional<double> height, double max_diameter,
                                       double criterion = 0.95, const UpAxis& up = {});
 
+// A run across ranks: each rank passes the particles it owns, and the counts, sums and extremes
+// are taken over the ranks (element by element, the result at every rank; the sums of heights
+// in ExactSum words, core/exact_sum.hpp, so the result is the same bits on any number of ranks).
+// Every rank calls the function (collective). Null: one process.
+struct OverRanks {
+  std::function<void(long long*, int)> sum;
+  std::function<void(double*, int)> max;
+};
+
 // The free surface: the top of the highest horizontal layer (thickness dx) that holds at least
 // half the fluid particles of a full layer (the fullest layer below `full_below`, the lower half
 // of the initial water), so splashed drops and the water pushed up between floating particles
 // do not count. `fluid_z`: the fluid particles' heights (fluid_heights()).
 double free_surface_level(const std::vector<double>& fluid_z, double floor, double dx,
-                          double full_below);
+                          double full_below, const OverRanks* ranks = nullptr);
 // The heights of points along `up` (exactly their z with up = +z).
 std::vector<double> heights(const std::vector<Vec3>& x, const UpAxis& up);
 
@@ -66,7 +76,8 @@ struct SeparationState {
 // `cls` holds each particle's class index; `level` is the free surface now. Heights are along
 // s.up.
 SeparationState evaluate_separation(const SeparationSetup& s, const std::vector<Vec3>& x,
-                                    const std::vector<int>& cls, double level);
+                                    const std::vector<int>& cls, double level,
+                                    const OverRanks* ranks = nullptr);
 
 // The first row of a stats.csv whose `separated` column is 1 (nullopt: never); wetsep::Error if
 // the file cannot be read or has no such column.

@@ -23,6 +23,24 @@ double sphere_volume(double r) {
 }
 }  // namespace
 
+template <int N>
+std::array<double, N> Coupling::sum_over_ranks(const std::array<ExactSum, N>& parts) const {
+  std::array<double, N> out{};
+  if (!own_.sum) {
+    for (int k = 0; k < N; ++k) out[k] = parts[k].value();
+    return out;
+  }
+  std::array<long long, N * ExactSum::kWords> w{};
+  for (int k = 0; k < N; ++k) parts[k].to_words(w.data() + k * ExactSum::kWords);
+  own_.sum(w.data(), static_cast<int>(w.size()));
+  for (int k = 0; k < N; ++k) {
+    ExactSum whole;
+    whole.from_words(w.data() + k * ExactSum::kWords);
+    out[k] = whole.value();
+  }
+  return out;
+}
+
 Coupling::Coupling(const CouplingParams& params, const Box& domain)
     : params_(params), domain_(domain) {
   if (!(params_.h_c > 0.0)) throw Error("coupling: the averaging length must be positive");
@@ -54,6 +72,8 @@ void Coupling::update_fluid_fraction(const SolidParticles& solids,
   } else {
     fluid_eps_.resize(nf);
     double* const eps = fluid_eps_.data();
+    const bool all = own_.fluid_rank < 0 || fluid.owner.size() != fluid.size();
+    const auto owner = static_cast<std::uint64_t>(std::max(own_.fluid_rank, 0));
     const auto fraction = [&](int a, Reduced& m) {
       double s = 0.0;
       pairs::for_each_partner(solid_grid_, solids.x.data(), fluid.x[a], support2,
@@ -61,10 +81,11 @@ void Coupling::update_fluid_fraction(const SolidParticles& solids,
                                 s += sphere_volume(solids.radius[i]) * w_(std::sqrt(r2), h);
                               });
       double e = 1.0 - s;
-      m.lowest = std::min(m.lowest, e);
+      const bool counted = all || fluid.owner[a] == owner;  // (across ranks: its owner counts it)
+      if (counted) m.lowest = std::min(m.lowest, e);
       if (e < eps_min) {
         e = eps_min;
-        ++m.clamped;
+        m.clamped += counted;
       }
       eps[a] = e;
     };
@@ -83,7 +104,8 @@ void Coupling::update_fluid_fraction(const SolidParticles& solids,
 }
 
 void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidParticles& fluid,
-                              const sph::WallParticles& walls) {
+                              const sph::WallParticles& walls,
+                              const CompleteGhostSolids& complete) {
   std::vector<Vec3>& fluid_accel = fluid_accel_;
   const double t0 = omp_get_wtime();
   const int nf = static_cast<int>(fluid.size());
@@ -94,16 +116,29 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
   const double rho0 = params_.rho_f;
   const double vol_w = params_.wall_volume;
   const CouplingParams& P = params_;
+  // Across ranks, the sums over the whole take the owned particles (the others' owners add them).
+  const bool all_fluid = own_.fluid_rank < 0 || fluid.owner.size() != fluid.size();
+  const auto fluid_owner = static_cast<std::uint64_t>(std::max(own_.fluid_rank, 0));
+  const auto owns_fluid = [&](int a) { return all_fluid || fluid.owner[a] == fluid_owner; };
+  const std::vector<char>* solid_owned = own_.solids;
+  if (solid_owned && static_cast<int>(solid_owned->size()) != ns)
+    throw Error("coupling: the ownership of " + std::to_string(solid_owned->size()) +
+                " solids is given for " + std::to_string(ns));
+  const auto owns_solid = [&](int i) { return !solid_owned || (*solid_owned)[i] != 0; };
 
   // The mean pressure gradient that carries the mixture's weight along periodic axes.
   grad_mean_.setZero();
   if (P.mean_pressure_gradient) {
-    double mass = 0.0, volume = 0.0;
-    for (int a = 0; a < nf; ++a) {
-      mass += fluid.mass[a];
-      volume += fluid.mass[a] / fluid.rho[a];
-    }
-    for (int i = 0; i < ns; ++i) mass += solids.mass[i];
+    std::array<ExactSum, 2> mv;  // mass, volume
+    for (int a = 0; a < nf; ++a)
+      if (owns_fluid(a)) {
+        mv[0].add(fluid.mass[a]);
+        mv[1].add(fluid.mass[a] / fluid.rho[a]);
+      }
+    for (int i = 0; i < ns; ++i)
+      if (owns_solid(i)) mv[0].add(solids.mass[i]);
+    const std::array<double, 2> whole = sum_over_ranks<2>(mv);
+    const double mass = whole[0], volume = whole[1];
     for (int d = 0; d < 3; ++d)
       if (P.periodic[d] && volume > 0.0) grad_mean_[d] = mass * P.gravity[d] / volume;
   }
@@ -118,6 +153,14 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
   const Vec3 grad_mean = grad_mean_;
 
   pairs::for_each_query(ns, {threads_, 4}, [&](int i) {
+    if (!owns_solid(i)) {  // (its owner's values come with `complete`)
+      shepard_[i] = share_p_[i] = 0.0;
+      residual_[i].setZero();
+      st.force[i].setZero(), st.drag[i].setZero(), st.pressure_force[i].setZero();
+      st.fluid_velocity[i].setZero();
+      st.eps[i] = 1.0, st.reynolds[i] = 0.0, st.completeness[i] = 0.0;
+      return;
+    }
     const Vec3 xi = solids.x[i];
     double s = 0.0, s_eps = 0.0, s_rho = 0.0, c = 0.0;
     Vec3 s_u = Vec3::Zero(), s_grad = Vec3::Zero();
@@ -179,12 +222,19 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
     st.pressure_force[i] = f_p;
     st.force[i] = f_drag + f_p;
   });
-  total_solid_.setZero();
-  Vec3 residual = Vec3::Zero();
-  for (int i = 0; i < ns; ++i) total_solid_ += st.force[i], residual += residual_[i];
-  double fluid_mass = 0.0;
-  for (int a = 0; a < nf; ++a) fluid_mass += fluid.mass[a];
+  // The whole's sums: the interaction on the solids, the residual, the fluid's mass.
+  std::array<ExactSum, 7> sums;
+  for (int i = 0; i < ns; ++i)
+    if (owns_solid(i))
+      for (int d = 0; d < 3; ++d) sums[d].add(st.force[i][d]), sums[3 + d].add(residual_[i][d]);
+  for (int a = 0; a < nf; ++a)
+    if (owns_fluid(a)) sums[6].add(fluid.mass[a]);
+  const std::array<double, 7> whole = sum_over_ranks<7>(sums);
+  total_solid_ = Vec3(whole[0], whole[1], whole[2]);
+  const Vec3 residual(whole[3], whole[4], whole[5]);
+  const double fluid_mass = whole[6];
   const Vec3 residual_accel = fluid_mass > 0.0 ? Vec3(residual / fluid_mass) : Vec3::Zero();
+  if (complete) complete(shepard_, share_p_, st);
 
   // Back-reaction, gathered per fluid particle (no two threads write one particle): of the drag
   // and the mean-gradient force by eq. 5, of the pressure-gradient force the very terms the
@@ -209,8 +259,12 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
     }
     fluid_accel[a] = f / fluid.mass[a] - residual_accel;
   });
-  total_fluid_.setZero();
-  for (int a = 0; a < nf; ++a) total_fluid_ += fluid.mass[a] * fluid_accel[a];
+  std::array<ExactSum, 3> reaction;
+  for (int a = 0; a < nf; ++a)
+    if (owns_fluid(a))
+      for (int d = 0; d < 3; ++d) reaction[d].add(fluid.mass[a] * fluid_accel[a][d]);
+  const std::array<double, 3> r = sum_over_ranks<3>(reaction);
+  total_fluid_ = Vec3(r[0], r[1], r[2]);
   time_spent_ += omp_get_wtime() - t0;
 }
 

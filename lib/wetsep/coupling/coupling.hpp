@@ -23,9 +23,11 @@
 #pragma once
 
 #include <array>
+#include <functional>
 #include <string>
 #include <vector>
 
+#include "wetsep/core/exact_sum.hpp"
 #include "wetsep/core/threads.hpp"
 #include "wetsep/core/types.hpp"
 #include "wetsep/models/drag.hpp"
@@ -65,6 +67,21 @@ struct SolidCouplingState {
   std::vector<double> completeness;  // water around the particle: 1 submerged, 0 in air
 };
 
+// A run across ranks: which particles this rank owns (the sums over the whole count those only)
+// and the sum over the ranks of ExactSum words (core/exact_sum.hpp), so that the whole's sums
+// are the same bits on any number of ranks. Unset: a run as one process, every particle owned.
+struct Ownership {
+  const std::vector<char>* solids = nullptr;  // per solid held: 1 = owned
+  int fluid_rank = -1;  // FluidParticles::owner of the owned fluid particles (-1: all)
+  std::function<void(long long*, int)> sum;  // integers summed element by element over the ranks
+};
+
+// Between the solids' interaction and the fluid's reaction: the solids this rank holds but does
+// not own get their owners' values (shepard: S_i; share: the pressure-gradient share; the state's
+// drag and force), which the reaction on the owned fluid particles near them needs.
+using CompleteGhostSolids = std::function<void(
+    std::vector<double>& shepard, std::vector<double>& share, SolidCouplingState& state)>;
+
 class Coupling {
  public:
   Coupling(const CouplingParams& params, const Box& domain);
@@ -80,8 +97,12 @@ class Coupling {
   // Interaction forces on the solids (state()) and their reaction as accelerations of the fluid
   // particles (fluid_acceleration(); the mean pressure gradient's share of the fluid is
   // included).
+  // Across ranks (set_ownership()): the interaction of the owned solids, `complete` for the
+  // others, the reaction on every fluid particle held (the ghosts' is not used).
   void compute_forces(const SolidParticles& solids, const sph::FluidParticles& fluid,
-                      const sph::WallParticles& walls);
+                      const sph::WallParticles& walls,
+                      const CompleteGhostSolids& complete = nullptr);
+  void set_ownership(Ownership o) { own_ = std::move(o); }
   const std::vector<Vec3>& fluid_acceleration() const { return fluid_accel_; }
   // The same, for the fluid to take by a swap (FluidSystem::swap_external_acceleration); the
   // next compute_forces() overwrites whatever it holds then.
@@ -90,8 +111,10 @@ class Coupling {
   const CouplingParams& params() const { return params_; }
   double support_radius() const { return support_; }  // the averaging kernel's (2 h_c)
   const SolidCouplingState& state() const { return state_; }
-  long long clamped_total() const { return clamped_total_; }  // clamp events, whole run
-  long long clamped_last() const { return clamped_last_; }    // at the last update
+  // Clamp events of the whole run and of the last update; across ranks this rank's share (of its
+  // owned fluid particles), which the caller sums.
+  long long clamped_total() const { return clamped_total_; }
+  long long clamped_last() const { return clamped_last_; }
   void set_clamped_total(long long n) { clamped_total_ = n; }
   double min_fluid_fraction_seen() const { return min_eps_seen_; }  // before clamping
   Vec3 mean_pressure_gradient() const { return grad_mean_; }
@@ -105,7 +128,12 @@ class Coupling {
   int threads() const { return threads_; }
 
  private:
+  // The sum over the whole of each term (fixed point, the same bits on any number of ranks).
+  template <int N>
+  std::array<double, N> sum_over_ranks(const std::array<ExactSum, N>& parts) const;
+
   int threads_ = default_threads();
+  Ownership own_;
   CouplingParams params_;
   Box domain_;
   double (*w_)(double, double) = nullptr;

@@ -1,7 +1,7 @@
 #include "wetsep/dem/solid_system.hpp"
 
-#include "wetsep/core/particle_order.hpp"
 #include "wetsep/core/memory.hpp"
+#include "wetsep/core/particle_order.hpp"
 #include "wetsep/core/spin_barrier.hpp"
 
 #include <omp.h>
@@ -222,6 +222,16 @@ void SolidSystem::remove(const std::vector<char>& flag) {
   for (int i = 0; i < n; ++i)
     if (!flag[i]) idx[i] = m++;
   if (m == n) return;
+  // Only particles appended since the lists were made (an insertion across ranks keeps those
+  // of its part): the lists and the history of their pairs stay as they are.
+  const int listed = static_cast<int>(cl_.nbr_start.size()) - 1;
+  int first_removed = n;
+  for (int i = 0; i < n && first_removed == n; ++i)
+    if (flag[i]) first_removed = i;
+  if (listed >= 0 && listed < n && first_removed >= listed) {
+    move_particle_data(idx, m);
+    return;
+  }
   // Neighbour lists: drop the removed, renumber the rest (order by j is preserved).
   if (static_cast<int>(cl_.nbr_start.size()) == n + 1) {
     std::vector<int> s2(m + 1, 0), j2;
@@ -466,7 +476,10 @@ void SolidSystem::pack_particle(int i, decomp::Bytes& out) const {
 }
 
 void SolidSystem::row_history(int i, std::vector<PairHistory>& h) const {
-  if (cl_.nbr_start.size() != p_.size() + 1) return;
+  // (The lists hold the particles up to the last build: particles appended since, an insertion,
+  // have no row yet, and the rows of the others stand.)
+  const std::size_t listed = cl_.nbr_start.empty() ? 0 : cl_.nbr_start.size() - 1;
+  if (listed > p_.size() || static_cast<std::size_t>(i) >= listed) return;
   for (int k = cl_.nbr_start[i]; k < cl_.nbr_start[i + 1]; ++k)
     if (cl_.nbr_xi[k].squaredNorm() > 0.0)
       h.push_back({p_.id[i], p_.id[cl_.nbr_j[k]], cl_.nbr_xi[k]});

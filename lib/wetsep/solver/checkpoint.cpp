@@ -134,7 +134,10 @@ std::string Simulation::write_checkpoint(const std::string& path_in) {
     w.put(timings_.bound_fixed);
   }
   w.put<std::uint8_t>(coupling_ ? 1 : 0);
-  if (coupling_) w.put(coupling_->clamped_total());
+  if (coupling_) {
+    const long long clamps = fluid_fraction_clamps();  // (across ranks: their sum)
+    w.put(clamps);
+  }
   std::vector<io::SeriesEntry> entries;
   if (series_) entries = series_->entries();
   w.put<std::uint64_t>(entries.size());
@@ -298,7 +301,10 @@ void Simulation::read_checkpoint_unchecked(const std::string& path) {
     if (!pr.at_end()) throw Error(pr.name() + ": trailing data in checkpoint piece");
   if ((r.get<std::uint8_t>() != 0) != (coupling_ != nullptr))
     throw Error(path + ": the checkpoint and the case differ in coupling fluid and solids");
-  if (coupling_) coupling_->set_clamped_total(r.get<long long>());
+  if (coupling_) {
+    const long long clamps = r.get<long long>();
+    coupling_->set_clamped_total(transport_ && !root_ ? 0 : clamps);  // (rank 0's share)
+  }
   if (solids_) solids_->set_wall_time(time_);
   std::vector<io::SeriesEntry> entries(r.get<std::uint64_t>());
   for (auto& e : entries) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <limits>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -20,6 +21,12 @@ namespace {
 // fluid fraction, does not change in a step of the fluid alone).
 struct GhostState {
   Vec3 x, v, a;
+  double rho, drho;
+};
+// The same with the pressure acceleration (a fluid coupled to solids; its fluid fraction comes
+// with exchange_fraction()).
+struct CoupledGhostState {
+  Vec3 x, v, a, a_p;
   double rho, drho;
 };
 
@@ -47,14 +54,23 @@ void FluidParts::count(const std::vector<std::vector<char>>& out) {
     }
 }
 
-void FluidParts::start(sph::FluidSystem& f) {
+void FluidParts::set_coupled(double halo) {
+  coupled_ = true;
+  coupled_halo_ = halo;
+  rule_.time_above = std::numeric_limits<double>::infinity();
+}
+
+void FluidParts::start(sph::FluidSystem& f, const std::vector<Box>* boxes) {
   const double s = f.support_radius();
-  halo_ = (2.0 + 2.0 * kDrift) * s;
+  halo_ = std::max((2.0 + 2.0 * kDrift) * s, coupled_halo_);
   cell_ = s;
   f.set_rank(me_);
   const sph::FluidParticles& p = f.particles();
-  boxes_ =
-      decomp::bisect(domain_, cell_, parts_, p.x, std::vector<double>(p.size(), 1.0), cut_).boxes;
+  if (boxes)
+    boxes_ = *boxes;
+  else
+    boxes_ =
+        decomp::bisect(domain_, cell_, parts_, p.x, std::vector<double>(p.size(), 1.0), cut_).boxes;
   busy_ = 0.0;
   steps_since_check_ = 0;
   // Every rank holds every particle: each keeps its own and its ghosts, in their order.
@@ -224,28 +240,66 @@ bool FluidParts::exchange(sph::FluidSystem& f, bool stop_here) {
   if (static_cast<int>(p.size()) != held_)
     throw Error("decomposition: the fluid holds " + std::to_string(p.size()) +
                 " particles, its lists " + std::to_string(held_));
-  decomp::exchange_records<GhostState>(
-      t_, send_, recv_, update_out_, update_in_,
-      [&](int i) {
-        return GhostState{p.x[i], p.v[i], p.a[i], p.rho[i], p.drho[i]};
-      },
-      [&](int i, const GhostState& st) {
-        p.x[i] = st.x;
-        p.v[i] = st.v;
-        p.a[i] = st.a;
-        p.rho[i] = st.rho;
-        p.drho[i] = st.drho;
-      },
-      traffic_);
+  if (coupled_)
+    decomp::exchange_records<CoupledGhostState>(
+        t_, send_, recv_, update_out_, update_in_,
+        [&](int i) {
+          return CoupledGhostState{p.x[i], p.v[i], p.a[i], p.a_p[i], p.rho[i], p.drho[i]};
+        },
+        [&](int i, const CoupledGhostState& st) {
+          p.x[i] = st.x;
+          p.v[i] = st.v;
+          p.a[i] = st.a;
+          p.a_p[i] = st.a_p;
+          p.rho[i] = st.rho;
+          p.drho[i] = st.drho;
+        },
+        traffic_);
+  else
+    decomp::exchange_records<GhostState>(
+        t_, send_, recv_, update_out_, update_in_,
+        [&](int i) {
+          return GhostState{p.x[i], p.v[i], p.a[i], p.rho[i], p.drho[i]};
+        },
+        [&](int i, const GhostState& st) {
+          p.x[i] = st.x;
+          p.v[i] = st.v;
+          p.a[i] = st.a;
+          p.rho[i] = st.rho;
+          p.drho[i] = st.drho;
+        },
+        traffic_);
   traffic_.update_s += seconds_since(t0);
-  // The adaptive step of the whole (the owned particles' extremes) and the stop.
+  // The adaptive step of the whole (the owned particles' extremes), the stop and the flag.
   t0 = std::chrono::steady_clock::now();
   const std::array<double, 3> d = f.step_diagnostics();
-  double m[4] = {d[0], d[1], d[2], stop_here ? 1.0 : 0.0};
-  t_.max(m, 4);
+  double m[5] = {d[0], d[1], d[2], stop_here ? 1.0 : 0.0, flag_here_ ? 1.0 : 0.0};
+  t_.max(m, 5);
   f.set_step_diagnostics({m[0], m[1], m[2]});
+  flag_here_ = false;
+  flag_whole_ = m[4] > 0.0;
   traffic_.reduce_s += seconds_since(t0);
   return m[3] > 0.0;
+}
+
+void FluidParts::exchange_values(std::vector<Vec3>& v) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (static_cast<int>(v.size()) != held_)
+    throw Error("decomposition: " + std::to_string(v.size()) + " values for " +
+                std::to_string(held_) + " fluid particles");
+  decomp::exchange_records<Vec3>(
+      t_, send_, recv_, update_out_, update_in_, [&](int i) { return v[i]; },
+      [&](int i, const Vec3& x) { v[i] = x; }, traffic_);
+  traffic_.update_s += seconds_since(t0);
+}
+
+void FluidParts::exchange_fraction(sph::FluidSystem& f) {
+  const auto t0 = std::chrono::steady_clock::now();
+  sph::FluidParticles& p = f.particles();
+  decomp::exchange_records<double>(
+      t_, send_, recv_, update_out_, update_in_, [&](int i) { return p.eps[i]; },
+      [&](int i, double e) { p.eps[i] = e; }, traffic_);
+  traffic_.update_s += seconds_since(t0);
 }
 
 }  // namespace wetsep

@@ -43,8 +43,23 @@ class FluidParts : public decomp::PartsInfo {
   FluidParts(decomp::Transport& transport, const Box& domain, std::array<bool, 3> periodic);
 
   // Where every rank holds the same particles (the fill, or a checkpoint read whole): the boxes
-  // by bisection, and each rank keeps its own and its ghosts, in their order.
-  void start(sph::FluidSystem& f);
+  // by bisection (or `boxes`, those of the solids' too in a coupled run), and each rank keeps
+  // its own and its ghosts, in their order.
+  void start(sph::FluidSystem& f, const std::vector<Box>* boxes = nullptr);
+  // A fluid coupled to solids (before start()): the halo at least `halo` wide (the coupling's
+  // reach), the ghosts' update carries the pressure acceleration too (the solids' pressure-
+  // gradient force near a border takes it from the ghosts), and the boxes stay those of the
+  // start (the solids' parts share them).
+  void set_coupled(double halo);
+  // The fluid fraction of the ghosts from their owners (after every rank updated its own).
+  void exchange_fraction(sph::FluidSystem& f);
+  // A value per fluid particle held (the coupling's reaction on them, which the ghosts' drift
+  // takes): the ghosts' from their owners.
+  void exchange_values(std::vector<Vec3>& v);
+  // A flag of this rank carried by the next step's reduction (exchange()); step_flag(): whether
+  // any rank raised it there.
+  void raise_step_flag() { flag_here_ = true; }
+  bool step_flag() const { return flag_whole_; }
   // The particles to the ranks whose boxes hold them, the ghosts anew, every rank's renumbered
   // by cell (FluidSystem::sort_by_cell()); the boxes anew first where the load calls for it.
   void hand_over(sph::FluidSystem& f);
@@ -81,7 +96,8 @@ class FluidParts : public decomp::PartsInfo {
   Box domain_;
   std::array<bool, 3> cut_{true, true, true};
   std::vector<Box> boxes_;
-  double halo_ = 0.0, cell_ = 0.0;
+  double halo_ = 0.0, cell_ = 0.0, coupled_halo_ = 0.0;
+  bool coupled_ = false, flag_here_ = false, flag_whole_ = false;
   int owned_ = 0, held_ = 0;
   std::vector<std::vector<int>> send_, recv_;              // per rank: particles (ascending)
   std::vector<std::vector<char>> update_out_, update_in_;  // the ghosts' records, per rank

@@ -13,9 +13,12 @@
 #include <sstream>
 #include <unordered_map>
 
+#include "wetsep/core/binary_archive.hpp"
 #include "wetsep/core/error.hpp"
+#include "wetsep/decomposition/transport.hpp"
 #include "wetsep/solver/reports.hpp"
 #include "wetsep/solver/run_support.hpp"
+#include "wetsep/solver/solid_parts.hpp"
 
 namespace wetsep {
 
@@ -34,12 +37,36 @@ int Simulation::insert_particles(int cls, int n) {
     const long long k = static_cast<long long>(std::floor(x.z() / cell));
     return (i * 73856093LL) ^ (j * 19349663LL) ^ (k * 83492791LL);
   };
+  // The particles near the region (positions and radii): across ranks every rank's own there,
+  // gathered, so that every rank places the same particles as the run as one process does.
+  std::vector<Vec3> near_x;
+  std::vector<double> near_r;
   std::unordered_multimap<long long, int> hash;
   Box grown = c.insertion.region;
   grown.min -= Vec3::Constant(dmax_all);
   grown.max += Vec3::Constant(dmax_all);
-  for (std::size_t i = 0; i < p.size(); ++i)
-    if (grown.contains(p.x[i])) hash.emplace(key(p.x[i]), static_cast<int>(i));
+  if (parts_) {
+    io::BinaryWriter mine;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (parts_->owns(static_cast<int>(i)) && grown.contains(p.x[i])) {
+        for (int a = 0; a < 3; ++a) mine.put(p.x[i][a]);
+        mine.put(p.radius[i]);
+      }
+    const std::string bytes(mine.bytes().begin(), mine.bytes().end());
+    for (const std::string& part : transport_->gather(bytes)) {
+      io::BinaryReader r(std::vector<char>(part.begin(), part.end()), "insertion");
+      while (!r.at_end()) {
+        Vec3 x;
+        for (int a = 0; a < 3; ++a) x[a] = r.get<double>();
+        near_x.push_back(x);
+        near_r.push_back(r.get<double>());
+      }
+    }
+  } else {
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (grown.contains(p.x[i])) near_x.push_back(p.x[i]), near_r.push_back(p.radius[i]);
+  }
+  for (std::size_t i = 0; i < near_x.size(); ++i) hash.emplace(key(near_x[i]), static_cast<int>(i));
 
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   auto draw_diameter = [&]() {
@@ -108,8 +135,8 @@ int Simulation::insert_particles(int cls, int n) {
             auto range = hash.equal_range(h);
             for (auto it = range.first; it != range.second; ++it) {
               // Lattice sites may touch (spacing = diameter): round-off is no overlap.
-              const double rs = (r + p.radius[it->second]) * (lattice ? 1.0 - 1e-9 : 1.0);
-              if ((p.x[it->second] - pos).squaredNorm() < rs * rs) {
+              const double rs = (r + near_r[it->second]) * (lattice ? 1.0 - 1e-9 : 1.0);
+              if ((near_x[it->second] - pos).squaredNorm() < rs * rs) {
                 ok = false;
                 break;
               }
@@ -127,10 +154,14 @@ int Simulation::insert_particles(int cls, int n) {
     p.add(next_id_++, cls, mat, r, c.density, pos, c.insertion.velocity);
     inserted_mass_[cls] += p.mass.back();
     p.force.back() = p.mass.back() * scene_.run.gravity;  // for the first half kick
-    hash.emplace(key(pos), static_cast<int>(p.size() - 1));
+    near_x.push_back(pos);
+    near_r.push_back(r);
+    hash.emplace(key(pos), static_cast<int>(near_x.size() - 1));
     ++placed;
   }
   if (placed > 0) solids_->sync_sizes();
+  // Across ranks, each rank keeps those it owns and those its halo holds.
+  if (parts_ && placed > 0) parts_->adopt_appended(*solids_, static_cast<int>(p.size()) - placed);
   inserted_[cls] += placed;
   return placed;
 }

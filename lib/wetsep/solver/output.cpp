@@ -16,6 +16,7 @@
 
 #include "wetsep/core/binary_archive.hpp"
 #include "wetsep/core/error.hpp"
+#include "wetsep/core/exact_sum.hpp"
 #include "wetsep/core/memory.hpp"
 #include "wetsep/coupling/coupling.hpp"
 #include "wetsep/io/vtk_series.hpp"
@@ -194,14 +195,16 @@ void Simulation::write_stats_row() {
     fs.max_density_deviation = drho;
     fs.time_step = dt_;
     if (transport_) {  // (the owned particles' sums and extremes over the ranks)
-      double sums[3] = {static_cast<double>(fs.particles), static_cast<double>(fs.removed),
-                        fs.kinetic_energy};
+      long long sums[2 + ExactSum::kWords] = {static_cast<long long>(fs.particles), fs.removed};
+      fluid_->kinetic_energy_sum().to_words(sums + 2);
       double highs[2] = {fs.max_speed, fs.max_density_deviation};
-      transport_->sum(sums, 3);
+      transport_->sum(sums, 2 + ExactSum::kWords);
       transport_->max(highs, 2);
       fs.particles = static_cast<std::size_t>(sums[0]);
-      fs.removed = static_cast<long long>(sums[1]);
-      fs.kinetic_energy = sums[2];
+      fs.removed = sums[1];
+      ExactSum ke;
+      ke.from_words(sums + 2);
+      fs.kinetic_energy = ke.value();
       fs.max_speed = highs[0];
       fs.max_density_deviation = highs[1];
     }
@@ -212,51 +215,66 @@ void Simulation::write_stats_row() {
   const std::size_t nc = scene_.classes.size();
   const UpAxis up = up_of(scene_.run);  // heights along up: with +z exactly the z coordinates
   std::vector<ClassStats> s(nc);
+  // The sums of heights and energies in fixed point (core/exact_sum.hpp): the same bits on any
+  // number of ranks.
+  std::vector<ExactSum> sum_z(nc), sum_ke(nc);
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (parts_ && !parts_->owns(static_cast<int>(i))) continue;
     ClassStats& c = s[p.cls[i]];
     const double z = up.height(p.x[i]);
     if (c.count == 0) c.min_z = c.max_z = z;
     ++c.count;
-    c.mean_z += z;
+    sum_z[p.cls[i]].add(z);
     c.min_z = std::min(c.min_z, z);
     c.max_z = std::max(c.max_z, z);
-    c.kinetic_energy +=
-        0.5 * p.mass[i] * p.v[i].squaredNorm() + 0.5 / p.inv_inertia[i] * p.omega[i].squaredNorm();
+    sum_ke[p.cls[i]].add(0.5 * p.mass[i] * p.v[i].squaredNorm() +
+                         0.5 / p.inv_inertia[i] * p.omega[i].squaredNorm());
   }
   std::array<std::vector<double>, 2> product_mass = product_mass_;
   if (transport_) {  // the classes' sums, extremes and counts over the ranks
+    constexpr int kw = ExactSum::kWords;
+    std::vector<long long> words(nc * (1 + 2 * kw));
     std::vector<double> sums, lo, hi;
     for (std::size_t c = 0; c < nc; ++c) {
       const bool any = s[c].count > 0;
-      sums.insert(sums.end(), {static_cast<double>(s[c].count), s[c].mean_z, s[c].kinetic_energy});
+      long long* at = words.data() + c * (1 + 2 * kw);
+      at[0] = s[c].count;
+      sum_z[c].to_words(at + 1);
+      sum_ke[c].to_words(at + 1 + kw);
       lo.push_back(any ? s[c].min_z : std::numeric_limits<double>::infinity());
       hi.push_back(any ? s[c].max_z : -std::numeric_limits<double>::infinity());
     }
     for (const auto& m : product_mass) sums.insert(sums.end(), m.begin(), m.end());
-    transport_->sum(sums.data(), static_cast<int>(sums.size()));
+    transport_->sum(words.data(), static_cast<int>(words.size()));
+    if (!sums.empty()) transport_->sum(sums.data(), static_cast<int>(sums.size()));
     transport_->min(lo.data(), static_cast<int>(lo.size()));
     transport_->max(hi.data(), static_cast<int>(hi.size()));
     for (std::size_t c = 0; c < nc; ++c) {
-      s[c].count = static_cast<long long>(sums[3 * c]);
-      s[c].mean_z = sums[3 * c + 1];
-      s[c].kinetic_energy = sums[3 * c + 2];
+      const long long* at = words.data() + c * (1 + 2 * kw);
+      s[c].count = at[0];
+      sum_z[c].from_words(at + 1);
+      sum_ke[c].from_words(at + 1 + kw);
       s[c].min_z = s[c].count > 0 ? lo[c] : 0.0;
       s[c].max_z = s[c].count > 0 ? hi[c] : 0.0;
     }
     for (std::size_t k = 0; k < 2; ++k)
-      for (std::size_t c = 0; c < nc; ++c) product_mass[k][c] = sums[3 * nc + k * nc + c];
+      for (std::size_t c = 0; c < nc; ++c) product_mass[k][c] = sums[k * nc + c];
   }
-  if (!root_) return;  // (the tables are rank 0's)
+  for (std::size_t c = 0; c < nc; ++c) {
+    s[c].mean_z = sum_z[c].value();
+    s[c].kinetic_energy = sum_ke[c].value();
+  }
+  const long long clamps = fluid_fraction_clamps();  // (across ranks: collective)
+  std::optional<analysis::SeparationState> sep;
+  if (separation_) sep = separation_state();  // (collective)
+  if (!root_) return;                         // (the tables are rank 0's)
   for (std::size_t c = 0; c < nc; ++c) {
     if (s[c].count > 0) s[c].mean_z /= s[c].count;
     s[c].removed = removed_[c];
   }
   std::vector<std::string> names;
   for (const auto& c : scene_.classes) names.push_back(c.name);
-  std::optional<analysis::SeparationState> sep;
   if (separation_) {
-    sep = separation_state();
     write_partition_csv(out_dir_ + "/partition.csv", analysis::partition_curve(*separation_, *sep));
   }
   std::optional<ProductStats> products;
@@ -293,18 +311,31 @@ void Simulation::write_stats_row() {
     last_row_time_ = time_;
     products = ps;
   }
-  append_stats_row(out_dir_, time_, names, s, frame_ == 0,
-                   coupling_ ? coupling_->clamped_total() : -1, sep ? &*separation_ : nullptr,
+  append_stats_row(out_dir_, time_, names, s, frame_ == 0, clamps, sep ? &*separation_ : nullptr,
                    sep ? &*sep : nullptr, products ? &*products : nullptr);
 }
 
 analysis::SeparationState Simulation::separation_state() const {
+  // Across ranks, each rank its own particles, the sums over the ranks.
+  analysis::OverRanks over;
+  if (transport_) {
+    decomp::Transport* t = transport_;
+    over.sum = [t](long long* v, int n) { t->sum(v, n); };
+    over.max = [t](double* v, int n) { t->max(v, n); };
+  }
+  const analysis::OverRanks* ranks = transport_ ? &over : nullptr;
+  std::vector<Vec3> fx, sx;
+  std::vector<int> cls;
   const sph::FluidParticles& f = fluid_->particles();
-  const std::vector<double> fz = analysis::heights(f.x, separation_->up);
+  for (std::size_t i = 0; i < f.size(); ++i)
+    if (fluid_->owns(i)) fx.push_back(f.x[i]);
+  const std::vector<double> fz = analysis::heights(fx, separation_->up);
   const double level = analysis::free_surface_level(fz, water_floor_, scene_.fluid->spacing,
-                                                    0.5 * (water_floor_ + water_level0_));
+                                                    0.5 * (water_floor_ + water_level0_), ranks);
   const SolidParticles& p = solids_->particles();
-  return analysis::evaluate_separation(*separation_, p.x, p.cls, level);
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (!parts_ || parts_->owns(static_cast<int>(i))) sx.push_back(p.x[i]), cls.push_back(p.cls[i]);
+  return analysis::evaluate_separation(*separation_, sx, cls, level, ranks);
 }
 
 MemoryReport Simulation::memory() const {
@@ -367,8 +398,8 @@ void Simulation::write_run_json(const std::string& status, const std::string& er
     rep.coupling_terms = terms;
     rep.averaging_length = cp.h_c;
     rep.min_fluid_fraction = cp.min_fluid_fraction;
-    rep.lowest_fluid_fraction = coupling_->min_fluid_fraction_seen();
-    rep.fluid_fraction_clamps = coupling_->clamped_total();
+    rep.lowest_fluid_fraction = lowest_fluid_fraction();
+    rep.fluid_fraction_clamps = fluid_fraction_clamps();
     rep.coupling_time = timings_.coupling;
     rep.models.push_back({"coupling", "volume averaging, drag " + cp.drag});
   } else if (fluid_ && solids_) {
@@ -379,7 +410,12 @@ void Simulation::write_run_json(const std::string& status, const std::string& er
   rep.steps = step_;
   rep.end_time = time_;
   rep.particles = solids_ ? solids_->particles().size() : 0;
-  if (const decomp::PartsInfo* parts = parts_info()) {  // (every rank: the counts gathered)
+  // (every rank: the counts gathered; the solids' parts, then the fluid's)
+  using Phase = std::pair<const decomp::PartsInfo*, const char*>;
+  for (const auto& [parts, phase] :
+       {Phase{parts_.get(), "solids"}, Phase{fparts_.get(), "fluid"}}) {
+    if (!parts) continue;
+    rep.rank_count = transport_->size();
     const decomp::Traffic& t = parts->traffic();
     std::ostringstream mine;
     mine << parts->owned() << ' ' << parts->ghosts() << ' ' << t.messages << ' ' << t.bytes << ' '
@@ -387,32 +423,33 @@ void Simulation::write_run_json(const std::string& status, const std::string& er
     const Box& box = parts->boxes()[transport_->rank()];
     for (int a = 0; a < 3; ++a) mine << ' ' << box.min[a];
     for (int a = 0; a < 3; ++a) mine << ' ' << box.max[a];
-    rep.rebalances = parts->rebalances();
+    rep.rebalances = std::max(rep.rebalances, parts->rebalances());
     rep.last_imbalance = parts->last_imbalance();
     std::size_t owned = 0;
     for (const std::string& line : transport_->gather(mine.str())) {
       std::istringstream in(line);
       RunReport::Rank q;
+      q.phase = phase;
       in >> q.owned >> q.ghosts >> q.messages >> q.bytes >> q.migrated >> q.handovers >>
           q.updates >> q.seconds;
       for (double& b : q.box) in >> b;
       owned += static_cast<std::size_t>(q.owned);
       rep.ranks.push_back(q);
     }
-    if (parts_) rep.particles = owned;
-    if (fparts_) {
-      rep.fluid_particles = owned;
-      double n[2] = {static_cast<double>(rep.fluid_removed),
-                     static_cast<double>(rep.fluid_put_back)};
-      transport_->sum(n, 2);
-      rep.fluid_removed = static_cast<long long>(n[0]);
-      rep.fluid_put_back = static_cast<long long>(n[1]);
-      double active = static_cast<double>(rep.active_wall_particles);
-      transport_->sum(&active, 1);
-      rep.active_wall_particles = static_cast<std::size_t>(active);
-    }
+    if (parts == parts_.get()) rep.particles = owned;
+    if (parts != fparts_.get()) continue;
+    rep.fluid_particles = owned;
+    double n[2] = {static_cast<double>(rep.fluid_removed), static_cast<double>(rep.fluid_put_back)};
+    transport_->sum(n, 2);
+    rep.fluid_removed = static_cast<long long>(n[0]);
+    rep.fluid_put_back = static_cast<long long>(n[1]);
+    double active = static_cast<double>(rep.active_wall_particles);
+    transport_->sum(&active, 1);
+    rep.active_wall_particles = static_cast<std::size_t>(active);
   }
-  if (!root_) return;  // (run.json is rank 0's)
+  std::optional<analysis::SeparationState> sep_final;
+  if (separation_) sep_final = separation_state();  // (collective)
+  if (!root_) return;                               // (run.json is rank 0's)
   rep.timings = timings_;
   rep.memory = memory();
   rep.warnings = log_.warnings();
@@ -437,7 +474,7 @@ void Simulation::write_run_json(const std::string& status, const std::string& er
     } catch (const Error& e) {
       log_.warn(std::string("run.json: no separation time: ") + e.what());
     }
-    rep.separation_final = separation_state();
+    rep.separation_final = *sep_final;
     rep.partition = analysis::partition_curve(*separation_, rep.separation_final);
   }
   io::write_file_atomically(out_dir_ + "/run.json", run_json(rep));

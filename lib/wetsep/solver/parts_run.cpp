@@ -6,6 +6,8 @@
 #include <vector>
 
 #include "wetsep/core/error.hpp"
+#include "wetsep/coupling/coupling.hpp"
+#include "wetsep/decomposition/bisection.hpp"
 #include "wetsep/decomposition/transport.hpp"
 #include "wetsep/solver/fluid_parts.hpp"
 #include "wetsep/solver/run_support.hpp"
@@ -22,8 +24,19 @@ void Simulation::start_parts() {
                          " ranks does not support " + what +
                          " yet; run it as one process (without mpirun)");
   };
-  if (fluid_ && solids_)
-    refuse("a fluid with solids: the decomposition covers the fluid alone and the solids alone");
+  if (fluid_ && solids_ && !coupling_)
+    refuse("a fluid with solids that do not interact (coupling.enabled = false)");
+  const auto check_solids = [&] {
+    for (const auto& c : scene_.classes)
+      if (c.rigid) refuse("rigid classes (class '" + c.name + "')");
+    for (const bool p : scene_.run.periodic)
+      if (p) refuse(fluid_ ? "periodic boundaries with solids" : "periodic boundaries");
+  };
+  if (fluid_ && solids_) {
+    check_solids();
+    start_coupled_parts();
+    return;
+  }
   if (fluid_) {  // (periodic axes: the boxes span them whole)
     fparts_ = std::make_unique<FluidParts>(*transport_, domain_, scene_.run.periodic);
     fparts_->set_balance_rule({scene_.run.rebalance_above});
@@ -31,15 +44,7 @@ void Simulation::start_parts() {
     return;
   }
   if (!solids_) refuse("a scene without solids or fluid");
-  for (const auto& c : scene_.classes)
-    if (c.rigid) refuse("rigid classes (class '" + c.name + "')");
-  for (const bool p : scene_.run.periodic)
-    if (p) refuse("periodic boundaries");
-  for (std::size_t c = 0; c < scene_.classes.size(); ++c)
-    if (inserted_[c] < scene_.classes[c].count)
-      refuse("insertion after the start (class '" + scene_.classes[c].name + "' places " +
-             std::to_string(inserted_[c]) + " of its " + std::to_string(scene_.classes[c].count) +
-             " particles at t = 0)");
+  check_solids();
   parts_ = std::make_unique<SolidParts>(*transport_, domain_);
   parts_->set_balance_rule({scene_.run.rebalance_above});
   parts_->start(*solids_);
@@ -55,40 +60,81 @@ void Simulation::step_parts() {
   time_ = static_cast<double>(step_) * dt_;
   // Removal: each rank decides for the particles it owns; the counts are summed.
   const double t0 = wall_now();
-  const SolidParticles& p = s.particles();
+  flag_owned_removals();  // (the step's reduction tells every rank whether one removed any)
+  timings_.removal += wall_now() - t0;
+  const SolidParts::StepEnd end =
+      parts_->after_step(s, remove_flag_, options_.stop && options_.stop->load(), dt_);
+  stop_asked_ = end.stop;
+  if (end.removed) count_removals_across_ranks();
+}
+
+bool Simulation::flag_owned_removals() {
+  const SolidParticles& p = solids_->particles();
   const std::size_t nz = scene_.removal_zones.size(), nc = scene_.classes.size();
   remove_flag_.assign(p.size(), 0);
   std::vector<long long>& counts = removed_counts_;  // (kept from step to step)
   counts.assign((nz + 1) * nc, 0);
   // (The step's summary holds the bounding box of the particles held: where it lies inside the
   // domain and meets no zone, none is removed.)
-  const SolidSystem::StepSummary& sum = s.step_summary();
+  const SolidSystem::StepSummary& sum = solids_->step_summary();
   bool any =
       !sum.valid || sum.n != p.size() || !(domain_.contains(sum.lo) && domain_.contains(sum.hi));
   for (const auto& z : scene_.removal_zones)
     any = any || ((sum.lo.array() <= z.box.max.array()).all() &&
                   (sum.hi.array() >= z.box.min.array()).all());
+  bool removed = false;
   for (std::size_t i = 0; any && i < p.size(); ++i) {
     if (!parts_->owns(static_cast<int>(i))) continue;
     const int z = removal_zone_of(p.x[i]);
     if (z < 0) continue;
     remove_flag_[i] = 1;
+    removed = true;
     ++counts[z * nc + p.cls[i]];
     if (z == static_cast<int>(nz)) continue;
     if (const auto product = scene_.removal_zones[z].product; product != RemovalZone::Product::none)
       product_mass_[product == RemovalZone::Product::sink ? 0 : 1][p.cls[i]] += p.mass[i];
   }
-  const SolidParts::StepEnd end =
-      parts_->after_step(s, remove_flag_, options_.stop && options_.stop->load(), dt_);
-  stop_asked_ = end.stop;
-  if (end.removed) {  // (a rank removed particles: the counts of all)
-    transport_->sum(counts.data(), static_cast<int>(counts.size()));
-    std::vector<std::vector<long long>> per_zone(nz + 1, std::vector<long long>(nc, 0));
-    for (std::size_t z = 0; z <= nz; ++z)
-      for (std::size_t c = 0; c < nc; ++c) per_zone[z][c] = counts[z * nc + c];
-    count_removed(per_zone);
-  }
-  timings_.removal += wall_now() - t0;
+  return removed;
+}
+
+void Simulation::count_removals_across_ranks() {
+  const std::size_t nz = scene_.removal_zones.size(), nc = scene_.classes.size();
+  std::vector<long long>& counts = removed_counts_;
+  transport_->sum(counts.data(), static_cast<int>(counts.size()));
+  std::vector<std::vector<long long>> per_zone(nz + 1, std::vector<long long>(nc, 0));
+  for (std::size_t z = 0; z <= nz; ++z)
+    for (std::size_t c = 0; c < nc; ++c) per_zone[z][c] = counts[z * nc + c];
+  count_removed(per_zone);
+}
+
+void Simulation::start_coupled_parts() {
+  // One set of boxes for both phases (bisected on the fluid's and the solids' positions, a
+  // particle each), fixed for the run. The coupling reaches 2 h_c: the fluid held must cover an
+  // owned solid's reach (the solid up to owned_reach outside the box, the wet wall particles
+  // there with the fluid one support around them, the fluid's drift between hand-overs), the
+  // solids held an owned fluid particle's (its drift, the solids' owned reach).
+  const double range = solids_->interaction_range();
+  const double reach = coupling_->support_radius();
+  const double sup = fluid_->support_radius();
+  const double solid_out = SolidParts::owned_reach(range);
+  const double fluid_out = FluidParts::kDrift * sup;
+  fparts_ = std::make_unique<FluidParts>(*transport_, domain_, scene_.run.periodic);
+  fparts_->set_coupled(solid_out + reach + sup + fluid_out);
+  parts_ = std::make_unique<SolidParts>(*transport_, domain_);
+  parts_->set_coupled(fluid_out + reach + solid_out);
+  std::vector<Vec3> x = fluid_->particles().x;
+  const std::vector<Vec3>& xs = solids_->particles().x;
+  x.insert(x.end(), xs.begin(), xs.end());
+  const std::vector<Box> boxes =
+      decomp::bisect(domain_, sup, transport_->size(), x, std::vector<double>(x.size(), 1.0)).boxes;
+  fparts_->start(*fluid_, &boxes);
+  parts_->start(*solids_, &boxes);
+  decomp::Transport* t = transport_;
+  coupling::Ownership own;
+  own.solids = &solid_owned_;
+  own.fluid_rank = t->rank();
+  own.sum = [t](long long* v, int n) { t->sum(v, n); };
+  coupling_->set_ownership(std::move(own));
 }
 
 SolidParticles Simulation::owned_solids() const {

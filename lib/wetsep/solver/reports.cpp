@@ -170,17 +170,19 @@ std::string run_json(const RunReport& r) {
     << ",\n  \"time_step_reason\": " << q(r.time_step_reason) << ",\n";
   o << "  \"steps\": " << r.steps << ",\n  \"simulated_time\": " << num(r.end_time) << ",\n";
   o << "  \"particles\": " << r.particles << ",\n  \"threads\": " << r.threads << ",\n";
-  o << "  \"ranks\": " << std::max<std::size_t>(1, r.ranks.size()) << ",\n";
+  o << "  \"ranks\": " << r.rank_count << ",\n";
   if (!r.ranks.empty()) {
     o << "  \"rank_parts\": [";
     for (std::size_t k = 0; k < r.ranks.size(); ++k) {
-      const RunReport::Rank& q = r.ranks[k];
-      o << (k ? ",\n    " : "\n    ") << "{\"rank\": " << k << ", \"owned\": " << q.owned
-        << ", \"ghosts\": " << q.ghosts << ", \"messages\": " << q.messages
-        << ", \"bytes\": " << q.bytes << ", \"migrated\": " << q.migrated
-        << ", \"handovers\": " << q.handovers << ", \"updates\": " << q.updates
-        << ", \"seconds\": " << q.seconds << ", \"box\": [" << q.box[0] << ", " << q.box[1] << ", "
-        << q.box[2] << ", " << q.box[3] << ", " << q.box[4] << ", " << q.box[5] << "]}";
+      const RunReport::Rank& p = r.ranks[k];
+      o << (k ? ",\n    " : "\n    ") << "{\"phase\": " << q(p.phase)
+        << ", \"rank\": " << k % static_cast<std::size_t>(r.rank_count)
+        << ", \"owned\": " << p.owned << ", \"ghosts\": " << p.ghosts
+        << ", \"messages\": " << p.messages << ", \"bytes\": " << p.bytes
+        << ", \"migrated\": " << p.migrated << ", \"handovers\": " << p.handovers
+        << ", \"updates\": " << p.updates << ", \"seconds\": " << p.seconds << ", \"box\": ["
+        << p.box[0] << ", " << p.box[1] << ", " << p.box[2] << ", " << p.box[3] << ", " << p.box[4]
+        << ", " << p.box[5] << "]}";
     }
     o << "\n  ],\n  \"rebalances\": " << r.rebalances
       << ",\n  \"last_imbalance\": " << r.last_imbalance << ",\n";

@@ -85,12 +85,14 @@ struct RunReport {
   // A run across ranks: per rank, the solids it owned and held as ghosts at the end, and what it
   // sent (messages, bytes; particles handed to another owner; hand-overs; ghost updates).
   struct Rank {
+    std::string phase;  // "solids" or "fluid": each decomposed phase lists every rank
     long long owned = 0, ghosts = 0, messages = 0, bytes = 0, migrated = 0, handovers = 0,
               updates = 0;
     double seconds = 0.0;                // wall time of the run at this rank
     double box[6] = {0, 0, 0, 0, 0, 0};  // its box at the end (min, max)
   };
   std::vector<Rank> ranks;
+  int rank_count = 1;           // the ranks of the run
   int rebalances = 0;           // the boxes made anew during the run
   double last_imbalance = 1.0;  // the busiest rank's stepping time over the mean, last checked
   RunTimings timings;

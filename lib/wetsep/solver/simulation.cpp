@@ -33,7 +33,18 @@ std::size_t Simulation::fluid_particle_count() const {
 
 void Simulation::couple_forces() {
   SolidParticles& sp = solids_->particles();
-  coupling_->compute_forces(sp, fluid_->particles(), fluid_->active_wall_particles());
+  coupling::CompleteGhostSolids complete;
+  if (parts_) {  // (across ranks: each rank its own solids, the ghosts' from their owners)
+    solid_owned_.resize(sp.size());
+    for (std::size_t i = 0; i < sp.size(); ++i) solid_owned_[i] = parts_->owns(static_cast<int>(i));
+    complete = [this](std::vector<double>& shepard, std::vector<double>& share,
+                      coupling::SolidCouplingState& st) {
+      parts_->complete_coupling(shepard, share, st.force, st.drag, st.pressure_force);
+    };
+  }
+  coupling_->compute_forces(sp, fluid_->particles(), fluid_->active_wall_particles(), complete);
+  // (Across ranks, the ghosts' reaction from their owners: their drift in the step takes it.)
+  if (fparts_) fparts_->exchange_values(coupling_->fluid_acceleration_to_hand_over());
   fluid_->swap_external_acceleration(coupling_->fluid_acceleration_to_hand_over());
   // The interaction and its parts, kept with the particles (the frames show them).
   const coupling::SolidCouplingState& c = coupling_->state();
@@ -45,6 +56,46 @@ void Simulation::couple_forces() {
     sp.eps_fluid[i] = c.eps[i];
     sp.re_fluid[i] = c.reynolds[i];
   }
+}
+
+void Simulation::update_fluid_fraction() {
+  coupling_->update_fluid_fraction(solids_->particles(), fluid_->particles());
+  fluid_->swap_fluid_fraction(coupling_->fluid_fraction_to_hand_over());
+  if (fparts_) fparts_->exchange_fraction(*fluid_);
+}
+
+long long Simulation::fluid_fraction_clamps() const {
+  long long n = coupling_ ? coupling_->clamped_total() : -1;
+  if (coupling_ && transport_) transport_->sum(&n, 1);
+  return n;
+}
+
+double Simulation::lowest_fluid_fraction() const {
+  double e = coupling_ ? coupling_->min_fluid_fraction_seen() : 1.0;
+  if (coupling_ && transport_) transport_->min(&e, 1);
+  return e;
+}
+
+void Simulation::step_solids_within(double dt) {
+  // The DEM sub-cycles inside the fluid step with its own (smaller) step.
+  const long long n =
+      std::max<long long>(1, static_cast<long long>(std::ceil(dt / dem_dt_ - 1e-9)));
+  const double h = dt / n;
+  SolidSystem& s = *solids_;
+  if (parts_) parts_->forget_next();  // (the forces on the solids are new)
+  for (long long k = 1; k <= n; ++k) {
+    if (!parts_) {
+      s.step(h, time_ + k * h);
+      continue;
+    }
+    parts_->before_step(s, h);
+    const double t_step = wall_now();
+    s.step(h, time_ + k * h);
+    parts_->add_busy(wall_now() - t_step);
+    no_removal_.assign(s.particles().size(), 0);
+    parts_->after_step(s, no_removal_, false, h);
+  }
+  timings_.dem_substeps += n;
 }
 
 void Simulation::initialize(const RunOptions& options) {
@@ -104,9 +155,8 @@ void Simulation::initialize(const RunOptions& options) {
       // Solids that start in the water displace it: the lattice keeps its spacing and each
       // fluid particle's superficial density and mass take its fluid fraction, so the water
       // starts at rest around them.
+      update_fluid_fraction();
       sph::FluidParticles& fl = fluid_->particles();
-      coupling_->update_fluid_fraction(solids_->particles(), fl);
-      fluid_->swap_fluid_fraction(coupling_->fluid_fraction_to_hand_over());
       for (std::size_t a = 0; a < fl.size(); ++a) {
         fl.rho[a] *= fl.eps[a];
         fl.mass[a] *= fl.eps[a];
@@ -159,7 +209,7 @@ long long Simulation::advance_up_to(long long max_steps) {
     else
       solids_->sort_by_cell();
   }
-  if (parts_) {
+  if (parts_ && !fluid_) {
     step_parts();  // (one step: the ranks exchange after each)
   } else if (!fluid_) {
     // The steps until the next thing the driver does between steps (a sort, an insertion, an
@@ -238,26 +288,22 @@ void Simulation::step_fluid() {
   const double t_new = time_ + dt_;
   const double t_busy = wall_now();
   if (coupling_) couple_forces();
-  if (solids_) {
-    // The DEM sub-cycles inside the fluid step with its own (smaller) step.
-    const long long n =
-        std::max<long long>(1, static_cast<long long>(std::ceil(dt_ / dem_dt_ - 1e-9)));
-    const double h = dt_ / n;
-    for (long long k = 1; k <= n; ++k) solids_->step(h, time_ + k * h);
-    timings_.dem_substeps += n;
-  }
+  if (solids_) step_solids_within(dt_);
+  // Across ranks, the solids that leave (after the fluid's step, as in a run as one process).
+  if (parts_ && flag_owned_removals()) fparts_->raise_step_flag();
   fluid_->kick_drift(dt_, t_new);
   // The fluid fraction at the new positions of both phases, before the fluid's forces.
-  if (coupling_) {
-    coupling_->update_fluid_fraction(solids_->particles(), fluid_->particles());
-    fluid_->swap_fluid_fraction(coupling_->fluid_fraction_to_hand_over());
-  }
+  if (coupling_) update_fluid_fraction();
   fluid_->compute_and_kick(dt_, t_new);
   ++step_;
   time_ = t_new;
   if (fparts_) {
     fparts_->add_busy(wall_now() - t_busy);
     stop_asked_ = fparts_->after_step(*fluid_, options_.stop && options_.stop->load());
+    if (parts_ && fparts_->step_flag()) {
+      parts_->remove_owned(*solids_, remove_flag_);
+      count_removals_across_ranks();
+    }
   }
 }
 

@@ -160,6 +160,14 @@ class Simulation {
   // Interaction forces from the current state: onto the solids (held over the next step) and,
   // as reaction, onto the fluid (its external accelerations).
   void couple_forces();
+  // The fluid fraction at the fluid particles from the solids' positions (across ranks, the
+  // ghosts' from their owners).
+  void update_fluid_fraction();
+  std::vector<char> solid_owned_;  // across ranks: per solid held, whether this rank owns it
+  std::vector<char> no_removal_;   // across ranks: the DEM sub-steps' flags (none removed)
+  // The coupling's counts of the whole (across ranks, summed: collective).
+  long long fluid_fraction_clamps() const;
+  double lowest_fluid_fraction() const;
   void choose_time_step();
   // The stability monitor: after every step, the first non-finite position, velocity, spin or
   // density and the first particle faster than its phase's limit stop the run (stop_unstable).
@@ -241,10 +249,18 @@ class Simulation {
   // hand-over): a renumbering follows before a step would take it past FluidParts::kDrift
   // supports, in a run as one process as across ranks.
   double fluid_drift_ = 0.0;
-  void step_fluid();         // one step of the fluid (and the solids it carries, coupled or not)
-  bool stop_asked_ = false;  // a rank was asked to stop (signal), from the last step's reduction
-  void start_parts();        // the checks of what such a run supports, and the parts
-  void step_parts();         // one step of the solids' parts, with their removal
+  void step_fluid();           // one step of the fluid (and the solids it carries, coupled or not)
+  bool stop_asked_ = false;    // a rank was asked to stop (signal), from the last step's reduction
+  void start_parts();          // the checks of what such a run supports, and the parts
+  void step_parts();           // one step of the solids' parts, with their removal
+  void start_coupled_parts();  // the fluid's and the solids' parts in the same boxes
+  // The DEM's sub-steps of a fluid step of length dt (across ranks: each with its exchanges).
+  void step_solids_within(double dt);
+  // Across ranks: the owned solids that leave the run after the step (remove_flag_, the counts
+  // in removed_counts_, the products' masses); whether this rank removes one.
+  bool flag_owned_removals();
+  // Across ranks, where a rank removed solids: their counts summed and written.
+  void count_removals_across_ranks();
   std::vector<long long> removed_counts_;  // (its per zone and class, kept from step to step)
   // The removal zone that holds x (index into the scene's zones), the number of zones where x
   // is outside the domain, or -1.

@@ -73,19 +73,25 @@ void SolidParts::count(const std::vector<std::vector<char>>& out) {
     }
 }
 
-void SolidParts::start(SolidSystem& s) {
+void SolidParts::set_coupled(double halo) {
+  coupled_halo_ = halo;
+  rule_.time_above = std::numeric_limits<double>::infinity();
+}
+
+void SolidParts::start(SolidSystem& s, const std::vector<Box>* boxes) {
   s.set_build_on_move(true);
   const SolidParticles& p = s.particles();
   const double range = s.interaction_range();
   // Between two builds a particle moves by at most kMigrationMove ranges and one step's drift
   // (held below a quarter range in before_step()).
-  halo_ = (1.0 + 2.0 * SolidSystem::kMigrationMove + 0.25) * range;
+  halo_ = std::max(dem_halo(range), coupled_halo_);
   cell_ = range;
-  const decomp::Bisection b =
-      decomp::bisect(domain_, cell_, parts_, p.x, std::vector<double>(p.size(), 1.0));
   busy_ = 0.0;
   steps_since_check_ = 0;
-  boxes_ = b.boxes;
+  if (boxes)
+    boxes_ = *boxes;
+  else
+    boxes_ = decomp::bisect(domain_, cell_, parts_, p.x, std::vector<double>(p.size(), 1.0)).boxes;
   const int n = static_cast<int>(p.size());
   std::vector<char> drop(n, 0);
   std::vector<int> owner;
@@ -305,6 +311,74 @@ SolidParts::StepEnd SolidParts::after_step(SolidSystem& s, const std::vector<cha
   end.removed = reduce_next(s, dt, removed_here ? 1.0 : 0.0, stop_here ? 1.0 : 0.0) > 0.0;
   end.stop = next_flags_[1] > 0.0;
   return end;
+}
+
+void SolidParts::complete_coupling(std::vector<double>& shepard, std::vector<double>& share,
+                                   std::vector<Vec3>& force, std::vector<Vec3>& drag,
+                                   std::vector<Vec3>& pressure_force) {
+  struct Shares {
+    Vec3 force, drag, pressure;
+    double shepard, share;
+  };
+  const auto t0 = std::chrono::steady_clock::now();
+  decomp::exchange_records<Shares>(
+      t_, send_, recv_, update_out_, update_in_,
+      [&](int i) {
+        return Shares{force[i], drag[i], pressure_force[i], shepard[i], share[i]};
+      },
+      [&](int i, const Shares& r) {
+        force[i] = r.force;
+        drag[i] = r.drag;
+        pressure_force[i] = r.pressure;
+        shepard[i] = r.shepard;
+        share[i] = r.share;
+      },
+      traffic_);
+  traffic_.update_s += seconds_since(t0);
+}
+
+void SolidParts::adopt_appended(SolidSystem& s, int first) {
+  const SolidParticles& p = s.particles();
+  const int n = static_cast<int>(p.size());
+  if (first != static_cast<int>(owner_.size()))
+    throw Error("decomposition: " + std::to_string(n - first) + " particles appended after " +
+                std::to_string(first) + ", but the parts know of " + std::to_string(owner_.size()));
+  std::vector<char> drop(n, 0);
+  bool any_dropped = false;
+  for (int i = first; i < n; ++i) {
+    const int o = owner_by_position(p.x[i]);
+    if (o != me_ && !within_halo(p.x[i], me_)) {
+      drop[i] = 1;
+      any_dropped = true;
+      continue;
+    }
+    // (kept: its index once the others are gone)
+    const int k = static_cast<int>(owner_.size());
+    owner_.push_back(o);
+    if (o != me_) {
+      recv_[o].push_back(k);
+      continue;
+    }
+    for (int u = 0; u < parts_; ++u)
+      if (u != me_ && within_halo(p.x[i], u)) send_[u].push_back(k);
+  }
+  if (any_dropped) s.remove(drop);
+  have_next_ = false;
+}
+
+void SolidParts::remove_owned(SolidSystem& s, const std::vector<char>& remove) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const int n = static_cast<int>(owner_.size());
+  std::vector<char>& flag = flag_;
+  flag.assign(n, 0);
+  for (int i = 0; i < n; ++i)
+    if (owner_[i] == me_ && remove[i]) flag[i] = 1;
+  decomp::exchange_records<char>(
+      t_, send_, recv_, update_out_, update_in_, [&](int i) { return flag[i]; },
+      [&](int i, char r) { flag[i] = r; }, traffic_);
+  traffic_.update_s += seconds_since(t0);
+  drop(s, flag);
+  have_next_ = false;
 }
 
 void SolidParts::drop(SolidSystem& s, const std::vector<char>& flag) {

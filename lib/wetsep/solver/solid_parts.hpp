@@ -37,8 +37,32 @@ class SolidParts : public decomp::PartsInfo {
 
   // At the start of a run, where every rank holds the same particles (the insertion is the same
   // everywhere): the boxes by bisection of the particles, and each rank keeps its own and its
-  // ghosts. Also after a restart, from the particles read (every rank the same).
-  void start(SolidSystem& s);
+  // ghosts. Also after a restart, from the particles read (every rank the same). `boxes`: given
+  // (a coupled run: the fluid's parts share them).
+  void start(SolidSystem& s, const std::vector<Box>* boxes = nullptr);
+  // Solids coupled to a fluid (before start()): the halo at least `halo` wide (the coupling's
+  // reach from the owned fluid), and the boxes stay those of the start.
+  void set_coupled(double halo);
+  // The halo a step needs for the DEM alone, and how far an owned particle may be outside its
+  // rank's box (the drift between two hand-overs), for an interaction range `range`.
+  static double dem_halo(double range) {
+    return (1.0 + 2.0 * SolidSystem::kMigrationMove + 0.25) * range;
+  }
+  static double owned_reach(double range) { return (SolidSystem::kMigrationMove + 0.25) * range; }
+  // The next step's bounds are made anew (its length or the forces changed since the last step).
+  void forget_next() { have_next_ = false; }
+  // The coupling's values of the ghosts from their owners (coupling::CompleteGhostSolids).
+  void complete_coupling(std::vector<double>& shepard, std::vector<double>& share,
+                         std::vector<Vec3>& force, std::vector<Vec3>& drag,
+                         std::vector<Vec3>& pressure_force);
+  // The particles appended at every rank alike from index `first` on (an insertion, the same at
+  // every rank): each rank keeps those it owns and those its halo holds, as ghosts of their
+  // owners, in the order they came. Without a message.
+  void adopt_appended(SolidSystem& s, int first);
+  // Outside the steps (a coupled run, after the fluid's step): the owned particles flagged in
+  // `remove` leave the run at every rank that holds them. Collective; call it where any rank
+  // removes one.
+  void remove_owned(SolidSystem& s, const std::vector<char>& remove);
   // Before each step of length dt: the whole's bounds of the drift, and a hand-over of the
   // particles where that step makes the lists anew.
   void before_step(SolidSystem& s, double dt);
@@ -92,6 +116,7 @@ class SolidParts : public decomp::PartsInfo {
   long long steps_since_check_ = 0;
   int rebalances_ = 0;
   double cell_ = 0.0;  // of the bisection
+  double coupled_halo_ = 0.0;
   verlet::DriftBounds next_{};
   bool have_next_ = false, next_due_ = false;
   double next_flags_[2] = {0.0, 0.0};

@@ -726,11 +726,15 @@ std::size_t FluidSystem::memory_bytes() const {
   return b + grid_.memory_bytes() + wall_grid_.memory_bytes();
 }
 
-double FluidSystem::kinetic_energy() const {
-  double e = 0.0;
+ExactSum FluidSystem::kinetic_energy_sum() const {
+  ExactSum e;
   for (std::size_t i = 0; i < p_.size(); ++i)
-    if (owns(i)) e += 0.5 * p_.mass[i] * p_.v[i].squaredNorm();
+    if (owns(i)) e.add(0.5 * p_.mass[i] * p_.v[i].squaredNorm());
   return e;
+}
+
+double FluidSystem::kinetic_energy() const {
+  return kinetic_energy_sum().value();
 }
 
 Vec3 FluidSystem::momentum() const {

@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "wetsep/core/binary_archive.hpp"
+#include "wetsep/core/exact_sum.hpp"
 #include "wetsep/core/fields.hpp"
 #include "wetsep/core/threads.hpp"
 #include "wetsep/core/types.hpp"
@@ -225,6 +226,7 @@ class FluidSystem {
   void set_threads(int n) { threads_ = threads_or_default(n); }
   int threads() const { return threads_; }
   double kinetic_energy() const;
+  ExactSum kinetic_energy_sum() const;  // (the same, to be summed over ranks)
   double max_speed() const;
   // Renumber fluid particles in cell order (memory locality of the pair loop), by id within a
   // cell: the order does not depend on the order before, so every rank of a run across ranks
