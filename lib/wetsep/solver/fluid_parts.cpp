@@ -22,12 +22,25 @@ namespace {
 struct GhostState {
   Vec3 x, v, a;
   double rho, drho;
+  static GhostState of(const sph::FluidParticles& p, int i) {
+    return {p.x[i], p.v[i], p.a[i], p.rho[i], p.drho[i]};
+  }
+  void to(sph::FluidParticles& p, int i) const {
+    p.x[i] = x, p.v[i] = v, p.a[i] = a, p.rho[i] = rho, p.drho[i] = drho;
+  }
 };
 // The same with the pressure acceleration (a fluid coupled to solids; its fluid fraction comes
 // with exchange_fraction()).
 struct CoupledGhostState {
-  Vec3 x, v, a, a_p;
-  double rho, drho;
+  GhostState s;
+  Vec3 a_p;
+  static CoupledGhostState of(const sph::FluidParticles& p, int i) {
+    return {GhostState::of(p, i), p.a_p[i]};
+  }
+  void to(sph::FluidParticles& p, int i) const {
+    s.to(p, i);
+    p.a_p[i] = a_p;
+  }
 };
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -240,35 +253,16 @@ bool FluidParts::exchange(sph::FluidSystem& f, bool stop_here) {
   if (static_cast<int>(p.size()) != held_)
     throw Error("decomposition: the fluid holds " + std::to_string(p.size()) +
                 " particles, its lists " + std::to_string(held_));
+  const auto update = [&](auto record) {
+    using Record = decltype(record);
+    decomp::exchange_records<Record>(
+        t_, send_, recv_, update_out_, update_in_, [&](int i) { return Record::of(p, i); },
+        [&](int i, const Record& r) { r.to(p, i); }, traffic_);
+  };
   if (coupled_)
-    decomp::exchange_records<CoupledGhostState>(
-        t_, send_, recv_, update_out_, update_in_,
-        [&](int i) {
-          return CoupledGhostState{p.x[i], p.v[i], p.a[i], p.a_p[i], p.rho[i], p.drho[i]};
-        },
-        [&](int i, const CoupledGhostState& st) {
-          p.x[i] = st.x;
-          p.v[i] = st.v;
-          p.a[i] = st.a;
-          p.a_p[i] = st.a_p;
-          p.rho[i] = st.rho;
-          p.drho[i] = st.drho;
-        },
-        traffic_);
+    update(CoupledGhostState{});
   else
-    decomp::exchange_records<GhostState>(
-        t_, send_, recv_, update_out_, update_in_,
-        [&](int i) {
-          return GhostState{p.x[i], p.v[i], p.a[i], p.rho[i], p.drho[i]};
-        },
-        [&](int i, const GhostState& st) {
-          p.x[i] = st.x;
-          p.v[i] = st.v;
-          p.a[i] = st.a;
-          p.rho[i] = st.rho;
-          p.drho[i] = st.drho;
-        },
-        traffic_);
+    update(GhostState{});
   traffic_.update_s += seconds_since(t0);
   // The adaptive step of the whole (the owned particles' extremes), the stop and the flag.
   t0 = std::chrono::steady_clock::now();
