@@ -64,10 +64,19 @@ const std::string& drum_with_catch() {
   return c;
 }
 
+// S1 whose boxes are made anew wherever the particle counts are out of balance
+// (run.rebalance_above = 1), as the clocks of a machine busy with other tests would not say it
+// reliably: on 3 ranks, at the first look (1000 steps, 0.27 s), as the spheres fall into the
+// water. The solids and the fluid are handed over to the new boxes at once.
+const std::string& s1_case() {
+  static const std::string c = case_copy_with_run_keys(kS1, dir(), "rebalance_above = 1.0");
+  return c;
+}
+
 const fs::path& serial_run() {
   static const fs::path out = [] {
     const fs::path o = dir() / "one";
-    EXPECT_EQ(run_cli(0, args(o, kEnd)), 0) << log_text();
+    EXPECT_EQ(run_cli(0, args(o, kEnd, s1_case())), 0) << log_text();
     return o;
   }();
   return out;
@@ -95,7 +104,7 @@ TEST(CoupledParts, S1OnOneToThreeRanksIsTheOneProcessRunBitForBit) {
   ASSERT_GT(fluid, 1000u);
   for (const int ranks : {1, 2, 3}) {
     const fs::path out = dir() / ("np" + std::to_string(ranks));
-    ASSERT_EQ(run_cli(ranks, args(out, kEnd)), 0) << log_text();
+    ASSERT_EQ(run_cli(ranks, args(out, kEnd, s1_case())), 0) << log_text();
     ASSERT_EQ(last_frame(out, "solids"), frames);
     std::size_t differ = 0;
     double max_dx = 0.0;
@@ -124,14 +133,19 @@ TEST(CoupledParts, S1OnOneToThreeRanksIsTheOneProcessRunBitForBit) {
     for (const double g : ghosts) ghost_sum += g;
     EXPECT_EQ(solids, 1000.0);
     EXPECT_EQ(fluid_owned, static_cast<double>(fluid));
+    const std::vector<double> rebalances = json_numbers(json, "rebalances");
+    ASSERT_EQ(rebalances.size(), 1u);
     if (ranks > 1) {
       EXPECT_GT(ghost_sum, 0.0);
     }
+    if (ranks == 3) {
+      EXPECT_GE(rebalances[0], 1.0);
+    }
     std::printf(
         "S1 coarse on %d rank(s) to %.2f s: %d frames of 1000 spheres and %zu fluid particles, "
-        "%zu particle states differ from the one-process run (positions by up to %g m); tables "
-        "%s\n",
-        ranks, kEnd, frames + 1, fluid, differ, max_dx,
+        "%zu particle states differ from the one-process run (positions by up to %g m); boxes "
+        "made anew %g time(s); tables %s\n",
+        ranks, kEnd, frames + 1, fluid, differ, max_dx, rebalances[0],
         read_text(out / "stats.csv") == read_text(one / "stats.csv") ? "identical" : "differ");
   }
 }
@@ -144,11 +158,12 @@ TEST(CoupledParts, CheckpointsContinueOnAnotherNumberOfRanks) {
   for (const Leg leg : {Leg{2, 0}, Leg{0, 3}}) {
     const fs::path out =
         dir() / ("restart_" + std::to_string(leg.first) + "_" + std::to_string(leg.second));
-    ASSERT_EQ(run_cli(leg.first, args(out, 0.15)), 0) << log_text();
+    ASSERT_EQ(run_cli(leg.first, args(out, 0.15, s1_case())), 0) << log_text();
     const std::string ckpt = latest_checkpoint(out);
     ASSERT_FALSE(ckpt.empty());
     EXPECT_EQ(fs::exists(ckpt + ".pieces"), leg.first > 0);
-    ASSERT_EQ(run_cli(leg.second, args(out, kEnd) + " --restart " + ckpt), 0) << log_text();
+    ASSERT_EQ(run_cli(leg.second, args(out, kEnd, s1_case()) + " --restart " + ckpt), 0)
+        << log_text();
     const int f = last_frame(one, "solids");
     std::size_t wrong = 0;
     for (const auto& [part, arrays] : {std::pair{std::string("solids"), kSolidArrays},

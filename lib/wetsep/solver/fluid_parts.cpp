@@ -70,7 +70,6 @@ void FluidParts::count(const std::vector<std::vector<char>>& out) {
 void FluidParts::set_coupled(double halo) {
   coupled_ = true;
   coupled_halo_ = halo;
-  rule_.time_above = std::numeric_limits<double>::infinity();
 }
 
 void FluidParts::start(sph::FluidSystem& f, const std::vector<Box>* boxes) {
@@ -129,7 +128,8 @@ void FluidParts::make_lists(sph::FluidSystem& f) {
 }
 
 void FluidParts::balance(sph::FluidSystem& f) {
-  const decomp::Load load = decomp::measure_load(t_, busy_, owned_);
+  const double solids = partner_.owned ? partner_.owned() : 0.0;
+  const decomp::Load load = decomp::measure_load(t_, busy_, owned_ + solids);
   last_imbalance_ = load.time;
   busy_ = 0.0;
   steps_since_check_ = 0;
@@ -156,8 +156,10 @@ void FluidParts::balance(sph::FluidSystem& f) {
   const double c_wall = n_wall ? wall_s / static_cast<double>(n_wall) : 0.0;
   std::vector<double> w(x.size(), c_fluid);
   std::fill(w.begin() + static_cast<std::ptrdiff_t>(n_fluid), w.end(), c_wall);
+  if (partner_.load) partner_.load(x, w);
 
   boxes_ = decomp::bisect_gathered(t_, domain_, cell_, x, w, cut_).boxes;
+  if (partner_.adopt) partner_.adopt(boxes_);
   ++rebalances_;
 }
 

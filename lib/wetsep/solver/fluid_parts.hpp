@@ -23,6 +23,7 @@
 #pragma once
 
 #include <array>
+#include <functional>
 #include <vector>
 
 #include "wetsep/core/types.hpp"
@@ -47,10 +48,18 @@ class FluidParts : public decomp::PartsInfo {
   // its own and its ghosts, in their order.
   void start(sph::FluidSystem& f, const std::vector<Box>* boxes = nullptr);
   // A fluid coupled to solids (before start()): the halo at least `halo` wide (the coupling's
-  // reach), the ghosts' update carries the pressure acceleration too (the solids' pressure-
-  // gradient force near a border takes it from the ghosts), and the boxes stay those of the
-  // start (the solids' parts share them).
+  // reach), and the ghosts' update carries the pressure acceleration too (the solids' pressure-
+  // gradient force near a border takes it from the ghosts).
   void set_coupled(double halo);
+  // The solids that share the boxes (a coupled run): a rebalancing counts and weighs their load
+  // with the fluid's and hands the new boxes to them.
+  struct Partner {
+    std::function<double()> owned;  // this rank's owned solids
+    // Their positions and measured costs per particle, appended.
+    std::function<void(std::vector<Vec3>& x, std::vector<double>& w)> load;
+    std::function<void(const std::vector<Box>& boxes)> adopt;  // the new boxes
+  };
+  void set_partner(Partner p) { partner_ = std::move(p); }
   // The fluid fraction of the ghosts from their owners (after every rank updated its own).
   void exchange_fraction(sph::FluidSystem& f);
   // A value per fluid particle held (the coupling's reaction on them, which the ghosts' drift
@@ -104,6 +113,7 @@ class FluidParts : public decomp::PartsInfo {
   std::vector<int> new_index_;
   double busy_ = 0.0, last_imbalance_ = 1.0;
   decomp::BalanceRule rule_;
+  Partner partner_;
   long long steps_since_check_ = 0;
   int rebalances_ = 0;
   // The fluid's phase times at the last look: neighbours, boundary, forces, integration.

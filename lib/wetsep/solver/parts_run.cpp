@@ -107,6 +107,11 @@ void Simulation::count_removals_across_ranks() {
   count_removed(per_zone);
 }
 
+double Simulation::solid_seconds() const {
+  const DemTimings& d = solids_->timings();
+  return d.neighbor + d.pair_contacts + d.wall_contacts + d.integrate + coupling_->time();
+}
+
 void Simulation::start_coupled_parts() {
   // One set of boxes for both phases (bisected on the fluid's and the solids' positions, a
   // particle each), fixed for the run. The coupling reaches 2 h_c: the fluid held must cover an
@@ -129,6 +134,26 @@ void Simulation::start_coupled_parts() {
       decomp::bisect(domain_, sup, transport_->size(), x, std::vector<double>(x.size(), 1.0)).boxes;
   fparts_->start(*fluid_, &boxes);
   parts_->start(*solids_, &boxes);
+  // The rebalancing (the fluid's parts look at the load): the solids' count and measured cost
+  // (their DEM sub-steps and the coupling per owned sphere since the last look) with the fluid's,
+  // and the new boxes for both.
+  fparts_->set_balance_rule({scene_.run.rebalance_above});
+  solid_seconds_at_look_ = solid_seconds();
+  FluidParts::Partner partner;
+  partner.owned = [this] { return static_cast<double>(parts_->owned()); };
+  partner.load = [this](std::vector<Vec3>& x, std::vector<double>& w) {
+    const double now = solid_seconds();
+    const double spent = now - solid_seconds_at_look_;
+    solid_seconds_at_look_ = now;
+    const SolidParticles& p = solids_->particles();
+    const std::size_t first = x.size();
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (parts_->owns(static_cast<int>(i))) x.push_back(p.x[i]);
+    const std::size_t n = x.size() - first;
+    w.resize(x.size(), n ? spent / static_cast<double>(n) : 0.0);
+  };
+  partner.adopt = [this](const std::vector<Box>& b) { parts_->adopt_boxes(*solids_, b); };
+  fparts_->set_partner(std::move(partner));
   decomp::Transport* t = transport_;
   coupling::Ownership own;
   own.solids = &solid_owned_;

@@ -254,6 +254,8 @@ class Simulation {
   void start_parts();          // the checks of what such a run supports, and the parts
   void step_parts();           // one step of the solids' parts, with their removal
   void start_coupled_parts();  // the fluid's and the solids' parts in the same boxes
+  double solid_seconds() const;  // the DEM's and the coupling's time so far (the solids' load)
+  double solid_seconds_at_look_ = 0.0;
   // The DEM's sub-steps of a fluid step of length dt (across ranks: each with its exchanges).
   void step_solids_within(double dt);
   // Across ranks: the owned solids that leave the run after the step (remove_flag_, the counts

@@ -153,7 +153,10 @@ void SolidParts::before_step(SolidSystem& s, double dt) {
   have_next_ = false;
   s.use_drift_bounds(&next_);
   ++steps_since_check_;
-  if (!next_due_) return;
+  // (Handed over since the last build, at the start or by new boxes: the step builds the lists,
+  // with the history of the pairs the hand-over kept; another hand-over before it would find no
+  // lists to take that history from.)
+  if (!next_due_ || unbuilt_) return;
   if (parts_ > 1 && steps_since_check_ >= kBalanceSteps) balance(s);
   hand_over(s);
 }
@@ -239,6 +242,7 @@ void SolidParts::hand_over(SolidSystem& s) {
   }
   s.replace_particles(from);
   make_lists(s);
+  unbuilt_ = true;
   traffic_.handover_s += seconds_since(t0);
 }
 
@@ -281,6 +285,7 @@ SolidParts::StepEnd SolidParts::after_step(SolidSystem& s, const std::vector<cha
   const auto t0 = std::chrono::steady_clock::now();
   SolidParticles& p = s.particles();
   s.use_drift_bounds(nullptr);
+  unbuilt_ = false;  // (the step built the lists it was due to)
   // The ghosts' state, a record each (decomposition/ghost_records.hpp).
   const int n = static_cast<int>(p.size());
   std::vector<char>& flag = flag_;
@@ -311,6 +316,13 @@ SolidParts::StepEnd SolidParts::after_step(SolidSystem& s, const std::vector<cha
   end.removed = reduce_next(s, dt, removed_here ? 1.0 : 0.0, stop_here ? 1.0 : 0.0) > 0.0;
   end.stop = next_flags_[1] > 0.0;
   return end;
+}
+
+void SolidParts::adopt_boxes(SolidSystem& s, const std::vector<Box>& boxes) {
+  boxes_ = boxes;
+  ++rebalances_;
+  hand_over(s);
+  have_next_ = false;
 }
 
 void SolidParts::complete_coupling(std::vector<double>& shepard, std::vector<double>& share,

@@ -41,8 +41,11 @@ class SolidParts : public decomp::PartsInfo {
   // (a coupled run: the fluid's parts share them).
   void start(SolidSystem& s, const std::vector<Box>* boxes = nullptr);
   // Solids coupled to a fluid (before start()): the halo at least `halo` wide (the coupling's
-  // reach from the owned fluid), and the boxes stay those of the start.
+  // reach from the owned fluid), and the boxes are the fluid's (adopt_boxes()), not made anew
+  // here.
   void set_coupled(double halo);
+  // New boxes (the fluid's parts made them): the particles handed over to them now.
+  void adopt_boxes(SolidSystem& s, const std::vector<Box>& boxes);
   // The halo a step needs for the DEM alone, and how far an owned particle may be outside its
   // rank's box (the drift between two hand-overs), for an interaction range `range`.
   static double dem_halo(double range) {
@@ -119,6 +122,7 @@ class SolidParts : public decomp::PartsInfo {
   double coupled_halo_ = 0.0;
   verlet::DriftBounds next_{};
   bool have_next_ = false, next_due_ = false;
+  bool unbuilt_ = false;  // handed over, and no step since (its lists are not built)
   double next_flags_[2] = {0.0, 0.0};
 
   decomp::Transport& t_;
