@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The command line under mpirun on 3 ranks: `validate` shows the split over the 3 ranks once
 # (rank 0), every particle in one of them; a bad case file stops all ranks with the status of
-# bad input (2) and its message, at once; `run` of the sediment bed under flowing water, periodic
-# in x and y, says that the ranks do not support periodic boundaries with solids yet, and a
-# command that runs on one rank says so; both stop all with 2.
+# bad input (2) and its message, at once; `run` of the hindered settling case, whose spheres move
+# as one rigid block, says that the ranks do not support rigid classes yet, and a command that
+# runs on one rank says so; both stop all with 2.
 # Usage: cli_check.sh MPIEXEC WETSEP SOURCE_DIR
 set -u
 mpiexec=$1 wetsep=$2 src=$3
@@ -23,12 +23,12 @@ echo "bad case: status $rc after $took s"
 [ $rc -eq 2 ] || fail "a missing case file gave status $rc, not 2"
 echo "$out" | grep -q "missing.toml: cannot open" || fail "no message naming the file"
 out_dir=$(mktemp -d)
-out=$(timeout 120 "$mpiexec" -np 3 --oversubscribe "$wetsep" run "$src/cases/hard/bed_flow.toml" -o "$out_dir" 2>&1)
+out=$(timeout 120 "$mpiexec" -np 3 --oversubscribe "$wetsep" run "$src/cases/validation/hindered_settling.toml" -o "$out_dir" 2>&1)
 rc=$?
 rm -rf "$out_dir"
-echo "run of the periodic sediment bed: status $rc"
-[ $rc -eq 2 ] || fail "run of the periodic bed on 3 ranks gave status $rc, not 2"
-echo "$out" | grep -q "does not support periodic boundaries with solids" || fail "run of the periodic bed on 3 ranks does not say why it stops"
+echo "run of a rigid block of spheres: status $rc"
+[ $rc -eq 2 ] || fail "run of a rigid class on 3 ranks gave status $rc, not 2"
+echo "$out" | grep -q "does not support rigid classes" || fail "run of a rigid class on 3 ranks does not say why it stops"
 out=$(timeout 60 "$mpiexec" -np 3 --oversubscribe "$wetsep" mesh-info "$src/geometry/tank.stl" 2>&1)
 rc=$?
 echo "mesh-info: status $rc"

@@ -34,6 +34,7 @@ const std::vector<std::string> kSolidArrays = {
 const std::vector<std::string> kFluidArrays = {"velocity", "density", "fluid_fraction"};
 
 const std::string kDrum = std::string(WETSEP_SOURCE_DIR) + "/cases/drum_separation.toml";
+const std::string kBed = std::string(WETSEP_SOURCE_DIR) + "/cases/hard/bed_flow.toml";
 constexpr double kDrumEnd = 0.5;
 
 const fs::path& dir() {
@@ -216,5 +217,36 @@ TEST(CoupledParts, TheDrumFedDuringTheRunOnOneToThreeRanksIsTheOneProcessRun) {
         "removed.csv), removed.csv %s\n",
         ranks, kDrumEnd, frames + 1, differ, caught, removed_one.rows.size(),
         read_text(out / "removed.csv") == read_text(one / "removed.csv") ? "identical" : "differs");
+  }
+}
+
+TEST(CoupledParts, ThePeriodicSedimentBedOnTwoAndThreeRanksIsTheOneProcessRun) {
+  // cases/hard/bed_flow.toml: 543 spheres packed on a lattice under water flowing down a 2 %
+  // slope, periodic in x and y (the boxes span them and cut the height), 0.2 s, 1065 steps.
+  const fs::path one = dir() / "bed_one";
+  std::ostringstream a;
+  a << "run " << kBed << " -t 1 -q -o ";
+  ASSERT_EQ(run_cli(0, a.str() + one.string()), 0) << log_text();
+  const int frames = last_frame(one, "solids");
+  ASSERT_GT(frames, 0);
+  for (const int ranks : {2, 3}) {
+    const fs::path out = dir() / ("bed_np" + std::to_string(ranks));
+    ASSERT_EQ(run_cli(ranks, a.str() + out.string()), 0) << log_text();
+    const Difference s = compare(read_frame(one, "solids", frames, kSolidArrays),
+                                 read_frame(out, "solids", frames, kSolidArrays));
+    const Difference f = compare(read_frame(one, "fluid", frames, kFluidArrays),
+                                 read_frame(out, "fluid", frames, kFluidArrays));
+    EXPECT_EQ(s.missing + s.differ, 0u) << ranks << " ranks: spheres by up to " << s.max_dx;
+    EXPECT_EQ(f.missing + f.differ, 0u) << ranks << " ranks: fluid by up to " << f.max_dx;
+    for (const char* table : {"stats.csv", "fluid.csv"})
+      EXPECT_EQ(read_text(out / table), read_text(one / table)) << ranks << " ranks: " << table;
+    const std::vector<double> owned = json_numbers(read_text(out / "run.json"), "owned");
+    ASSERT_EQ(owned.size(), static_cast<std::size_t>(2 * ranks));
+    std::printf(
+        "periodic bed on %d ranks: at the last frame (%d) %zu spheres and %zu fluid particles "
+        "missing or different; spheres + fluid particles owned:",
+        ranks, frames, s.missing + s.differ, f.missing + f.differ);
+    for (int k = 0; k < ranks; ++k) std::printf(" rank %d %g + %g;", k, owned[k], owned[ranks + k]);
+    std::printf("\n");
   }
 }

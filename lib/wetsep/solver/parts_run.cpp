@@ -2,6 +2,7 @@
 // domain (solid_parts.hpp, fluid_parts.hpp), the solids' removal counted once, and what each
 // rank writes.
 #include <algorithm>
+#include <array>
 #include <string>
 #include <vector>
 
@@ -29,8 +30,6 @@ void Simulation::start_parts() {
   const auto check_solids = [&] {
     for (const auto& c : scene_.classes)
       if (c.rigid) refuse("rigid classes (class '" + c.name + "')");
-    for (const bool p : scene_.run.periodic)
-      if (p) refuse(fluid_ ? "periodic boundaries with solids" : "periodic boundaries");
   };
   if (fluid_ && solids_) {
     check_solids();
@@ -45,7 +44,7 @@ void Simulation::start_parts() {
   }
   if (!solids_) refuse("a scene without solids or fluid");
   check_solids();
-  parts_ = std::make_unique<SolidParts>(*transport_, domain_);
+  parts_ = std::make_unique<SolidParts>(*transport_, domain_, scene_.run.periodic);
   parts_->set_balance_rule({scene_.run.rebalance_above});
   parts_->start(*solids_);
 }
@@ -125,8 +124,10 @@ void Simulation::start_coupled_parts() {
   const double fluid_out = FluidParts::kDrift * sup;
   fparts_ = std::make_unique<FluidParts>(*transport_, domain_, scene_.run.periodic);
   fparts_->set_coupled(solid_out + reach + sup + fluid_out);
-  parts_ = std::make_unique<SolidParts>(*transport_, domain_);
+  parts_ = std::make_unique<SolidParts>(*transport_, domain_, scene_.run.periodic);
   parts_->set_coupled(fluid_out + reach + solid_out);
+  std::array<bool, 3> cut;  // (a periodic axis is not cut: every box spans it)
+  for (int a = 0; a < 3; ++a) cut[a] = !scene_.run.periodic[a];
   std::vector<Vec3> x = fluid_->particles().x;
   const std::vector<Vec3>& xs = solids_->particles().x;
   x.insert(x.end(), xs.begin(), xs.end());

@@ -50,8 +50,11 @@ int find_id(const std::vector<std::pair<std::uint64_t, int>>& by_id, std::uint64
 
 }  // namespace
 
-SolidParts::SolidParts(decomp::Transport& transport, const Box& domain)
-    : t_(transport), me_(transport.rank()), parts_(transport.size()), domain_(domain) {}
+SolidParts::SolidParts(decomp::Transport& transport, const Box& domain,
+                       std::array<bool, 3> periodic)
+    : t_(transport), me_(transport.rank()), parts_(transport.size()), domain_(domain) {
+  for (int a = 0; a < 3; ++a) cut_[a] = !periodic[a];
+}
 
 int SolidParts::owned() const {
   return static_cast<int>(std::count(owner_.begin(), owner_.end(), me_));
@@ -91,7 +94,8 @@ void SolidParts::start(SolidSystem& s, const std::vector<Box>* boxes) {
   if (boxes)
     boxes_ = *boxes;
   else
-    boxes_ = decomp::bisect(domain_, cell_, parts_, p.x, std::vector<double>(p.size(), 1.0)).boxes;
+    boxes_ =
+        decomp::bisect(domain_, cell_, parts_, p.x, std::vector<double>(p.size(), 1.0), cut_).boxes;
   const int n = static_cast<int>(p.size());
   std::vector<char> drop(n, 0);
   std::vector<int> owner;
@@ -173,7 +177,8 @@ void SolidParts::balance(SolidSystem& s) {
   std::vector<Vec3> x;
   for (std::size_t i = 0; i < p.size(); ++i)
     if (owner_[i] == me_) x.push_back(p.x[i]);
-  boxes_ = decomp::bisect_gathered(t_, domain_, cell_, x, std::vector<double>(x.size(), 1.0)).boxes;
+  boxes_ = decomp::bisect_gathered(t_, domain_, cell_, x, std::vector<double>(x.size(), 1.0), cut_)
+               .boxes;
   ++rebalances_;
 }
 

@@ -20,6 +20,7 @@
 //   in the same step.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -33,7 +34,9 @@ namespace wetsep {
 
 class SolidParts : public decomp::PartsInfo {
  public:
-  SolidParts(decomp::Transport& transport, const Box& domain);
+  // Periodic axes are not cut: every box spans them, so the wrap stays inside a rank.
+  SolidParts(decomp::Transport& transport, const Box& domain,
+             std::array<bool, 3> periodic = {false, false, false});
 
   // At the start of a run, where every rank holds the same particles (the insertion is the same
   // everywhere): the boxes by bisection of the particles, and each rank keeps its own and its
@@ -120,6 +123,7 @@ class SolidParts : public decomp::PartsInfo {
   int rebalances_ = 0;
   double cell_ = 0.0;  // of the bisection
   double coupled_halo_ = 0.0;
+  std::array<bool, 3> cut_{true, true, true};
   verlet::DriftBounds next_{};
   bool have_next_ = false, next_due_ = false;
   bool unbuilt_ = false;  // handed over, and no step since (its lists are not built)
