@@ -12,6 +12,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -249,4 +250,29 @@ TEST(CoupledParts, ThePeriodicSedimentBedOnTwoAndThreeRanksIsTheOneProcessRun) {
     for (int k = 0; k < ranks; ++k) std::printf(" rank %d %g + %g;", k, owned[k], owned[ranks + k]);
     std::printf("\n");
   }
+}
+
+TEST(CoupledParts, AFluidAndSolidsThatDoNotInteractOnThreeRanksIsTheOneProcessRun) {
+  // S1 with coupling.enabled = false: the spheres fall through the water as through air; the
+  // two phases share the boxes and nothing else.
+  fs::create_directories(dir() / "uncoupled");
+  const fs::path copy = case_copy_with_run_keys(kS1, dir() / "uncoupled", "rebalance_above = 1.0");
+  std::string text = read_text(copy);
+  const std::size_t at = text.find("[coupling]\n");
+  ASSERT_NE(at, std::string::npos);
+  text.insert(at + 11, "enabled = false\n");
+  std::ofstream(copy) << text;
+  const fs::path one = dir() / "uncoupled_one", three = dir() / "uncoupled_np3";
+  ASSERT_EQ(run_cli(0, args(one, 0.15, copy.string())), 0) << log_text();
+  ASSERT_EQ(run_cli(3, args(three, 0.15, copy.string())), 0) << log_text();
+  EXPECT_NE(read_text(one / "run.json").find("\"coupling\": \"off\""), std::string::npos);
+  const int f = last_frame(one, "solids");
+  const std::vector<std::string> arrays = {"velocity", "angular_velocity", "force"};
+  const Difference d =
+      compare(read_frame(one, "solids", f, arrays), read_frame(three, "solids", f, arrays));
+  EXPECT_EQ(d.missing + d.differ, 0u) << "spheres by up to " << d.max_dx;
+  for (const char* table : {"stats.csv", "fluid.csv"})
+    EXPECT_EQ(read_text(three / table), read_text(one / table)) << table;
+  std::printf("S1 uncoupled on 3 ranks to 0.15 s: %zu spheres missing or different at frame %d\n",
+              d.missing + d.differ, f);
 }

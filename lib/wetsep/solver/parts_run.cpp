@@ -25,8 +25,6 @@ void Simulation::start_parts() {
                          " ranks does not support " + what +
                          " yet; run it as one process (without mpirun)");
   };
-  if (fluid_ && solids_ && !coupling_)
-    refuse("a fluid with solids that do not interact (coupling.enabled = false)");
   const auto check_solids = [&] {
     for (const auto& c : scene_.classes)
       if (c.rigid) refuse("rigid classes (class '" + c.name + "')");
@@ -108,7 +106,8 @@ void Simulation::count_removals_across_ranks() {
 
 double Simulation::solid_seconds() const {
   const DemTimings& d = solids_->timings();
-  return d.neighbor + d.pair_contacts + d.wall_contacts + d.integrate + coupling_->time();
+  return d.neighbor + d.pair_contacts + d.wall_contacts + d.integrate +
+         (coupling_ ? coupling_->time() : 0.0);
 }
 
 void Simulation::start_coupled_parts() {
@@ -118,7 +117,8 @@ void Simulation::start_coupled_parts() {
   // there with the fluid one support around them, the fluid's drift between hand-overs), the
   // solids held an owned fluid particle's (its drift, the solids' owned reach).
   const double range = solids_->interaction_range();
-  const double reach = coupling_->support_radius();
+  // (Without the coupling, coupling.enabled = false, the phases share the boxes and nothing else.)
+  const double reach = coupling_ ? coupling_->support_radius() : 0.0;
   const double sup = fluid_->support_radius();
   const double solid_out = SolidParts::owned_reach(range);
   const double fluid_out = FluidParts::kDrift * sup;
@@ -160,7 +160,7 @@ void Simulation::start_coupled_parts() {
   own.solids = &solid_owned_;
   own.fluid_rank = t->rank();
   own.sum = [t](long long* v, int n) { t->sum(v, n); };
-  coupling_->set_ownership(std::move(own));
+  if (coupling_) coupling_->set_ownership(std::move(own));
 }
 
 SolidParticles Simulation::owned_solids() const {
