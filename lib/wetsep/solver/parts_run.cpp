@@ -1,6 +1,6 @@
-// A run across ranks (RunOptions::transport): the solids or the fluid stepped by parts of the
-// domain (solid_parts.hpp, fluid_parts.hpp), the solids' removal counted once, and what each
-// rank writes.
+// A run across ranks (RunOptions::transport): the solids, the fluid, or both sharing one set of
+// boxes (a coupled run), stepped by parts of the domain (solid_parts.hpp, fluid_parts.hpp), the
+// solids' removal counted once, and what each rank writes.
 #include <algorithm>
 #include <array>
 #include <string>
