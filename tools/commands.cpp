@@ -99,21 +99,35 @@ namespace {
 constexpr int kSplitMeasureSteps = 20;  // steps over which validate --ranks measures the costs
 
 void print_split(const SplitPlan& p) {
+  long long all = 0;
+  for (int r = 0; r < p.ranks; ++r) all += p.fluid[r] + p.wall[r] + p.solids[r];
   std::printf(
-      "  split over %d ranks: recursive bisection on cells of %.4g m, weighted by the cost "
-      "per particle and step measured over %d steps (fluid %.3g us, wall %.3g us, "
-      "solid %.3g us)\n",
-      p.ranks, p.cell, p.measured_steps, 1e6 * p.cost_fluid, 1e6 * p.cost_wall, 1e6 * p.cost_solid);
-  long long halo = 0, all = 0;
+      "  split over %d ranks at the start: recursive bisection on cells of %.4g m by the "
+      "count of fluid and solid particles; at the costs per particle and step measured over %d "
+      "steps (fluid %.3g us, wall %.3g us, solid %.3g us):\n",
+      p.ranks, p.first_cell, p.measured_steps, 1e6 * p.cost_fluid, 1e6 * p.cost_wall,
+      1e6 * p.cost_solid);
+  for (int r = 0; r < p.ranks; ++r) {
+    const Box& b = p.first_boxes[r];
+    std::printf(
+        "    rank %d: [%.4g %.4g %.4g] .. [%.4g %.4g %.4g] m, %lld fluid, %lld wall, %lld "
+        "solids, %.3g ms per step\n",
+        r, b.min.x(), b.min.y(), b.min.z(), b.max.x(), b.max.y(), b.max.z(), p.first_fluid[r],
+        p.first_wall[r], p.first_solids[r], 1e3 * p.first_cost[r]);
+  }
+  std::printf("    slowest rank over the mean: %.3f\n", p.first_imbalance);
+  std::printf(
+      "  split weighted by the measured costs (the run makes its boxes anew in this way where the "
+      "slowest rank's step time exceeds the mean by more than run.rebalance_above):\n");
+  long long halo = 0;
   for (int r = 0; r < p.ranks; ++r) {
     const Box& b = p.boxes[r];
     std::printf(
         "    rank %d: [%.4g %.4g %.4g] .. [%.4g %.4g %.4g] m, %lld fluid, %lld wall, %lld "
-        "solids, %.3g ms per step, %lld within one cell of a shared border\n",
+        "solids, %.3g ms per step, %lld within %.3g m of a shared border\n",
         r, b.min.x(), b.min.y(), b.min.z(), b.max.x(), b.max.y(), b.max.z(), p.fluid[r], p.wall[r],
-        p.solids[r], 1e3 * p.cost[r], p.halo[r]);
+        p.solids[r], 1e3 * p.cost[r], p.halo[r], p.cell);
     halo += p.halo[r];
-    all += p.fluid[r] + p.wall[r] + p.solids[r];
   }
   std::printf("    slowest rank over the mean: %.3f; halo %.1f %% of the particles\n", p.imbalance,
               all ? 100.0 * static_cast<double>(halo) / static_cast<double>(all) : 0.0);

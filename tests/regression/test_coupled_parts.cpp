@@ -276,3 +276,53 @@ TEST(CoupledParts, AFluidAndSolidsThatDoNotInteractOnThreeRanksIsTheOneProcessRu
   std::printf("S1 uncoupled on 3 ranks to 0.15 s: %zu spheres missing or different at frame %d\n",
               d.missing + d.differ, f);
 }
+
+TEST(CoupledParts, ARigidBlockOfSpheresOnTwoAndThreeRanksIsTheOneProcessRun) {
+  // cases/validation/hindered_settling.toml: 729 spheres on a lattice moving as one rigid block
+  // through the water; its velocity is the block's momentum over its mass, summed over the
+  // spheres each rank owns. Periodic in x and z only (a periodic axis is not cut, and the case's
+  // "xyz" would leave one rank all of it; the mixture's weight needs z), 0.06 s, three frames.
+  fs::create_directories(dir() / "rigid");
+  const fs::path copy = dir() / "rigid" / "hindered_settling.toml";
+  std::string text =
+      read_text(std::string(WETSEP_SOURCE_DIR) + "/cases/validation/hindered_settling.toml");
+  const std::size_t at = text.find("periodic = \"xyz\"");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 16, "periodic = \"xz\"");
+  std::ofstream(copy) << text;
+  const std::string a = "run " + copy.string() + " -t 1 -q --end-time 0.06 -o ";
+  const fs::path one = dir() / "rigid_one";
+  ASSERT_EQ(run_cli(0, a + one.string()), 0) << log_text();
+  const int f = last_frame(one, "solids");
+  ASSERT_GE(f, 2);
+  for (const int ranks : {2, 3}) {
+    const fs::path out = dir() / ("rigid_np" + std::to_string(ranks));
+    ASSERT_EQ(run_cli(ranks, a + out.string()), 0) << log_text();
+    const Difference d = compare(read_frame(one, "solids", f, kSolidArrays),
+                                 read_frame(out, "solids", f, kSolidArrays));
+    EXPECT_EQ(d.missing + d.differ, 0u) << ranks << " ranks: spheres by up to " << d.max_dx;
+    for (const char* table : {"stats.csv", "fluid.csv"})
+      EXPECT_EQ(read_text(out / table), read_text(one / table)) << ranks << " ranks: " << table;
+    const std::vector<double> owned = json_numbers(read_text(out / "run.json"), "owned");
+    ASSERT_EQ(owned.size(), static_cast<std::size_t>(2 * ranks));
+    int holding = 0;  // ranks that own spheres of the block
+    for (int k = 0; k < ranks; ++k) holding += owned[k] > 0 ? 1 : 0;
+    EXPECT_GE(holding, 2) << "the block is not split over the ranks";
+    std::printf(
+        "rigid block on %d ranks: %zu spheres missing or different at frame %d; spheres "
+        "owned by %d ranks\n",
+        ranks, d.missing + d.differ, f, holding);
+  }
+  // The block moved as one, and moved: every sphere of the 3-rank run has the same velocity
+  // (the values after the position), downward.
+  const Frame frame = read_frame(dir() / "rigid_np3", "solids", f, {"velocity"});
+  ASSERT_EQ(frame.size(), 729u);
+  const std::vector<double>& first = frame.begin()->second;
+  std::size_t unlike = 0;
+  for (const auto& [id, q] : frame)
+    unlike += (q[3] != first[3] || q[4] != first[4] || q[5] != first[5]) ? 1 : 0;
+  EXPECT_EQ(unlike, 0u);
+  EXPECT_LT(first[5], -1e-3) << "the block does not settle";
+  std::printf("rigid block: all 729 velocities (%.6g, %.6g, %.6g) m/s, %zu unlike\n", first[3],
+              first[4], first[5], unlike);
+}

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "wetsep/core/exact_sum.hpp"
 #include "wetsep/dem/solid_detail.hpp"
 
 namespace wetsep::verlet {
@@ -108,22 +109,35 @@ void widen_first_bounds(DriftBounds& f) {
   for (int c = 0; c < 3; ++c) f.lo[c] -= pad, f.hi[c] += pad;
 }
 
-void project_rigid(SolidParticles& p, const std::vector<char>& rigid, bool zero_spin) {
+void project_rigid(SolidParticles& p, const std::vector<char>& rigid, bool zero_spin,
+                   const RigidSums& parts) {
   // After a kick of every particle by its own force, the mass-weighted mean velocity of a class
   // is its common velocity kicked by the class's total force: the rigid translation.
   const std::size_t nc = rigid.size();
-  std::vector<Vec3> mom(nc, Vec3::Zero());
-  std::vector<double> mass(nc, 0.0);
+  std::vector<ExactSum> sums(4 * nc);  // per class: momentum x, y, z and mass
   for (std::size_t i = 0; i < p.size(); ++i) {
     const int c = p.cls[i];
+    if (!rigid[c] || (parts.owner && (*parts.owner)[i] != parts.me)) continue;
+    for (int k = 0; k < 3; ++k) sums[4 * c + k].add(p.mass[i] * p.v[i][k]);
+    sums[4 * c + 3].add(p.mass[i]);
+  }
+  if (parts.sum) {
+    std::vector<long long> words(sums.size() * ExactSum::kWords);
+    for (std::size_t k = 0; k < sums.size(); ++k) sums[k].to_words(&words[k * ExactSum::kWords]);
+    parts.sum(words.data(), static_cast<int>(words.size()));
+    for (std::size_t k = 0; k < sums.size(); ++k) sums[k].from_words(&words[k * ExactSum::kWords]);
+  }
+  std::vector<Vec3> v(nc, Vec3::Zero());
+  for (std::size_t c = 0; c < nc; ++c) {
     if (!rigid[c]) continue;
-    mom[c] += p.mass[i] * p.v[i];
-    mass[c] += p.mass[i];
+    const double m = sums[4 * c + 3].value();
+    if (m > 0.0)
+      v[c] = Vec3(sums[4 * c].value(), sums[4 * c + 1].value(), sums[4 * c + 2].value()) / m;
   }
   for (std::size_t i = 0; i < p.size(); ++i) {
     const int c = p.cls[i];
     if (!rigid[c]) continue;
-    p.v[i] = mom[c] / mass[c];
+    p.v[i] = v[c];
     if (zero_spin) p.omega[i].setZero();
   }
 }

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <algorithm>
+#include <functional>
 #include <vector>
 
 #include "wetsep/core/types.hpp"
@@ -58,8 +59,18 @@ void kick(SolidParticles& p, int b, int e, double kick, double lim2, StepPart& o
 DriftBounds next_drift_bounds(const DriftBounds& d, double dt, double kick, const double* speeds);
 // The bounds of a drift widened as next_drift_bounds() widens (for the first of a run).
 void widen_first_bounds(DriftBounds& f);
+// A rigid class's momentum and mass summed over parts of the particles (the ranks of a run): the
+// particles this part counts (owner[i] == me; without `owner`, all) and the sum of the parts'
+// integers, element by element (without `sum`, this part is the whole).
+struct RigidSums {
+  const std::vector<int>* owner = nullptr;
+  int me = 0;
+  std::function<void(long long*, int)> sum;
+};
 // Rigid classes (rigid[class] = 1): every particle of such a class gets the class's
-// mass-weighted mean velocity (and no spin where zero_spin).
-void project_rigid(SolidParticles& p, const std::vector<char>& rigid, bool zero_spin);
+// mass-weighted mean velocity (and no spin where zero_spin). The sums are exact (ExactSum), so
+// the velocity does not depend on the particles' order or on how they are split into parts.
+void project_rigid(SolidParticles& p, const std::vector<char>& rigid, bool zero_spin,
+                   const RigidSums& parts = {});
 
 }  // namespace wetsep::verlet

@@ -52,6 +52,9 @@ class SolidSystem {
   // Classes whose particles move as one rigid body without rotation (a porous block): one
   // translational velocity per class, from the sum of its particles' forces. Indexed by class.
   void set_rigid_classes(const std::vector<char>& rigid);
+  bool has_rigid_classes() const { return any_rigid_; }
+  // Across ranks: a rigid class's sums over the particles each rank owns (verlet::RigidSums).
+  void set_rigid_parts(verlet::RigidSums parts) { rigid_parts_ = std::move(parts); }
   // The distance within which two particles are neighbours (the largest diameter and the skin).
   double interaction_range() const { return cutoff_; }
   // A position mapped into the domain along the periodic axes.
@@ -346,7 +349,8 @@ class SolidSystem {
   double max_displacement2() const;
 
   // Rigid classes: every particle of such a class gets the class's mass-weighted mean velocity.
-  void project_rigid(bool zero_spin) { verlet::project_rigid(p_, rigid_, zero_spin); }
+  void project_rigid(bool zero_spin) { verlet::project_rigid(p_, rigid_, zero_spin, rigid_parts_); }
+  verlet::RigidSums rigid_parts_;
   std::vector<char> rigid_;
   bool any_rigid_ = false;
 

@@ -25,26 +25,37 @@ void Simulation::start_parts() {
                          " ranks does not support " + what +
                          " yet; run it as one process (without mpirun)");
   };
-  const auto check_solids = [&] {
-    for (const auto& c : scene_.classes)
-      if (c.rigid) refuse("rigid classes (class '" + c.name + "')");
-  };
   if (fluid_ && solids_) {
-    check_solids();
     start_coupled_parts();
     return;
   }
   if (fluid_) {  // (periodic axes: the boxes span them whole)
     fparts_ = std::make_unique<FluidParts>(*transport_, domain_, scene_.run.periodic);
     fparts_->set_balance_rule({scene_.run.rebalance_above});
-    fparts_->start(*fluid_);
+    const std::vector<Box> boxes = first_boxes(transport_->size());
+    fparts_->start(*fluid_, &boxes);
     return;
   }
   if (!solids_) refuse("a scene without solids or fluid");
-  check_solids();
   parts_ = std::make_unique<SolidParts>(*transport_, domain_, scene_.run.periodic);
   parts_->set_balance_rule({scene_.run.rebalance_above});
-  parts_->start(*solids_);
+  const std::vector<Box> boxes = first_boxes(transport_->size());
+  parts_->start(*solids_, &boxes);
+}
+
+std::vector<Box> Simulation::first_boxes(int ranks, double* cell) const {
+  std::vector<Vec3> x;
+  if (fluid_) x = fluid_->particles().x;
+  if (solids_) {
+    const std::vector<Vec3>& xs = solids_->particles().x;
+    x.insert(x.end(), xs.begin(), xs.end());
+  }
+  const double c = fluid_ ? fluid_->support_radius() : solids_ ? solids_->interaction_range() : 0.0;
+  if (!(c > 0.0)) throw Error("the case has no particles to split");
+  if (cell) *cell = c;
+  std::array<bool, 3> cut;  // (a periodic axis is not cut: every box spans it)
+  for (int a = 0; a < 3; ++a) cut[a] = !scene_.run.periodic[a];
+  return decomp::bisect(domain_, c, ranks, x, std::vector<double>(x.size(), 1.0), cut).boxes;
 }
 
 void Simulation::step_parts() {
@@ -111,11 +122,12 @@ double Simulation::solid_seconds() const {
 }
 
 void Simulation::start_coupled_parts() {
-  // One set of boxes for both phases (bisected on the fluid's and the solids' positions, a
-  // particle each), fixed for the run. The coupling reaches 2 h_c: the fluid held must cover an
-  // owned solid's reach (the solid up to owned_reach outside the box, the wet wall particles
-  // there with the fluid one support around them, the fluid's drift between hand-overs), the
-  // solids held an owned fluid particle's (its drift, the solids' owned reach).
+  // One set of boxes for both phases (first_boxes(): bisected on the fluid's and the solids'
+  // positions, a particle each), made anew by the fluid's parts where the load says so. The
+  // coupling reaches 2 h_c: the fluid held must cover an owned solid's reach (the solid up to
+  // owned_reach outside the box, the wet wall particles there with the fluid one support around
+  // them, the fluid's drift between hand-overs), the solids held an owned fluid particle's (its
+  // drift, the solids' owned reach).
   const double range = solids_->interaction_range();
   // (Without the coupling, coupling.enabled = false, the phases share the boxes and nothing else.)
   const double reach = coupling_ ? coupling_->support_radius() : 0.0;
@@ -126,13 +138,7 @@ void Simulation::start_coupled_parts() {
   fparts_->set_coupled(solid_out + reach + sup + fluid_out);
   parts_ = std::make_unique<SolidParts>(*transport_, domain_, scene_.run.periodic);
   parts_->set_coupled(fluid_out + reach + solid_out);
-  std::array<bool, 3> cut;  // (a periodic axis is not cut: every box spans it)
-  for (int a = 0; a < 3; ++a) cut[a] = !scene_.run.periodic[a];
-  std::vector<Vec3> x = fluid_->particles().x;
-  const std::vector<Vec3>& xs = solids_->particles().x;
-  x.insert(x.end(), xs.begin(), xs.end());
-  const std::vector<Box> boxes =
-      decomp::bisect(domain_, sup, transport_->size(), x, std::vector<double>(x.size(), 1.0)).boxes;
+  const std::vector<Box> boxes = first_boxes(transport_->size());
   fparts_->start(*fluid_, &boxes);
   parts_->start(*solids_, &boxes);
   // The rebalancing (the fluid's parts look at the load): the solids' count and measured cost

@@ -74,6 +74,15 @@ struct SplitPlan {
   int ranks = 1;
   double cell = 0.0;  // m: max(2h, 2 h_c, DEM neighbour range)
   Box domain;
+  // At the start of the run: the boxes the ranks begin with (Simulation::first_boxes(), by the
+  // particle count on `first_cell`), the particles per rank there and the cost per step they
+  // give at the measured costs.
+  double first_cell = 0.0;
+  std::vector<Box> first_boxes;
+  std::vector<long long> first_fluid, first_wall, first_solids;
+  std::vector<double> first_cost;
+  double first_imbalance = 1.0;
+  // Weighted by the costs measured over `measured_steps` (the rebalancing during the run).
   int measured_steps = 0;
   double cost_fluid = 0.0, cost_wall = 0.0, cost_solid = 0.0;  // s per particle and step
   std::vector<Box> boxes;
@@ -254,6 +263,11 @@ class Simulation {
   void start_parts();          // the checks of what such a run supports, and the parts
   void step_parts();           // one step of the solids' parts, with their removal
   void start_coupled_parts();  // the fluid's and the solids' parts in the same boxes
+  // The boxes a run across `ranks` ranks starts with, from the particles where they are now: a
+  // bisection by their count (fluid and solid particles, one each) on cells of the phases'
+  // support (`cell`: the fluid's where there is a fluid, else the DEM's neighbour range); the
+  // periodic axes are not cut.
+  std::vector<Box> first_boxes(int ranks, double* cell = nullptr) const;
   double solid_seconds() const;  // the DEM's and the coupling's time so far (the solids' load)
   double solid_seconds_at_look_ = 0.0;
   // The DEM's sub-steps of a fluid step of length dt (across ranks: each with its exchanges).

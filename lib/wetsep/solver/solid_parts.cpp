@@ -83,6 +83,9 @@ void SolidParts::set_coupled(double halo) {
 
 void SolidParts::start(SolidSystem& s, const std::vector<Box>* boxes) {
   s.set_build_on_move(true);
+  // A rigid class's velocity from the momentum of the particles each rank owns, summed exactly.
+  if (s.has_rigid_classes())
+    s.set_rigid_parts({&owner_, me_, [this](long long* w, int n) { t_.sum(w, n); }});
   const SolidParticles& p = s.particles();
   const double range = s.interaction_range();
   // Between two builds a particle moves by at most kMigrationMove ranges and one step's drift

@@ -6,6 +6,7 @@
 #include "wetsep/core/error.hpp"
 #include "wetsep/coupling/coupling.hpp"
 #include "wetsep/decomposition/bisection.hpp"
+#include "wetsep/decomposition/parts_info.hpp"
 #include "wetsep/solver/simulation.hpp"
 #include "wetsep/sph/fluid_system.hpp"
 
@@ -31,11 +32,13 @@ SplitPlan Simulation::plan_split(int ranks, int measure_steps) {
   const std::size_t counts[3] = {fluid_ ? fluid_->particles().size() : 0,
                                  fluid_ ? fluid_->wall_particles().size() : 0,
                                  solids_ ? solids_->particles().size() : 0};
-  // The cells: one interaction range of every phase, so that a rank's halo is one layer.
+  // The halo counted: within one interaction range of every phase of a shared border.
   if (fluid_) plan.cell = std::max(plan.cell, fluid_->support_radius());
   if (coupling_) plan.cell = std::max(plan.cell, coupling_->support_radius());
   if (solids_) plan.cell = std::max(plan.cell, solids_->interaction_range());
   if (!(plan.cell > 0.0)) throw Error("the case has no particles to split");
+  // The boxes the run starts with, from the particles as they are now (before the steps below).
+  plan.first_boxes = first_boxes(ranks, &plan.first_cell);
   // The costs per particle and step, from the phases' times over the steps taken here: the
   // fluid's passes but the wall particles' to the fluid particles, that one to the wall
   // particles, the DEM (its sub-steps included) and the coupling to the solids.
@@ -68,7 +71,8 @@ SplitPlan Simulation::plan_split(int ranks, int measure_steps) {
   // (A periodic axis is not cut: every box spans it, as the fluid's parts do.)
   std::array<bool, 3> cut;
   for (int a = 0; a < 3; ++a) cut[a] = !scene_.run.periodic[a];
-  const decomp::Bisection b = decomp::bisect(domain_, plan.cell, ranks, x, w, cut);
+  // (On the start's cells, as the run's rebalancing bisects.)
+  const decomp::Bisection b = decomp::bisect(domain_, plan.first_cell, ranks, x, w, cut);
   plan.boxes = b.boxes;
   plan.cost = b.cost;
   plan.imbalance = b.imbalance();
@@ -80,6 +84,20 @@ SplitPlan Simulation::plan_split(int ranks, int measure_steps) {
     std::vector<long long>* by_type[3] = {&plan.fluid, &plan.wall, &plan.solids};
     ++(*by_type[type[i]])[b.part[i]];
   }
+  // The start's boxes at the measured costs (the particles where they were).
+  plan.first_fluid.assign(ranks, 0);
+  plan.first_wall.assign(ranks, 0);
+  plan.first_solids.assign(ranks, 0);
+  plan.first_cost.assign(ranks, 0.0);
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const int r = decomp::box_holding(plan.first_boxes, domain_, x[i]);
+    std::vector<long long>* by_type[3] = {&plan.first_fluid, &plan.first_wall, &plan.first_solids};
+    ++(*by_type[type[i]])[r];
+    plan.first_cost[r] += cost_of[type[i]];
+  }
+  double mean = 0.0, most = 0.0;
+  for (const double c : plan.first_cost) mean += c / ranks, most = std::max(most, c);
+  plan.first_imbalance = mean > 0.0 ? most / mean : 1.0;
   return plan;
 }
 
