@@ -12,3 +12,6 @@ wetsep=${1:-../build/tools/wetsep}
 # The dry drum of the DEM benchmark: the peer baseline's dimensions (../shared/peers/dem), 6 lifters.
 "$wetsep" make-drum --diameter 0.2 --depth 0.05 --lifters 6 --lifter-height 0.012 \
   --lifter-width 0.006 --tolerance 1e-4 --stl drum6.stl
+# The pilot drum (cases/drum_pilot.toml): D 0.6 m, 0.15 m deep, 8 lifters of 30 x 15 mm.
+"$wetsep" make-drum --diameter 0.6 --depth 0.15 --lifters 8 --lifter-height 0.03 \
+  --lifter-width 0.015 --tolerance 3e-4 --stl drum_pilot.stl
