@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "wetsep/core/error.hpp"
+#include "wetsep/coupling/coupling.hpp"
 #include "wetsep/decomposition/parts_info.hpp"
 #include "wetsep/scene/case_file.hpp"
 #include "wetsep/solver/simulation.hpp"
@@ -269,8 +270,11 @@ int bench(const BenchArgs& args, const Common& common) {
       const auto w0 = std::chrono::steady_clock::now();
       double ps = 0.0;
       auto count = [&]() -> std::size_t {
-        if (const decomp::PartsInfo* parts = sim.parts_info())
-          return static_cast<std::size_t>(parts->owned());
+        if (const auto phases = sim.parts_by_phase(); !phases.empty()) {
+          std::size_t n = 0;  // (a coupled run: the owned spheres and fluid particles)
+          for (const auto& ph : phases) n += static_cast<std::size_t>(ph.first->owned());
+          return n;
+        }
         return (sim.has_solids() ? sim.solids().particles().size() : 0) +
                (sim.has_fluid() ? sim.fluid().particles().size() : 0);
       };
@@ -290,16 +294,17 @@ int bench(const BenchArgs& args, const Common& common) {
         ranks->sum(sums, 2);
         cpu = sums[0];
         ps = sums[1];
-        if (const decomp::PartsInfo* parts = sim.parts_info(); parts && !common.quiet) {
-          // Per rank: owned and ghost particles, and the traffic per step.
+        for (const auto& [parts, phase] : sim.parts_by_phase()) {
+          if (common.quiet) break;
+          // Per rank and phase: owned and ghost particles, and the traffic per step.
           const decomp::Traffic& t = parts->traffic();
           char line[384];
           std::snprintf(line, sizeof line,
-                        "# rank: %d owned, %d ghosts (%.1f %%); per step %.2f messages, %.0f "
+                        "# rank, %s: %d owned, %d ghosts (%.1f %%); per step %.2f messages, %.0f "
                         "bytes; %lld hand-overs, %lld particles to another rank; %.1f MiB "
                         "resident; wall s in hand-overs %.2f, ghost updates %.2f, reductions "
                         "%.2f",
-                        parts->owned(), parts->ghosts(),
+                        phase, parts->owned(), parts->ghosts(),
                         100.0 * parts->ghosts() / std::max(parts->owned(), 1),
                         static_cast<double>(t.messages) / std::max(1LL, sim.steps()),
                         static_cast<double>(t.bytes) / std::max(1LL, sim.steps()), t.handovers,
@@ -333,6 +338,9 @@ int bench(const BenchArgs& args, const Common& common) {
             sim.fluid().particles().size(), sim.fluid().wall_particles().size(), t.neighbours,
             t.boundary, t.forces, t.integrate);
       }
+      if (!common.quiet && args.root && rep == 0 && threads == args.threads.front() &&
+          sim.has_coupling())
+        std::printf("# coupling (wall s): %.2f\n", sim.coupling().time());
       if (!common.quiet && args.root && rep == 0 && threads == args.threads.front() &&
           sim.has_solids()) {
         const DemTimings& t = sim.solids().timings();

@@ -312,6 +312,13 @@ const decomp::PartsInfo* Simulation::parts_info() const {
   return fparts_.get();
 }
 
+std::vector<std::pair<const decomp::PartsInfo*, const char*>> Simulation::parts_by_phase() const {
+  std::vector<std::pair<const decomp::PartsInfo*, const char*>> r;
+  if (parts_) r.emplace_back(parts_.get(), "solids");
+  if (fparts_) r.emplace_back(fparts_.get(), "fluid");
+  return r;
+}
+
 RunStatus Simulation::run(const RunOptions& options) {
   initialize(options);
   const double end = scene_.run.end_time;

@@ -159,6 +159,8 @@ class Simulation {
   const SolidParts* solid_parts() const { return parts_.get(); }
   // The decomposed phase of a run across ranks (the solids' or the fluid's parts), or null.
   const decomp::PartsInfo* parts_info() const;
+  // Every decomposed phase, named ("solids", "fluid"): both in a coupled run, none in one process.
+  std::vector<std::pair<const decomp::PartsInfo*, const char*>> parts_by_phase() const;
   // Write a checkpoint of the complete state now (atomically); returns its path.
   std::string write_checkpoint(const std::string& path = "");
 
