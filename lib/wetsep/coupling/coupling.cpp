@@ -75,17 +75,21 @@ void Coupling::update_fluid_fraction(const SolidParticles& solids,
     const bool all = own_.fluid_rank < 0 || fluid.owner.size() != fluid.size();
     const auto owner = static_cast<std::uint64_t>(std::max(own_.fluid_rank, 0));
     const auto fraction = [&](int a, Reduced& m) {
+      // Across ranks a ghost's comes from its owner (FluidParts::exchange_fraction).
+      if (!all && fluid.owner[a] != owner) {
+        eps[a] = 1.0;
+        return;
+      }
       double s = 0.0;
       pairs::for_each_partner(solid_grid_, solids.x.data(), fluid.x[a], support2,
                               [&](int i, const Vec3&, double r2) {
                                 s += sphere_volume(solids.radius[i]) * w_(std::sqrt(r2), h);
                               });
       double e = 1.0 - s;
-      const bool counted = all || fluid.owner[a] == owner;  // (across ranks: its owner counts it)
-      if (counted) m.lowest = std::min(m.lowest, e);
+      m.lowest = std::min(m.lowest, e);
       if (e < eps_min) {
         e = eps_min;
-        m.clamped += counted;
+        ++m.clamped;
       }
       eps[a] = e;
     };
@@ -243,6 +247,10 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
   solid_grid_.build(solids.x);
   const bool react = P.back_reaction && ns > 0;
   pairs::for_each_query(nf, {threads_, 64}, [&](int a) {
+    if (!owns_fluid(a)) {  // (across ranks a ghost's comes from its owner)
+      fluid_accel[a].setZero();
+      return;
+    }
     const double va = fluid.mass[a] / fluid.rho[a];
     Vec3 f = -va * grad_mean;
     if (react) {

@@ -87,7 +87,8 @@ class Coupling {
   Coupling(const CouplingParams& params, const Box& domain);
 
   // eps at every fluid particle from the solid positions (eq. 6), clamped at the minimum, in
-  // the fluid particles' order (fluid_fraction()).
+  // the fluid particles' order (fluid_fraction()). Across ranks (set_ownership()) at the owned
+  // ones only: the others hold 1 until their owners' values replace it.
   void update_fluid_fraction(const SolidParticles& solids, const sph::FluidParticles& fluid);
   const std::vector<double>& fluid_fraction() const { return fluid_eps_; }
   // The same, for the fluid to take by a swap (FluidSystem::swap_fluid_fraction); the next
@@ -98,7 +99,8 @@ class Coupling {
   // particles (fluid_acceleration(); the mean pressure gradient's share of the fluid is
   // included).
   // Across ranks (set_ownership()): the interaction of the owned solids, `complete` for the
-  // others, the reaction on every fluid particle held (the ghosts' is not used).
+  // others, the reaction on the owned fluid particles (the others' is zero until their owners'
+  // values replace it).
   void compute_forces(const SolidParticles& solids, const sph::FluidParticles& fluid,
                       const sph::WallParticles& walls,
                       const CompleteGhostSolids& complete = nullptr);
