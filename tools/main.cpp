@@ -175,6 +175,16 @@ int main(int argc, char** argv) {
   mesh_cmd->add_option("--units", mesh_info.units, "m, mm, cm or in (sets the scale)");
   mesh_cmd->add_option("--tolerance", mesh_info.tolerance,
                        "STEP/IGES tessellation tolerance in m (default 0.1 % of the size)");
+  mesh_cmd->add_option("--weld", mesh_info.weld,
+                       "Merge vertices closer than this, in m (a wall's weld_tolerance): closes "
+                       "small gaps");
+  mesh_cmd
+      ->add_option("--fluid-side", mesh_info.fluid_side,
+                   "Where the water is (a wall's fluid_side): normals, inside, outside")
+      ->check(CLI::IsMember({"normals", "inside", "outside"}));
+  mesh_cmd->add_option("--repair", mesh_info.repair,
+                       "Write the wall a run makes of the file (welded, crossing bodies merged "
+                       "into their union) to this mesh file (.stl, .obj, .ply, ...)");
 
   wetsep::cli::MakeDrumArgs drum;
   auto* drum_cmd = app.add_subcommand(
@@ -184,6 +194,9 @@ int main(int argc, char** argv) {
   drum_cmd->add_option("--lifters", drum.lifters, "Number of lifters (default 4)");
   drum_cmd->add_option("--lifter-height", drum.lifter_height, "Radial height (m, default 0.012)");
   drum_cmd->add_option("--lifter-width", drum.lifter_width, "Tangential width (m, default 0.006)");
+  drum_cmd->add_flag("--separate-lifters", drum.separate_lifters,
+                     "The lifters as solids of their own crossing the shell (as a CAD assembly "
+                     "exports them), not cut out of it");
   drum_cmd->add_option("--tolerance", drum.tolerance,
                        "Chord tolerance of the STL (m, default 1e-4)");
   drum_cmd->add_option("--step", drum.step, "STEP file to write (millimetres)");

@@ -6,6 +6,7 @@
 #include "wetsep/core/error.hpp"
 #include "wetsep/geometry/import/mesh_check.hpp"
 #include "wetsep/geometry/import/mesh_files.hpp"
+#include "wetsep/geometry/import/mesh_union.hpp"
 #include "wetsep/geometry/mesh.hpp"
 
 namespace wetsep::cli {
@@ -30,9 +31,12 @@ int mesh_info(const MeshInfoArgs& a) {
   if (!a.part.empty()) parts = {read_mesh_file_merged(a.file, opt, a.part)};
   std::printf("%s: %zu part%s%s\n", a.file.c_str(), parts.size(), parts.size() == 1 ? "" : "s",
               is_cad_file(a.file) ? " (CAD, tessellated; lengths converted to metres)" : "");
-  bool fit = true;
+  // The wall a run makes: every part as one surface (or the one asked for).
+  TriMesh whole = parts.size() == 1 ? parts.front() : read_mesh_file_merged(a.file, opt, a.part);
+  if (parts.size() > 1) whole.name = "all " + std::to_string(parts.size()) + " parts, as one wall";
   for (TriMesh& m : parts) {
     if (scale != 1.0) transform_mesh(m, scale, Vec3::UnitZ(), 0.0, Vec3::Zero());
+    if (a.weld > 0.0) weld_vertices(m, a.weld);
     const std::size_t raw = m.triangles.size();
     const MeshCheck c = check_and_repair(m, true);
     std::printf("\npart '%s'\n", m.name.c_str());
@@ -63,9 +67,54 @@ int mesh_info(const MeshInfoArgs& a) {
     std::printf("  verdict        %s\n", errors.empty()
                                              ? "fit for a wall (DEM contact and fluid boundary)"
                                              : "not fit for a wall");
-    fit = fit && errors.empty();
   }
-  return fit ? 0 : 1;
+  // As a run's wall: welded, its crossing bodies merged into their union for the fluid.
+  if (scale != 1.0) transform_mesh(whole, scale, Vec3::UnitZ(), 0.0, Vec3::Zero());
+  if (a.weld > 0.0) weld_vertices(whole, a.weld);
+  check_and_repair(whole, false);
+  const BodyMerge found = inspect_bodies(whole);
+  std::printf(
+      "\nas a wall of a run (%s, fluid_side = %s%s)\n",
+      parts.size() > 1 ? whole.name.c_str() : "the part", a.fluid_side.c_str(),
+      a.weld > 0.0 ? (", vertices welded within " + std::to_string(a.weld) + " m").c_str() : "");
+  std::printf(
+      "  bodies         %d (%d open), %d of them crossing another (%lld pairs of "
+      "triangles)\n",
+      found.bodies, found.open_bodies, found.crossing_bodies, found.crossing_pairs);
+  TriMesh wall = whole;
+  if (found.crossing_pairs > 0) {
+    const BodyWater water = a.fluid_side == "inside"    ? BodyWater::inside
+                            : a.fluid_side == "outside" ? BodyWater::outside
+                                                        : BodyWater::normals;
+    const BodyMerge m = merge_crossing_bodies(wall, water);
+    if (m.merged)
+      std::printf(
+          "  repair         the crossing bodies merged into their union for the fluid "
+          "(%d turned for the water's side): %zu triangles, was %zu\n",
+          m.reoriented_bodies, m.triangles_after, m.triangles_before);
+    else
+      std::printf("  repair         not possible: %s\n", m.problem.c_str());
+  }
+  const MeshCheck c = check_and_repair(wall, true);
+  if (c.closed() && c.orientable)
+    std::printf("  volume         %.6g m^3 (normals point %s), closed, %lld self-crossing pairs\n",
+                std::abs(c.volume), c.volume > 0 ? "out" : "in", c.self_intersections);
+  else
+    std::printf(
+        "  closed         no (%lld border edges, %lld non-manifold), %lld self-crossing "
+        "pairs\n",
+        c.border_edges, c.non_manifold_edges, c.self_intersections);
+  const auto errors = c.errors(a.fluid);
+  for (const auto& e : errors) std::printf("  error: %s\n", e.c_str());
+  std::printf("  verdict        %s\n", errors.empty()
+                                           ? "fit for a wall (DEM contact and fluid boundary)"
+                                           : "not fit for a wall");
+  if (!a.repair.empty()) {
+    wall.name = whole.name;
+    write_mesh_file(wall, a.repair);
+    std::printf("wrote %s (%zu triangles)\n", a.repair.c_str(), wall.triangles.size());
+  }
+  return errors.empty() ? 0 : 1;
 }
 
 int make_drum(const MakeDrumArgs& a) {
@@ -78,6 +127,7 @@ int make_drum(const MakeDrumArgs& a) {
   d.lifter_height = a.lifter_height;
   d.lifter_width = a.lifter_width;
   d.tolerance = a.tolerance;
+  d.separate_lifters = a.separate_lifters;
   const TriMesh m = make_drum(d, a.step, a.iges);
   if (!a.stl.empty()) write_stl(m, a.stl);
   std::printf(

@@ -515,6 +515,7 @@ class Reader {
         t.fail("tolerance", "the tessellation tolerance is for STEP and IGES files only");
       if (t.has("part")) w.part = t.s("part");
       if (t.has("tolerance")) w.tolerance = t.f("tolerance");
+      if (t.has("weld_tolerance")) w.weld_tolerance = t.f("weld_tolerance");
       const std::string side = t.s("fluid_side");
       w.fluid_side = side == "inside"    ? Wall::FluidSide::inside
                      : side == "outside" ? Wall::FluidSide::outside

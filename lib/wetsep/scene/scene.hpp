@@ -85,12 +85,13 @@ struct WallMotion {
 
 struct Wall {
   std::string name;
-  std::string mesh;        // path as written in the case file
-  std::string mesh_path;   // resolved against the case file's directory; checked to exist
-  SourceRef mesh_where;    // the `mesh` key, for errors found when the mesh is read
-  double scale = 1.0;      // applied first (0.001 for millimetres; `units = "mm"` sets it)
-  std::string part;        // one named part of the file; "" = all parts as one surface
-  double tolerance = 0.0;  // STEP / IGES tessellation tolerance, m; 0 = automatic
+  std::string mesh;             // path as written in the case file
+  std::string mesh_path;        // resolved against the case file's directory; checked to exist
+  SourceRef mesh_where;         // the `mesh` key, for errors found when the mesh is read
+  double scale = 1.0;           // applied first (0.001 for millimetres; `units = "mm"` sets it)
+  std::string part;             // one named part of the file; "" = all parts as one surface
+  double tolerance = 0.0;       // STEP / IGES tessellation tolerance, m; 0 = automatic
+  double weld_tolerance = 0.0;  // m, in the file's units after `scale`: vertices merged; 0 = exact
   enum class FluidSide { normals, inside, outside };
   FluidSide fluid_side = FluidSide::normals;
   bool check_scale = true;

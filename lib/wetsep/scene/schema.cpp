@@ -354,10 +354,21 @@ std::vector<Key> build_schema() {
       .gt(0)
       .unit("m")
       .note("0.1 % of the shape's size");
+  b.key("walls[].weld_tolerance", F,
+        "Vertices closer than this are merged when the mesh is read (after `scale`): closes "
+        "small gaps between faces that should meet, such as a crack of an export. `wetsep "
+        "mesh-info FILE --weld TOL` shows what it repairs.")
+      .gt(0)
+      .unit("m")
+      .note("1e-9 of the mesh's size (identical vertices only)");
   b.key("walls[].fluid_side", S,
         "Which side of the mesh is water and open space: `normals` (the side the triangle normals "
         "point to), `inside` or `outside` of a closed mesh (a drum exported as its water domain "
-        "is `inside`; the normals are turned to match).")
+        "is `inside`; the normals are turned to match). A mesh of several closed bodies that "
+        "cross one another (a shell and lifters exported as solids of their own) is merged into "
+        "their union for the fluid: `outside`: every body is material; `inside`: the largest "
+        "body is the water's domain and the others are material within it; `normals`: the "
+        "material lies behind every face.")
       .def(std::string("normals"))
       .one_of({"normals", "inside", "outside"});
   b.key("walls[].check_scale", B,

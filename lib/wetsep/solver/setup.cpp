@@ -18,6 +18,7 @@
 #include "wetsep/coupling/coupling.hpp"
 #include "wetsep/geometry/import/mesh_check.hpp"
 #include "wetsep/geometry/import/mesh_files.hpp"
+#include "wetsep/geometry/import/mesh_union.hpp"
 #include "wetsep/geometry/wall_sampling.hpp"
 #include "wetsep/io/vtk_series.hpp"  // (the constructor may destroy the series on a throw)
 #include "wetsep/models/contact.hpp"
@@ -131,8 +132,30 @@ void Simulation::build_walls() {
     } catch (const InputError& e) {
       throw InputError(w.where.file, w.where.line, w.where.column, w.where.key + ".mesh", e.what());
     }
-    const MeshCheck check = check_and_repair(mesh, true);
+    if (w.weld_tolerance > 0.0) weld_vertices(mesh, w.weld_tolerance / w.scale);
+    MeshCheck check = check_and_repair(mesh, true);
     const bool for_fluid = scene_.fluid.has_value();
+    if (for_fluid && check.self_intersections > 0) {
+      // Closed bodies that cross (a shell and its lifters as solids of their own): their union.
+      const BodyWater water = w.fluid_side == Wall::FluidSide::inside    ? BodyWater::inside
+                              : w.fluid_side == Wall::FluidSide::outside ? BodyWater::outside
+                                                                         : BodyWater::normals;
+      BodyMerge m;
+      try {
+        m = merge_crossing_bodies(mesh, water);
+      } catch (const Error& e) {
+        fail(e.what());
+      }
+      if (!m.problem.empty()) fail(m.problem);
+      if (m.merged) {
+        log_.info("wall '" + w.name + "' (" + w.mesh_path +
+                  "): " + std::to_string(m.crossing_bodies) + " of its " +
+                  std::to_string(m.bodies) + " bodies cross (" + std::to_string(m.crossing_pairs) +
+                  " pairs of triangles): merged into their union for the fluid, " +
+                  std::to_string(m.triangles_after) + " triangles");
+        check = check_and_repair(mesh, true);
+      }
+    }
     if (const auto errors = check.errors(for_fluid); !errors.empty()) fail(errors.front());
     for (const auto& warning : check.warnings(for_fluid))
       log_.warn("wall '" + w.name + "' (" + w.mesh_path + "): " + warning);

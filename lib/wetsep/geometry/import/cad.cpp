@@ -8,6 +8,7 @@
 #include <BRepMesh_IncrementalMesh.hxx>
 #include <BRepPrimAPI_MakeBox.hxx>
 #include <BRepPrimAPI_MakeCylinder.hxx>
+#include <BRep_Builder.hxx>
 #include <BRep_Tool.hxx>
 #include <Bnd_Box.hxx>
 #include <IGESControl_Controller.hxx>
@@ -24,6 +25,7 @@
 #include <TopExp_Explorer.hxx>
 #include <TopLoc_Location.hxx>
 #include <TopoDS.hxx>
+#include <TopoDS_Compound.hxx>
 #include <TopoDS_Face.hxx>
 #include <TopoDS_Shape.hxx>
 #include <algorithm>
@@ -172,6 +174,13 @@ TriMesh make_drum(const DrumSpec& d, const std::string& step_path, const std::st
   // Cylinder along +y from y = -depth/2.
   const gp_Ax2 axis(gp_Pnt(0.0, -0.5 * d.depth, 0.0), gp_Dir(0.0, 1.0, 0.0));
   TopoDS_Shape drum = BRepPrimAPI_MakeCylinder(axis, r, d.depth).Shape();
+  // (separate_lifters: the shell and the bars as solids of their own, crossing, in a compound.)
+  TopoDS_Compound assembly;
+  BRep_Builder builder;
+  if (d.separate_lifters) {
+    builder.MakeCompound(assembly);
+    builder.Add(assembly, drum);
+  }
   for (int k = 0; k < d.lifters && d.lifter_height > 0.0; ++k) {
     // A bar from radius r - h to beyond the wall, full depth, width w, at the bottom; rotated.
     const double over = 0.1 * r;
@@ -182,11 +191,16 @@ TriMesh make_drum(const DrumSpec& d, const std::string& step_path, const std::st
     gp_Trsf rot;
     rot.SetRotation(gp_Ax1(gp_Pnt(0, 0, 0), gp_Dir(0, 1, 0)), 2.0 * M_PI * k / d.lifters);
     bar = BRepBuilderAPI_Transform(bar, rot, true).Shape();
+    if (d.separate_lifters) {
+      builder.Add(assembly, bar);
+      continue;
+    }
     BRepAlgoAPI_Cut cut(drum, bar);
     if (!cut.IsDone())
       throw Error("make_drum: the boolean cut of lifter " + std::to_string(k) + " failed");
     drum = cut.Shape();
   }
+  if (d.separate_lifters) drum = assembly;
   if (!step_path.empty()) {
     STEPControl_Controller::Init();
     // Written in millimetres, as CAD systems usually do; readers convert with the file's unit.

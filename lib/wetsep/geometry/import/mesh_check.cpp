@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <map>
 #include <queue>
+#include <sstream>
 #include <unordered_map>
 
 #include "wetsep/geometry/mesh_tree.hpp"
@@ -146,7 +147,15 @@ MeshCheck check_and_repair(TriMesh& mesh, bool self_intersections) {
   c.bounds = mesh.bounds();
   c.area = mesh.area();
   if (c.closed() && c.orientable) c.volume = mesh.signed_volume();
-  if (self_intersections && nt > 0) c.self_intersections = count_self_intersections(mesh);
+  if (self_intersections && nt > 0) {
+    const std::vector<std::array<int, 2>> pairs = self_intersecting_pairs(mesh);
+    c.self_intersections = static_cast<long long>(pairs.size());
+    if (!pairs.empty()) {
+      c.first_crossing = pairs.front();
+      const auto& t = mesh.triangles[pairs.front()[0]];
+      c.first_crossing_at = (mesh.vertices[t[0]] + mesh.vertices[t[1]] + mesh.vertices[t[2]]) / 3.0;
+    }
+  }
   return c;
 }
 
@@ -161,10 +170,14 @@ std::vector<std::string> MeshCheck::errors(bool fluid) const {
     e.push_back(
         "the triangles cannot be oriented consistently (a one-sided surface): the fluid "
         "boundary needs to know which side is water");
-  if (fluid && self_intersections > 0)
-    e.push_back(std::to_string(self_intersections) +
-                " pairs of triangles cross each other: the fluid boundary cannot tell the water "
-                "side there");
+  if (fluid && self_intersections > 0) {
+    std::ostringstream m;
+    m << self_intersections << " pairs of triangles cross each other (the first: triangles "
+      << first_crossing[0] << " and " << first_crossing[1] << ", at (" << first_crossing_at.x()
+      << ", " << first_crossing_at.y() << ", " << first_crossing_at.z()
+      << ") m): the fluid boundary cannot tell the water side there";
+    e.push_back(m.str());
+  }
   return e;
 }
 

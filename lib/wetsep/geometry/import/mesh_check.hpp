@@ -4,6 +4,7 @@
 // removed with a warning (degenerate and duplicate triangles). `wetsep mesh-info` prints it.
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -23,7 +24,9 @@ struct MeshCheck {
   long long duplicates_removed = 0;  // triangles on the same three vertices as another, dropped
   long long reoriented = 0;          // triangles flipped to agree with their neighbours
   long long self_intersections = 0;  // pairs of triangles that cross (not counting shared edges)
-  bool orientable = true;            // every component could be oriented consistently
+  std::array<int, 2> first_crossing{-1, -1};  // the first such pair (triangle indices)
+  Vec3 first_crossing_at = Vec3::Zero();      // the centroid of its first triangle
+  bool orientable = true;                     // every component could be oriented consistently
   bool closed() const { return border_edges == 0 && non_manifold_edges == 0; }
 
   // What makes the mesh unusable for a wall (`fluid`: also as a fluid boundary), and what only
@@ -41,6 +44,8 @@ MeshCheck check_and_repair(TriMesh& mesh, bool self_intersections = true);
 // share an edge count only when they fold onto each other; triangles that share a vertex count
 // when they meet anywhere else.
 long long count_self_intersections(const TriMesh& mesh);
+// The same pairs, each as (lower triangle index, higher).
+std::vector<std::array<int, 2>> self_intersecting_pairs(const TriMesh& mesh);
 
 // Flip every triangle (normals to the other side).
 void flip_normals(TriMesh& mesh);

@@ -55,6 +55,9 @@ struct DrumSpec {
   int lifters = 4;
   double lifter_height = 0.012, lifter_width = 0.006;  // m
   double tolerance = 1e-4;                             // m, chord deviation of the tessellation
+  // The lifters as solids of their own that cross the shell (a cylinder), as a CAD assembly
+  // exports them, instead of cut out of it: a test of the merge of crossing bodies.
+  bool separate_lifters = false;
 };
 TriMesh make_drum(const DrumSpec& spec, const std::string& step_path,
                   const std::string& iges_path = "");

@@ -1,4 +1,4 @@
-// Crossing triangles, by CGAL's exact predicates (the only use of them, and of GMP, in wetsep).
+// Crossing triangles, by CGAL's exact predicates.
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/intersections.h>
 
@@ -7,7 +7,7 @@
 
 namespace wetsep {
 
-long long count_self_intersections(const TriMesh& mesh) {
+std::vector<std::array<int, 2>> self_intersecting_pairs(const TriMesh& mesh) {
   using K = CGAL::Exact_predicates_inexact_constructions_kernel;
   using P = K::Point_3;
   std::vector<P> pts;
@@ -15,7 +15,7 @@ long long count_self_intersections(const TriMesh& mesh) {
   for (const auto& v : mesh.vertices) pts.emplace_back(v.x(), v.y(), v.z());
   const MeshTree tree(mesh);
   std::vector<int> near;
-  long long count = 0;
+  std::vector<std::array<int, 2>> found;
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
     const auto& a = mesh.triangles[t];
     Vec3 lo = mesh.vertices[a[0]], hi = lo;
@@ -56,10 +56,14 @@ long long count_self_intersections(const TriMesh& mesh) {
         cross = CGAL::coplanar(p, q, r, s2) &&
                 CGAL::coplanar_orientation(p, q, r, s2) == CGAL::POSITIVE;
       }
-      if (cross) ++count;
+      if (cross) found.push_back({static_cast<int>(t), u});
     }
   }
-  return count;
+  return found;
+}
+
+long long count_self_intersections(const TriMesh& mesh) {
+  return static_cast<long long>(self_intersecting_pairs(mesh).size());
 }
 
 }  // namespace wetsep
