@@ -196,9 +196,11 @@ double core_round_trip_us() {
       auto elapsed = [&]() {
         return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       };
-      // In blocks of 1024 trips, the fastest block's mean: a block in which the scheduler ran
-      // something else on one of the cores (a loaded machine) measures that, not the cores.
-      constexpr int kBlock = 1024;
+      // In blocks of 64 trips (about 20 us), the fastest block's mean: a block in which the
+      // scheduler ran something else on one of the cores (a loaded machine) measures that, not
+      // the cores, and short blocks fit between such interruptions (with blocks of 1024 trips,
+      // four busy processes on two cores gave 1.9 ms).
+      constexpr int kBlock = 64;
       int trips = 0;
       double block_start = 0.0, best = 1e300;
       for (; trips < kTrips && (trips % kBlock != 0 || elapsed() < 0.2); ++trips) {
