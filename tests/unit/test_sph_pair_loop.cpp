@@ -204,3 +204,38 @@ TEST(SphPairLoop, EqualsTheDirectSumOverAllPairs) {
     EXPECT_LT(dr, c.tolerance) << c.kernel;
   }
 }
+
+TEST(SphPairLoop, TheForceCriterionSeesTheExternalAcceleration) {
+  // The coupling's reaction is applied in the kicks: the time step's force criterion, 0.25
+  // sqrt(h / |a|max), must take it with the pair loop's acceleration.
+  FluidParams P;
+  P.dx = kDx;
+  P.h = 1.7 * kDx;
+  P.eos.rho0 = 1000.0;
+  P.eos.c0 = 20.0;
+  const Box domain{Vec3(-0.05, -0.05, -0.05), Vec3(0.15, 0.15, 0.15)};
+  FluidSystem fs(P, kGravity, domain, {false, false, false});
+  std::vector<Vec3> x;
+  for (int i = 0; i < 5; ++i)
+    for (int j = 0; j < 5; ++j)
+      for (int k = 0; k < 5; ++k) x.emplace_back(kDx * (i + 0.5), kDx * (j + 0.5), kDx * (k + 0.5));
+  fs.add_particles(x, std::vector<double>(x.size(), 1000.0),
+                   std::vector<double>(x.size(), 1000.0 * kDx * kDx * kDx));
+  fs.compute(0.0);
+  double a_max = 0.0;
+  for (const Vec3& a : fs.particles().a) a_max = std::max(a_max, a.norm());
+  const double before = fs.stable_time_step().force;
+  // One particle pushed at 1e5 m/s^2 (far above the pair loop's accelerations).
+  std::vector<Vec3> ext(x.size(), Vec3::Zero());
+  ext[7] = Vec3(0.0, 0.0, 1e5);
+  fs.swap_external_acceleration(ext);
+  fs.compute(0.0);
+  const Vec3 total = fs.particles().a[7] + Vec3(0.0, 0.0, 1e5);
+  const double after = fs.stable_time_step().force;
+  std::printf(
+      "[time step] force criterion %.4g s without, %.4g s with an external 1e5 m/s^2 "
+      "(pair loop's largest %.3g m/s^2)\n",
+      before, after, a_max);
+  EXPECT_NEAR(after / before, std::sqrt(a_max / total.norm()), 1e-2 * std::sqrt(a_max / 1e5));
+  EXPECT_LT(after, 0.1 * before);
+}

@@ -175,7 +175,7 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
                               s_u += wv * fluid.v[a];
                               s_eps += wv * fluid.eps[a];
                               s_rho += wv * (fluid.rho[a] / fluid.eps[a]);
-                              // V_a W grad p (a_p = grad p / rho_bar)
+                              // -V_a W grad p (a_p = -grad p / rho_bar: the pressure accel.)
                               s_grad += (wv * fluid.rho[a]) * fluid.a_p[a];
                             });
     if (nw > 0)
@@ -241,7 +241,7 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
   if (complete) complete(shepard_, share_p_, st);
 
   // Back-reaction, gathered per fluid particle (no two threads write one particle): of the drag
-  // and the mean-gradient force by eq. 5, of the pressure-gradient force the very terms the
+  // and the mean-gradient force by eq. 3, of the pressure-gradient force the very terms the
   // solids received from this particle.
   fluid_accel.assign(nf, Vec3::Zero());
   solid_grid_.build(solids.x);

@@ -1,10 +1,10 @@
-// Two-way SPH-DEM coupling by volume averaging (the paper's eq. 5-9; docs/models.md).
+// Two-way SPH-DEM coupling by volume averaging (the paper's eqs. 3, 4, 7 and 8; docs/models.md).
 //
-//   fluid fraction at fluid particle a:  eps_a = 1 - sum_i V_i W(r_a - r_i, h_c)         (eq. 6)
+//   fluid fraction at fluid particle a:  eps_a = 1 - sum_i V_i W(r_a - r_i, h_c)         (eq. 4)
 //   at solid particle i, from the fluid particles a (V_a = m_a / rho_bar_a), Shepard-normalised:
 //     u_i = sum_a V_a u_a W_ia / S_i,  eps_i = sum_a V_a eps_a W_ia / S_i,  S_i = sum_a V_a W_ia
-//   interaction force  F_i = F_drag + F_gradp                                             (eq. 8)
-//     F_drag from the drag-law registry (Di Felice by default, eq. 9)
+//   interaction force  F_i = F_drag + F_gradp                                             (eq. 7)
+//     F_drag from the drag-law registry (Di Felice by default, eq. 8)
 //     F_gradp = -V_i grad p: the fluid particles give up G_i = (V_i/S_i) sum_a V_a W_ia
 //       rho_bar_a a_p,a (a_p their SPH pressure acceleration, walls included), the sphere gets
 //       (rho0/rho_i) G_i (rho_i the interpolated true density: the weak compressibility of the
@@ -13,7 +13,7 @@
 //     Both fade with the completeness C_i of the water around the particle (fluid plus wet wall
 //     particles: C = 1 under water, 1/2 at a free surface, 0 in air): factor min(1, C_i / 0.95),
 //     so a particle rising through the free surface loses its buoyancy smoothly and floats.
-//   back-reaction on fluid particle a: of the drag by eq. 5, f_a = -sum_i V_a W_ai / S_i F_i;
+//   back-reaction on fluid particle a: of the drag by eq. 3, f_a = -sum_i V_a W_ai / S_i F_i;
 //     of the pressure-gradient force the very terms G_i is made of. The fluid loses exactly what
 //     the solids gain, to round-off.
 // Optionally, along periodic axes a uniform mean pressure gradient G carries the weight of the
@@ -44,7 +44,7 @@ struct WallParticles;
 namespace wetsep::coupling {
 
 struct CouplingParams {
-  double h_c = 0.0;                    // averaging (smoothing) length of eq. 5-6, m
+  double h_c = 0.0;                    // averaging (smoothing) length of eqs. 3-4, m
   std::string kernel = "wendland_c2";  // from the SPH kernel registry
   std::string drag = "di_felice";      // from the drag-law registry
   double min_fluid_fraction = 0.35;    // eps is clamped here (counted)
@@ -86,7 +86,7 @@ class Coupling {
  public:
   Coupling(const CouplingParams& params, const Box& domain);
 
-  // eps at every fluid particle from the solid positions (eq. 6), clamped at the minimum, in
+  // eps at every fluid particle from the solid positions (eq. 4), clamped at the minimum, in
   // the fluid particles' order (fluid_fraction()). Across ranks (set_ownership()) at the owned
   // ones only: the others hold 1 until their owners' values replace it.
   void update_fluid_fraction(const SolidParticles& solids, const sph::FluidParticles& fluid);

@@ -59,7 +59,7 @@ inline DragResult drag_from_coefficient(const DragInput& in, Law law) {
   return r;
 }
 
-// Di Felice (1994), the paper's eq. 9:
+// Di Felice (1994), the paper's eq. 8:
 //   F = 1/8 Cd rho_f pi d^2 |u - v| (u - v) eps^(2 - chi).
 inline DragResult di_felice_drag(const DragInput& in) {
   return drag_from_coefficient(in, [](double re, double eps) {

@@ -465,6 +465,7 @@ void FluidSystem::pair_forces() {
       if (p_.owner[i] == rank_u()) active_.push_back(i);
   }
   const int* const active = active_.data();
+  const bool ext = a_ext_.size() == p_.size();  // (the coupling's reaction, for the time step)
   const auto particle = [&](int k, Reduced& e) {
     const int a = all ? k : active[k];
     FluidLanes L;  // (on the stack, not initialised)
@@ -540,7 +541,9 @@ void FluidSystem::pair_forces() {
     acc += acc_p + g;
     p_.a[a] = acc;
     p_.drho[a] = drho;
-    e.amax = std::max(e.amax, acc.squaredNorm());
+    // The force criterion sees what the kicks apply: the coupling's reaction too.
+    const Vec3 a_all = ext ? Vec3(acc + a_ext_[a]) : acc;
+    e.amax = std::max(e.amax, a_all.squaredNorm());
     e.vmax = std::max(e.vmax, va.squaredNorm());
     e.cmax = std::max(e.cmax, eos.sound_speed(rho_true_a));
   };
