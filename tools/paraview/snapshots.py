@@ -120,11 +120,12 @@ def split_parts(pvd, workdir):
 
 
 def class_names(vtp):
+    """The class names a frame's field data holds (a .vtp, or a .pvtp of a run across ranks)."""
     try:
-        from vtkmodules.vtkIOXML import vtkXMLPolyDataReader
+        from vtkmodules.vtkIOXML import vtkXMLPolyDataReader, vtkXMLPPolyDataReader
     except ImportError:
         return []
-    r = vtkXMLPolyDataReader()
+    r = vtkXMLPPolyDataReader() if vtp.endswith(".pvtp") else vtkXMLPolyDataReader()
     r.SetFileName(vtp)
     r.Update()
     arr = r.GetOutput().GetFieldData().GetAbstractArray("class_names")
