@@ -123,6 +123,9 @@ TEST(CrossingBodies, ADrumWhoseLiftersAreBodiesOfTheirOwnHoldsItsWater) {
     const double off = std::abs(static_cast<double>(r.first - cut.first)) / cut.first;
     std::printf("  against the cut drum: %lld against %lld fluid particles (%.2f %%)\n", r.first,
                 cut.first, 100.0 * off);
+    // (The fill keeps the lattice points on the water's side of the nearest wall; the two
+    // surfaces differ only by their tessellations, 0.1-0.2 mm against the 8 mm lattice, so at
+    // most the points that lie that close to a lifter's face may differ: under 1 %.)
     EXPECT_LT(off, 0.01) << mesh;
   }
 }

@@ -128,6 +128,9 @@ TEST(MeshUnion, ADrumWhoseLiftersAreBodiesOfTheirOwnLosesTheLiftersFromItsWater)
       "%.6g): off by %.3g %% of the lifters' volume\n",
       water, expected, shell.signed_volume(), lifter,
       100.0 * (water - expected) / (d.lifters * lifter));
+  // (The tessellation's chord tolerance of 0.1 mm moves the shell across a lifter's 6 mm width
+  // and 50 mm depth by up to 1e-4 x 0.006 x 0.05 = 3e-8 m^3 each, 0.8 % of a lifter's 3.6e-6;
+  // the tolerance is twice that.)
   EXPECT_NEAR(water, expected, 0.02 * d.lifters * lifter);
   EXPECT_EQ(c.components, 1);
 }

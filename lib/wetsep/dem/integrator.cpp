@@ -5,7 +5,6 @@
 #include <cmath>
 #include <limits>
 
-#include "wetsep/core/exact_sum.hpp"
 #include "wetsep/dem/solid_detail.hpp"
 
 namespace wetsep::verlet {
@@ -110,11 +109,12 @@ void widen_first_bounds(DriftBounds& f) {
 }
 
 void project_rigid(SolidParticles& p, const std::vector<char>& rigid, bool zero_spin,
-                   const RigidSums& parts) {
+                   RigidScratch& scratch, const RigidSums& parts) {
   // After a kick of every particle by its own force, the mass-weighted mean velocity of a class
   // is its common velocity kicked by the class's total force: the rigid translation.
   const std::size_t nc = rigid.size();
-  std::vector<ExactSum> sums(4 * nc);  // per class: momentum x, y, z and mass
+  std::vector<ExactSum>& sums = scratch.sums;  // per class: momentum x, y, z and mass
+  sums.assign(4 * nc, ExactSum{});
   for (std::size_t i = 0; i < p.size(); ++i) {
     const int c = p.cls[i];
     if (!rigid[c] || (parts.owner && (*parts.owner)[i] != parts.me)) continue;
@@ -122,12 +122,14 @@ void project_rigid(SolidParticles& p, const std::vector<char>& rigid, bool zero_
     sums[4 * c + 3].add(p.mass[i]);
   }
   if (parts.sum) {
-    std::vector<long long> words(sums.size() * ExactSum::kWords);
+    std::vector<long long>& words = scratch.words;
+    words.resize(sums.size() * ExactSum::kWords);
     for (std::size_t k = 0; k < sums.size(); ++k) sums[k].to_words(&words[k * ExactSum::kWords]);
     parts.sum(words.data(), static_cast<int>(words.size()));
     for (std::size_t k = 0; k < sums.size(); ++k) sums[k].from_words(&words[k * ExactSum::kWords]);
   }
-  std::vector<Vec3> v(nc, Vec3::Zero());
+  std::vector<Vec3>& v = scratch.v;
+  v.assign(nc, Vec3::Zero());
   for (std::size_t c = 0; c < nc; ++c) {
     if (!rigid[c]) continue;
     const double m = sums[4 * c + 3].value();

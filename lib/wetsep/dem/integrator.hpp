@@ -10,6 +10,7 @@
 #include <functional>
 #include <vector>
 
+#include "wetsep/core/exact_sum.hpp"
 #include "wetsep/core/types.hpp"
 #include "wetsep/dem/particles.hpp"
 
@@ -70,7 +71,13 @@ struct RigidSums {
 // Rigid classes (rigid[class] = 1): every particle of such a class gets the class's
 // mass-weighted mean velocity (and no spin where zero_spin). The sums are exact (ExactSum), so
 // the velocity does not depend on the particles' order or on how they are split into parts.
+// (scratch: the sums' storage, kept by the caller from step to step.)
+struct RigidScratch {
+  std::vector<ExactSum> sums;
+  std::vector<long long> words;
+  std::vector<Vec3> v;
+};
 void project_rigid(SolidParticles& p, const std::vector<char>& rigid, bool zero_spin,
-                   const RigidSums& parts = {});
+                   RigidScratch& scratch, const RigidSums& parts = {});
 
 }  // namespace wetsep::verlet

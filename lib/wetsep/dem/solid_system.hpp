@@ -349,8 +349,11 @@ class SolidSystem {
   double max_displacement2() const;
 
   // Rigid classes: every particle of such a class gets the class's mass-weighted mean velocity.
-  void project_rigid(bool zero_spin) { verlet::project_rigid(p_, rigid_, zero_spin, rigid_parts_); }
+  void project_rigid(bool zero_spin) {
+    verlet::project_rigid(p_, rigid_, zero_spin, rigid_scratch_, rigid_parts_);
+  }
   verlet::RigidSums rigid_parts_;
+  verlet::RigidScratch rigid_scratch_;
   std::vector<char> rigid_;
   bool any_rigid_ = false;
 

@@ -147,14 +147,17 @@ void autorefine(TriMesh& m) {
 
 }  // namespace
 
-BodyMerge inspect_bodies(const TriMesh& mesh) {
+namespace {
+
+// What inspect_bodies() reports, from the bodies and the crossing pairs found once.
+BodyMerge inspect(const TriMesh& mesh, const Bodies& b,
+                  const std::vector<std::array<int, 2>>& pairs) {
   BodyMerge r;
-  const Bodies b = find_bodies(mesh);
   r.bodies = static_cast<int>(b.tris.size());
   for (char c : b.closed) r.open_bodies += c ? 0 : 1;
   r.triangles_before = r.triangles_after = mesh.triangles.size();
   std::vector<char> crosses(b.tris.size(), 0);
-  for (const auto& p : self_intersecting_pairs(mesh)) {
+  for (const auto& p : pairs) {
     const int x = b.of[p[0]], y = b.of[p[1]];
     if (x == y) continue;
     ++r.crossing_pairs;
@@ -170,10 +173,17 @@ BodyMerge inspect_bodies(const TriMesh& mesh) {
   return r;
 }
 
+}  // namespace
+
+BodyMerge inspect_bodies(const TriMesh& mesh) {
+  return inspect(mesh, find_bodies(mesh), self_intersecting_pairs(mesh));
+}
+
 BodyMerge merge_crossing_bodies(TriMesh& mesh, BodyWater water) {
-  BodyMerge r = inspect_bodies(mesh);
-  if (r.crossing_pairs == 0 || !r.problem.empty()) return r;
   const Bodies b = find_bodies(mesh);
+  const std::vector<std::array<int, 2>> pairs = self_intersecting_pairs(mesh);
+  BodyMerge r = inspect(mesh, b, pairs);
+  if (r.crossing_pairs == 0 || !r.problem.empty()) return r;
   const int nb = static_cast<int>(b.tris.size());
   for (int k = 0; k < nb; ++k)
     if (!b.closed[k]) {
@@ -187,7 +197,7 @@ BodyMerge merge_crossing_bodies(TriMesh& mesh, BodyWater water) {
   // outside, each of them faces out of its material; inside, the largest (the water's domain)
   // faces into it and the others out of theirs.
   std::vector<std::vector<char>> cross(nb, std::vector<char>(nb, 0));
-  for (const auto& p : self_intersecting_pairs(mesh)) {
+  for (const auto& p : pairs) {
     const int x = b.of[p[0]], y = b.of[p[1]];
     cross[x][y] = cross[y][x] = 1;
   }
