@@ -8,6 +8,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -227,6 +228,61 @@ double core_round_trip_us() {
   return us;
 }
 
+// The clock the host reports (MHz of the first CPU in /proc/cpuinfo; 0 where it says none).
+double cpu_mhz() {
+  std::ifstream f("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(f, line))
+    if (line.rfind("cpu MHz", 0) == 0) {
+      const auto colon = line.find(':');
+      if (colon != std::string::npos) return std::atof(line.c_str() + colon + 1);
+    }
+  return 0.0;
+}
+
+// The fluid step pass by pass (bench --passes): per pass the time per particle and per pair of
+// one evaluation, the cycles per pair at the host's clock, and its share of the step; the pair
+// loop by term as the time each term adds.
+void print_passes(const sph::FluidSystem::PassProfile& p, const sph::FluidTimings& run,
+                  long long steps, int threads) {
+  const double n = static_cast<double>(std::max(p.particles, 1LL));
+  const double pairs = static_cast<double>(std::max(p.fluid_pairs + p.wall_pairs, 1LL));
+  const double mhz = cpu_mhz();
+  // The update: the integration's time per step over the run (it is not repeated here).
+  const double update = steps > 0 ? run.integrate / static_cast<double>(steps) : 0.0;
+  const double step = p.neighbours + p.eos + p.walls + p.pair_loop[5] + update;
+  std::printf(
+      "# fluid step by pass, %d thread(s), the state at the end, the fastest of %d rounds: %lld "
+      "fluid and %lld active wall particles; per fluid particle %.1f fluid and %.1f wall "
+      "partners within the support; clock %.0f MHz (/proc/cpuinfo)\n",
+      threads, p.reps, p.particles, p.wall_particles, p.fluid_pairs / n, p.wall_pairs / n, mhz);
+  std::printf("# %-34s %12s %10s %12s %8s\n", "pass", "ns/particle", "ns/pair", "cycles/pair",
+              "share");
+  const auto row = [&](const char* name, double seconds_per_eval) {
+    const double per_pair = 1e9 * seconds_per_eval / pairs;
+    std::printf("# %-34s %12.1f %10.2f %12.1f %7.1f%%\n", name, 1e9 * seconds_per_eval / n,
+                per_pair, per_pair * mhz * 1e-3, 100.0 * seconds_per_eval / step);
+  };
+  row("neighbour build (cell grids)", p.neighbours);
+  row("equation of state", p.eos);
+  row("wall extrapolation", p.walls);
+  const char* names[6] = {"pair loop: walk, r, kernel gradient",
+                          "  + continuity",
+                          "  + pressure",
+                          "  + Morris viscosity",
+                          "  + artificial viscosity",
+                          "  + density diffusion (= the step's)"};
+  for (int k = 0; k < 6; ++k)
+    row(names[k], k == 0 ? p.pair_loop[0] : p.pair_loop[k] - p.pair_loop[k - 1]);
+  row("pair loop, all terms", p.pair_loop[5]);
+  row("update (integration, the run's mean)", update);
+  row("the step", step);
+  std::printf(
+      "# the step: %.3e fluid particle-steps/s; the pair loop alone %.3e particle-steps/s, "
+      "%.3e pairs/s\n",
+      n / step, n / p.pair_loop[5], pairs / p.pair_loop[5]);
+}
+
 }  // namespace
 
 int bench(const BenchArgs& args, const Common& common) {
@@ -336,10 +392,15 @@ int bench(const BenchArgs& args, const Common& common) {
         const sph::FluidTimings& t = sim.fluid().timings();
         std::printf(
             "# fluid: %zu particles, %zu wall particles; phases (wall s): neighbours "
-            "%.2f, wall boundary %.2f, forces %.2f, integration %.2f\n",
+            "%.2f, wall boundary %.2f (of which the equation of state %.2f), forces %.2f, "
+            "integration %.2f\n",
             sim.fluid().particles().size(), sim.fluid().wall_particles().size(), t.neighbours,
-            t.boundary, t.forces, t.integrate);
+            t.boundary, t.eos, t.forces, t.integrate);
       }
+      if (args.passes > 0 && args.root && rep == 0 && threads == args.threads.front() &&
+          sim.has_fluid())
+        print_passes(sim.fluid().profile_passes(args.passes), sim.fluid().timings(), sim.steps(),
+                     threads);
       if (!common.quiet && args.root && rep == 0 && threads == args.threads.front() &&
           sim.has_coupling())
         std::printf("# coupling (wall s): %.2f\n", sim.coupling().time());

@@ -39,6 +39,9 @@ struct BenchArgs {
   std::string reference;         // dam break / settling: the reference CSV
   std::vector<double> spacings;  // settling: fluid spacings (m) (default 0.006 0.004 0.003)
   double density = 1200.0;       // settling: sphere density
+  // The fluid step pass by pass (FluidSystem::profile_passes) at the end of the first run, each
+  // pass evaluated so many times; 0: none.
+  int passes = 0;
 };
 
 // The commands' log: warnings to stderr, information to stdout unless quiet.

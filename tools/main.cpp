@@ -95,6 +95,12 @@ int main(int argc, char** argv) {
                         "Dam break / settling: the reference CSV (default: the shipped data)");
   bench_cmd->add_option("--spacings", bench.spacings,
                         "Settling: fluid spacings in m (default 0.006 0.004 0.003)");
+  bench_cmd
+      ->add_option("--passes", bench.passes,
+                   "The fluid step pass by pass at the end of the first run (neighbour build, "
+                   "equation of state, wall extrapolation, pair loop by term, update), each "
+                   "pass evaluated N times (e.g. 20): time per particle and per pair")
+      ->check(CLI::PositiveNumber);
   bench_cmd->add_option("--density", bench.density,
                         "Settling: sphere density, a row of terminal_velocity_difelice.csv "
                         "(default 1200)");

@@ -5,6 +5,7 @@
 // kernels, both pressure forms, each diffusion and with and without artificial viscosity.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -12,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "wetsep/core/error.hpp"
 #include "wetsep/geometry/mesh_wall.hpp"
 #include "wetsep/models/kernels.hpp"
 #include "wetsep/sph/fluid_system.hpp"
@@ -120,10 +122,9 @@ struct Setting {
   double tolerance;
 };
 
-// The largest difference of the pair loop's accelerations and density rates from the direct
-// sums, relative to the largest of each.
-std::pair<double, double> difference(const Setting& c) {
-  FluidParams P;
+// A jittered block of water with random densities, fluid fractions and velocities over a floor
+// of wall particles sliding along x, evaluated once (compute).
+std::unique_ptr<FluidSystem> water_block(const Setting& c, FluidParams& P) {
   P.dx = kDx;
   P.h = c.h_ratio * kDx;
   P.kernel = c.kernel;
@@ -133,7 +134,8 @@ std::pair<double, double> difference(const Setting& c) {
   P.diffusion = c.diffusion;
   P.alpha = c.alpha;
   const Box domain{Vec3(-0.05, -0.05, -0.05), Vec3(0.15, 0.15, 0.15)};
-  FluidSystem fs(P, kGravity, domain, {false, false, false});
+  auto block = std::make_unique<FluidSystem>(P, kGravity, domain, std::array<bool, 3>{});
+  FluidSystem& fs = *block;
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> jitter(-0.2, 0.2), unit(-1.0, 1.0), frac(0.6, 1.0);
   std::vector<Vec3> x;
@@ -170,6 +172,16 @@ std::pair<double, double> difference(const Setting& c) {
     f.rho[a] *= f.eps[a];  // superficial density
   }
   fs.compute(0.0);
+  return block;
+}
+
+// The largest difference of the pair loop's accelerations and density rates from the direct
+// sums, relative to the largest of each.
+std::pair<double, double> difference(const Setting& c) {
+  FluidParams P;
+  const std::unique_ptr<FluidSystem> block = water_block(c, P);
+  const FluidSystem& fs = *block;
+  const auto& f = fs.particles();
   const Sums ref = direct_sums(fs, P);
   double da = 0.0, sa = 0.0, dr = 0.0, sr = 0.0;
   for (std::size_t a = 0; a < f.size(); ++a) {
@@ -238,4 +250,47 @@ TEST(SphPairLoop, TheForceCriterionSeesTheExternalAcceleration) {
       before, after, a_max);
   EXPECT_NEAR(after / before, std::sqrt(a_max / total.norm()), 1e-2 * std::sqrt(a_max / 1e5));
   EXPECT_LT(after, 0.1 * before);
+}
+
+// The fluid step pass by pass (FluidSystem::profile_passes, `wetsep bench --passes`): every
+// pass is evaluated again at the state as it is, and the state is left as the step's own
+// evaluation made it, bit for bit; the partners it reports are those within the support
+// (fluid, and wall particles), counted here directly.
+TEST(SphPairLoop, TheProfileByPassLeavesTheStateAsTheStepsEvaluation) {
+  FluidParams P;
+  const Setting c{"wendland_c2", 1.7, FluidParams::PressureForm::density, "fourtakas", 0.1,
+                  20.0,          0};
+  const std::unique_ptr<FluidSystem> block = water_block(c, P);
+  FluidSystem& fs = *block;
+  const FluidParticles before = fs.particles();
+  const FluidSystem::PassProfile prof = fs.profile_passes(3);
+  const FluidParticles& after = fs.particles();
+  ASSERT_EQ(after.size(), before.size());
+  for (std::size_t a = 0; a < after.size(); ++a) {
+    EXPECT_EQ(after.a[a], before.a[a]);
+    EXPECT_EQ(after.a_p[a], before.a_p[a]);
+    EXPECT_EQ(after.drho[a], before.drho[a]);
+    EXPECT_EQ(after.p[a], before.p[a]);
+  }
+  const double support = fs.support_radius();
+  long long fluid = 0, wall = 0;
+  const auto& w = fs.active_wall_particles();
+  for (std::size_t a = 0; a < after.size(); ++a) {
+    for (std::size_t b = 0; b < after.size(); ++b)
+      fluid += a != b && (after.x[a] - after.x[b]).norm() < support;
+    for (std::size_t k = 0; k < w.size(); ++k) wall += (after.x[a] - w.x[k]).norm() < support;
+  }
+  std::printf(
+      "[passes] %lld fluid and %lld wall particles, %lld and %lld partners; the fastest of 3: "
+      "neighbours %.2e s, equation of state %.2e s, walls %.2e s, pair loop %.2e s (the walk "
+      "alone %.2e s)\n",
+      prof.particles, prof.wall_particles, prof.fluid_pairs, prof.wall_pairs, prof.neighbours,
+      prof.eos, prof.walls, prof.pair_loop[5], prof.pair_loop[0]);
+  EXPECT_EQ(prof.reps, 3);
+  EXPECT_EQ(prof.particles, static_cast<long long>(after.size()));
+  EXPECT_EQ(prof.fluid_pairs, fluid);
+  EXPECT_EQ(prof.wall_pairs, wall);
+  EXPECT_GT(wall, 0);
+  EXPECT_GT(prof.pair_loop[5], 0.0);
+  EXPECT_THROW(fs.profile_passes(0), Error);
 }

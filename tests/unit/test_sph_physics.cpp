@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <random>
+#include <type_traits>
 
 #include "wetsep/models/kernels.hpp"
 #include "wetsep/sph/pair_terms.hpp"
@@ -138,4 +140,93 @@ TEST(SphPhysics, ContinuityTermGivesTheDivergence) {
                 hdx, drho, -rho, err);
     EXPECT_LT(err, hdx < 1.5 ? 0.025 : 1e-3);
   }
+}
+
+// The profile of the pair loop by term (`wetsep bench --passes`) times the loop with terms left
+// out (terms::kLevels): each level must compute exactly the terms it names, so that the time a
+// level adds is that term's. A batch of random neighbours (density, pressure, velocity,
+// approaching and receding) against the loop with every term: the neighbour walk alone gives no
+// force, continuity alone the whole loop's density rate without diffusion, pressure the whole
+// loop's pressure acceleration, Morris the viscous acceleration of the loop without artificial
+// viscosity, and the last level is the step's loop itself, bit for bit.
+TEST(SphPhysics, ThePairLoopsLevelsByTermComputeTheTermsTheyName) {
+  const double dx = 0.004, h = 1.3 * dx;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  FluidLanes lanes;
+  int n = 0;
+  while (n < 48) {
+    const Vec3 r(2 * h * (2 * u01(rng) - 1), 2 * h * (2 * u01(rng) - 1),
+                 2 * h * (2 * u01(rng) - 1));
+    if (!(r.norm() < 2 * h) || r.norm() < 0.2 * dx) continue;
+    const double rho = 1000.0 * (1.0 + 0.01 * (2 * u01(rng) - 1)), p = 200.0 * u01(rng);
+    lanes.j[n] = n;
+    lanes.rx[n] = r.x(), lanes.ry[n] = r.y(), lanes.rz[n] = r.z();
+    lanes.r2[n] = r.squaredNorm();
+    lanes.ux[n] = 0.1 * (2 * u01(rng) - 1), lanes.uy[n] = 0.1 * (2 * u01(rng) - 1);
+    lanes.uz[n] = 0.1 * (2 * u01(rng) - 1);
+    lanes.m[n] = 1000.0 * dx * dx * dx;
+    lanes.rho[n] = rho;
+    lanes.inv_rho[n] = 1.0 / rho;
+    lanes.pterm[n] = p / (rho * rho);
+    lanes.rho_true[n] = rho;
+    ++n;
+  }
+  PairConstants c{};
+  c.rhoa = 1001.0, c.inv_rhoa = 1.0 / 1001.0, c.pa = 150.0, c.pa_term = 150.0 / (1001.0 * 1001.0);
+  c.rho_true_a = 1001.0, c.epsa = 1.0, c.eta2 = 0.01 * h * h, c.nu = 1e-6;
+  c.alpha_c = 0.1 * 20.0 * h, c.diff_coef = 2.0 * 0.1 * h * 20.0, c.rho0 = 1000.0;
+  c.inv_b = 7.0 / (1000.0 * 20.0 * 20.0), c.inv_gamma = 1.0 / 7.0, c.g_hydro = Vec3(0, 0, -9.81);
+  const WendlandC2::Gradient grad(h);
+  const auto sums = [&](auto level, const PairConstants& k) {
+    constexpr unsigned kTerms = decltype(level)::value;
+    PairSums s;
+    FluidLanes l = lanes;
+    if constexpr ((kTerms & terms::kDiffusion) != 0u)
+      pair_terms<false, false, Fourtakas, kTerms>(l, n, grad, k, s);
+    else
+      pair_terms<false, false, NoDiffusion, kTerms>(l, n, grad, k, s);
+    return s;
+  };
+  using L0 = std::integral_constant<unsigned, terms::kLevels[0]>;
+  using L1 = std::integral_constant<unsigned, terms::kLevels[1]>;
+  using L2 = std::integral_constant<unsigned, terms::kLevels[2]>;
+  using L3 = std::integral_constant<unsigned, terms::kLevels[3]>;
+  using L4 = std::integral_constant<unsigned, terms::kLevels[4]>;
+  using L5 = std::integral_constant<unsigned, terms::kLevels[5]>;
+  PairConstants no_av = c;
+  no_av.alpha_c = 0.0;
+  const PairSums s0 = sums(L0{}, c), s1 = sums(L1{}, c), s2 = sums(L2{}, c);
+  const PairSums s3 = sums(L3{}, c), s4 = sums(L4{}, c), s5 = sums(L5{}, c);
+  const PairSums morris_only = sums(L4{}, no_av);
+  PairSums step;  // the step's call: every term by default
+  {
+    FluidLanes l = lanes;
+    pair_terms<false, false, Fourtakas>(l, n, grad, c, step);
+  }
+  // The walk alone and continuity alone: no force.
+  for (const PairSums& s : {s0, s1})
+    for (double v : {s.ax, s.ay, s.az, s.px, s.py, s.pz}) EXPECT_EQ(v, 0.0);
+  EXPECT_NE(s1.drho, 0.0);
+  EXPECT_DOUBLE_EQ(s1.drho, s4.drho);  // the density rate without diffusion
+  EXPECT_NE(s4.drho, s5.drho);         // diffusion adds to it
+  for (double v : {s2.ax, s2.ay, s2.az}) EXPECT_EQ(v, 0.0);
+  EXPECT_NE(s2.pz, 0.0);
+  EXPECT_DOUBLE_EQ(s2.px, s5.px);
+  EXPECT_DOUBLE_EQ(s2.py, s5.py);
+  EXPECT_DOUBLE_EQ(s2.pz, s5.pz);
+  EXPECT_NE(s3.ax, 0.0);
+  EXPECT_DOUBLE_EQ(s3.ax, morris_only.ax);
+  EXPECT_DOUBLE_EQ(s3.ay, morris_only.ay);
+  EXPECT_DOUBLE_EQ(s3.az, morris_only.az);
+  EXPECT_NE(s4.ax, s3.ax);  // some pairs approach: the artificial viscosity acts
+  EXPECT_DOUBLE_EQ(s4.ax, s5.ax);
+  // The last level is the step's loop, bit for bit.
+  EXPECT_EQ(s5.drho, step.drho);
+  EXPECT_EQ(s5.ax, step.ax);
+  EXPECT_EQ(s5.pz, step.pz);
+  std::printf(
+      "[pair terms by level] drho: continuity %.6e, with diffusion %.6e; pressure z %.6e; "
+      "Morris x %.6e, with artificial viscosity %.6e\n",
+      s1.drho, s5.drho, s2.pz, s3.ax, s4.ax);
 }

@@ -62,7 +62,10 @@ FluidSystem::FluidSystem(const FluidParams& params, const Vec3& gravity, const B
   const KernelInfo& k = kernel(params_.kernel);  // throws for unknown names, listing them
   for_each_piece(Kernels{}, [&](auto kernel) {   // the pair loop of the kernel named
     using K = typename decltype(kernel)::type;
-    if (params_.kernel == K::name) compute_kernel_ = &FluidSystem::compute_impl<K>;
+    if (params_.kernel == K::name) {
+      compute_kernel_ = &FluidSystem::compute_impl<K>;
+      profile_kernel_ = &FluidSystem::profile_impl<K>;
+    }
   });
   if (!compute_kernel_) throw Error("fluid: kernel '" + params_.kernel + "' has no pair loop");
   diffusion_ = piece_index(Diffusions{}, params_.diffusion);
@@ -318,11 +321,54 @@ template <class K>
 void FluidSystem::compute_impl() {
   double t0 = now();
   equation_of_state();
+  timings_.eos += now() - t0;
   wall_particles_from_fluid<K>();
   timings_.boundary += now() - t0;
   t0 = now();
   pair_forces<K>();
   timings_.forces += now() - t0;
+}
+
+template <class K>
+void FluidSystem::profile_impl(int reps, PassProfile& out) {
+  // Round by round, every pass once, each pass's fastest evaluation kept: a burst of the host's
+  // other work then spoils one round of one pass, not the differences between the levels.
+  const auto best = [&](double& t, auto&& pass) {
+    const double t0 = now();
+    pass();
+    t = std::min(t, now() - t0);
+  };
+  out.neighbours = out.eos = out.walls = 1e300;
+  out.pair_loop.fill(1e300);
+  for (int r = 0; r < reps; ++r) {
+    best(out.neighbours, [&] {
+      build_grid();
+      wall_grid_.build(w_.x);
+    });
+    best(out.eos, [&] { equation_of_state(); });
+    best(out.walls, [&] { wall_particles_from_fluid<K>(); });
+    best(out.pair_loop[0], [&] { pair_forces<K, terms::kLevels[0]>(); });
+    best(out.pair_loop[1], [&] { pair_forces<K, terms::kLevels[1]>(); });
+    best(out.pair_loop[2], [&] { pair_forces<K, terms::kLevels[2]>(); });
+    best(out.pair_loop[3], [&] { pair_forces<K, terms::kLevels[3]>(); });
+    best(out.pair_loop[4], [&] { pair_forces<K, terms::kLevels[4]>(); });
+    best(out.pair_loop[5], [&] { pair_forces<K, terms::kLevels[5]>(); });  // (the step's)
+  }
+}
+
+FluidSystem::PassProfile FluidSystem::profile_passes(int reps) {
+  if (reps < 1) throw Error("fluid: the profile needs at least one evaluation per pass");
+  PassProfile out;
+  out.reps = reps;
+  out.particles = static_cast<long long>(p_.size());
+  out.wall_particles = static_cast<long long>(w_.size());
+  // The passes at the state as it is, in `reps` rounds; the full pair loop last in each, so
+  // that the derivatives are left as the step's evaluation made them (every pass is a function
+  // of the state alone).
+  (this->*profile_kernel_)(reps, out);
+  out.fluid_pairs = last_pairs_[0];
+  out.wall_pairs = last_pairs_[1];
+  return out;
 }
 
 void FluidSystem::equation_of_state() {
@@ -406,7 +452,7 @@ void FluidSystem::wall_particles_from_fluid() {
   });
 }
 
-template <class K>
+template <class K, unsigned kTerms>
 void FluidSystem::pair_forces() {
   const int nf = static_cast<int>(p_.size());
   const int nw = static_cast<int>(w_.size());
@@ -451,11 +497,13 @@ void FluidSystem::pair_forces() {
   struct Reduced {
     double amax = 0.0, vmax = 0.0, cmax = 0.0;
     double fwx = 0.0, fwy = 0.0, fwz = 0.0;
+    long long fluid_pairs = 0, wall_pairs = 0;  // partners within the support
   };
   const auto join = [](Reduced& t, const Reduced& e) {
     t.amax = std::max(t.amax, e.amax), t.vmax = std::max(t.vmax, e.vmax);
     t.cmax = std::max(t.cmax, e.cmax);
     t.fwx += e.fwx, t.fwy += e.fwy, t.fwz += e.fwz;
+    t.fluid_pairs += e.fluid_pairs, t.wall_pairs += e.wall_pairs;
   };
   // The particles evaluated: all, or in a run across ranks the owned ones.
   const bool all = p_.owner.empty();
@@ -475,6 +523,7 @@ void FluidSystem::pair_forces() {
     const PairConstants c{rhoa, inv_rhoa, pa,        pa_term, rho_true_a, epsa,      eta2,
                           nu,   alpha_c,  diff_coef, rho0,    inv_b,      inv_gamma, g_hydro};
     PairSums sums, wall_sums;  // over the fluid and over the wall particles
+    int n_fluid = 0, n_wall = 0;  // partners within the support
     // The fluid neighbours in batches: the driver gathers the candidates within the support
     // into lanes, kept by a test without branches; their data are gathered here, the pair terms
     // computed by one loop that the compiler vectorises, and summed in the candidates' order.
@@ -492,13 +541,20 @@ void FluidSystem::pair_forces() {
         L.uy[q] = uab.y();
         L.uz[q] = uab.z();
       }
-      with_piece(Diffusions{}, diffusion, [&](auto piece) {  // the diffusion named
-        using D = typename decltype(piece)::type;
-        if (volume_form)
-          pair_terms<false, true, D>(L, nl, grad_f, c, sums);
-        else
-          pair_terms<false, false, D>(L, nl, grad_f, c, sums);
-      });
+      n_fluid += nl;
+      if constexpr ((kTerms & terms::kDiffusion) != 0u) {
+        with_piece(Diffusions{}, diffusion, [&](auto piece) {  // the diffusion named
+          using D = typename decltype(piece)::type;
+          if (volume_form)
+            pair_terms<false, true, D, kTerms>(L, nl, grad_f, c, sums);
+          else
+            pair_terms<false, false, D, kTerms>(L, nl, grad_f, c, sums);
+        });
+      } else if (volume_form) {
+        pair_terms<false, true, NoDiffusion, kTerms>(L, nl, grad_f, c, sums);
+      } else {
+        pair_terms<false, false, NoDiffusion, kTerms>(L, nl, grad_f, c, sums);
+      }
     };
     const auto keep = [a](int j, const Vec3&, int within) { return within & (j != a); };
     pairs::for_each_partner_batch(grid_, xs, xa, support_, L, keep, evaluate);
@@ -521,10 +577,11 @@ void FluidSystem::pair_forces() {
         L.uy[q] = ug.y();
         L.uz[q] = ug.z();
       }
+      n_wall += nl;
       if (volume_form)
-        pair_terms<true, true, NoDiffusion>(L, nl, grad_f, c, wall_sums);
+        pair_terms<true, true, NoDiffusion, kTerms>(L, nl, grad_f, c, wall_sums);
       else
-        pair_terms<true, false, NoDiffusion>(L, nl, grad_f, c, wall_sums);
+        pair_terms<true, false, NoDiffusion, kTerms>(L, nl, grad_f, c, wall_sums);
     };
     const auto keep_wall = [&](int w, const Vec3& r, int within) {  // not behind a face
       return one_sided && within ? static_cast<int>(!w_.hidden(w, r)) : within;
@@ -546,12 +603,14 @@ void FluidSystem::pair_forces() {
     e.amax = std::max(e.amax, a_all.squaredNorm());
     e.vmax = std::max(e.vmax, va.squaredNorm());
     e.cmax = std::max(e.cmax, eos.sound_speed(rho_true_a));
+    e.fluid_pairs += n_fluid, e.wall_pairs += n_wall;
   };
   const int nq = all ? nf : static_cast<int>(active_.size());
   const Reduced red = pairs::reduce_queries(nq, {threads_, 128}, Reduced{}, particle, join);
   const double amax = red.amax, vmax = red.vmax, cmax = red.cmax;
   const double fwx = red.fwx, fwy = red.fwy, fwz = red.fwz;
   wall_force_ = Vec3(fwx, fwy, fwz);
+  last_pairs_ = {red.fluid_pairs, red.wall_pairs};
   max_accel_ = std::sqrt(amax);
   max_speed_ = std::sqrt(vmax);
   max_sound_ = std::max(cmax, eos.c0);

@@ -37,6 +37,7 @@
 #include "wetsep/geometry/wall_sampling.hpp"
 #include "wetsep/neighbors/cell_grid.hpp"
 #include "wetsep/sph/physics.hpp"
+#include "wetsep/sph/terms.hpp"
 #include "wetsep/sph/time_step.hpp"
 
 namespace wetsep {
@@ -139,7 +140,9 @@ struct WallParticles : ParticleFields<WallParticles> {
 };
 
 struct FluidTimings {
-  double neighbours = 0.0, boundary = 0.0, forces = 0.0, integrate = 0.0;
+  // boundary: the equation of state with the pair terms' per-particle factors, and the wall
+  // particles' extrapolation; eos: the first of the two alone.
+  double neighbours = 0.0, boundary = 0.0, forces = 0.0, integrate = 0.0, eos = 0.0;
 };
 
 class FluidSystem {
@@ -219,6 +222,24 @@ class FluidSystem {
   void set_pushed_back(long long n) { pushed_back_ = n; }
   void set_removed(long long n) { removed_ = n; }
   const FluidTimings& timings() const { return timings_; }
+  // The evaluation of the derivatives pass by pass, at the current state (`wetsep bench
+  // --passes`): in `reps` rounds of one evaluation of each pass, the seconds of each pass's
+  // fastest evaluation: the neighbour build (the cell grids
+  // of fluid and wall particles), the equation of state, the wall particles' extrapolation and
+  // the pair loop by term (pair_loop[k]: terms::kLevels[k], the neighbour walk alone, then
+  // continuity, pressure, Morris viscosity, artificial viscosity and density diffusion added one
+  // after the other; the last is the step's own loop), with the partners within the support of
+  // one evaluation. The state is left as it was (the derivatives as the step's loop makes them).
+  struct PassProfile {
+    int reps = 0;
+    long long particles = 0, wall_particles = 0, fluid_pairs = 0, wall_pairs = 0;
+    double neighbours = 0.0, eos = 0.0, walls = 0.0;
+    std::array<double, 6> pair_loop{};
+  };
+  PassProfile profile_passes(int reps);
+  // The partners within the support that the last evaluation's pair loop summed over: fluid
+  // and wall particles (counted per evaluated particle).
+  std::array<long long, 2> last_pairs() const { return last_pairs_; }
   // Bytes held by the fluid and wall particles, the grids and the integrator's scratch.
   std::size_t memory_bytes() const;
   // The threads of its parallel loops (default: default_threads() when made). The results do
@@ -283,8 +304,12 @@ class FluidSystem {
   void equation_of_state();
   template <class K>
   void wall_particles_from_fluid();
-  template <class K>
+  template <class K, unsigned kTerms = terms::kAll>
   void pair_forces();
+  template <class K>
+  void profile_impl(int reps, PassProfile& out);
+  void (FluidSystem::*profile_kernel_)(int, PassProfile&) = nullptr;  // profile_impl<the kernel>
+  std::array<long long, 2> last_pairs_{0, 0};
   // The wall particles of `w` placed where their walls are at the walls' time.
   void place_walls(WallParticles& w) const;
   void select_wall_particles();  // the active ones, from every one sampled

@@ -13,6 +13,7 @@
 #include "wetsep/core/types.hpp"
 #include "wetsep/models/diffusion.hpp"
 #include "wetsep/sph/physics.hpp"
+#include "wetsep/sph/terms.hpp"
 
 namespace wetsep::sph {
 
@@ -55,9 +56,14 @@ struct PairSums {
 // term and the artificial viscosity against the no-slip ghost velocity (ux, uy, uz); m is the
 // wet-weighted mass and rho_true the wet-weighted volume; no diffusion. Diffusion is an entry of
 // the diffusion registry (models/diffusion.hpp), whose traits choose the density terms.
-template <bool kWall, bool kVolumeForm, class Diffusion, class G>
+// kTerms (terms::) leaves terms out for the profile; a step evaluates them all.
+template <bool kWall, bool kVolumeForm, class Diffusion, unsigned kTerms = terms::kAll, class G>
 void pair_terms(FluidLanes& L, int n, const G& grad_f, const PairConstants& c, PairSums& s) {
   static_assert(!kWall || !Diffusion::active, "no diffusion against walls");
+  static_assert(!Diffusion::active || (kTerms & terms::kDiffusion), "diffusion left out");
+  constexpr bool kCont = (kTerms & terms::kContinuity) != 0,
+                 kPres = (kTerms & terms::kPressure) != 0;
+  constexpr bool kVisc = (kTerms & terms::kViscous) != 0, kArt = (kTerms & terms::kArtificial) != 0;
   const double rhoa = c.rhoa, inv_rhoa = c.inv_rhoa, pa = c.pa, pa_term = c.pa_term;
   const double rho_true_a = c.rho_true_a, epsa = c.epsa, eta2 = c.eta2, nu = c.nu;
   const double alpha_c = c.alpha_c, diff_coef = c.diff_coef, rho0 = c.rho0, inv_b = c.inv_b;
@@ -75,29 +81,40 @@ void pair_terms(FluidLanes& L, int n, const G& grad_f, const PairConstants& c, P
     // One division: 1 / ((r^2 + eta^2) (rho_a + rho_b)) gives both denominators.
     const double rho_sum = rhoa + L.rho[q];
     const double d = 1.0 / ((r2 + eta2) * rho_sum);
-    const double inv_q = d * rho_sum;
-    double dr;  // continuity
-    if constexpr (kWall)
+    [[maybe_unused]] const double inv_q = d * rho_sum;
+    double dr = 0.0;  // continuity
+    if constexpr (kCont && kWall)
       dr = m * (L.wx[q] * gx + L.wy[q] * gy + L.wz[q] * gz);
-    else
+    else if constexpr (kCont)
       dr = m * (ux * gx + uy * gy + uz * gz);
-    double pc;
-    if constexpr (kVolumeForm && kWall)
-      pc = L.rho_true[q] * (pa + L.pterm[q]) * inv_rhoa;
-    else if constexpr (kVolumeForm)
-      pc = m * inv_rho * (pa + L.pterm[q]) * inv_rhoa;
-    else
-      pc = m * (pa_term + L.pterm[q]);
-    px -= pc * gx;
-    py -= pc * gy;
-    pz -= pc * gz;
+    else if constexpr (kTerms == 0u)
+      dr = r2 + gx + gy + gz;  // (the walk alone: its distances and kernel gradients)
+    if constexpr (kPres) {
+      double pc;
+      if constexpr (kVolumeForm && kWall)
+        pc = L.rho_true[q] * (pa + L.pterm[q]) * inv_rhoa;
+      else if constexpr (kVolumeForm)
+        pc = m * inv_rho * (pa + L.pterm[q]) * inv_rhoa;
+      else
+        pc = m * (pa_term + L.pterm[q]);
+      px -= pc * gx;
+      py -= pc * gy;
+      pz -= pc * gz;
+    }
     // Morris, and the artificial viscosity of approaching pairs.
-    const double ur = ux * rx + uy * ry + uz * rz;
-    const double sa = ur < 0.0 ? m * alpha_c * ur * 2.0 * d : 0.0;
-    const double sv = m * nu * (inv_rhoa + inv_rho) * rgw * inv_q;
-    ax += sv * ux + sa * gx;
-    ay += sv * uy + sa * gy;
-    az += sv * uz + sa * gz;
+    if constexpr (kVisc && kArt) {
+      const double ur = ux * rx + uy * ry + uz * rz;
+      const double sa = ur < 0.0 ? m * alpha_c * ur * 2.0 * d : 0.0;
+      const double sv = m * nu * (inv_rhoa + inv_rho) * rgw * inv_q;
+      ax += sv * ux + sa * gx;
+      ay += sv * uy + sa * gy;
+      az += sv * uz + sa * gz;
+    } else if constexpr (kVisc) {
+      const double sv = m * nu * (inv_rhoa + inv_rho) * rgw * inv_q;
+      ax += sv * ux;
+      ay += sv * uy;
+      az += sv * uz;
+    }
     if constexpr (Diffusion::active) {
       // On the true density rho = rho_bar / eps: a varying fluid fraction is not a density
       // difference to diffuse away. The rate of rho_bar is eps_a times that of rho. Fourtakas:
