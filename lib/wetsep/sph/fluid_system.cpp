@@ -522,7 +522,7 @@ void FluidSystem::pair_forces() {
     const double pa = p_.p[a], pa_term = ax[a].pterm, rho_true_a = ax[a].rho_true;
     const PairConstants c{rhoa, inv_rhoa, pa,        pa_term, rho_true_a, epsa,      eta2,
                           nu,   alpha_c,  diff_coef, rho0,    inv_b,      inv_gamma, g_hydro};
-    PairSums sums, wall_sums;  // over the fluid and over the wall particles
+    PairSums sums, wall_sums;     // over the fluid and over the wall particles
     int n_fluid = 0, n_wall = 0;  // partners within the support
     // The fluid neighbours in batches: the driver gathers the candidates within the support
     // into lanes, kept by a test without branches; their data are gathered here, the pair terms
