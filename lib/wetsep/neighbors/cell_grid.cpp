@@ -92,30 +92,51 @@ void CellGrid::occupied_within(int reach, std::vector<unsigned char>& out,
   out.resize(ncell);
   scratch.resize(ncell);
   for (int c = 0; c < ncell; ++c) out[c] = start_[c + 1] > start_[c];
-  // One pass per axis: a cell is marked if a cell within `reach` along that axis is.
+  // One pass per axis: a cell is marked if a cell within `reach` along that axis is. Along each
+  // line of cells a window of 2 reach + 1 cells slides, counting the marked ones in it: a pass
+  // costs a few operations per cell, whatever the reach.
   for (int a = 0; a < 3; ++a) {
     std::swap(out, scratch);
     const int n = dims_[a];
     const int stride = a == 0 ? 1 : (a == 1 ? dims_[0] : dims_[0] * dims_[1]);
-    const bool all = periodic_[a] && 2 * reach + 1 >= n;
-    for (int c = 0; c < ncell; ++c) {
-      const int i = (c / stride) % n;
-      const int base = c - i * stride;
-      unsigned char m = 0;
-      if (all) {
-        for (int k = 0; k < n && !m; ++k) m = scratch[base + k * stride];
-      } else {
-        for (int d = -reach; d <= reach && !m; ++d) {
-          int k = i + d;
-          if (periodic_[a])
-            k = k < 0 ? k + n : (k >= n ? k - n : k);
-          else if (k < 0 || k >= n)
-            continue;
-          m = scratch[base + k * stride];
+    const int blocks = ncell / (n * stride);
+    const bool periodic = periodic_[a];
+    const bool all = periodic && 2 * reach + 1 >= n;
+    for (int hi = 0; hi < blocks; ++hi)
+      for (int lo = 0; lo < stride; ++lo) {
+        const unsigned char* in = scratch.data() + static_cast<std::size_t>(hi) * n * stride + lo;
+        unsigned char* to = out.data() + static_cast<std::size_t>(hi) * n * stride + lo;
+        const auto at = [&](int k) {
+          return static_cast<int>(in[static_cast<std::size_t>(k) * stride]);
+        };
+        if (all) {
+          int any = 0;
+          for (int k = 0; k < n && !any; ++k) any = at(k);
+          for (int k = 0; k < n; ++k) to[static_cast<std::size_t>(k) * stride] = any ? 1 : 0;
+          continue;
+        }
+        // The window [i - reach, i + reach]: wrapped on a periodic axis, cut at the ends of an
+        // open one.
+        const auto wrap = [&](int k) { return k < 0 ? k + n : (k >= n ? k - n : k); };
+        int count = 0;
+        for (int d = -reach; d <= reach; ++d) {
+          const int k = d;
+          if (periodic)
+            count += at(wrap(k));
+          else if (k >= 0 && k < n)
+            count += at(k);
+        }
+        for (int i = 0; i < n; ++i) {
+          to[static_cast<std::size_t>(i) * stride] = count > 0 ? 1 : 0;
+          const int leave = i - reach, enter = i + reach + 1;
+          if (periodic) {
+            count += at(wrap(enter)) - at(wrap(leave));
+          } else {
+            if (leave >= 0) count -= at(leave);
+            if (enter < n) count += at(enter);
+          }
         }
       }
-      out[c] = m;
-    }
   }
 }
 
