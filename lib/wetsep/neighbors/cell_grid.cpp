@@ -48,6 +48,7 @@ void CellGrid::setup(const Box& domain, double cell_size, std::array<bool, 3> pe
       inv_period_[d] = 1.0 / extent[d];
     }
     inv_width_[d] = 1.0 / width;
+    width_[d] = width;
     cell_ = std::min(cell_, width);
   }
   start_.assign(static_cast<std::size_t>(cells) + 1, 0);

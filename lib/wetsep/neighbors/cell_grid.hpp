@@ -124,12 +124,19 @@ class CellGrid {
       axis_span(a, v, reach * inv_width_[a], lo[a], hi[a], all[a]);
     }
     const double reach2 = reach * reach;
+    // The gaps along y, once for every row of z (at most kRows of them; more with cells far
+    // smaller than the radius, worked out per row then).
+    constexpr int kRows = 16;
+    double gy_row[kRows];
+    const bool y_once = hi[1] - lo[1] < kRows;
+    if (y_once)
+      for (int j = lo[1]; j <= hi[1]; ++j) gy_row[j - lo[1]] = gap(1, u[1], j, all[1]);
     for (int k = lo[2]; k <= hi[2]; ++k) {
       const double gz = gap(2, u[2], k, all[2]);
       if (gz * gz > reach2) continue;
       const int kk = k < 0 ? k + dims_[2] : (k >= dims_[2] ? k - dims_[2] : k);
       for (int j = lo[1]; j <= hi[1]; ++j) {
-        const double gy = gap(1, u[1], j, all[1]);
+        const double gy = y_once ? gy_row[j - lo[1]] : gap(1, u[1], j, all[1]);
         const double rest = reach2 - gy * gy - gz * gz;
         if (rest < 0.0) continue;
         const int jj = j < 0 ? j + dims_[1] : (j >= dims_[1] ? j - dims_[1] : j);
@@ -174,12 +181,13 @@ class CellGrid {
       g = c - v;
     else if (v > c + 1 && (periodic_[a] || c < dims_[a] - 1))
       g = v - (c + 1);
-    return g / inv_width_[a];
+    return g * width_[a];
   }
 
   Vec3 origin_ = Vec3::Zero();
   double cell_ = 1.0;
   Vec3 inv_width_ = Vec3::Ones();  // 1 / cell width per axis
+  Vec3 width_ = Vec3::Ones();      // the cell width per axis
   std::array<bool, 3> periodic_{false, false, false};
   Vec3 period_ = Vec3::Zero(), inv_period_ = Vec3::Zero();
   std::array<int, 3> dims_{1, 1, 1};
