@@ -310,7 +310,12 @@ void FluidSystem::compute(double t) {
     place_walls(w_);
   bool moving = false;
   for (const auto& w : walls_) moving = moving || w->moving();
-  if (moving || !wall_grid_built_) wall_grid_.build(w_.x);
+  if (moving || !wall_grid_built_) {
+    wall_grid_.build(w_.x);
+    // The cells with a wall particle within 3 cells of half the support (more than a search
+    // spans): a fluid particle whose cell has none has no wall partner, without a search.
+    wall_grid_.occupied_within(3, near_walls_, near_scratch_);
+  }
   wall_grid_built_ = true;
   all_dirty_ = true;
   timings_.neighbours += now() - t0;
@@ -344,6 +349,7 @@ void FluidSystem::profile_impl(int reps, PassProfile& out) {
     best(out.neighbours, [&] {
       build_grid();
       wall_grid_.build(w_.x);
+      wall_grid_.occupied_within(3, near_walls_, near_scratch_);
     });
     best(out.eos, [&] { equation_of_state(); });
     best(out.walls, [&] { wall_particles_from_fluid<K>(); });
@@ -586,7 +592,8 @@ void FluidSystem::pair_forces() {
     const auto keep_wall = [&](int w, const Vec3& r, int within) {  // not behind a face
       return one_sided && within ? static_cast<int>(!w_.hidden(w, r)) : within;
     };
-    pairs::for_each_partner_batch(wall_grid_, wx, xa, support_, L, keep_wall, evaluate_walls);
+    if (near_walls_[wall_grid_.cell_of(xa)])
+      pairs::for_each_partner_batch(wall_grid_, wx, xa, support_, L, keep_wall, evaluate_walls);
     const Vec3 acc_w(wall_sums.ax, wall_sums.ay, wall_sums.az);
     const Vec3 acc_p_w(wall_sums.px, wall_sums.py, wall_sums.pz);
     const Vec3 acc_p = Vec3(sums.px, sums.py, sums.pz) + acc_p_w;
@@ -782,7 +789,7 @@ std::size_t FluidSystem::memory_bytes() const {
   all_w_.for_each_field([&](const char*, const auto& a, FieldUse) { b += vector_bytes(a); });
   b += vector_bytes(wall_index_, wall_active_, near_wall_);
   b += vector_bytes(margin_, a_ext_, v_half_, rho_half_, wsum_, perm_, tmp_v3_, tmp_d_, tmp_u_,
-                    aux_, wall_aux_, near_fluid_, near_scratch_);
+                    aux_, wall_aux_, near_fluid_, near_walls_, near_scratch_);
   // The wall bands: a hash set node per cell (key, next pointer) and its bucket.
   for (const auto& band : wall_band_) b += band.size() * 24 + band.bucket_count() * 8;
   return b + grid_.memory_bytes() + wall_grid_.memory_bytes();

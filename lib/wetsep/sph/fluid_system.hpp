@@ -358,6 +358,7 @@ class FluidSystem {
   };
   std::vector<PairAux> aux_, wall_aux_;
   std::vector<unsigned char> near_fluid_, near_scratch_;  // grid_ cells with fluid within reach
+  std::vector<unsigned char> near_walls_;  // wall_grid_ cells with wall particles within reach
   std::vector<int> perm_;
   std::vector<Vec3> tmp_v3_;
   std::vector<double> tmp_d_;
