@@ -73,7 +73,9 @@ void FluidSystem::add_wall_particles(std::shared_ptr<const MeshWall> wall,
 
 void FluidSystem::keep_out_of_walls(double dt) {
   const int n = static_cast<int>(p_.size());
-  const double gap = 0.1 * params_.dx;  // where a particle that crossed is put back
+  // Where a particle that crossed is put back: just in front of the surface (docs/models.md, "Kept
+  // on the water side": farther out, the jump feeds the water energy at moving lifters).
+  const double gap = 0.01 * params_.dx;
   // Each particle keeps a margin: how far it is known to be from every wall surface. It shrinks
   // by the most the particle and the wall can have closed in on each other in a step; only a
   // particle whose margin is used up is measured again.
