@@ -207,17 +207,12 @@ const WallParticles& FluidSystem::wall_particles() const {
     aw.wet[i] = dry;
     aw.v_ghost[i] = aw.v_wall[i];
   }
-  for (std::size_t k = 0; k < wall_index_.size(); ++k) {
-    const int i = wall_index_[k];
-    aw.x[i] = w_.x[k];
-    aw.v_wall[i] = w_.v_wall[k];
-    aw.v_ghost[i] = w_.v_ghost[k];
-    aw.p[i] = w_.p[k];
-    aw.rho[i] = w_.rho[k];
-    aw.wet[i] = w_.wet[k];
-    aw.side_n[i] = w_.side_n[k];
-    aw.side_d[i] = w_.side_d[k];
-  }
+  // Every field of the active ones back to its place (the field list, as select_wall_particles()
+  // took them; the ones they share unchanged are copied back as they are).
+  const std::size_t nk = wall_index_.size();
+  aw.for_each_field_with(w_, [&](const char*, auto& to, const auto& from, FieldUse) {
+    for (std::size_t k = 0; k < nk; ++k) to[wall_index_[k]] = from[k];
+  });
   all_dirty_ = false;
   return all_w_;
 }
