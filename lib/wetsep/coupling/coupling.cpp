@@ -15,11 +15,33 @@
 namespace wetsep::coupling {
 
 namespace {
-// Completeness at which a particle counts as fully submerged (see coupling.hpp).
+// `completeness`: the completeness at which a particle counts as fully submerged.
 constexpr double kSubmerged = 0.95;
 
 double sphere_volume(double r) {
   return 4.0 / 3.0 * kPi * r * r * r;
+}
+
+// The heights through a sphere at which the free surface is looked for: from its bottom
+// (t = -1, in radii from the centre along up) to its top (t = 1).
+constexpr int kProbes = 5;
+constexpr double kProbeStep = 2.0 / (kProbes - 1);
+
+// The share of a sphere's volume below the height x r above its bottom (a cap, x in [0, 2]).
+double cap_share(double x) {
+  return x * x * (3.0 - x) / 4.0;
+}
+
+// phi from the water's kernel sum at the probes, bottom to top: the surface is the first height
+// from below where the sum falls under 1/2.
+double share_below_surface(const std::array<double, kProbes>& c) {
+  if (!(c[0] >= 0.5)) return 0.0;
+  for (int k = 1; k < kProbes; ++k)
+    if (c[k] < 0.5) {
+      const double x = kProbeStep * ((k - 1) + (c[k - 1] - 0.5) / (c[k - 1] - c[k]));
+      return cap_share(x);
+    }
+  return 1.0;
 }
 }  // namespace
 
@@ -55,10 +77,76 @@ Coupling::Coupling(const CouplingParams& params, const Box& domain)
   wall_grid_.setup(domain_, support_, params_.periodic);
 }
 
+void Coupling::submerged_shares(const SolidParticles& solids, const sph::FluidParticles& fluid,
+                                const sph::WallParticles& walls, bool all,
+                                std::vector<double>& out) {
+  const int ns = static_cast<int>(solids.size());
+  const double h = params_.surface_h;
+  const double g = params_.gravity.norm();
+  out.assign(ns, 1.0);
+  if (!(h > 0.0) || !(g > 0.0) || ns == 0) return;  // no free surface: every sphere whole
+  const Vec3 up = -params_.gravity / g;
+  const double reach = sph::kernel(params_.kernel).support * h;  // the fluid's support
+  double r_max = 0.0;
+  for (int i = 0; i < ns; ++i) r_max = std::max(r_max, solids.radius[i]);
+  const double cell = reach + r_max;
+  if (cell > surface_cell_ || cell < 0.5 * surface_cell_) {
+    surface_fluid_grid_.setup(domain_, cell, params_.periodic);
+    surface_wall_grid_.setup(domain_, cell, params_.periodic);
+    surface_cell_ = cell;
+  }
+  surface_fluid_grid_.build(fluid.x);
+  const int nw = static_cast<int>(walls.size());
+  if (nw > 0) surface_wall_grid_.build(walls.x);
+  const double reach2 = reach * reach;
+  const double vol_w = params_.wall_volume;
+  const std::vector<char>* owned = all ? nullptr : own_.solids;
+  pairs::for_each_query(ns, {threads_, 4}, [&](int i) {
+    if (owned && !(*owned)[i]) {
+      out[i] = 0.0;
+      return;
+    }
+    const double r = solids.radius[i];
+    std::array<Vec3, kProbes> off;  // probe k at x_i + off[k]
+    for (int k = 0; k < kProbes; ++k) off[k] = (r * (k * kProbeStep - 1.0)) * up;
+    std::array<double, kProbes> c{};
+    const double around2 = (reach + r) * (reach + r);
+    pairs::for_each_partner(surface_fluid_grid_, fluid.x.data(), solids.x[i], around2,
+                            [&](int a, const Vec3& rel, double) {
+                              const double va = fluid.mass[a] / fluid.rho[a];
+                              for (int k = 0; k < kProbes; ++k) {
+                                const double d2 = (rel + off[k]).squaredNorm();
+                                if (d2 < reach2) c[k] += va * w_(std::sqrt(d2), h);
+                              }
+                            });
+    if (nw > 0)
+      pairs::for_each_partner(surface_wall_grid_, walls.x.data(), solids.x[i], around2,
+                              [&](int w, const Vec3& rel, double) {
+                                if (!(walls.wet[w] > 0.0)) return;
+                                for (int k = 0; k < kProbes; ++k) {
+                                  const Vec3 d = rel + off[k];  // probe - wall particle
+                                  const double d2 = d.squaredNorm();
+                                  if (d2 < reach2 && !walls.hidden(w, d))
+                                    c[k] += vol_w * walls.wet[w] * w_(std::sqrt(d2), h);
+                                }
+                              });
+    out[i] = share_below_surface(c);
+  });
+}
+
 void Coupling::update_fluid_fraction(const SolidParticles& solids,
                                      const sph::FluidParticles& fluid) {
+  update_fluid_fraction(solids, fluid, sph::WallParticles{});
+}
+
+void Coupling::update_fluid_fraction(const SolidParticles& solids, const sph::FluidParticles& fluid,
+                                     const sph::WallParticles& walls) {
   const double t0 = omp_get_wtime();
   const int nf = static_cast<int>(fluid.size());
+  // `submerged`: only the submerged part of each sphere displaces water (every solid held:
+  // across ranks the ghosts' as well, from the water this rank holds around them).
+  submerged_shares(solids, fluid, walls, true, submerged_);
+  const bool shares = params_.surface_h > 0.0;
   solid_grid_.build(solids.x);
   const double support2 = support_ * support_;
   const double h = params_.h_c;
@@ -83,7 +171,8 @@ void Coupling::update_fluid_fraction(const SolidParticles& solids,
       double s = 0.0;
       pairs::for_each_partner(solid_grid_, solids.x.data(), fluid.x[a], support2,
                               [&](int i, const Vec3&, double r2) {
-                                s += sphere_volume(solids.radius[i]) * w_(std::sqrt(r2), h);
+                                const double v = sphere_volume(solids.radius[i]);
+                                s += (shares ? submerged_[i] * v : v) * w_(std::sqrt(r2), h);
                               });
       double e = 1.0 - s;
       m.lowest = std::min(m.lowest, e);
@@ -114,11 +203,12 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
   const double t0 = omp_get_wtime();
   const int nf = static_cast<int>(fluid.size());
   const int ns = static_cast<int>(solids.size());
-  const int nw = static_cast<int>(walls.size());
   const double h = params_.h_c;
   const double support2 = support_ * support_;
   const double rho0 = params_.rho_f;
+  const int nw = static_cast<int>(walls.size());
   const double vol_w = params_.wall_volume;
+  const bool shares = params_.surface_h > 0.0;
   const CouplingParams& P = params_;
   // Across ranks, the sums over the whole take the owned particles (the others' owners add them).
   const bool all_fluid = own_.fluid_rank < 0 || fluid.owner.size() != fluid.size();
@@ -150,10 +240,13 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
   SolidCouplingState& st = state_;
   for (auto* v : {&st.force, &st.drag, &st.pressure_force, &st.fluid_velocity, &residual_})
     v->resize(ns);
-  for (auto* v : {&st.eps, &st.reynolds, &st.completeness, &shepard_, &share_p_}) v->resize(ns);
+  for (auto* v : {&st.eps, &st.reynolds, &shepard_, &share_p_}) v->resize(ns);
+  // `submerged`: the submerged share of each owned sphere, at the positions of now.
+  if (shares) submerged_shares(solids, fluid, walls, false, st.submerged);
+  st.submerged.resize(ns);
 
   fluid_grid_.build(fluid.x);
-  wall_grid_.build(walls.x);
+  if (!shares) wall_grid_.build(walls.x);
   const Vec3 grad_mean = grad_mean_;
 
   pairs::for_each_query(ns, {threads_, 4}, [&](int i) {
@@ -162,7 +255,7 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
       residual_[i].setZero();
       st.force[i].setZero(), st.drag[i].setZero(), st.pressure_force[i].setZero();
       st.fluid_velocity[i].setZero();
-      st.eps[i] = 1.0, st.reynolds[i] = 0.0, st.completeness[i] = 0.0;
+      st.eps[i] = 1.0, st.reynolds[i] = 0.0;
       return;
     }
     const Vec3 xi = solids.x[i];
@@ -178,14 +271,18 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
                               // -V_a W grad p (a_p = -grad p / rho_bar: the pressure accel.)
                               s_grad += (wv * fluid.rho[a]) * fluid.a_p[a];
                             });
-    if (nw > 0)
-      pairs::for_each_partner(wall_grid_, walls.x.data(), xi, support2,
-                              [&](int w, const Vec3& r, double r2) {
-                                if (walls.hidden(w, r)) return;  // behind a one-sided face
-                                c += vol_w * walls.wet[w] * w_(std::sqrt(r2), h);
-                              });
-    c += s;
-    st.completeness[i] = c;
+    if (!shares) {
+      // `completeness`: the forces fade with the water around the sphere over the averaging
+      // support (fluid plus wet wall particles), min(1, C / 0.95).
+      if (nw > 0)
+        pairs::for_each_partner(wall_grid_, walls.x.data(), xi, support2,
+                                [&](int w, const Vec3& r, double r2) {
+                                  if (walls.hidden(w, r)) return;  // behind a one-sided face
+                                  c += vol_w * walls.wet[w] * w_(std::sqrt(r2), h);
+                                });
+      c += s;
+      st.submerged[i] = std::min(1.0, c / kSubmerged);
+    }
     const double vol = sphere_volume(solids.radius[i]);
     Vec3 f_drag = Vec3::Zero(), f_p = -vol * grad_mean;
     shepard_[i] = s;
@@ -194,7 +291,7 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
     if (s > 0.0) {
       const Vec3 u = s_u / s;
       const double eps = s_eps / s;
-      const double fade = std::min(1.0, c / kSubmerged);
+      const double fade = st.submerged[i];
       st.fluid_velocity[i] = u;
       st.eps[i] = eps;
       DragInput in;
@@ -278,9 +375,10 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
 
 std::size_t Coupling::memory_bytes() const {
   const SolidCouplingState& q = state_;
-  return vector_bytes(shepard_, share_p_, residual_, fluid_accel_, q.force, q.drag,
-                      q.pressure_force, q.fluid_velocity, q.eps, q.reynolds, q.completeness) +
-         solid_grid_.memory_bytes() + fluid_grid_.memory_bytes() + wall_grid_.memory_bytes();
+  return vector_bytes(shepard_, share_p_, residual_, fluid_accel_, submerged_, q.force, q.drag,
+                      q.pressure_force, q.fluid_velocity, q.eps, q.reynolds, q.submerged) +
+         solid_grid_.memory_bytes() + fluid_grid_.memory_bytes() + wall_grid_.memory_bytes() +
+         surface_fluid_grid_.memory_bytes() + surface_wall_grid_.memory_bytes();
 }
 
 }  // namespace wetsep::coupling

@@ -10,9 +10,20 @@
 //       (rho0/rho_i) G_i (rho_i the interpolated true density: the weak compressibility of the
 //       SPH water does not make a sphere of density rho0 rise); the difference is taken from the
 //       fluid as a whole, by mass.
-//     Both fade with the completeness C_i of the water around the particle (fluid plus wet wall
-//     particles: C = 1 under water, 1/2 at a free surface, 0 in air): factor min(1, C_i / 0.95),
-//     so a particle rising through the free surface loses its buoyancy smoothly and floats.
+//     Both fade at the free surface, by the case's coupling.free_surface:
+//     `completeness` (the default): with the completeness C_i of the water around the particle
+//       over the averaging support (fluid plus wet wall particles: C = 1 under water, 1/2 at a
+//       free surface, 0 in air): factor min(1, C_i / 0.95), so a particle rising through the
+//       free surface loses its buoyancy smoothly and floats (too deep: where C = 0.95 rho_p/rho_f).
+//     `submerged`: they act on the submerged part of the sphere, factor phi_i, the share of its
+//       volume below the free surface (Archimedes: a float balances where phi = rho_p / rho_f),
+//       and only that part displaces water: V_i in eq. 4 is phi_i V_i.
+//   submerged share phi_i: the free surface at the sphere is where the water's own kernel sum
+//     C(x) = sum_a V_a W(x - x_a, h) + sum_w V_w wet_w W(x - x_w, h) (the fluid's smoothing
+//     length h, wet wall particles included) falls through 1/2 along up (-gravity); C is taken
+//     at 5 heights from the sphere's bottom to its top, the first crossing from below
+//     interpolated linearly, phi the volume of the cap below it. phi = 0 when C < 1/2 at the
+//     bottom, 1 when C >= 1/2 at the top: spheres in the air leave the water as it is.
 //   back-reaction on fluid particle a: of the drag by eq. 3, f_a = -sum_i V_a W_ai / S_i F_i;
 //     of the pressure-gradient force the very terms G_i is made of. The fluid loses exactly what
 //     the solids gain, to round-off.
@@ -51,6 +62,9 @@ struct CouplingParams {
   bool drag_force = true, pressure_gradient_force = true, back_reaction = true;
   double rho_f = 1000.0, mu = 1e-3;  // fluid reference density and dynamic viscosity
   double wall_volume = 0.0;          // volume of one wall particle (dx^3)
+  // coupling.free_surface = "submerged": the fluid's smoothing length, which finds the free
+  // surface at each sphere (phi; without gravity every sphere counts whole). 0: `completeness`.
+  double surface_h = 0.0;
   bool mean_pressure_gradient = false;
   std::array<bool, 3> periodic{false, false, false};
   Vec3 gravity = Vec3::Zero();
@@ -64,7 +78,7 @@ struct SolidCouplingState {
   std::vector<Vec3> fluid_velocity;  // interpolated fluid velocity, m/s
   std::vector<double> eps;           // interpolated fluid fraction
   std::vector<double> reynolds;      // particle Reynolds number of the drag law
-  std::vector<double> completeness;  // water around the particle: 1 submerged, 0 in air
+  std::vector<double> submerged;     // the forces' factor at the free surface (phi or C / 0.95)
 };
 
 // A run across ranks: which particles this rank owns (the sums over the whole count those only)
@@ -86,10 +100,18 @@ class Coupling {
  public:
   Coupling(const CouplingParams& params, const Box& domain);
 
-  // eps at every fluid particle from the solid positions (eq. 4), clamped at the minimum, in
-  // the fluid particles' order (fluid_fraction()). Across ranks (set_ownership()) at the owned
-  // ones only: the others hold 1 until their owners' values replace it.
+  // eps at every fluid particle from the solid positions (and `submerged`: their shares; eq. 4),
+  // clamped at the minimum, in the fluid particles' order (fluid_fraction()). `walls`: the wall
+  // particles the fluid's sums take (the free surface at a sphere by a wall). Across ranks
+  // (set_ownership()) at the owned ones only: the others hold 1 until their owners' values
+  // replace it; the submerged shares of every solid held (the fluid's halo holds the water
+  // around each).
+  void update_fluid_fraction(const SolidParticles& solids, const sph::FluidParticles& fluid,
+                             const sph::WallParticles& walls);
   void update_fluid_fraction(const SolidParticles& solids, const sph::FluidParticles& fluid);
+  // The submerged share phi of each solid at the last update_fluid_fraction() (1 for
+  // `completeness`).
+  const std::vector<double>& submerged_shares() const { return submerged_; }
   const std::vector<double>& fluid_fraction() const { return fluid_eps_; }
   // The same, for the fluid to take by a swap (FluidSystem::swap_fluid_fraction); the next
   // update_fluid_fraction() overwrites whatever it holds then.
@@ -133,6 +155,9 @@ class Coupling {
   // The sum over the whole of each term (fixed point, the same bits on any number of ranks).
   template <int N>
   std::array<double, N> sum_over_ranks(const std::array<ExactSum, N>& parts) const;
+  // phi of every solid (all: every one held; else the owned ones, 0 for the others) into `out`.
+  void submerged_shares(const SolidParticles& solids, const sph::FluidParticles& fluid,
+                        const sph::WallParticles& walls, bool all, std::vector<double>& out);
 
   int threads_ = default_threads();
   Ownership own_;
@@ -142,9 +167,13 @@ class Coupling {
   double support_ = 0.0;
   const DragLawInfo* drag_ = nullptr;
   CellGrid solid_grid_, fluid_grid_, wall_grid_;
-  std::vector<double> shepard_;  // S_i per solid
-  std::vector<double> share_p_;  // V_i fade_i / S_i: the pressure-gradient share
-  std::vector<Vec3> residual_;   // per solid: what the fluid gave up minus what the solid got
+  // The free surface's search (cells of the fluid's support plus the largest radius).
+  CellGrid surface_fluid_grid_, surface_wall_grid_;
+  double surface_cell_ = 0.0;
+  std::vector<double> submerged_;  // phi per solid, from update_fluid_fraction()
+  std::vector<double> shepard_;    // S_i per solid
+  std::vector<double> share_p_;    // V_i fade_i / S_i: the pressure-gradient share
+  std::vector<Vec3> residual_;     // per solid: what the fluid gave up minus what the solid got
   SolidCouplingState state_;
   std::vector<Vec3> fluid_accel_;  // the reaction on each fluid particle
   std::vector<double> fluid_eps_;  // the fluid fraction at each fluid particle

@@ -640,6 +640,7 @@ class Reader {
     c.pressure_gradient_force = t.b("pressure_gradient_force");
     c.back_reaction = t.b("back_reaction");
     c.mean_pressure_gradient = t.s("mean_pressure_gradient");
+    c.free_surface = t.s("free_surface");
     c.where = t.where();
     if (!t.present()) return;
     if (!s.fluid || s.classes.empty())

@@ -164,6 +164,7 @@ struct CouplingSettings {
   double min_fluid_fraction = 0.35;
   bool drag_force = true, pressure_gradient_force = true, back_reaction = true;
   std::string mean_pressure_gradient = "none";  // none | mixture_weight
+  std::string free_surface = "completeness";    // completeness | submerged
   SourceRef where;
 };
 

@@ -535,6 +535,16 @@ std::vector<Key> build_schema() {
         "fluid and solids (an unbounded suspension, a fluidised bed); `none`: no such gradient.")
       .def(std::string("none"))
       .one_of({"none", "mixture_weight"});
+  b.key("coupling.free_surface", S,
+        "How a sphere at the free surface couples. `completeness`: drag and pressure-gradient "
+        "force fade with the water's kernel sum over the averaging support, min(1, C / 0.95), and "
+        "every sphere in reach displaces water (floats sit about 1 d too deep; smooth entry). "
+        "`submerged`: both forces act on the share of the sphere below the free surface (where "
+        "the fluid's own kernel sum falls through 1/2), so floats rest at the Archimedes depth, "
+        "and only that share displaces water (spheres in the air leave it as it is); a dense "
+        "clump entering the water at speed gains energy (docs/models.md).")
+      .def(std::string("completeness"))
+      .one_of({"completeness", "submerged"});
 
   // ---------------------------------------------------------------- [separation]
   b.key("separation.height", F,

@@ -127,7 +127,11 @@ void Simulation::start_coupled_parts() {
   // coupling reaches 2 h_c: the fluid held must cover an owned solid's reach (the solid up to
   // owned_reach outside the box, the wet wall particles there with the fluid one support around
   // them, the fluid's drift between hand-overs), the solids held an owned fluid particle's (its
-  // drift, the solids' owned reach).
+  // drift, the solids' owned reach). With free_surface = "submerged" also the free surface at
+  // every solid held (its submerged
+  // share, which the fluid fraction of the owned fluid takes): from a solid up to 2 h_c beyond
+  // an owned fluid particle, the water and the wet wall particles within a support and a radius
+  // of it, with the fluid one support around those wall particles.
   const double range = solids_->interaction_range();
   // (Without the coupling, coupling.enabled = false, the phases share the boxes and nothing else.)
   const double reach = coupling_ ? coupling_->support_radius() : 0.0;
@@ -135,7 +139,10 @@ void Simulation::start_coupled_parts() {
   const double solid_out = SolidParts::owned_reach(range);
   const double fluid_out = FluidParts::kDrift * sup;
   fparts_ = std::make_unique<FluidParts>(*transport_, domain_, scene_.run.periodic);
-  fparts_->set_coupled(solid_out + reach + sup + fluid_out);
+  const bool shares = coupling_ && coupling_->params().surface_h > 0.0;  // (free_surface)
+  fparts_->set_coupled(
+      shares ? std::max(solid_out + reach + sup + fluid_out, fluid_out + reach + 2.0 * sup + range)
+             : solid_out + reach + sup + fluid_out);
   parts_ = std::make_unique<SolidParts>(*transport_, domain_, scene_.run.periodic);
   parts_->set_coupled(fluid_out + reach + solid_out);
   const std::vector<Box> boxes = first_boxes(transport_->size());

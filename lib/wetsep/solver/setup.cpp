@@ -305,6 +305,7 @@ void Simulation::build_coupling() {
   cp.rho_f = f.density;
   cp.mu = f.viscosity;
   cp.wall_volume = f.spacing * f.spacing * f.spacing;
+  if (c.free_surface == "submerged") cp.surface_h = fp.h;
   cp.mean_pressure_gradient = c.mean_pressure_gradient == "mixture_weight";
   cp.periodic = scene_.run.periodic;
   cp.gravity = scene_.run.gravity;
@@ -347,6 +348,8 @@ void Simulation::build_coupling() {
   add(cp.back_reaction, "back-reaction on the fluid");
   add(cp.mean_pressure_gradient, "mean pressure gradient (mixture weight)");
   if (terms.empty()) terms = "none (fluid fraction only)";
+  terms += cp.surface_h > 0.0 ? "; at the free surface: the submerged share"
+                              : "; at the free surface: faded by the completeness";
   m << "terms: " << terms << "; averaging length h_c = " << cp.h_c << " m (" << cp.h_c / dmax
     << " d, " << cp.h_c / fp.h << " h), eps of an isolated particle " << eps_self
     << ", eps clamped at " << cp.min_fluid_fraction

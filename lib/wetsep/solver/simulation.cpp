@@ -59,7 +59,8 @@ void Simulation::couple_forces() {
 }
 
 void Simulation::update_fluid_fraction() {
-  coupling_->update_fluid_fraction(solids_->particles(), fluid_->particles());
+  coupling_->update_fluid_fraction(solids_->particles(), fluid_->particles(),
+                                   fluid_->active_wall_particles());
   fluid_->swap_fluid_fraction(coupling_->fluid_fraction_to_hand_over());
   if (fparts_) fparts_->exchange_fraction(*fluid_);
 }
