@@ -155,6 +155,9 @@ int main(int argc, char** argv) {
       "Ecart probable (kg/m^3) for the title (default: run.json beside the CSV)");
   partition_cmd->add_option("--size", partition.size, "WIDTHxHEIGHT in pixels (default 1000x700)");
   partition_cmd->add_option("--title", partition.title, "Chart title");
+  partition_cmd->add_option("--history", partition.history,
+                            "PNG of the cut density rho50 and Ep over the run (from the stats.csv "
+                            "beside the CSV)");
 
   wetsep::cli::PlotProductsArgs products;
   auto* products_cmd = plot_cmd->add_subcommand(

@@ -144,9 +144,17 @@ int plot_partition_resolved(const PlotPartitionArgs& args, const Common& common)
   options.title = args.title;
   require_file(args.csv);
   const render::DisplayGuard display = open_display(options.width, options.height, common);
+  const std::string stats = (std::filesystem::path(args.csv).parent_path() / "stats.csv").string();
+  if (!args.history.empty()) require_file(stats);
   const int points =
       render::plot_partition_curve(args.csv, args.output, args.rho50, args.ep, options);
   std::printf("%s  (%d points)\n", args.output.c_str(), points);
+  if (!args.history.empty()) {
+    render::PlotOptions h = options;
+    h.title.clear();
+    const int rows = render::plot_cut_history(stats, args.history, h);
+    std::printf("%s  (%d rows)\n", args.history.c_str(), rows);
+  }
   return 0;
 }
 

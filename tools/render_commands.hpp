@@ -33,6 +33,7 @@ struct PlotPartitionArgs {
   double ep = std::numeric_limits<double>::quiet_NaN();
   std::string size = "1000x700";
   std::string title;
+  std::string history;  // PNG of rho50 and Ep over the run (the stats.csv beside the CSV)
 };
 
 int render(const RenderArgs& args, const Common& common);

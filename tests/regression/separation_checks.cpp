@@ -94,6 +94,25 @@ void expect_separated_at_end(const std::string& run, double light_rho, double he
   EXPECT_GT(zl, level - 0.008);
   EXPECT_LT(zh, 0.025);
   EXPECT_GE(s.at(last, "light_floating"), 0.8 * 500);
+  // The partition curve's history: the last row's cut density and écart probable are run.json's,
+  // the line through the two classes' sink shares s_l, s_h (below the separating height) gives
+  // rho50 = rho_l + (rho_h - rho_l)(1/2 - s_l)/(s_h - s_l), Ep = (rho_h - rho_l)/(4 (s_h - s_l)),
+  // and the first row has no cut (nothing has sunk).
+  const double rho50 = s.at(last, "cut_density"), ep = s.at(last, "ecart_probable");
+  const double s_l = 1.0 - s.at(last, "light_above") / s.at(last, "light_count");
+  const double s_h = 1.0 - s.at(last, "heavy_above") / s.at(last, "heavy_count");
+  const double span = heavy_rho - light_rho;
+  std::printf("%s: cut density %.2f kg/m^3, ecart probable %.2f kg/m^3 (sink shares %.3f, %.3f)\n",
+              run.c_str(), rho50, ep, s_l, s_h);
+  EXPECT_NEAR(rho50, light_rho + span * (0.5 - s_l) / (s_h - s_l), 1e-6 * rho50);
+  EXPECT_NEAR(ep, span / (4.0 * (s_h - s_l)), 1e-6 * rho50);
+  EXPECT_TRUE(std::isnan(s.at(0, "cut_density")));
+  const std::string j = read_text(kRuns / run / "run.json");
+  for (auto [key, value] : {std::pair{"cut_density", rho50}, std::pair{"ecart_probable", ep}}) {
+    const auto p = j.find(std::string("\"") + key + "\": ");
+    ASSERT_NE(p, std::string::npos) << key;
+    EXPECT_NEAR(std::stod(j.substr(p + std::string(key).size() + 4)), value, 1e-6 * value) << key;
+  }
 }
 
 }  // namespace

@@ -128,6 +128,24 @@ TEST(Render, PartitionCurve) {
                        png.string() + " --size 600x400");
   ASSERT_EQ(r.code, 0) << r.out;
   expect_picture(png, 600, 400);
+  // The cut density's history from the stats.csv beside it (nan while the curve has no cut).
+  const fs::path history = dir / "cut.png";
+  const std::string flags =
+      " -o " + png.string() + " --history " + history.string() + " --size 600x400";
+  const Result none = run("plot partition " + csv.string() + flags);
+  EXPECT_EQ(none.code, 2) << none.out;  // no stats.csv beside it
+  EXPECT_NE(none.out.find("stats.csv"), std::string::npos) << none.out;
+  write(dir / "stats.csv",
+        "time,separated,cut_density,ecart_probable\n0,0,nan,nan\n0.5,0,1120,nan\n1,0,1080,"
+        "40\n1.5,1,1050,25\n2,1,1041,15\n");
+  const Result h = run("plot partition " + csv.string() + flags);
+  ASSERT_EQ(h.code, 0) << h.out;
+  EXPECT_NE(h.out.find("(4 rows)"), std::string::npos) << h.out;
+  expect_picture(history, 600, 400);
+  write(dir / "stats.csv", "time,separated\n0,0\n");
+  const Result old = run("plot partition " + csv.string() + flags);
+  EXPECT_EQ(old.code, 2) << old.out;
+  EXPECT_NE(old.out.find("cut_density"), std::string::npos) << old.out;
   fs::remove_all(dir);
 }
 

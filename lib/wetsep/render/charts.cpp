@@ -317,6 +317,69 @@ int plot_class_heights(const std::vector<HeightSeries>& runs, const std::string&
   return drawn;
 }
 
+int plot_cut_history(const std::string& stats_csv, const std::string& png_path,
+                     const PlotOptions& options) {
+  check_png_path(png_path);
+  const CsvTable table = read_csv(stats_csv, [](const std::string& name) {
+    return name == "time" || name == "cut_density" || name == "ecart_probable";
+  });
+  const int tc = table.column("time"), rc = table.column("cut_density"),
+            ec = table.column("ecart_probable");
+  if (tc < 0 || rc < 0 || ec < 0)
+    throw InputError(stats_csv, 1, 0, "",
+                     "needs the columns 'time', 'cut_density' and 'ecart_probable' (a run with "
+                     "[separation] and classes on both sides of the water's density)");
+  // Three curves: rho50, rho50 - Ep, rho50 + Ep (the band only where Ep is known).
+  vtkNew<vtkTable> mid, band;
+  vtkNew<vtkDoubleArray> tm, rm, tb, lo, hi;
+  tm->SetName("time");
+  rm->SetName("cut density rho50");
+  tb->SetName("time");
+  lo->SetName("rho50 - Ep");
+  hi->SetName("rho50 + Ep");
+  for (const auto& row : table.rows) {
+    const double t = row[static_cast<std::size_t>(tc)], r = row[static_cast<std::size_t>(rc)],
+                 e = row[static_cast<std::size_t>(ec)];
+    if (!std::isfinite(t) || !std::isfinite(r)) continue;
+    tm->InsertNextValue(t);
+    rm->InsertNextValue(r);
+    if (!std::isfinite(e)) continue;
+    tb->InsertNextValue(t);
+    lo->InsertNextValue(r - e);
+    hi->InsertNextValue(r + e);
+  }
+  const int rows = static_cast<int>(tm->GetNumberOfTuples());
+  if (rows == 0) throw InputError(stats_csv, 0, 0, "", "no row with a cut density (rho50)");
+  mid->AddColumn(tm);
+  mid->AddColumn(rm);
+  band->AddColumn(tb);
+  band->AddColumn(lo);
+  band->AddColumn(hi);
+  ChartWindow cw(
+      options.width, options.height,
+      options.title.empty() ? "Cut density and ecart probable over time" : options.title);
+  cw.axis_titles("time (s)", "density (kg/m\xC2\xB3)");
+  const Colour c = palette(1);
+  const auto uc = [](double v) { return static_cast<unsigned char>(255 * v); };
+  vtkPlot* line = cw.chart->AddPlot(vtkChart::LINE);
+  line->SetInputData(mid, 0, 1);
+  line->SetColor(uc(c[0]), uc(c[1]), uc(c[2]), 255);
+  line->SetWidth(2.5f);
+  line->SetLabel("cut density rho50");
+  if (tb->GetNumberOfTuples() > 0)
+    for (int k = 1; k <= 2; ++k) {
+      vtkPlot* b = cw.chart->AddPlot(vtkChart::LINE);
+      b->SetInputData(band, 0, k);
+      b->SetColor(uc(0.4), uc(0.4), uc(0.4), 255);
+      b->SetWidth(1.5f);
+      b->GetPen()->SetLineType(vtkPen::DASH_LINE);
+      b->SetLabel(k == 1 ? "rho50 - Ep" : "rho50 + Ep");
+    }
+  cw.legend(vtkChartLegend::RIGHT);
+  cw.write(png_path);
+  return rows;
+}
+
 int plot_partition_curve(const std::string& csv_path, const std::string& png_path, double rho50,
                          double ep, const PlotOptions& options) {
   check_png_path(png_path);

@@ -90,6 +90,13 @@ int plot_partition_curve(const std::string& csv_path, const std::string& png_pat
                          double ep = std::numeric_limits<double>::quiet_NaN(),
                          const PlotOptions& options = {});
 
+// The partition curve's cut density rho50 and its écart probable Ep over a run (stats.csv columns
+// `cut_density` and `ecart_probable`): rho50 and the band rho50 +- Ep (kg/m^3) against time.
+// Returns the rows drawn; a table without the columns or without a finite rho50:
+// wetsep::InputError.
+int plot_cut_history(const std::string& stats_csv, const std::string& png_path,
+                     const PlotOptions& options = {});
+
 // One curve of a speed-against-error chart: a validation family's runs at several resolutions.
 struct ErrorCurve {
   std::string label;

@@ -274,8 +274,10 @@ void Simulation::write_stats_row() {
   }
   std::vector<std::string> names;
   for (const auto& c : scene_.classes) names.push_back(c.name);
+  std::optional<analysis::PartitionCurve> partition;
   if (separation_) {
-    write_partition_csv(out_dir_ + "/partition.csv", analysis::partition_curve(*separation_, *sep));
+    partition = analysis::partition_curve(*separation_, *sep);
+    write_partition_csv(out_dir_ + "/partition.csv", *partition);
   }
   std::optional<ProductStats> products;
   if (has_products_) {
@@ -312,7 +314,8 @@ void Simulation::write_stats_row() {
     products = ps;
   }
   append_stats_row(out_dir_, time_, names, s, frame_ == 0, clamps, sep ? &*separation_ : nullptr,
-                   sep ? &*sep : nullptr, products ? &*products : nullptr);
+                   sep ? &*sep : nullptr, products ? &*products : nullptr,
+                   partition ? &*partition : nullptr);
 }
 
 analysis::SeparationState Simulation::separation_state() const {

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "wetsep/core/binary_archive.hpp"
@@ -35,7 +36,7 @@ void start_tables(const std::string& dir) {
 void append_stats_row(const std::string& dir, double time, const std::vector<std::string>& classes,
                       const std::vector<ClassStats>& stats, bool header, long long clamps,
                       const analysis::SeparationSetup* setup, const analysis::SeparationState* sep,
-                      const ProductStats* products) {
+                      const ProductStats* products, const analysis::PartitionCurve* partition) {
   std::ostringstream o;
   if (header) {
     o << "time";
@@ -49,6 +50,7 @@ void append_stats_row(const std::string& dir, double time, const std::vector<std
           << "_above";
       o << ",water_level,separation_height,float_purity,float_recovery,sink_purity,"
            "sink_recovery,separated";
+      if (partition) o << ",cut_density,ecart_probable";
     }
     if (products) {
       o << ",fed_mass";
@@ -70,6 +72,12 @@ void append_stats_row(const std::string& dir, double time, const std::vector<std
     o << ',' << num(sep->level) << ',' << num(setup->height) << ',' << num(sep->float_purity) << ','
       << num(sep->float_recovery) << ',' << num(sep->sink_purity) << ',' << num(sep->sink_recovery)
       << ',' << (sep->separated ? 1 : 0);
+    if (partition) {
+      // The partition curve's cut density and écart probable now (NaN where the curve does not
+      // reach 0.25, 0.5 or 0.75).
+      const double nan = std::numeric_limits<double>::quiet_NaN();
+      o << ',' << num(partition->rho50.value_or(nan)) << ',' << num(partition->ep.value_or(nan));
+    }
   }
   if (products) {
     o << ',' << num(products->fed_mass);

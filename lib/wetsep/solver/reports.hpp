@@ -35,7 +35,8 @@ void append_stats_row(const std::string& dir, double time, const std::vector<std
                       const std::vector<ClassStats>& stats, bool header, long long clamps = -1,
                       const analysis::SeparationSetup* setup = nullptr,
                       const analysis::SeparationState* sep = nullptr,
-                      const ProductStats* products = nullptr);
+                      const ProductStats* products = nullptr,
+                      const analysis::PartitionCurve* partition = nullptr);
 void append_removed_row(const std::string& dir, double time, const std::string& zone,
                         const std::string& cls, long long count, long long total_of_class);
 struct FluidStats {
