@@ -541,8 +541,8 @@ std::vector<Key> build_schema() {
         "every sphere in reach displaces water (floats sit about 1 d too deep; smooth entry). "
         "`submerged`: both forces act on the share of the sphere below the free surface (where "
         "the fluid's own kernel sum falls through 1/2), so floats rest at the Archimedes depth, "
-        "and only that share displaces water (spheres in the air leave it as it is); a dense "
-        "clump entering the water at speed gains energy (docs/models.md).")
+        "and only that share displaces water (spheres in the air leave it as it is); "
+        "experimental: many spheres entering the water at once churn it (docs/models.md).")
       .def(std::string("completeness"))
       .one_of({"completeness", "submerged"});
 

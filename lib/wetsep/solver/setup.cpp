@@ -305,7 +305,14 @@ void Simulation::build_coupling() {
   cp.rho_f = f.density;
   cp.mu = f.viscosity;
   cp.wall_volume = f.spacing * f.spacing * f.spacing;
-  if (c.free_surface == "submerged") cp.surface_h = fp.h;
+  if (c.free_surface == "submerged") {
+    cp.surface_h = fp.h;
+    log_.warn(
+        "coupling.free_surface = \"submerged\" is experimental: right for a float at rest (the "
+        "Archimedes depth), but many spheres entering the water at once churn it (a feed of 1000 "
+        "spheres: fastest water 1.3-1.8 m/s, density off by up to 20 %; docs/models.md, \"At the "
+        "free surface\")");
+  }
   cp.mean_pressure_gradient = c.mean_pressure_gradient == "mixture_weight";
   cp.periodic = scene_.run.periodic;
   cp.gravity = scene_.run.gravity;
