@@ -128,10 +128,10 @@ void Simulation::start_coupled_parts() {
   // owned_reach outside the box, the wet wall particles there with the fluid one support around
   // them, the fluid's drift between hand-overs), the solids held an owned fluid particle's (its
   // drift, the solids' owned reach). With free_surface = "submerged" also the free surface at
-  // every solid held (its submerged
-  // share, which the fluid fraction of the owned fluid takes): from a solid up to 2 h_c beyond
-  // an owned fluid particle, the water and the wet wall particles within a support and a radius
-  // of it, with the fluid one support around those wall particles.
+  // every solid held (its submerged share, which the fluid fraction of the owned fluid takes):
+  // from a solid up to 2 h_c beyond an owned fluid particle, the water and the wet wall particles
+  // within a support and a diameter (the solids' range) of it, with the fluid one support around
+  // those wall particles.
   const double range = solids_->interaction_range();
   // (Without the coupling, coupling.enabled = false, the phases share the boxes and nothing else.)
   const double reach = coupling_ ? coupling_->support_radius() : 0.0;
