@@ -15,6 +15,7 @@
 
 #include "wetsep/core/error.hpp"
 #include "wetsep/neighbors/cell_grid.hpp"
+#include "wetsep/neighbors/pair_driver.hpp"
 
 using wetsep::Box;
 using wetsep::CellGrid;
@@ -345,6 +346,66 @@ TEST(CellGrid, RangesWithinTheRadiusMatchBruteForce) {
   CellGrid g;  // the period must be twice the radius, not twice the cell
   EXPECT_THROW(g.setup(Box{Vec3::Zero(), Vec3(1.5, 5, 5)}, 0.5, {true, false, false}, 1.0),
                wetsep::Error);
+}
+
+// pairs::RowCache: points that drift step by step (across the periodic boundaries and out of the
+// domain on the open axes), the grid built again each step; every query's partners within the
+// radius, in their order, are the same with the rows kept over steps as with a search made
+// anew, for cells of half the radius on open and periodic axes (a period long enough to cache,
+// and one so short that the cache stands aside). The kept rows hold more candidates than a
+// fresh search (they were made for the radius plus the skin), so they are the ones used.
+TEST(CellGrid, RowsKeptOverStepsGiveTheSamePartnersInTheSameOrder) {
+  std::mt19937_64 rng(29);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const double r = 1.0;
+  struct Setup {
+    std::array<bool, 3> periodic;
+    Vec3 extent;
+    bool cached;
+  };
+  for (const Setup& c : {Setup{{false, false, false}, Vec3(4.0, 5.0, 3.3), true},
+                         Setup{{true, false, true}, Vec3(4.0, 5.0, 4.5), true},
+                         Setup{{true, true, true}, Vec3(2.0, 5.0, 3.3), false}}) {
+    const Box domain{Vec3(0, 0, 0), c.extent};
+    CellGrid grid;
+    grid.setup(domain, 0.5 * r, c.periodic, r);
+    std::vector<Vec3> pts = random_points(rng, domain, 500);
+    wetsep::pairs::RowCache cache(0.1);
+    long long pairs = 0, differ = 0, kept_candidates = 0, fresh_candidates = 0;
+    const int n = static_cast<int>(pts.size());
+    for (int step = 0; step < 30; ++step) {
+      for (auto& p : pts) p = grid.wrap(p + 0.04 * r * Vec3(u(rng), u(rng), u(rng)));
+      grid.build(pts);
+      cache.prepare(grid, n, r);
+      for (int i = 0; i < n; ++i) {
+        std::vector<int> fresh, kept;
+        wetsep::pairs::for_each_partner_within(
+            grid, pts.data(), pts[i], r, [&](int j, const Vec3&, double) { fresh.push_back(j); });
+        wetsep::pairs::for_each_partner_within(
+            grid, pts.data(), pts[i], r, [&](int j, const Vec3&, double) { kept.push_back(j); },
+            &cache, i);
+        pairs += static_cast<long long>(fresh.size());
+        differ += fresh != kept;
+        grid.for_each_range_within(pts[i], r, [&](int b, int e) { fresh_candidates += e - b; });
+      }
+      // The candidates of the kept rows (a second call with the same positions reads them).
+      for (int i = 0; i < n; ++i)
+        cache.for_each_row(grid, i, pts[i], [&](int c0, int c1) {
+          kept_candidates += grid.cell_begin(c1) - grid.cell_begin(c0);
+        });
+    }
+    std::printf(
+        "[row cache] periodic %d%d%d: %lld partners, %lld queries differ; candidates "
+        "%lld kept, %lld fresh\n",
+        c.periodic[0], c.periodic[1], c.periodic[2], pairs, differ, kept_candidates,
+        fresh_candidates);
+    EXPECT_EQ(differ, 0);
+    EXPECT_GT(pairs, 10000);
+    if (c.cached)
+      EXPECT_GT(kept_candidates, fresh_candidates);
+    else
+      EXPECT_EQ(kept_candidates, fresh_candidates);
+  }
 }
 
 // occupied_within against brute force over the cells, on open and periodic axes: a cell is

@@ -43,6 +43,10 @@ class CellGrid {
   const std::array<int, 3>& dims() const { return dims_; }
   int cell_begin(int c) const { return start_[c]; }
   int cell_end(int c) const { return start_[c + 1]; }
+  int cell_count() const { return static_cast<int>(start_.size()) - 1; }
+  const int* starts() const { return start_.data(); }  // cell_begin(c) = starts()[c]
+  // The cell widths along each axis (cell_size() is the smallest).
+  const Vec3& widths() const { return width_; }
   const std::vector<int>& sorted() const { return sorted_; }
   std::size_t memory_bytes() const {
     return (start_.capacity() + sorted_.capacity() + cell_of_point_.capacity() + fill_.capacity()) *
@@ -113,6 +117,13 @@ class CellGrid {
   // (6 per axis where p lies on a cell boundary, the radius being padded for rounding).
   template <class F>
   void for_each_range_within(const Vec3& p, double radius, F&& f) const {
+    for_each_row_within(p, radius, [&](int c0, int c1) { f(start_[c0], start_[c1]); });
+  }
+  // The same ranges as cells: f(c0, c1) for the cells c0 .. c1 - 1 of each (one row's run of
+  // consecutive cells along x), in the same order. They depend on the grid's layout alone, not
+  // on the points in it (a pairs::RowCache keeps them over steps).
+  template <class F>
+  void for_each_row_within(const Vec3& p, double radius, F&& f) const {
     const double reach = radius * (1.0 + 1e-9);  // rounding of the cell coordinates
     double u[3];
     int lo[3], hi[3];
@@ -145,13 +156,13 @@ class CellGrid {
         axis_span(0, u[0], std::sqrt(rest) * inv_width_[0], i0, i1, whole);
         const int row = index(0, jj, kk);
         if (i0 < 0) {  // periodic x, wrapping below 0
-          f(start_[row + i0 + dims_[0]], start_[row + dims_[0]]);
+          f(row + i0 + dims_[0], row + dims_[0]);
           i0 = 0;
         } else if (i1 >= dims_[0]) {  // periodic x, wrapping past the last cell
-          f(start_[row], start_[row + i1 - dims_[0] + 1]);
+          f(row, row + i1 - dims_[0] + 1);
           i1 = dims_[0] - 1;
         }
-        f(start_[row + i0], start_[row + i1 + 1]);
+        f(row + i0, row + i1 + 1);
       }
     }
   }

@@ -201,6 +201,7 @@ void FluidSystem::wall_particles_from_fluid() {
   // Cells with fluid within reach of the support (3 half-support cells, more than the search
   // spans): a wall particle whose cell has none finds no fluid and is dry, without a search.
   grid_.occupied_within(3, near_fluid_, near_scratch_);
+  wall_rows_.prepare(grid_, nw, support_);
   pairs::for_each_query(nw, {threads_, 256}, [&](int w) {
     const Vec3 xw = w_.x[w];
     if (!near_fluid_[grid_.cell_of(xw)]) {
@@ -221,7 +222,7 @@ void FluidSystem::wall_particles_from_fluid() {
       srho += (aux_[f].rho_true * wk) * r;
       su += wk * p_.v[f];
     };
-    pairs::for_each_partner_within(grid_, p_.x.data(), xw, support_, sum);
+    pairs::for_each_partner_within(grid_, p_.x.data(), xw, support_, sum, &wall_rows_, w);
     wsum_[w] = sw;
     if (sw > 0.0) {
       // The wall's acceleration there (Adami et al. 2012, eq. 27): the ramps' linear and
@@ -310,6 +311,8 @@ void FluidSystem::pair_forces() {
       if (p_.owner[i] == rank_u()) active_.push_back(i);
   }
   const int* const active = active_.data();
+  fluid_rows_.prepare(grid_, nf, support_);
+  fluid_wall_rows_.prepare(wall_grid_, nf, support_);
   const bool ext = a_ext_.size() == p_.size();  // (the coupling's reaction, for the time step)
   const auto particle = [&](int k, Reduced& e) {
     const int a = all ? k : active[k];
@@ -354,7 +357,7 @@ void FluidSystem::pair_forces() {
       }
     };
     const auto keep = [a](int j, const Vec3&, int within) { return within & (j != a); };
-    pairs::for_each_partner_batch(grid_, xs, xa, support_, L, keep, evaluate);
+    pairs::for_each_partner_batch(grid_, xs, xa, support_, L, keep, evaluate, &fluid_rows_, a);
     // The wall particles the same way (their lanes: the wet-weighted mass and volume, the
     // velocity against the wall's and against the no-slip ghost velocity).
     const auto evaluate_walls = [&](int nl) {
@@ -384,7 +387,8 @@ void FluidSystem::pair_forces() {
       return one_sided && within ? static_cast<int>(!w_.hidden(w, r)) : within;
     };
     if (near_walls_[wall_grid_.cell_of(xa)])
-      pairs::for_each_partner_batch(wall_grid_, wx, xa, support_, L, keep_wall, evaluate_walls);
+      pairs::for_each_partner_batch(wall_grid_, wx, xa, support_, L, keep_wall, evaluate_walls,
+                                    &fluid_wall_rows_, a);
     const Vec3 acc_w(wall_sums.ax, wall_sums.ay, wall_sums.az);
     const Vec3 acc_p_w(wall_sums.px, wall_sums.py, wall_sums.pz);
     const Vec3 acc_p = Vec3(sums.px, sums.py, sums.pz) + acc_p_w;
@@ -583,7 +587,8 @@ std::size_t FluidSystem::memory_bytes() const {
                     aux_, wall_aux_, near_fluid_, near_walls_, near_scratch_);
   // The wall bands: a hash set node per cell (key, next pointer) and its bucket.
   for (const auto& band : wall_band_) b += band.size() * 24 + band.bucket_count() * 8;
-  return b + grid_.memory_bytes() + wall_grid_.memory_bytes();
+  return b + grid_.memory_bytes() + wall_grid_.memory_bytes() + fluid_rows_.memory_bytes() +
+         fluid_wall_rows_.memory_bytes() + wall_rows_.memory_bytes();
 }
 
 ExactSum FluidSystem::kinetic_energy_sum() const {

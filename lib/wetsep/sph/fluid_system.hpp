@@ -36,6 +36,7 @@
 #include "wetsep/geometry/mesh_wall.hpp"
 #include "wetsep/geometry/wall_sampling.hpp"
 #include "wetsep/neighbors/cell_grid.hpp"
+#include "wetsep/neighbors/pair_driver.hpp"
 #include "wetsep/sph/physics.hpp"
 #include "wetsep/sph/terms.hpp"
 #include "wetsep/sph/time_step.hpp"
@@ -322,6 +323,9 @@ class FluidSystem {
   std::array<bool, 3> periodic_;
   CellGrid grid_;       // fluid particles
   CellGrid wall_grid_;  // wall particles (rebuilt only when a wall moves)
+  // The rows of cells the searches visit, kept over steps (pairs::RowCache): the fluid
+  // particles' among the fluid and among the wall particles, the wall particles' among the fluid.
+  pairs::RowCache fluid_rows_, fluid_wall_rows_, wall_rows_;
   bool wall_grid_built_ = false;
   FluidParticles p_;
   WallParticles w_;  // the active wall particles
