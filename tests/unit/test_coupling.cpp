@@ -239,6 +239,108 @@ TEST(Coupling, ExchangedMomentumSumsToZero) {
   }
 }
 
+// The coupling's sums against the direct sums over every pair: the fluid fraction at each fluid
+// particle (eq. 4), at each solid the interpolated fluid velocity and fraction and the forces'
+// fade from the completeness (fluid and wet wall particles), and the reaction on each fluid
+// particle, while both phases move from call to call (some by less than the searches' skin,
+// some by more: their kept rows of cells are taken or made anew). Agreement to round-off: the
+// searches visit the pairs in another order than a direct sum does.
+TEST(Coupling, SumsMatchTheDirectSumsOverAllPairsAsTheParticlesMove) {
+  const double d = 0.004, dx = 0.003;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u01(0.005, 0.052), step(-1.0, 1.0);
+  std::vector<Vec3> centres;
+  for (int i = 0; i < 60; ++i) centres.push_back(Vec3(u01(rng), u01(rng), u01(rng)));
+  Scenario u = lattice_and_spheres(16, dx, centres, d);
+  // A floor of wall particles under the water, half of them wet.
+  for (int j = 0; j < 16; ++j)
+    for (int i = 0; i < 16; ++i) {
+      u.w.x.push_back(dx * Vec3(i + 0.5, j + 0.5, -0.5));
+      u.w.wet.push_back((i + j) % 2 ? 1.0 : 0.5);
+      u.w.side_n.push_back(Vec3::Zero());
+      u.w.side_d.push_back(Vec3::Zero());
+    }
+  coupling::CouplingParams cp;
+  cp.h_c = 1.5 * d;
+  cp.wall_volume = dx * dx * dx;
+  const Box box{Vec3(-0.01, -0.01, -0.01), Vec3::Constant(0.06)};
+  coupling::Coupling c(cp, box);
+  const double support = 2.0 * cp.h_c;
+  const auto w = [&](const Vec3& r) {
+    return r.norm() < support ? sph::WendlandC2::w(r.norm(), cp.h_c) : 0.0;
+  };
+  double worst_eps = 0.0, worst_u = 0.0, worst_fade = 0.0, worst_reaction = 0.0;
+  for (int round = 0; round < 6; ++round) {
+    // Moves of up to 0.04 (rounds 1-3) or 0.4 (rounds 4-5) mm: within and beyond the skin
+    // (2 % of the 12 mm support).
+    const double move = round == 0 ? 0.0 : (round < 4 ? 4e-5 : 4e-4);
+    for (Vec3& x : u.f.x) x += move * Vec3(step(rng), step(rng), step(rng));
+    for (Vec3& x : u.s.x) x += move * Vec3(step(rng), step(rng), step(rng));
+    c.update_fluid_fraction(u.s, u.f, u.w);
+    u.f.eps = c.fluid_fraction();
+    c.compute_forces(u.s, u.f, u.w);
+    const coupling::SolidCouplingState& st = c.state();
+    const std::size_t nf = u.f.size(), ns = u.s.size();
+    for (std::size_t a = 0; a < nf; ++a) {
+      double e = 1.0;
+      for (std::size_t i = 0; i < ns; ++i) e -= kPi / 6 * d * d * d * w(u.f.x[a] - u.s.x[i]);
+      worst_eps = std::max(worst_eps, std::abs(std::max(e, cp.min_fluid_fraction) - u.f.eps[a]));
+    }
+    // At the solids, and the reaction from them.
+    std::vector<double> S(ns, 0.0), share(ns, 0.0);
+    Vec3 residual = Vec3::Zero();
+    for (std::size_t i = 0; i < ns; ++i) {
+      double s = 0.0, s_eps = 0.0, s_rho = 0.0, cw = 0.0;
+      Vec3 s_u = Vec3::Zero(), s_grad = Vec3::Zero();
+      for (std::size_t a = 0; a < nf; ++a) {
+        const double wv = u.f.mass[a] / u.f.rho[a] * w(u.s.x[i] - u.f.x[a]);
+        s += wv, s_u += wv * u.f.v[a], s_eps += wv * u.f.eps[a];
+        s_rho += wv * u.f.rho[a] / u.f.eps[a];
+        s_grad += wv * u.f.rho[a] * u.f.a_p[a];
+      }
+      for (std::size_t q = 0; q < u.w.size(); ++q)
+        cw += cp.wall_volume * u.w.wet[q] * w(u.s.x[i] - u.w.x[q]);
+      S[i] = s;
+      if (s > 0.0) {
+        worst_u = std::max(worst_u, (s_u / s - st.fluid_velocity[i]).norm());
+        worst_u = std::max(worst_u, std::abs(s_eps / s - st.eps[i]));
+        const double fade = std::min(1.0, (s + cw) / 0.95);
+        worst_fade = std::max(worst_fade, std::abs(fade - st.submerged[i]));
+        share[i] = kPi / 6 * d * d * d * st.submerged[i] / s;
+        const Vec3 given = share[i] * s_grad;
+        residual += (1000.0 * s / s_rho) * given - given;
+      }
+    }
+    double mass = 0.0;
+    for (double m : u.f.mass) mass += m;
+    double scale = 0.0;
+    for (std::size_t a = 0; a < nf; ++a) {
+      const double va = u.f.mass[a] / u.f.rho[a];
+      Vec3 f = Vec3::Zero();
+      double sh = 0.0;
+      for (std::size_t i = 0; i < ns; ++i)
+        if (S[i] > 0.0) {
+          const double wv = va * w(u.f.x[a] - u.s.x[i]);
+          f -= wv / S[i] * st.drag[i];
+          sh += share[i] * wv;
+        }
+      f -= sh * u.f.rho[a] * u.f.a_p[a];
+      const Vec3 expected = f / u.f.mass[a] - residual / mass;
+      scale = std::max(scale, expected.norm());
+      worst_reaction = std::max(worst_reaction, (expected - c.fluid_acceleration()[a]).norm());
+    }
+    worst_reaction /= scale;
+  }
+  std::printf(
+      "largest differences from the direct sums: eps %.2e, at the solids %.2e (velocity "
+      "and fraction), fade %.2e, reaction %.2e of the largest\n",
+      worst_eps, worst_u, worst_fade, worst_reaction);
+  EXPECT_LT(worst_eps, 1e-13);
+  EXPECT_LT(worst_u, 1e-13);
+  EXPECT_LT(worst_fade, 1e-13);
+  EXPECT_LT(worst_reaction, 1e-11);
+}
+
 namespace {
 InputError case_error(const std::vector<std::pair<std::string, std::string>>& set) {
   try {

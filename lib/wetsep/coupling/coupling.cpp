@@ -15,6 +15,16 @@
 namespace wetsep::coupling {
 
 namespace {
+// A batch of one solid's fluid partners within the support (pairs::for_each_partner_batch).
+struct alignas(64) GatherLanes {
+  static constexpr int size = 64;
+  int j[size];
+  double rx[size], ry[size], rz[size], r2[size];
+};
+
+// The pair driver's test for the lanes: every partner within the support.
+constexpr auto keep_within = [](int, const Vec3&, int within) { return within; };
+
 // `completeness`: the completeness at which a particle counts as fully submerged.
 constexpr double kSubmerged = 0.95;
 
@@ -70,11 +80,15 @@ Coupling::Coupling(const CouplingParams& params, const Box& domain)
     throw Error("coupling: the minimum fluid fraction must lie in (0, 1)");
   const sph::KernelInfo& k = sph::kernel(params_.kernel);
   w_ = k.w;
+  kernel_ = piece_index(sph::Kernels{}, params_.kernel);
   support_ = k.support * params_.h_c;
   drag_ = &drag_law(params_.drag);
-  solid_grid_.setup(domain_, support_, params_.periodic);
-  fluid_grid_.setup(domain_, support_, params_.periodic);
-  wall_grid_.setup(domain_, support_, params_.periodic);
+  // Cells of half the support: a search visits the rows of cells the support reaches
+  // (CellGrid::for_each_range_within), about 2.4 candidates per partner against 6.4 in the 27
+  // support-sized cells around a point.
+  solid_grid_.setup(domain_, 0.5 * support_, params_.periodic, support_);
+  fluid_grid_.setup(domain_, 0.5 * support_, params_.periodic, support_);
+  wall_grid_.setup(domain_, 0.5 * support_, params_.periodic, support_);
 }
 
 void Coupling::submerged_shares(const SolidParticles& solids, const sph::FluidParticles& fluid,
@@ -143,12 +157,16 @@ void Coupling::update_fluid_fraction(const SolidParticles& solids, const sph::Fl
                                      const sph::WallParticles& walls) {
   const double t0 = omp_get_wtime();
   const int nf = static_cast<int>(fluid.size());
+  const int ns = static_cast<int>(solids.size());
   // `submerged`: only the submerged part of each sphere displaces water (every solid held:
   // across ranks the ghosts' as well, from the water this rank holds around them).
   submerged_shares(solids, fluid, walls, true, submerged_);
   const bool shares = params_.surface_h > 0.0;
   solid_grid_.build(solids.x);
-  const double support2 = support_ * support_;
+  // The cells with a solid within 3 cells of half the support (more than a search spans): a
+  // fluid particle whose cell has none has no solid partner, without a search.
+  solid_grid_.occupied_within(3, near_solids_, near_scratch_);
+  fluid_rows_.prepare(solid_grid_, nf, support_);
   const double h = params_.h_c;
   const double eps_min = params_.min_fluid_fraction;
   struct Reduced {
@@ -162,31 +180,48 @@ void Coupling::update_fluid_fraction(const SolidParticles& solids, const sph::Fl
     double* const eps = fluid_eps_.data();
     const bool all = own_.fluid_rank < 0 || fluid.owner.size() != fluid.size();
     const auto owner = static_cast<std::uint64_t>(std::max(own_.fluid_rank, 0));
-    const auto fraction = [&](int a, Reduced& m) {
-      // Across ranks a ghost's comes from its owner (FluidParts::exchange_fraction).
-      if (!all && fluid.owner[a] != owner) {
-        eps[a] = 1.0;
-        return;
-      }
-      double s = 0.0;
-      pairs::for_each_partner(solid_grid_, solids.x.data(), fluid.x[a], support2,
-                              [&](int i, const Vec3&, double r2) {
-                                const double v = sphere_volume(solids.radius[i]);
-                                s += (shares ? submerged_[i] * v : v) * w_(std::sqrt(r2), h);
-                              });
-      double e = 1.0 - s;
-      m.lowest = std::min(m.lowest, e);
-      if (e < eps_min) {
-        e = eps_min;
-        ++m.clamped;
-      }
-      eps[a] = e;
-    };
-    const auto join = [](Reduced& t, const Reduced& m) {
-      t.clamped += m.clamped, t.lowest = std::min(t.lowest, m.lowest);
-    };
-    // Dynamic chunks: the work is where the solids are, a band of the fluid particles' order.
-    red = pairs::reduce_queries(nf, {threads_, 64}, Reduced{}, fraction, join);
+    // The volume each solid displaces (`submerged`: its submerged part).
+    displaced_.resize(ns);
+    for (int i = 0; i < ns; ++i) {
+      const double v = sphere_volume(solids.radius[i]);
+      displaced_[i] = shares ? submerged_[i] * v : v;
+    }
+    const double* const vol = displaced_.data();
+    const Vec3* const xs = solids.x.data();
+    const double support = support_;
+    with_kernel([&](auto kernel) {
+      using K = typename decltype(kernel)::type;
+      const typename K::Value w(h);
+      const auto fraction = [&](int a, Reduced& m) {
+        // Across ranks a ghost's comes from its owner (FluidParts::exchange_fraction).
+        if (!all && fluid.owner[a] != owner) {
+          eps[a] = 1.0;
+          return;
+        }
+        double s = 0.0;
+        if (near_solids_[solid_grid_.cell_of(fluid.x[a])]) {
+          GatherLanes L;
+          const auto evaluate = [&](int nl) {
+#pragma omp simd reduction(+ : s)
+            for (int q = 0; q < nl; ++q) s += vol[L.j[q]] * w.lane(std::sqrt(L.r2[q]));
+          };
+          pairs::for_each_partner_batch(solid_grid_, xs, fluid.x[a], support, L, keep_within,
+                                        evaluate, &fluid_rows_, a);
+        }
+        double e = 1.0 - s;
+        m.lowest = std::min(m.lowest, e);
+        if (e < eps_min) {
+          e = eps_min;
+          ++m.clamped;
+        }
+        eps[a] = e;
+      };
+      const auto join = [](Reduced& t, const Reduced& m) {
+        t.clamped += m.clamped, t.lowest = std::min(t.lowest, m.lowest);
+      };
+      // Dynamic chunks: the work is where the solids are, a band of the fluid particles' order.
+      red = pairs::reduce_queries(nf, {threads_, 64}, Reduced{}, fraction, join);
+    });
   }
   const long long clamped = red.clamped;
   const double lowest = red.lowest;
@@ -204,7 +239,6 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
   const int nf = static_cast<int>(fluid.size());
   const int ns = static_cast<int>(solids.size());
   const double h = params_.h_c;
-  const double support2 = support_ * support_;
   const double rho0 = params_.rho_f;
   const int nw = static_cast<int>(walls.size());
   const double vol_w = params_.wall_volume;
@@ -247,81 +281,118 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
 
   fluid_grid_.build(fluid.x);
   if (!shares) wall_grid_.build(walls.x);
+  solid_rows_.prepare(fluid_grid_, ns, support_);
+  solid_wall_rows_.prepare(wall_grid_, ns, support_);
   const Vec3 grad_mean = grad_mean_;
 
-  pairs::for_each_query(ns, {threads_, 4}, [&](int i) {
-    if (!owns_solid(i)) {  // (its owner's values come with `complete`)
-      shepard_[i] = share_p_[i] = 0.0;
-      residual_[i].setZero();
-      st.force[i].setZero(), st.drag[i].setZero(), st.pressure_force[i].setZero();
-      st.fluid_velocity[i].setZero();
-      st.eps[i] = 1.0, st.reynolds[i] = 0.0;
-      return;
-    }
-    const Vec3 xi = solids.x[i];
-    double s = 0.0, s_eps = 0.0, s_rho = 0.0, c = 0.0;
-    Vec3 s_u = Vec3::Zero(), s_grad = Vec3::Zero();
-    pairs::for_each_partner(fluid_grid_, fluid.x.data(), xi, support2,
-                            [&](int a, const Vec3&, double r2) {
-                              const double wv = fluid.mass[a] / fluid.rho[a] * w_(std::sqrt(r2), h);
-                              s += wv;
-                              s_u += wv * fluid.v[a];
-                              s_eps += wv * fluid.eps[a];
-                              s_rho += wv * (fluid.rho[a] / fluid.eps[a]);
-                              // -V_a W grad p (a_p = -grad p / rho_bar: the pressure accel.)
-                              s_grad += (wv * fluid.rho[a]) * fluid.a_p[a];
-                            });
-    if (!shares) {
-      // `completeness`: the forces fade with the water around the sphere over the averaging
-      // support (fluid plus wet wall particles), min(1, C / 0.95).
-      if (nw > 0)
-        pairs::for_each_partner(wall_grid_, walls.x.data(), xi, support2,
-                                [&](int w, const Vec3& r, double r2) {
-                                  if (walls.hidden(w, r)) return;  // behind a one-sided face
-                                  c += vol_w * walls.wet[w] * w_(std::sqrt(r2), h);
-                                });
-      c += s;
-      st.submerged[i] = std::min(1.0, c / kSubmerged);
-    }
-    const double vol = sphere_volume(solids.radius[i]);
-    Vec3 f_drag = Vec3::Zero(), f_p = -vol * grad_mean;
-    shepard_[i] = s;
-    share_p_[i] = 0.0;
-    residual_[i].setZero();
-    if (s > 0.0) {
-      const Vec3 u = s_u / s;
-      const double eps = s_eps / s;
-      const double fade = st.submerged[i];
-      st.fluid_velocity[i] = u;
-      st.eps[i] = eps;
-      DragInput in;
-      in.diameter = 2.0 * solids.radius[i];
-      in.rho_f = rho0;
-      in.mu = P.mu;
-      in.eps = eps;
-      in.u_rel = u - solids.v[i];
-      const DragResult d = drag_->fn(in);
-      st.reynolds[i] = d.reynolds;
-      if (P.drag_force) f_drag = fade * d.force;
-      if (P.pressure_gradient_force) {
-        // -V grad p, Shepard-interpolated from the fluid particles' SPH pressure forces (walls
-        // included), times rho0 / rho: the fluid particles give up V grad p, the sphere gets the
-        // buoyancy of water of density rho0 (the difference, a fraction (rho - rho0)/rho of
-        // ~0.5 %, is taken from the fluid as a whole, by mass).
-        share_p_[i] = vol * fade / s;
-        const Vec3 given = share_p_[i] * s_grad;
-        const Vec3 got = (rho0 * s / s_rho) * given;
-        f_p += got;
-        residual_[i] = got - given;  // taken from the fluid as a whole
+  // What the gathers at the solids read of each fluid particle, in one place.
+  at_solids_.resize(nf);
+  for (int a = 0; a < nf; ++a)
+    at_solids_[a] = {fluid.mass[a] / fluid.rho[a], fluid.v[a],   fluid.eps[a],
+                     fluid.rho[a] / fluid.eps[a],  fluid.rho[a], fluid.a_p[a]};
+  const FluidAtSolids* const at = at_solids_.data();
+  // `completeness`: each wall particle's wet volume.
+  wet_vol_.resize(nw);
+  for (int q = 0; q < nw; ++q) wet_vol_[q] = vol_w * walls.wet[q];
+  const double* const wet_vol = wet_vol_.data();
+  const bool one_sided = walls.one_sided > 0;
+  const Vec3* const xf = fluid.x.data();
+  const Vec3* const xs = solids.x.data();
+  const double support = support_;
+  with_kernel([&](auto kernel) {
+    using K = typename decltype(kernel)::type;
+    const typename K::Value w(h);
+    pairs::for_each_query(ns, {threads_, 4}, [&](int i) {
+      if (!owns_solid(i)) {  // (its owner's values come with `complete`)
+        shepard_[i] = share_p_[i] = 0.0;
+        residual_[i].setZero();
+        st.force[i].setZero(), st.drag[i].setZero(), st.pressure_force[i].setZero();
+        st.fluid_velocity[i].setZero();
+        st.eps[i] = 1.0, st.reynolds[i] = 0.0;
+        return;
       }
-    } else {
-      st.fluid_velocity[i].setZero();
-      st.eps[i] = 1.0;
-      st.reynolds[i] = 0.0;
-    }
-    st.drag[i] = f_drag;
-    st.pressure_force[i] = f_p;
-    st.force[i] = f_drag + f_p;
+      const Vec3 xi = solids.x[i];
+      double s = 0.0, s_eps = 0.0, s_rho = 0.0, c = 0.0;
+      Vec3 s_u = Vec3::Zero(), s_grad = Vec3::Zero();
+      // The fluid partners in batches (the pair driver's lanes), their terms by one loop the
+      // compiler vectorises.
+      GatherLanes L;  // (on the stack, not initialised)
+      double sx = 0.0, sy = 0.0, sz = 0.0, gx = 0.0, gy = 0.0, gz = 0.0;
+      const auto evaluate = [&](int nl) {
+#pragma omp simd reduction(+ : s, s_eps, s_rho, sx, sy, sz, gx, gy, gz)
+        for (int q = 0; q < nl; ++q) {
+          const FluidAtSolids& f = at[L.j[q]];
+          const double wv = f.vol * w.lane(std::sqrt(L.r2[q]));
+          s += wv;
+          sx += wv * f.v.x(), sy += wv * f.v.y(), sz += wv * f.v.z();
+          s_eps += wv * f.eps;
+          s_rho += wv * f.rho_true;
+          // -V_a W grad p (a_p = -grad p / rho_bar: the pressure acceleration)
+          const double wr = wv * f.rho;
+          gx += wr * f.a_p.x(), gy += wr * f.a_p.y(), gz += wr * f.a_p.z();
+        }
+      };
+      pairs::for_each_partner_batch(fluid_grid_, xf, xi, support, L, keep_within, evaluate,
+                                    &solid_rows_, i);
+      s_u = Vec3(sx, sy, sz);
+      s_grad = Vec3(gx, gy, gz);
+      if (!shares) {
+        // `completeness`: the forces fade with the water around the sphere over the averaging
+        // support (fluid plus wet wall particles), min(1, C / 0.95).
+        if (nw > 0) {
+          const auto evaluate_walls = [&](int nl) {
+#pragma omp simd reduction(+ : c)
+            for (int q = 0; q < nl; ++q) c += wet_vol[L.j[q]] * w.lane(std::sqrt(L.r2[q]));
+          };
+          const auto keep_wall = [&](int q, const Vec3& r, int within) {  // not behind a face
+            return one_sided && within ? static_cast<int>(!walls.hidden(q, r)) : within;
+          };
+          pairs::for_each_partner_batch(wall_grid_, walls.x.data(), xi, support, L, keep_wall,
+                                        evaluate_walls, &solid_wall_rows_, i);
+        }
+        c += s;
+        st.submerged[i] = std::min(1.0, c / kSubmerged);
+      }
+      const double vol = sphere_volume(solids.radius[i]);
+      Vec3 f_drag = Vec3::Zero(), f_p = -vol * grad_mean;
+      shepard_[i] = s;
+      share_p_[i] = 0.0;
+      residual_[i].setZero();
+      if (s > 0.0) {
+        const Vec3 u = s_u / s;
+        const double eps = s_eps / s;
+        const double fade = st.submerged[i];
+        st.fluid_velocity[i] = u;
+        st.eps[i] = eps;
+        DragInput in;
+        in.diameter = 2.0 * solids.radius[i];
+        in.rho_f = rho0;
+        in.mu = P.mu;
+        in.eps = eps;
+        in.u_rel = u - solids.v[i];
+        const DragResult d = drag_->fn(in);
+        st.reynolds[i] = d.reynolds;
+        if (P.drag_force) f_drag = fade * d.force;
+        if (P.pressure_gradient_force) {
+          // -V grad p, Shepard-interpolated from the fluid particles' SPH pressure forces (walls
+          // included), times rho0 / rho: the fluid particles give up V grad p, the sphere gets the
+          // buoyancy of water of density rho0 (the difference, a fraction (rho - rho0)/rho of
+          // ~0.5 %, is taken from the fluid as a whole, by mass).
+          share_p_[i] = vol * fade / s;
+          const Vec3 given = share_p_[i] * s_grad;
+          const Vec3 got = (rho0 * s / s_rho) * given;
+          f_p += got;
+          residual_[i] = got - given;  // taken from the fluid as a whole
+        }
+      } else {
+        st.fluid_velocity[i].setZero();
+        st.eps[i] = 1.0;
+        st.reynolds[i] = 0.0;
+      }
+      st.drag[i] = f_drag;
+      st.pressure_force[i] = f_p;
+      st.force[i] = f_drag + f_p;
+    });
   });
   // The whole's sums: the interaction on the solids, the residual, the fluid's mass.
   std::array<ExactSum, 7> sums;
@@ -342,27 +413,52 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
   // solids received from this particle.
   fluid_accel.assign(nf, Vec3::Zero());
   solid_grid_.build(solids.x);
+  solid_grid_.occupied_within(3, near_solids_, near_scratch_);
+  fluid_rows_.prepare(solid_grid_, nf, support_);
   const bool react = P.back_reaction && ns > 0;
-  pairs::for_each_query(nf, {threads_, 64}, [&](int a) {
-    if (!owns_fluid(a)) {  // (across ranks a ghost's comes from its owner)
-      fluid_accel[a].setZero();
-      return;
-    }
-    const double va = fluid.mass[a] / fluid.rho[a];
-    Vec3 f = -va * grad_mean;
-    if (react) {
-      Vec3 f_eq5 = Vec3::Zero();
-      double share = 0.0;
-      const auto gather = [&](int i, const Vec3&, double r2) {
-        if (!(shepard_[i] > 0.0)) return;
-        const double wv = va * w_(std::sqrt(r2), h);
-        f_eq5 += (wv / shepard_[i]) * (st.drag[i] - sphere_volume(solids.radius[i]) * grad_mean);
-        share += share_p_[i] * wv;
-      };
-      pairs::for_each_partner(solid_grid_, solids.x.data(), fluid.x[a], support2, gather);
-      f -= f_eq5 + (share * fluid.rho[a]) * fluid.a_p[a];
-    }
-    fluid_accel[a] = f / fluid.mass[a] - residual_accel;
+  // Per solid what each fluid particle near it takes: its drag (and mean-gradient force) over S_i,
+  // and its pressure-gradient share (none from a solid without fluid, S_i = 0).
+  reaction_.resize(ns);
+  for (int i = 0; i < ns; ++i) {
+    const bool any = shepard_[i] > 0.0;
+    reaction_[i] = {
+        any ? shepard_[i] : 1.0,
+        any ? Vec3(st.drag[i] - sphere_volume(solids.radius[i]) * grad_mean) : Vec3(Vec3::Zero()),
+        any ? share_p_[i] : 0.0};
+  }
+  const ReactionOfSolid* const re = reaction_.data();
+  with_kernel([&](auto kernel) {
+    using K = typename decltype(kernel)::type;
+    const typename K::Value w(h);
+    pairs::for_each_query(nf, {threads_, 64}, [&](int a) {
+      if (!owns_fluid(a)) {  // (across ranks a ghost's comes from its owner)
+        fluid_accel[a].setZero();
+        return;
+      }
+      const double va = fluid.mass[a] / fluid.rho[a];
+      Vec3 f = -va * grad_mean;
+      if (react && near_solids_[solid_grid_.cell_of(fluid.x[a])]) {
+        Vec3 f_eq5 = Vec3::Zero();
+        double share = 0.0;
+        double fx = 0.0, fy = 0.0, fz = 0.0;
+        GatherLanes L;
+        const auto evaluate = [&](int nl) {
+#pragma omp simd reduction(+ : fx, fy, fz, share)
+          for (int q = 0; q < nl; ++q) {
+            const ReactionOfSolid& o = re[L.j[q]];
+            const double wv = va * w.lane(std::sqrt(L.r2[q]));
+            const double ws = wv / o.shepard;
+            fx += ws * o.force.x(), fy += ws * o.force.y(), fz += ws * o.force.z();
+            share += o.share * wv;
+          }
+        };
+        pairs::for_each_partner_batch(solid_grid_, xs, fluid.x[a], support, L, keep_within,
+                                      evaluate, &fluid_rows_, a);
+        f_eq5 = Vec3(fx, fy, fz);
+        f -= f_eq5 + (share * fluid.rho[a]) * fluid.a_p[a];
+      }
+      fluid_accel[a] = f / fluid.mass[a] - residual_accel;
+    });
   });
   std::array<ExactSum, 3> reaction;
   for (int a = 0; a < nf; ++a)
@@ -375,9 +471,11 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
 
 std::size_t Coupling::memory_bytes() const {
   const SolidCouplingState& q = state_;
-  return vector_bytes(shepard_, share_p_, residual_, fluid_accel_, submerged_, q.force, q.drag,
+  return vector_bytes(shepard_, share_p_, residual_, fluid_accel_, submerged_, displaced_,
+                      at_solids_, reaction_, wet_vol_, near_solids_, near_scratch_, q.force, q.drag,
                       q.pressure_force, q.fluid_velocity, q.eps, q.reynolds, q.submerged) +
          solid_grid_.memory_bytes() + fluid_grid_.memory_bytes() + wall_grid_.memory_bytes() +
+         fluid_rows_.memory_bytes() + solid_rows_.memory_bytes() + solid_wall_rows_.memory_bytes() +
          surface_fluid_grid_.memory_bytes() + surface_wall_grid_.memory_bytes();
 }
 

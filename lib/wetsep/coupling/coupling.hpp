@@ -39,10 +39,13 @@
 #include <vector>
 
 #include "wetsep/core/exact_sum.hpp"
+#include "wetsep/core/registry.hpp"
 #include "wetsep/core/threads.hpp"
 #include "wetsep/core/types.hpp"
 #include "wetsep/models/drag.hpp"
+#include "wetsep/models/kernels.hpp"
 #include "wetsep/neighbors/cell_grid.hpp"
+#include "wetsep/neighbors/pair_driver.hpp"
 
 namespace wetsep {
 struct SolidParticles;
@@ -159,21 +162,53 @@ class Coupling {
   void submerged_shares(const SolidParticles& solids, const sph::FluidParticles& fluid,
                         const sph::WallParticles& walls, bool all, std::vector<double>& out);
 
+  // f(PieceTag<K>{}) for the averaging kernel K (the pair loops' inlined form).
+  template <class F>
+  void with_kernel(F&& f) const {
+    with_piece(sph::Kernels{}, kernel_, std::forward<F>(f));
+  }
+
   int threads_ = default_threads();
   Ownership own_;
   CouplingParams params_;
   Box domain_;
   double (*w_)(double, double) = nullptr;
+  int kernel_ = -1;  // in sph::Kernels
   double support_ = 0.0;
   const DragLawInfo* drag_ = nullptr;
   CellGrid solid_grid_, fluid_grid_, wall_grid_;
+  // The rows of cells the searches visit, kept over steps (pairs::RowCache): the fluid
+  // particles' among the solids (the fluid fraction and the reaction), the solids' among the
+  // fluid and the wall particles.
+  pairs::RowCache fluid_rows_, solid_rows_, solid_wall_rows_;
   // The free surface's search (cells of the fluid's support plus the largest radius).
   CellGrid surface_fluid_grid_, surface_wall_grid_;
   double surface_cell_ = 0.0;
   std::vector<double> submerged_;  // phi per solid, from update_fluid_fraction()
-  std::vector<double> shepard_;    // S_i per solid
-  std::vector<double> share_p_;    // V_i fade_i / S_i: the pressure-gradient share
-  std::vector<Vec3> residual_;     // per solid: what the fluid gave up minus what the solid got
+  std::vector<double> displaced_;  // per solid: the volume it displaces (phi V or V)
+  // What the gathers at the solids read of a fluid particle: V_a = m_a / rho_bar_a, u_a, eps_a,
+  // the true density rho_bar_a / eps_a, rho_bar_a and the pressure acceleration a_p,a.
+  struct FluidAtSolids {
+    double vol;
+    Vec3 v;
+    double eps, rho_true, rho;
+    Vec3 a_p;
+  };
+  std::vector<FluidAtSolids> at_solids_;
+  std::vector<double> wet_vol_;  // per wall particle: its volume times its wet weight
+  // What the reaction on a fluid particle reads of a solid: S_i (1 without fluid), the drag and
+  // mean-gradient force over it (0 without fluid) and the pressure-gradient share.
+  struct ReactionOfSolid {
+    double shepard;
+    Vec3 force;
+    double share;
+  };
+  std::vector<ReactionOfSolid> reaction_;
+  // solid_grid_'s cells with a solid within reach of a search (CellGrid::occupied_within).
+  std::vector<unsigned char> near_solids_, near_scratch_;
+  std::vector<double> shepard_;  // S_i per solid
+  std::vector<double> share_p_;  // V_i fade_i / S_i: the pressure-gradient share
+  std::vector<Vec3> residual_;   // per solid: what the fluid gave up minus what the solid got
   SolidCouplingState state_;
   std::vector<Vec3> fluid_accel_;  // the reaction on each fluid particle
   std::vector<double> fluid_eps_;  // the fluid fraction at each fluid particle

@@ -45,6 +45,14 @@ struct WendlandC2 {
       const double a2 = a * a;
       return c * a2 * a2 * (2.0 * q + 1.0);
     }
+    // The same without branches, for vectorised lanes: equal to operator() for every r >= 0
+    // (beyond the support a is clamped at zero).
+    double lane(double r) const {
+      const double q = r * inv_h;
+      const double a = std::max(1.0 - 0.5 * q, 0.0);
+      const double a2 = a * a;
+      return c * a2 * a2 * (2.0 * q + 1.0);
+    }
   };
   // f(r, h) for one h, its constants computed once (the pair loops' form: no division).
   struct Gradient {
@@ -104,6 +112,15 @@ struct CubicSpline {
         return s * 0.25 * b * b * b;
       }
       return 0.0;
+    }
+    // The same without branches, for vectorised lanes: equal to operator() for every r >= 0
+    // (both rings computed, b clamped at zero beyond the support).
+    double lane(double r) const {
+      const double q = r * inv_h;
+      const double b = std::max(2.0 - q, 0.0);
+      const double outer = s * 0.25 * b * b * b;
+      const double inner = s * (1.0 - 1.5 * q * q + 0.75 * q * q * q);
+      return q < 1.0 ? inner : outer;
     }
   };
   // f(r, h) for one h, its constants computed once (the pair loops' form: one division, in the
