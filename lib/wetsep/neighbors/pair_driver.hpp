@@ -10,6 +10,7 @@
 //   for_each_partner                   partners within a fixed radius, cells at least the radius
 //   for_each_partner_reaching          the same with a reach that depends on the partner
 //   for_each_partner_batch             partners within a radius, cells of any size, in lanes
+//   RowCache                           the rows of cells a search visits, kept over steps
 //
 // The separation handed to a pair term is always r = x_query - x_partner (minimum image), with
 // r2 = |r|^2.
