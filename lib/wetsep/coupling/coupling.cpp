@@ -286,14 +286,17 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
   const Vec3 grad_mean = grad_mean_;
 
   // What the gathers at the solids read of each fluid particle, in one place.
+  // (Made once per step by all threads: the gathers then divide no more per pair.)
   at_solids_.resize(nf);
+#pragma omp parallel for num_threads(threads_) schedule(static)
   for (int a = 0; a < nf; ++a)
     at_solids_[a] = {fluid.mass[a] / fluid.rho[a], fluid.v[a],   fluid.eps[a],
                      fluid.rho[a] / fluid.eps[a],  fluid.rho[a], fluid.a_p[a]};
   const FluidAtSolids* const at = at_solids_.data();
   // `completeness`: each wall particle's wet volume.
-  wet_vol_.resize(nw);
-  for (int q = 0; q < nw; ++q) wet_vol_[q] = vol_w * walls.wet[q];
+  wet_vol_.resize(shares ? 0 : nw);
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (int q = 0; q < static_cast<int>(wet_vol_.size()); ++q) wet_vol_[q] = vol_w * walls.wet[q];
   const double* const wet_vol = wet_vol_.data();
   const bool one_sided = walls.one_sided > 0;
   const Vec3* const xf = fluid.x.data();

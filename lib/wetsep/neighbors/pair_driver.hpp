@@ -131,6 +131,7 @@ class RowCache {
     rows_.resize(static_cast<std::size_t>(n) * kRows);
     x_ref_.resize(n);
   }
+  double radius() const { return radius_; }  // the radius it was prepared for
   std::size_t memory_bytes() const {
     return count_.capacity() + rows_.capacity() * sizeof(std::uint32_t) +
            x_ref_.capacity() * sizeof(Vec3);
@@ -211,7 +212,7 @@ class RowCache {
     else
       ranges[nr++] = {begin, end};
   };
-  if (cache)
+  if (cache && cache->radius() == radius)  // (one prepared for another radius: not used)
     cache->for_each_row(grid, q, xi, add);
   else
     grid.for_each_row_within(xi, radius, add);
