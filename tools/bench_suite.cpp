@@ -463,6 +463,16 @@ void terms(const Context& c) {
     emit(run_settling(c, dx_a, [h_c](Scene& s) { s.coupling.averaging_length = h_c; }),
          "averaging length", format("h_c = %.3g d", ratio) + (ratio == 3.0 ? " (default)" : ""));
   }
+  // The same with the sphere's own share taken out of the drag (coupling.undisturbed).
+  for (double ratio : ratios) {
+    const double h_c = ratio * 0.004;
+    emit(run_settling(c, dx_a,
+                      [h_c](Scene& s) {
+                        s.coupling.averaging_length = h_c;
+                        s.coupling.undisturbed = true;
+                      }),
+         "averaging length", format("h_c = %.3g d, undisturbed", ratio));
+  }
   // The DEM step (sub-cycles per fluid step) in S1, against the smallest step.
   const double t_s = c.quick ? 0.2 : 0.5;
   std::vector<HeightRun> runs;

@@ -198,6 +198,48 @@ TEST(Coupling, FluidFractionOfAnIsolatedSphere) {
   EXPECT_NEAR(1.0 - kPi / 6 * 0.064 * sph::WendlandC2::w(0.0, 1.5 * 0.4), 0.935, 1e-3);
 }
 
+// An isolated sphere sinking at v through water that carries only its own return flow (the
+// fluid's volume flux eps_a u_a = -(1 - eps_a) v balances the sphere's): `undisturbed` takes the
+// sphere's own share out of the averaged fluid fraction and flux, so its drag is the isolated
+// sphere's in still water (Di Felice at eps = 1, slip v) whatever h_c; without it the drag sees
+// eps below 1 and the return flow as slip, more drag the smaller h_c. (Exact for one sphere:
+// eps_a = 1 - V W_ai, so the averaged flux is -sigma v.)
+TEST(Coupling, UndisturbedDragIsTheIsolatedSpheresAtAnyAveragingLength) {
+  const double d = 0.004, dx = 0.002;
+  const Vec3 v(0.0, 0.0, -0.12);
+  coupling::DragInput still;
+  still.diameter = d;
+  still.u_rel = -v;
+  const double isolated = coupling::di_felice_drag(still).force.z();
+  for (double ratio : {1.0, 1.5, 3.0}) {
+    for (bool undisturbed : {false, true}) {
+      Scenario u = lattice_and_spheres(24, dx, {Vec3(0.0241, 0.0237, 0.0243)}, d);
+      u.s.v[0] = v;
+      for (Vec3& a_p : u.f.a_p) a_p = Vec3(0.0, 0.0, 9.81);
+      coupling::CouplingParams cp;
+      cp.h_c = ratio * d;
+      cp.undisturbed = undisturbed;
+      coupling::Coupling c(cp, Box{Vec3::Zero(), Vec3::Constant(24 * dx)});
+      c.update_fluid_fraction(u.s, u.f);
+      u.f.eps = c.fluid_fraction();
+      for (std::size_t a = 0; a < u.f.size(); ++a) {
+        u.f.rho[a] = 1000.0 * u.f.eps[a];  // superficial density, the lattice at rest
+        u.f.mass[a] = u.f.rho[a] * dx * dx * dx;
+        u.f.v[a] = -(1.0 - u.f.eps[a]) / u.f.eps[a] * v;
+      }
+      c.compute_forces(u.s, u.f, sph::WallParticles{});
+      const double drag = c.state().drag[0].z() / isolated - 1.0;
+      std::printf("h_c = %.1f d, undisturbed %s: drag %+.3f%% of the isolated sphere's, eps %.4f\n",
+                  ratio, undisturbed ? "on " : "off", 100 * drag, c.state().eps[0]);
+      if (undisturbed) {
+        EXPECT_LT(std::abs(drag), 1e-12) << "h_c = " << ratio << " d";
+      } else {
+        EXPECT_GT(drag, 0.005);  // the own share seen as denser, faster-flowing fluid
+      }
+    }
+  }
+}
+
 TEST(Coupling, ExchangedMomentumSumsToZero) {
   const double d = 0.004, dx = 0.003;
   std::vector<Vec3> centres;

@@ -3,11 +3,12 @@
 // ../shared/reference/terminal_velocity_difelice.csv for 1200 and 1100 (sinking) and 900 and 800
 // (rising), and the time to 95 % of it against the reference's value without added mass; the
 // plateau error for averaging lengths h_c = 1.5, 2 and 3 d; a sphere of the fluid's density
-// stays where it is released.
+// stays where it is released; coupling.undisturbed takes the sphere's own share out of the drag.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <vector>
 
 #include "support/fluid_cases.hpp"
@@ -34,7 +35,7 @@ struct Outcome {
 };
 
 Outcome settle(double rho_p, double dx, std::optional<double> h_c = std::nullopt,
-               double period = 0.048) {
+               double period = 0.048, bool undisturbed = false) {
   Outcome o;
   o.ref = validation::read_terminal_velocity(test::reference_path("terminal_velocity_difelice.csv"),
                                              rho_p);
@@ -46,6 +47,7 @@ Outcome settle(double rho_p, double dx, std::optional<double> h_c = std::nullopt
   opt.period = period;
   opt.end_time = o.ref.t99 + kWindow + 0.005;
   validation::configure_settling(scene, opt);
+  scene.coupling.undisturbed = undisturbed;
   Logger log([](LogLevel, const std::string&) {});
   Simulation sim(scene, log);
   RunOptions ro;
@@ -63,8 +65,10 @@ Outcome settle(double rho_p, double dx, std::optional<double> h_c = std::nullopt
 }  // namespace
 
 TEST(CoupledSettling, TerminalVelocityOfFourDensities) {
+  std::map<double, double> err;
   for (double rho : {1200.0, 1100.0, 900.0, 800.0}) {
     const Outcome o = settle(rho, kCiSpacing);
+    err[rho] = o.err;
     std::printf(
         "settling sphere rho_p = %.0f, dx = %.4g m (%zu fluid, %lld steps, %.1f s): plateau "
         "%.5f m/s over [t99, t99 + %.2f s] against %.5f m/s: error %+.2f%%; t95 %.4f s against "
@@ -73,6 +77,30 @@ TEST(CoupledSettling, TerminalVelocityOfFourDensities) {
         o.ref.sinks ? -o.ref.v_t : o.ref.v_t, 100 * o.err, o.t95, o.ref.t95, 100 * o.t95_err);
     EXPECT_LE(std::abs(o.err), 0.03) << "rho_p = " << rho;
     EXPECT_LE(std::abs(o.t95_err), 0.15) << "rho_p = " << rho;
+  }
+  // coupling.undisturbed (the drag without the sphere's own share of the averaged fluid fraction
+  // and flux) against the same runs without it. Each pair of the same buoyant weight, heavy and
+  // light (1200/800, 1100/900), splits into a symmetric part (e_heavy + e_light)/2, both too
+  // slow or both too fast: what the sphere's own share does, and an antisymmetric part (e_light -
+  // e_heavy)/2, the light too fast and the heavy too slow: an upward push the correction does
+  // not touch. Measured at 6 mm: symmetric -0.48/-0.56 % without, +0.08/0.00 % with;
+  // antisymmetric 0.59/1.07 % with and without (docs/models.md, "The sphere's own
+  // disturbance").
+  for (auto [heavy, light] : {std::pair{1200.0, 800.0}, std::pair{1100.0, 900.0}}) {
+    const double on_h = settle(heavy, kCiSpacing, std::nullopt, 0.048, true).err;
+    const double on_l = settle(light, kCiSpacing, std::nullopt, 0.048, true).err;
+    const double sym_off = 0.5 * (err[heavy] + err[light]), sym_on = 0.5 * (on_h + on_l);
+    const double anti_off = 0.5 * (err[light] - err[heavy]), anti_on = 0.5 * (on_l - on_h);
+    std::printf(
+        "%.0f/%.0f with coupling.undisturbed: errors %+.2f%%/%+.2f%%; symmetric part %+.2f%% "
+        "(without: %+.2f%%), antisymmetric %+.2f%% (without: %+.2f%%)\n",
+        heavy, light, 100 * on_h, 100 * on_l, 100 * sym_on, 100 * sym_off, 100 * anti_on,
+        100 * anti_off);
+    EXPECT_LE(std::abs(on_h), 0.03);
+    EXPECT_LE(std::abs(on_l), 0.03);
+    EXPECT_LE(std::abs(sym_on), 0.0025) << heavy << "/" << light;
+    EXPECT_LT(std::abs(sym_on), 0.5 * std::abs(sym_off)) << heavy << "/" << light;
+    EXPECT_NEAR(anti_on, anti_off, 0.002) << heavy << "/" << light;
   }
 }
 

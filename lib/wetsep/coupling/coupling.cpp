@@ -321,14 +321,19 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
       // compiler vectorises.
       GatherLanes L;  // (on the stack, not initialised)
       double sx = 0.0, sy = 0.0, sz = 0.0, gx = 0.0, gy = 0.0, gz = 0.0;
+      double s_own = 0.0, jx = 0.0, jy = 0.0, jz = 0.0;  // (`undisturbed`)
       const auto evaluate = [&](int nl) {
-#pragma omp simd reduction(+ : s, s_eps, s_rho, sx, sy, sz, gx, gy, gz)
+#pragma omp simd reduction(+ : s, s_eps, s_rho, sx, sy, sz, gx, gy, gz, s_own, jx, jy, jz)
         for (int q = 0; q < nl; ++q) {
           const FluidAtSolids& f = at[L.j[q]];
-          const double wv = f.vol * w.lane(std::sqrt(L.r2[q]));
+          const double wk = w.lane(std::sqrt(L.r2[q]));
+          const double wv = f.vol * wk;
           s += wv;
+          s_own += wv * wk;  // the sphere's own share of each eps_a, V_i W_ai, averaged
           sx += wv * f.v.x(), sy += wv * f.v.y(), sz += wv * f.v.z();
           s_eps += wv * f.eps;
+          const double we = wv * f.eps;  // the fluid's volume flux eps_a u_a
+          jx += we * f.v.x(), jy += we * f.v.y(), jz += we * f.v.z();
           s_rho += wv * f.rho_true;
           // -V_a W grad p (a_p = -grad p / rho_bar: the pressure acceleration)
           const double wr = wv * f.rho;
@@ -373,6 +378,18 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
         in.mu = P.mu;
         in.eps = eps;
         in.u_rel = u - solids.v[i];
+        if (P.undisturbed) {
+          // Without the sphere: its own share sigma of the averaged solids fraction (V_i W_ai in
+          // every eps_a, Shepard-averaged) and of the volume flux (sigma v_i, which the fluid's
+          // return flow balances) taken out: eps' = eps + sigma, u' = (<eps u> + sigma v_i) /
+          // (eps + sigma), <eps u> the averaged flux. An isolated sphere so sees eps' = 1 and no
+          // return flow of its own (docs/models.md, "The sphere's own disturbance").
+          // `submerged`: the sphere displaces its submerged share.
+          const double own = (shares ? st.submerged[i] * vol : vol) * s_own / s;
+          const Vec3 flux = Vec3(jx, jy, jz) / s;
+          in.u_rel = (flux + own * solids.v[i]) / (eps + own) - solids.v[i];
+          in.eps = std::min(1.0, eps + own);
+        }
         const DragResult d = drag_->fn(in);
         st.reynolds[i] = d.reynolds;
         if (P.drag_force) f_drag = fade * d.force;

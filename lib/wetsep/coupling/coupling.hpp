@@ -63,6 +63,9 @@ struct CouplingParams {
   std::string drag = "di_felice";      // from the drag-law registry
   double min_fluid_fraction = 0.35;    // eps is clamped here (counted)
   bool drag_force = true, pressure_gradient_force = true, back_reaction = true;
+  // The drag sees the fluid as it would be without the sphere: the sphere's own share of the
+  // averaged fluid fraction and of the fluid's volume flux taken out (docs/models.md).
+  bool undisturbed = false;
   double rho_f = 1000.0, mu = 1e-3;  // fluid reference density and dynamic viscosity
   double wall_volume = 0.0;          // volume of one wall particle (dx^3)
   // coupling.free_surface = "submerged": the fluid's smoothing length, which finds the free

@@ -639,6 +639,7 @@ class Reader {
     c.drag_force = t.b("drag_force");
     c.pressure_gradient_force = t.b("pressure_gradient_force");
     c.back_reaction = t.b("back_reaction");
+    c.undisturbed = t.b("undisturbed");
     c.mean_pressure_gradient = t.s("mean_pressure_gradient");
     c.free_surface = t.s("free_surface");
     c.where = t.where();

@@ -163,6 +163,7 @@ struct CouplingSettings {
   std::optional<double> averaging_length;  // m; default max(h, 3 d_max)
   double min_fluid_fraction = 0.35;
   bool drag_force = true, pressure_gradient_force = true, back_reaction = true;
+  bool undisturbed = false;  // the drag without the sphere's own share of eps and of the flux
   std::string mean_pressure_gradient = "none";  // none | mixture_weight
   std::string free_surface = "completeness";    // completeness | submerged
   SourceRef where;

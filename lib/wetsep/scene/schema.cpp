@@ -530,6 +530,12 @@ std::vector<Key> build_schema() {
   b.key("coupling.back_reaction", B,
         "Spread the reaction of the interaction force onto the fluid (false: one-way coupling).")
       .def(true);
+  b.key("coupling.undisturbed", B,
+        "The drag sees the fluid as it would be without the sphere: its own share of the "
+        "averaged fluid fraction and of the fluid's volume flux taken out (an isolated sphere "
+        "sees eps = 1 at any averaging length). false: the averaged fluid, the sphere's own "
+        "disturbance included, as in the paper.")
+      .def(false);
   b.key("coupling.mean_pressure_gradient", S,
         "`mixture_weight`: along periodic axes a uniform pressure gradient carries the weight of "
         "fluid and solids (an unbounded suspension, a fluidised bed); `none`: no such gradient.")

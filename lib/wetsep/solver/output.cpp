@@ -393,10 +393,11 @@ void Simulation::write_run_json(const std::string& status, const std::string& er
     rep.has_coupling = true;
     rep.coupling_drag = cp.drag;
     std::string terms;
-    for (auto [on, name] : {std::pair{cp.drag_force, "drag"},
-                            std::pair{cp.pressure_gradient_force, "pressure_gradient"},
-                            std::pair{cp.back_reaction, "back_reaction"},
-                            std::pair{cp.mean_pressure_gradient, "mean_pressure_gradient"}})
+    for (auto [on, name] :
+         {std::pair{cp.drag_force, "drag"},
+          std::pair{cp.pressure_gradient_force, "pressure_gradient"},
+          std::pair{cp.back_reaction, "back_reaction"}, std::pair{cp.undisturbed, "undisturbed"},
+          std::pair{cp.mean_pressure_gradient, "mean_pressure_gradient"}})
       if (on) terms += (terms.empty() ? "" : ",") + std::string(name);
     rep.coupling_terms = terms;
     rep.averaging_length = cp.h_c;

@@ -302,6 +302,7 @@ void Simulation::build_coupling() {
   cp.drag_force = c.drag_force;
   cp.pressure_gradient_force = c.pressure_gradient_force;
   cp.back_reaction = c.back_reaction;
+  cp.undisturbed = c.undisturbed;
   cp.rho_f = f.density;
   cp.mu = f.viscosity;
   cp.wall_volume = f.spacing * f.spacing * f.spacing;
@@ -353,6 +354,7 @@ void Simulation::build_coupling() {
   add(cp.drag_force, ("drag (" + cp.drag + ")").c_str());
   add(cp.pressure_gradient_force, "pressure gradient");
   add(cp.back_reaction, "back-reaction on the fluid");
+  add(cp.undisturbed, "drag without the sphere's own share (undisturbed)");
   add(cp.mean_pressure_gradient, "mean pressure gradient (mixture weight)");
   if (terms.empty()) terms = "none (fluid fraction only)";
   terms += cp.surface_h > 0.0 ? "; at the free surface: the submerged share"
