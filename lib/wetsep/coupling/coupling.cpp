@@ -323,21 +323,29 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
       double sx = 0.0, sy = 0.0, sz = 0.0, gx = 0.0, gy = 0.0, gz = 0.0;
       double s_own = 0.0, jx = 0.0, jy = 0.0, jz = 0.0;  // (`undisturbed`)
       const auto evaluate = [&](int nl) {
-#pragma omp simd reduction(+ : s, s_eps, s_rho, sx, sy, sz, gx, gy, gz, s_own, jx, jy, jz)
+#pragma omp simd reduction(+ : s, s_eps, s_rho, sx, sy, sz, gx, gy, gz)
         for (int q = 0; q < nl; ++q) {
           const FluidAtSolids& f = at[L.j[q]];
-          const double wk = w.lane(std::sqrt(L.r2[q]));
-          const double wv = f.vol * wk;
+          const double wv = f.vol * w.lane(std::sqrt(L.r2[q]));
           s += wv;
-          s_own += wv * wk;  // the sphere's own share of each eps_a, V_i W_ai, averaged
           sx += wv * f.v.x(), sy += wv * f.v.y(), sz += wv * f.v.z();
           s_eps += wv * f.eps;
-          const double we = wv * f.eps;  // the fluid's volume flux eps_a u_a
-          jx += we * f.v.x(), jy += we * f.v.y(), jz += we * f.v.z();
           s_rho += wv * f.rho_true;
           // -V_a W grad p (a_p = -grad p / rho_bar: the pressure acceleration)
           const double wr = wv * f.rho;
           gx += wr * f.a_p.x(), gy += wr * f.a_p.y(), gz += wr * f.a_p.z();
+        }
+        if (!P.undisturbed) return;
+          // The sphere's own share of each eps_a (V_i W_ai) and the fluid's volume flux eps_a u_a,
+          // averaged (a loop of their own: the sums above stay the same bits either way).
+#pragma omp simd reduction(+ : s_own, jx, jy, jz)
+        for (int q = 0; q < nl; ++q) {
+          const FluidAtSolids& f = at[L.j[q]];
+          const double wk = w.lane(std::sqrt(L.r2[q]));
+          const double wv = f.vol * wk;
+          s_own += wv * wk;
+          const double we = wv * f.eps;
+          jx += we * f.v.x(), jy += we * f.v.y(), jz += we * f.v.z();
         }
       };
       pairs::for_each_partner_batch(fluid_grid_, xf, xi, support, L, keep_within, evaluate,
