@@ -335,9 +335,10 @@ void Coupling::compute_forces(const SolidParticles& solids, const sph::FluidPart
           const double wr = wv * f.rho;
           gx += wr * f.a_p.x(), gy += wr * f.a_p.y(), gz += wr * f.a_p.z();
         }
+        // `undisturbed`: the sphere's own share of each eps_a (V_i W_ai) and the fluid's volume
+        // flux eps_a u_a, averaged (a loop of their own: the sums above stay the same bits either
+        // way, at the cost of the kernel evaluated twice per pair while it is on).
         if (!P.undisturbed) return;
-          // The sphere's own share of each eps_a (V_i W_ai) and the fluid's volume flux eps_a u_a,
-          // averaged (a loop of their own: the sums above stay the same bits either way).
 #pragma omp simd reduction(+ : s_own, jx, jy, jz)
         for (int q = 0; q < nl; ++q) {
           const FluidAtSolids& f = at[L.j[q]];
