@@ -11,6 +11,10 @@ cases/bench/). Metres; normals point into the fluid; binary STL; deterministic:
 - dsph_tank.stl, dsph_obstacle.stl: DualSPHysics' CaseDambreak, a closed tank 1.6 x 0.67 x 0.4 m
   (corner at the origin) and an obstacle 0.12 x 0.12 x 0.45 m at x = 0.9, y = 0.24 standing on
   the floor (its normals point outward, into the water).
+- spheric2_tank.stl, spheric2_box.stl: SPHERIC benchmark 2 (Kleefsman et al. 2005), the MARIN
+  tank 3.22 x 1 x 1 m with an open roof (corner at the origin, x from the wall opposite the
+  reservoir) and the box obstacle 0.161 x 0.403 x 0.161 m at x = 0.6635, y = 0.295 standing on
+  the floor (normals outward, into the water).
 - column_floor.stl: the floor z = 0 (normal +z) spanning x, y in [-0.05, 0.1] m: the bottom of
   the coupled settling columns (periodic in x and y, open top).
 - divider.stl: a closed plate 2 mm thick (x in [0.049, 0.051] m), y in [-0.001, 0.041] m, z in
@@ -58,8 +62,9 @@ def column_floor():
     return grid((lo, lo, 0.0), (w, 0, 0), (0, w, 0), n(w, cell), n(w, cell))
 
 
-def box(lo, size, cell, inward):
-    """Closed box; normals inward (a tank) or outward (an obstacle)."""
+def box(lo, size, cell, inward, open_top=False):
+    """Closed box (without its top face if open_top); normals inward (a tank) or outward (an
+    obstacle)."""
     x0, y0, z0 = lo
     lx, ly, lz = size
     faces = [
@@ -70,6 +75,8 @@ def box(lo, size, cell, inward):
         ((x0, y0, z0), (0, ly, 0), (0, 0, lz)),  # x = x0, +x
         ((x0 + lx, y0, z0), (0, 0, lz), (0, ly, 0)),  # x = x1, -x
     ]
+    if open_top:
+        del faces[1]
     tris = []
     for o, u, v in faces:
         if not inward:
@@ -89,6 +96,10 @@ if __name__ == "__main__":
          "wetsep CaseDambreak tank 1.6 x 0.67 x 0.4 m"),
         ("dsph_obstacle.stl", box((0.9, 0.24, 0), (0.12, 0.12, 0.45), 0.06, False),
          "wetsep CaseDambreak obstacle 0.12 x 0.12 x 0.45 m"),
+        ("spheric2_tank.stl", box((0, 0, 0), (3.22, 1.0, 1.0), 0.1, True, open_top=True),
+         "wetsep SPHERIC test 2 tank 3.22 x 1 x 1 m, open top"),
+        ("spheric2_box.stl", box((0.6635, 0.295, 0), (0.161, 0.403, 0.161), 0.0805, False),
+         "wetsep SPHERIC test 2 box 0.161 x 0.403 x 0.161 m"),
         ("column_floor.stl", column_floor(), "wetsep settling column floor z=0"),
         ("divider.stl", box((0.049, -0.001, -0.001), (0.002, 0.042, 0.121), 0.01, False),
          "wetsep divider plate 2 mm thick"),

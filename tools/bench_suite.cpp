@@ -32,6 +32,15 @@
 
 namespace wetsep::cli {
 
+std::string reference_path(const std::string& given, const std::string& name) {
+  namespace fs = std::filesystem;
+  if (!given.empty() && fs::path(given).filename() == name) return given;
+  std::stringstream dirs(WETSEP_REFERENCE_DIRS);
+  for (std::string d; std::getline(dirs, d, '|');)
+    if (fs::exists(d + "/" + name)) return d + "/" + name;
+  throw Error("cannot find the reference table " + name);
+}
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -69,14 +78,6 @@ struct Context {
   bool quick = false;
   std::function<void(const Row&)> emit;
 };
-
-std::string reference_path(const std::string& given, const std::string& name) {
-  if (!given.empty() && fs::path(given).filename() == name) return given;
-  std::stringstream dirs(WETSEP_REFERENCE_DIRS);
-  for (std::string d; std::getline(dirs, d, '|');)
-    if (fs::exists(d + "/" + name)) return d + "/" + name;
-  throw Error("cannot find the reference table " + name);
-}
 
 std::string format(const char* fmt, double v) {
   char b[64];

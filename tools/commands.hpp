@@ -13,6 +13,13 @@ namespace wetsep::cli {
 struct Common {
   bool quiet = false;
 };
+
+// A shipped reference table by name: `given` if it names that file, else the first of
+// ../shared/reference and tests/data that holds it; wetsep::Error if none does.
+std::string reference_path(const std::string& given, const std::string& name);
+
+// `wetsep spheric2 DIR`: the run's probes.csv against the SPHERIC benchmark 2 measurements.
+int spheric2(const std::string& dir, const std::string& reference, double end_time);
 struct RunArgs {
   std::string case_file, restart, output, profile;
   int threads = 0;

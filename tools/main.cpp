@@ -195,6 +195,17 @@ int main(int argc, char** argv) {
                        "Write the wall a run makes of the file (welded, crossing bodies merged "
                        "into their union) to this mesh file (.stl, .obj, .ply, ...)");
 
+  std::string sph2_dir, sph2_reference;
+  double sph2_end = 1e300;
+  auto* sph2_cmd = app.add_subcommand(
+      "spheric2", "A run's probes.csv against SPHERIC benchmark 2 (Kleefsman et al. 2005)");
+  sph2_cmd
+      ->add_option("dir", sph2_dir, "The run's output directory (cases/validation/spheric2.toml)")
+      ->required();
+  sph2_cmd->add_option("--reference", sph2_reference,
+                       "The measured series (default: spheric2_kleefsman_2005.csv, shipped)");
+  sph2_cmd->add_option("--end-time", sph2_end, "Compare up to this time (s; default: the run's)");
+
   wetsep::cli::MakeDrumArgs drum;
   auto* drum_cmd = app.add_subcommand(
       "make-drum", "Write a drum with lifters (the water's domain) as STEP, IGES and/or STL");
@@ -281,6 +292,7 @@ int main(int argc, char** argv) {
     if (*stats_cmd) return wetsep::cli::image_stats(stats_png);
     if (*mesh_cmd) return wetsep::cli::mesh_info(mesh_info);
     if (*drum_cmd) return wetsep::cli::make_drum(drum);
+    if (*sph2_cmd) return wetsep::cli::spheric2(sph2_dir, sph2_reference, sph2_end);
   } catch (const wetsep::InputError& e) {
     return fail(e, 2);
   } catch (const wetsep::InstabilityError& e) {

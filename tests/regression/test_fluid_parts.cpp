@@ -1,7 +1,7 @@
 // Runs across ranks (mpirun, 1 to 3 ranks on this machine's cores, --oversubscribe) of a fluid
 // without solids, the dam break of cases/validation: every fluid particle's state in every frame
-// is that of the run as one process, bit for bit; the checkpoint written on N ranks continues
-// on M the same run.
+// is that of the run as one process, bit for bit, and so are its probes (probes.csv); the
+// checkpoint written on N ranks continues on M the same run, its probes.csv too.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -82,6 +82,8 @@ TEST(FluidParts, DamBreakOnOneToThreeRanksIsTheOneProcessRunBitForBit) {
         ADD_FAILURE() << ranks << " ranks, frame " << f << ": " << d.differ
                       << " particles differ, positions by up to " << d.max_dx << " m";
     }
+    // The probes (sums in fixed point over the ranks' own particles): the same digits.
+    EXPECT_EQ(read_text(out / "probes.csv"), read_text(one / "probes.csv")) << ranks << " ranks";
     // run.json: every particle owned once; the ranks held ghosts and handed particles over.
     const std::string json = read_text(out / "run.json");
     EXPECT_NE(json.find("\"ranks\": " + std::to_string(ranks)), std::string::npos);
@@ -138,6 +140,8 @@ TEST(FluidParts, CheckpointsContinueOnAnotherNumberOfRanks) {
         compare(read_frame(one, "fluid", f, kArrays), read_frame(out, "fluid", f, kArrays));
     EXPECT_EQ(d.missing + d.differ, 0u)
         << leg.first << " -> " << leg.second << " ranks: positions by up to " << d.max_dx;
+    EXPECT_EQ(read_text(out / "probes.csv"), read_text(one / "probes.csv"))
+        << leg.first << " -> " << leg.second << " ranks";
     std::printf("restart %d -> %d ranks at 0.05 s: at %.2f s %zu particles missing or different\n",
                 std::max(leg.first, 1), std::max(leg.second, 1), kEnd, d.missing + d.differ);
   }

@@ -230,3 +230,57 @@ TEST(SphPhysics, ThePairLoopsLevelsByTermComputeTheTermsTheyName) {
       "Morris x %.6e, with artificial viscosity %.6e\n",
       s1.drho, s5.drho, s2.pz, s3.ax, s4.ax);
 }
+
+// The artificial viscosity against wall particles (fluid.wall_artificial_viscosity). A fluid
+// particle a above a floor of wall particles (three layers, spacing dx) slides along it at U:
+// u_a - v_wall = (U, 0, 0), against the no-slip ghost (2U, 0, 0). `none` leaves only the Morris
+// term (the loop with alpha 0, bit for bit); `no_slip` brakes the slide, `free_slip` less (it
+// sees U, not 2U: the pairs ahead of a still approach along r_ab); the Morris term is the same in
+// all three. Moving straight down onto the floor (ghost and wall velocity alike), free slip and
+// no-slip are the same.
+TEST(SphPhysics, TheArtificialViscosityAgainstWallsActsAsItsSettingSays) {
+  const double dx = 0.004, h = 1.7 * dx, U = 0.5;
+  const auto run = [&](const Vec3& u_wall, const Vec3& u_ghost, double alpha_wall, double g,
+                       double w) {
+    FluidLanes L;
+    int n = 0;
+    for (int i = -4; i <= 4; ++i)
+      for (int j = -4; j <= 4; ++j)
+        for (int k = 0; k < 3; ++k) {
+          const Vec3 r(-i * dx, -j * dx, 0.5 * dx + (k + 0.5) * dx);  // r_a - r_w
+          if (!(r.norm() < 2 * h) || n == kFluidLanes) continue;
+          L.j[n] = n;
+          L.rx[n] = r.x(), L.ry[n] = r.y(), L.rz[n] = r.z(), L.r2[n] = r.squaredNorm();
+          L.wx[n] = u_wall.x(), L.wy[n] = u_wall.y(), L.wz[n] = u_wall.z();
+          L.ux[n] = u_ghost.x(), L.uy[n] = u_ghost.y(), L.uz[n] = u_ghost.z();
+          L.m[n] = 1000.0 * dx * dx * dx, L.rho[n] = 1000.0, L.inv_rho[n] = 1e-3;
+          L.pterm[n] = 0.0, L.rho_true[n] = dx * dx * dx;
+          ++n;
+        }
+    PairConstants c{};
+    c.rhoa = 1000.0, c.inv_rhoa = 1e-3, c.rho_true_a = 1000.0, c.epsa = 1.0;
+    c.eta2 = 0.01 * h * h, c.nu = 1e-6, c.alpha_c = 0.1 * 20.0 * h;
+    c.rho0 = 1000.0, c.inv_b = 7.0 / (1000.0 * 400.0), c.inv_gamma = 1.0 / 7.0;
+    c.alpha_wall = alpha_wall * c.alpha_c, c.av_ghost = g, c.av_wall = w;
+    PairSums s;
+    pair_terms<true, false, NoDiffusion>(L, n, WendlandC2::Gradient(h), c, s);
+    return s;
+  };
+  const Vec3 slide(U, 0, 0), ghost(2 * U, 0, 0);
+  const PairSums none = run(slide, ghost, 0.0, 1.0, 0.0);
+  const PairSums no_slip = run(slide, ghost, 1.0, 1.0, 0.0);
+  const PairSums free_slip = run(slide, ghost, 1.0, 0.0, 1.0);
+  const PairSums morris = run(slide, ghost, 0.0, 0.0, 1.0);  // alpha 0 altogether
+  EXPECT_EQ(none.ax, morris.ax);
+  EXPECT_EQ(none.az, morris.az);
+  EXPECT_LT(no_slip.ax, free_slip.ax);  // braking: the acceleration along -x
+  EXPECT_LT(free_slip.ax, none.ax);
+  EXPECT_LT(none.ax, 0.0);  // (Morris alone brakes a little)
+  std::printf("[walls] sliding at %.1f m/s: ax Morris %.4e, free slip %.4e, no-slip %.4e m/s^2\n",
+              U, none.ax, free_slip.ax, no_slip.ax);
+  const Vec3 down(0, 0, -U);
+  const PairSums ns_down = run(down, down, 1.0, 1.0, 0.0);
+  const PairSums fs_down = run(down, down, 1.0, 0.0, 1.0);
+  EXPECT_EQ(ns_down.az, fs_down.az);
+  EXPECT_GT(ns_down.az, run(down, down, 0.0, 1.0, 0.0).az);  // it resists the approach
+}

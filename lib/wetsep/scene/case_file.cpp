@@ -200,6 +200,7 @@ class Reader {
     read_coupling(s);
     read_separation(s);
     read_output(s);
+    read_probes(s);
     read_checkpoint(s);
     return s;
   }
@@ -590,6 +591,7 @@ class Reader {
       t.reject("diffusion_delta", "is only used when density_diffusion is not \"none\"");
     f.diffusion_delta = t.f("diffusion_delta");
     f.artificial_viscosity = t.f("artificial_viscosity");
+    f.wall_artificial_viscosity = t.s("wall_artificial_viscosity");
     f.boundary = t.s("boundary");
     f.boundary_layers = t.i32("boundary_layers");
     f.output_boundary = t.b("output_boundary");
@@ -661,6 +663,21 @@ class Reader {
     s.output.interval = o.f("interval");
     s.output.compression = o.s("compression");
     s.output.walls = o.b("walls");
+  }
+
+  void read_probes(Scene& s) const {
+    UniqueNames names("probe");
+    for (const Tbl& t : root_.entries("probes")) {
+      Probe p;
+      p.name = names.add(t);
+      p.kind = t.s("kind") == "pressure" ? Probe::Kind::pressure : Probe::Kind::height;
+      p.position = t.v3("position");
+      p.where = t.where();
+      if (!s.fluid) t.fail("kind", "a probe of the water needs a [fluid]");
+      s.probes.push_back(std::move(p));
+    }
+    const Tbl o = root_.sub("output");
+    s.output.probe_interval = o.has("probe_interval") ? o.f("probe_interval") : s.output.interval;
   }
 
   void read_checkpoint(Scene& s) const {

@@ -114,6 +114,16 @@ struct RemovalZone {
   SourceRef where;
 };
 
+// A probe of the water (probes.csv; sph/probes.hpp): its height on the line up from `position`,
+// or its pressure at `position`.
+struct Probe {
+  std::string name;
+  enum class Kind { height, pressure };
+  Kind kind = Kind::height;
+  Vec3 position = Vec3::Zero();
+  SourceRef where;
+};
+
 struct ContactModel {
   std::string normal = "hertz";                   // hertz | linear
   std::string tangential = "mindlin";             // mindlin | linear | none
@@ -148,7 +158,8 @@ struct FluidSettings {
   double time_step_factor = 1.0;           // multiplies the adaptive step
   std::string density_diffusion = "none";  // none | molteni_colagrossi | fourtakas
   double diffusion_delta = 0.1;
-  double artificial_viscosity = 0.0;  // Monaghan alpha; 0 = off
+  double artificial_viscosity = 0.0;                  // Monaghan alpha; 0 = off
+  std::string wall_artificial_viscosity = "no_slip";  // no_slip | free_slip | none
   std::string boundary = "adami";
   int boundary_layers = 0;  // 0 = enough for the kernel support
   bool output_boundary = false;
@@ -208,6 +219,7 @@ struct OutputSettings {
   double interval = 0.01;  // s
   std::string compression = "lz4";  // none | lz4 | zlib
   bool walls = true;
+  double probe_interval = 0.01;  // s: between the rows of probes.csv (default: `interval`)
 };
 
 struct CheckpointSettings {
@@ -231,6 +243,7 @@ struct Scene {
   SeparationSettings separation;
   std::vector<Wall> walls;
   std::vector<RemovalZone> removal_zones;
+  std::vector<Probe> probes;
   OutputSettings output;
   CheckpointSettings checkpoint;
 

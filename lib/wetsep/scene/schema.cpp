@@ -107,6 +107,9 @@ std::vector<Key> build_schema() {
         "`[[profiles.NAME.walls]]`) is laid over it entry by entry.");
   b.key("walls", A, "Wall meshes, their placement and prescribed motion.");
   b.key("removal", A, "Zones that remove the particles entering them.");
+  b.key("probes", A,
+        "Probes of the water, sampled every `output.probe_interval` into probes.csv: its height "
+        "on a line up from a point, or its pressure at a point.");
   b.key("output", T, "What is written, where, and how often.");
   b.key("checkpoint", T, "Restart checkpoints.");
 
@@ -477,6 +480,13 @@ std::vector<Key> build_schema() {
       .def(0.0)
       .ge(0)
       .le(1.0);
+  b.key("fluid.wall_artificial_viscosity", S,
+        "What the artificial viscosity does against wall particles: `no_slip` acts on the "
+        "no-slip ghost velocity (the wall resists the water sliding along it, as the Morris term "
+        "does), `free_slip` on the wall's own velocity (it resists only approach to the wall), "
+        "`none` leaves the walls out of it (docs/models.md).")
+      .def(std::string("no_slip"))
+      .one_of({"no_slip", "free_slip", "none"});
   b.key("fluid.boundary", S,
         "Wall boundary condition of the fluid: the generalised wall boundary of Adami, Hu & "
         "Adams (2012), no-slip.")
@@ -579,6 +589,23 @@ std::vector<Key> build_schema() {
       .req()
       .unit("m");
 
+  // ---------------------------------------------------------------- [[probes]]
+  b.key("probes[].name", S, "Probe name: its column in probes.csv (`NAME_m` or `NAME_Pa`).")
+      .req()
+      .rule(StringRule::name);
+  b.key("probes[].kind", S,
+        "`height`: the water's thickness on the line up from `position` (the fluid's share of "
+        "what the walls leave of the kernel, integrated along the line; over water at rest the "
+        "depth above `position`: a gauge on the floor has its foot on the floor). `pressure`: "
+        "the Shepard-interpolated pressure of the fluid particles at `position` (0 where the "
+        "fluid fills under a tenth of the kernel: the air); a sensor on a wall has its point on "
+        "the wall's face. docs/output.md, probes.csv.")
+      .req()
+      .one_of({"height", "pressure"});
+  b.key("probes[].position", V, "The probe's point (height: the foot of its line).")
+      .req()
+      .unit("m");
+
   // ---------------------------------------------------------------- [output]
   b.key("output.directory", S,
         "Output directory; a relative path is relative to the working directory wetsep runs in "
@@ -589,6 +616,10 @@ std::vector<Key> build_schema() {
   b.key("output.compression", S, "Compression of the binary data in the VTK files.")
       .def(std::string("lz4"))
       .one_of({"none", "lz4", "zlib"});
+  b.key("output.probe_interval", F, "Simulated time between the rows of probes.csv.")
+      .gt(0)
+      .unit("s")
+      .note("`output.interval`");
   b.key("output.walls", B, "Write the wall meshes (moving walls at every frame).").def(true);
 
   // ---------------------------------------------------------------- [checkpoint]

@@ -25,6 +25,7 @@
 #include "wetsep/solver/run_support.hpp"
 #include "wetsep/solver/solid_parts.hpp"
 #include "wetsep/sph/fluid_system.hpp"
+#include "wetsep/sph/probes.hpp"
 
 namespace wetsep {
 
@@ -175,6 +176,17 @@ void Simulation::write_wall_parts() {
       }
     }
   }
+}
+
+void Simulation::write_probe_row() {
+  std::vector<long long> words = probes_->fluid_words(*fluid_);
+  if (transport_) transport_->sum(words.data(), static_cast<int>(words.size()));
+  const std::vector<double> values = probes_->values(*fluid_, words);
+  if (!root_) return;
+  std::vector<std::string> columns;
+  for (const Probe& p : scene_.probes)
+    columns.push_back(p.name + (p.kind == Probe::Kind::height ? "_m" : "_Pa"));
+  append_probe_row(out_dir_, time_, columns, values, probe_row_ == 0);
 }
 
 void Simulation::write_stats_row() {

@@ -104,6 +104,23 @@ void append_fluid_row(const std::string& dir, double time, long long step, const
     append(dir + "/fluid.csv", o.str());
 }
 
+void append_probe_row(const std::string& dir, double time, const std::vector<std::string>& columns,
+                      const std::vector<double>& values, bool header) {
+  std::ostringstream o;
+  if (header) {
+    o << "time";
+    for (const auto& c : columns) o << ',' << c;
+    o << '\n';
+  }
+  o << num(time);
+  for (double v : values) o << ',' << num(v);
+  o << '\n';
+  if (header)
+    io::write_file_atomically(dir + "/probes.csv", o.str());
+  else
+    append(dir + "/probes.csv", o.str());
+}
+
 void append_removed_row(const std::string& dir, double time, const std::string& zone,
                         const std::string& cls, long long count, long long total_of_class) {
   append(dir + "/removed.csv", num(time) + "," + zone + "," + cls + "," + std::to_string(count) +

@@ -48,6 +48,11 @@ struct FluidStats {
 void append_fluid_row(const std::string& dir, double time, long long step, const FluidStats& s,
                       bool header);
 
+// probes.csv: one row per probe interval, a column per probe (NAME_m for heights, NAME_Pa for
+// pressures); the header with the first row.
+void append_probe_row(const std::string& dir, double time, const std::vector<std::string>& columns,
+                      const std::vector<double>& values, bool header);
+
 // Keep the header and the rows with time <= t (restart); the file is rewritten atomically.
 void truncate_table_after(const std::string& path, double t);
 

@@ -29,6 +29,7 @@
 #include "wetsep/solver/solid_parts.hpp"
 #include "wetsep/sph/fill.hpp"
 #include "wetsep/sph/fluid_system.hpp"
+#include "wetsep/sph/probes.hpp"
 
 namespace wetsep {
 
@@ -385,6 +386,10 @@ void Simulation::build_fluid() {
   fp.diffusion = f.density_diffusion;
   fp.delta = f.diffusion_delta;
   fp.alpha = f.artificial_viscosity;
+  fp.wall_artificial_viscosity =
+      f.wall_artificial_viscosity == "free_slip" ? sph::FluidParams::WallViscosity::free_slip
+      : f.wall_artificial_viscosity == "none"    ? sph::FluidParams::WallViscosity::none
+                                                 : sph::FluidParams::WallViscosity::no_slip;
   // With coupled solids the fluid fraction varies across one kernel: the volume form of the
   // pressure term keeps the hydrostatic balance there (docs/models.md).
   if (!scene_.classes.empty() && scene_.coupling.enabled)

@@ -22,6 +22,7 @@
 #include "wetsep/solver/run_support.hpp"
 #include "wetsep/solver/solid_parts.hpp"
 #include "wetsep/sph/fluid_system.hpp"
+#include "wetsep/sph/probes.hpp"
 
 namespace wetsep {
 
@@ -130,6 +131,31 @@ void Simulation::initialize(const RunOptions& options) {
   else if (fluid_ && solids_)
     log_.info("coupling: off (coupling.enabled = false): fluid and solids do not interact");
   const io::Compression comp = io::compression_from_string(scene_.output.compression);
+  if (fluid_ && !scene_.probes.empty()) {
+    const UpAxis up = up_of(scene_.run);
+    std::vector<sph::ProbePoint> points;
+    for (const Probe& p : scene_.probes) {
+      for (int a = 0; a < 3; ++a)
+        if (!scene_.run.periodic[a] &&
+            (p.position[a] < domain_.min[a] || p.position[a] > domain_.max[a])) {
+          std::ostringstream m;
+          m << "lies outside the run's domain [" << domain_.min.transpose() << "] .. ["
+            << domain_.max.transpose() << "] m (run.domain, or the walls' box and its margin)";
+          throw InputError(p.where.file.empty() ? scene_.source_path : p.where.file, p.where.line,
+                           p.where.column, p.where.key + ".position", m.str());
+        }
+      sph::ProbePoint q;
+      q.kind = p.kind == Probe::Kind::height ? sph::ProbePoint::Kind::height
+                                             : sph::ProbePoint::Kind::pressure;
+      q.position = p.position;
+      // A height line reaches the top of the domain.
+      const double top = std::max(up.height(domain_.min), up.height(domain_.max));
+      q.top = std::max(0.0, top - up.height(p.position));
+      points.push_back(q);
+    }
+    probes_ = std::make_unique<sph::Probes>(std::move(points), up, scene_.run.periodic,
+                                            Vec3(domain_.max - domain_.min));
+  }
   if (!options.restart_from.empty()) {
     read_checkpoint(options.restart_from);  // creates series_ with the earlier entries
     if (transport_) start_parts();
@@ -137,7 +163,11 @@ void Simulation::initialize(const RunOptions& options) {
       truncate_table_after(out_dir_ + "/stats.csv", time_);
       truncate_table_after(out_dir_ + "/removed.csv", time_);
       if (fluid_) truncate_table_after(out_dir_ + "/fluid.csv", time_);
+      if (probes_) truncate_table_after(out_dir_ + "/probes.csv", time_);
     }
+    // The rows up to the checkpoint's time are in the table.
+    probe_row_ =
+        static_cast<long long>(std::floor((time_ + 0.5 * dt_) / scene_.output.probe_interval)) + 1;
     log_.info("restarted from " + options.restart_from + " at t = " + std::to_string(time_) +
               " s, step " + std::to_string(step_));
   } else {
@@ -171,6 +201,10 @@ void Simulation::initialize(const RunOptions& options) {
     if (options.write_output) {
       write_frame();
       next_output_ = scene_.output.interval;
+      if (probes_) {
+        write_probe_row();
+        probe_row_ = 1;
+      }
     }
   }
   set_speed_limits();
@@ -225,6 +259,12 @@ long long Simulation::advance_up_to(long long max_steps) {
   }
   check_stability();
   apply_removal();
+  if (probes_ && options_.write_output &&
+      time_ >= probe_row_ * scene_.output.probe_interval - 0.5 * dt_) {
+    write_probe_row();
+    probe_row_ =
+        static_cast<long long>(std::floor((time_ + 0.5 * dt_) / scene_.output.probe_interval)) + 1;
+  }
   if (options_.write_output && time_ >= next_output_ - 0.5 * dt_) {
     write_frame();
     next_output_ = frame_ * scene_.output.interval;

@@ -36,6 +36,7 @@ class Coupling;
 }
 namespace sph {
 class FluidSystem;
+class Probes;
 struct FluidParticles;
 struct FluidTimings;
 }  // namespace sph
@@ -195,6 +196,8 @@ class Simulation {
   void write_fluid_parts();
   void write_wall_parts();
   void write_stats_row();
+  // probes.csv: the probes' readings at the current time (every rank takes part).
+  void write_probe_row();
   void write_run_json(const std::string& status, const std::string& error = "") const;
   void read_checkpoint(const std::string& path);  // bad files: InputError naming the file
   void read_checkpoint_unchecked(const std::string& path);
@@ -226,6 +229,8 @@ class Simulation {
   long long step_ = 0;
   long long frame_ = 0;
   double next_output_ = 0.0, next_checkpoint_ = 0.0;
+  std::unique_ptr<sph::Probes> probes_;  // the case's [[probes]] (null: none)
+  long long probe_row_ = 0;              // the next row of probes.csv is at probe_row_ x interval
   std::uint64_t next_id_ = 0;
   std::mt19937_64 rng_;
   std::vector<long long> inserted_, removed_, removed_domain_;

@@ -265,6 +265,11 @@ void FluidSystem::pair_forces() {
   const int diffusion = diffusion_;
   const double diff_coef = 2.0 * params_.delta * h * eos.c0;
   const double alpha_c = params_.alpha * eos.c0 * h;
+  // Against the walls: on the no-slip ghost velocity, on the wall's own (free slip) or none.
+  const auto wall_av = params_.wall_artificial_viscosity;
+  const double alpha_wall = wall_av == FluidParams::WallViscosity::none ? 0.0 : alpha_c;
+  const double av_ghost = wall_av == FluidParams::WallViscosity::no_slip ? 1.0 : 0.0;
+  const double av_wall = wall_av == FluidParams::WallViscosity::free_slip ? 1.0 : 0.0;
   const double inv_b = 1.0 / eos.b();
   const double inv_gamma = 1.0 / eos.gamma;
   // The hydrostatic part of Fourtakas' diffusion: a periodic axis carries no hydrostatic
@@ -320,8 +325,9 @@ void FluidSystem::pair_forces() {
     const Vec3 xa = xs[a], va = vs[a];
     const double rhoa = ax[a].rho, inv_rhoa = ax[a].inv_rho, epsa = p_.eps[a];
     const double pa = p_.p[a], pa_term = ax[a].pterm, rho_true_a = ax[a].rho_true;
-    const PairConstants c{rhoa, inv_rhoa, pa,        pa_term, rho_true_a, epsa,      eta2,
-                          nu,   alpha_c,  diff_coef, rho0,    inv_b,      inv_gamma, g_hydro};
+    const PairConstants c{rhoa,      inv_rhoa, pa,         pa_term,   rho_true_a, epsa,
+                          eta2,      nu,       alpha_c,    diff_coef, rho0,       inv_b,
+                          inv_gamma, g_hydro,  alpha_wall, av_ghost,  av_wall};
     PairSums sums, wall_sums;     // over the fluid and over the wall particles
     int n_fluid = 0, n_wall = 0;  // partners within the support
     // The fluid neighbours in batches: the driver gathers the candidates within the support

@@ -57,6 +57,13 @@ struct FluidParams {
   std::string diffusion = "none";  // density diffusion, from its registry (Diffusions)
   double delta = 0.1;
   double alpha = 0.0;  // Monaghan artificial viscosity
+  // The artificial viscosity against wall particles: on the no-slip ghost velocity (as the
+  // Morris term), on the wall's own velocity (free slip for this term), or none.
+  enum class WallViscosity {
+    no_slip,
+    free_slip,
+    none
+  } wall_artificial_viscosity = WallViscosity::no_slip;
   // Pressure term. `density`: the paper's -sum_b m_b (p_a/rho_a^2 + p_b/rho_b^2) grad W.
   // `volume`: -(1/rho_a) sum_b V_b (p_a + p_b) grad W with V_b = m_b/rho_b, also symmetric and
   // momentum-conserving, and exact for a linear pressure on a lattice however the superficial

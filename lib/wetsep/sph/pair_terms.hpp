@@ -36,6 +36,10 @@ struct PairConstants {
   double rhoa, inv_rhoa, pa, pa_term, rho_true_a, epsa;  // particle a
   double eta2, nu, alpha_c, diff_coef, rho0, inv_b, inv_gamma;
   Vec3 g_hydro;
+  // Against walls (fluid.wall_artificial_viscosity): the artificial viscosity's coefficient and
+  // the velocity it sees, av_ghost (u_a - ghost) + av_wall (u_a - v_wall): no-slip 1, 0; free
+  // slip 0, 1; none: alpha_wall 0.
+  double alpha_wall = 0.0, av_ghost = 1.0, av_wall = 0.0;
 };
 
 // Particle a's sums over the pairs: d rho_bar / dt, the viscous and the pressure accelerations.
@@ -53,7 +57,8 @@ struct PairSums {
 // order of the additions is that of the vector width, fixed for a build). The choices are
 // template arguments: a select on a run-time bool stops the vectoriser.
 // For wall particles (kWall): continuity against the wall's velocity (wx, wy, wz), the Morris
-// term and the artificial viscosity against the no-slip ghost velocity (ux, uy, uz); m is the
+// term against the no-slip ghost velocity (ux, uy, uz), the artificial viscosity as
+// PairConstants' alpha_wall, av_ghost and av_wall say; m is the
 // wet-weighted mass and rho_true the wet-weighted volume; no diffusion. Diffusion is an entry of
 // the diffusion registry (models/diffusion.hpp), whose traits choose the density terms.
 // kTerms (terms::) leaves terms out for the profile; a step evaluates them all.
@@ -68,6 +73,7 @@ void pair_terms(FluidLanes& L, int n, const G& grad_f, const PairConstants& c, P
   const double rho_true_a = c.rho_true_a, epsa = c.epsa, eta2 = c.eta2, nu = c.nu;
   const double alpha_c = c.alpha_c, diff_coef = c.diff_coef, rho0 = c.rho0, inv_b = c.inv_b;
   const double inv_gamma = c.inv_gamma;
+  [[maybe_unused]] const double alpha_w = c.alpha_wall, av_g = c.av_ghost, av_w = c.av_wall;
   const double ghx = c.g_hydro.x(), ghy = c.g_hydro.y(), ghz = c.g_hydro.z();
   double drho = 0.0, ax = 0.0, ay = 0.0, az = 0.0, px = 0.0, py = 0.0, pz = 0.0;
 #pragma omp simd reduction(+ : drho, ax, ay, az, px, py, pz)
@@ -102,7 +108,15 @@ void pair_terms(FluidLanes& L, int n, const G& grad_f, const PairConstants& c, P
       pz -= pc * gz;
     }
     // Morris, and the artificial viscosity of approaching pairs.
-    if constexpr (kVisc && kArt) {
+    if constexpr (kVisc && kArt && kWall) {
+      const double ur = (av_g * ux + av_w * L.wx[q]) * rx + (av_g * uy + av_w * L.wy[q]) * ry +
+                        (av_g * uz + av_w * L.wz[q]) * rz;
+      const double sa = ur < 0.0 ? m * alpha_w * ur * 2.0 * d : 0.0;
+      const double sv = m * nu * (inv_rhoa + inv_rho) * rgw * inv_q;
+      ax += sv * ux + sa * gx;
+      ay += sv * uy + sa * gy;
+      az += sv * uz + sa * gz;
+    } else if constexpr (kVisc && kArt) {
       const double ur = ux * rx + uy * ry + uz * rz;
       const double sa = ur < 0.0 ? m * alpha_c * ur * 2.0 * d : 0.0;
       const double sv = m * nu * (inv_rhoa + inv_rho) * rgw * inv_q;
