@@ -95,15 +95,8 @@ TEST(FluidOutput, RestartContinuesTheFluidBitIdentically) {
   opt.output_directory = dir_a.string();
   Scene scene = short_case(0.02);
   scene.checkpoint.interval = 0.01;
-  Simulation a(scene, log);
-  ASSERT_EQ(a.run(opt), RunStatus::finished);
-  const std::string ckpt = test::earliest_checkpoint(dir_a);
-  ASSERT_FALSE(ckpt.empty());
-  RunOptions ropt = opt;
-  ropt.output_directory = dir_b.string();
-  ropt.restart_from = ckpt;
-  Simulation b(scene, log);
-  ASSERT_EQ(b.run(ropt), RunStatus::finished);
+  const test::RestartedRuns runs = test::run_and_restart(scene, log, opt, dir_a, dir_b);
+  const Simulation &a = *runs.a, &b = *runs.b;
   EXPECT_EQ(a.steps(), b.steps());
   EXPECT_EQ(a.time(), b.time());
   const auto &fa = a.fluid().particles(), &fb = b.fluid().particles();

@@ -109,18 +109,8 @@ TEST(Probes, RestartContinuesTheTableAsTheRunWithoutAStop) {
   scene.checkpoint.interval = 0.01;
   RunOptions opt;
   opt.threads = 1;
-  opt.output_directory = dir_a.string();
-  Simulation a(scene, log);
-  ASSERT_EQ(a.run(opt), RunStatus::finished);
   // The run again into b, stopped by its checkpoint at 0.01 s and continued from it.
-  fs::copy(dir_a, dir_b, fs::copy_options::recursive | fs::copy_options::overwrite_existing);
-  const std::string ckpt = test::earliest_checkpoint(dir_b);
-  ASSERT_FALSE(ckpt.empty());
-  RunOptions ropt = opt;
-  ropt.output_directory = dir_b.string();
-  ropt.restart_from = ckpt;
-  Simulation b(scene, log);
-  ASSERT_EQ(b.run(ropt), RunStatus::finished);
+  test::run_and_restart(scene, log, opt, dir_a, dir_b, true);
   const std::string ta = test::read_text(dir_a / "probes.csv");
   const std::string tb = test::read_text(dir_b / "probes.csv");
   EXPECT_EQ(std::count(ta.begin(), ta.end(), '\n'), 12);  // header and t = 0 .. 0.02
