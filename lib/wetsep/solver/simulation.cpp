@@ -153,8 +153,10 @@ void Simulation::initialize(const RunOptions& options) {
       q.top = std::max(0.0, top - up.height(p.position));
       points.push_back(q);
     }
+    bool fixed = true;
+    for (const auto& w : walls_) fixed = fixed && !w->moving();
     probes_ = std::make_unique<sph::Probes>(std::move(points), up, scene_.run.periodic,
-                                            Vec3(domain_.max - domain_.min));
+                                            Vec3(domain_.max - domain_.min), fixed);
   }
   if (!options.restart_from.empty()) {
     read_checkpoint(options.restart_from);  // creates series_ with the earlier entries

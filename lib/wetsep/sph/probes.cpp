@@ -13,8 +13,12 @@ constexpr int kW = ExactSum::kWords;
 }  // namespace
 
 Probes::Probes(std::vector<ProbePoint> probes, const UpAxis& up, std::array<bool, 3> periodic,
-               const Vec3& period)
-    : probes_(std::move(probes)), up_(up), periodic_(periodic), period_(period) {}
+               const Vec3& period, bool walls_fixed)
+    : probes_(std::move(probes)),
+      walls_fixed_(walls_fixed),
+      up_(up),
+      periodic_(periodic),
+      period_(period) {}
 
 Vec3 Probes::offset(const Vec3& a, const Vec3& b) const {
   Vec3 d = a - b;
@@ -72,26 +76,38 @@ std::vector<long long> Probes::fluid_words(const FluidSystem& fluid) const {
   return words;
 }
 
-std::vector<double> Probes::values(const FluidSystem& fluid,
-                                   const std::vector<long long>& words) const {
+const std::vector<std::vector<double>>& Probes::wall_share(const FluidSystem& fluid) const {
+  if (walls_fixed_ && !wall_share_.empty()) return wall_share_;
+  // Every wall particle sampled, in the sample's order: the same at every rank (the full sample
+  // is made up from the active ones, so it is asked for only when the walls may have moved).
   const WallParticles& wp = fluid.wall_particles();
   const double h = fluid.params().h, r_max = fluid.support_radius(), dx = fluid.params().dx;
   const auto w = kernel(fluid.params().kernel).w;
-  const double vw = dx * dx * dx, step = kSampleStep * dx;
+  const double vw = dx * dx * dx;
+  wall_share_.resize(probes_.size());
+  for (std::size_t k = 0; k < probes_.size(); ++k) {
+    std::vector<double>& share = wall_share_[k];
+    share.assign(points(k, dx), 0.0);
+    for_each_near(k, dx, r_max, wp.x,
+                  [&](std::size_t, int j, double r) { share[j] += vw * w(r, h); });
+  }
+  return wall_share_;
+}
+
+std::vector<double> Probes::values(const FluidSystem& fluid,
+                                   const std::vector<long long>& words) const {
+  const double dx = fluid.params().dx, step = kSampleStep * dx;
   auto value = [&](std::size_t i) {
     ExactSum s;
     s.from_words(words.data() + i * kW);
     return s.value();
   };
+  const std::vector<std::vector<double>>& walls = wall_share(fluid);
   std::vector<double> out(probes_.size(), 0.0);
   std::size_t at = 0;
   for (std::size_t k = 0; k < probes_.size(); ++k) {
     const int count = points(k, dx);
-    // The walls' share of the kernel at each point (the same at every rank: every wall
-    // particle sampled, in the sample's order).
-    std::vector<double> wall(count, 0.0);
-    for_each_near(k, dx, r_max, wp.x,
-                  [&](std::size_t, int j, double r) { wall[j] += vw * w(r, h); });
+    const std::vector<double>& wall = walls[k];
     auto share = [&](int j, double fl) { return fl / std::max(1.0 - wall[j], 1e-3); };
     if (probes_[k].kind == ProbePoint::Kind::pressure) {
       const double fl = value(at);

@@ -38,9 +38,10 @@ struct ProbePoint {
 class Probes {
  public:
   // `up` the direction of the height lines; `periodic` axes with their period in `period`
-  // (distances are taken to the nearest image along them).
+  // (distances are taken to the nearest image along them). `walls_fixed`: no wall moves, so the
+  // walls' share of the kernel at each point is computed once, at the first row.
   Probes(std::vector<ProbePoint> probes, const UpAxis& up, std::array<bool, 3> periodic,
-         const Vec3& period);
+         const Vec3& period, bool walls_fixed);
 
   // The sums of this process's owned fluid particles for every probe, as words to be added
   // element by element over the ranks (ExactSum::to_words), then values() of the total.
@@ -63,7 +64,13 @@ class Probes {
   void for_each_near(std::size_t k, double dx, double r_max, const std::vector<Vec3>& x,
                      F&& f) const;
 
+  // The walls' share of the kernel at each probe's points (made once while the walls are fixed,
+  // at every row where they move).
+  const std::vector<std::vector<double>>& wall_share(const FluidSystem& fluid) const;
+
   std::vector<ProbePoint> probes_;
+  bool walls_fixed_;
+  mutable std::vector<std::vector<double>> wall_share_;  // (empty before the first row)
   UpAxis up_;
   std::array<bool, 3> periodic_;
   Vec3 period_;
